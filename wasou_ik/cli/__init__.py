@@ -1,0 +1,69 @@
+"""The ``wasou-ik`` command line.
+
+Each subcommand lives in its own module of this package and exposes
+``register(subparsers) -> None``, which adds its parser and sets ``handler`` to a function
+``(args) -> int`` returning the exit status. Exit statuses: 0 success, 1 failure of the work
+itself (a take that failed, a solver error), 2 bad usage or bad input (one line on stderr naming
+the file, the field and the problem; nothing written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+
+from ..errors import InputError, WasouError
+
+#: Subcommand modules, in the order ``wasou-ik --help`` lists them.
+COMMANDS: tuple[str, ...] = (
+    "demo", "run", "batch", "inspect", "convert", "urdf", "match", "evaluate", "calibrate", "pnp", "project",
+)
+
+log = logging.getLogger("wasou_ik")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The top-level parser with every available subcommand registered."""
+    parser = argparse.ArgumentParser(
+        prog="wasou-ik",
+        description="Occluded-joint 3D labels for people in kimono: takes, matching, IK, cameras.",
+    )
+    parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMANDS:
+        try:
+            module = importlib.import_module(f"{__name__}.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name == f"{__name__}.{name}":
+                continue
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``wasou-ik`` console script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
+                        format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
+    if not getattr(args, "handler", None):
+        parser.print_help(sys.stderr)
+        return 2
+    try:
+        return int(args.handler(args))
+    except InputError as exc:
+        print(f"wasou-ik: error: {exc}", file=sys.stderr)
+        return 2
+    except WasouError as exc:
+        print(f"wasou-ik: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("wasou-ik: interrupted; no output was written", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,240 @@
+"""The take: joint trajectories of one performance, the one data type every stage works on.
+
+A :class:`Take` holds, for ``F`` frames and ``J`` named joints, positions in millimetres as an
+array of shape ``(F, J, 3)``. A sample that was not measured is ``NaN`` in all three coordinates
+and ``False`` in :attr:`Take.valid`; it is never zero and never invented.
+
+Frames are 0-based integers. Row ``i`` of :attr:`Take.positions` is frame ``first_frame + i`` of
+the source file at rate :attr:`Take.fps` (so a cropped take still speaks in the file's own frame
+numbers), and resampling changes both the rate and the numbering (see :meth:`Take.resample`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from fractions import Fraction
+
+import numpy as np
+
+from .errors import InputError
+from .units import mm_per_unit
+
+#: Known NTSC-style rates, stored as exact fractions (119.88 fps is 120000/1001).
+_EXACT_RATES: tuple[Fraction, ...] = tuple(
+    Fraction(n * 1000, 1001) for n in (24, 30, 48, 60, 120, 240)
+)
+
+
+def exact_rate(fps: float) -> Fraction:
+    """The exact rational frame rate meant by ``fps``.
+
+    ``119.88`` and ``59.94`` (as printed by studio software) are ``120000/1001`` and
+    ``60000/1001``; integer rates stay integers; anything else is taken as given.
+    """
+    if fps <= 0 or not np.isfinite(fps):
+        raise InputError("fps", "fps", f"frame rate must be positive and finite, got {fps!r}")
+    for rate in _EXACT_RATES:
+        if abs(float(rate) - fps) < 0.006:
+            return rate
+    if abs(round(fps) - fps) < 1e-9:
+        return Fraction(int(round(fps)))
+    return Fraction(fps).limit_denominator(100000)
+
+
+_UP_ROTATIONS: dict[tuple[str, str], np.ndarray] = {
+    # Proper rotations (det = +1) taking the first axis to +Z etc.
+    ("y", "z"): np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]]),  # +90 deg about X
+    ("z", "y"): np.array([[1.0, 0, 0], [0, 0, 1.0], [0, -1.0, 0]]),  # -90 deg about X
+    ("x", "z"): np.array([[0, 0, -1.0], [0, 1.0, 0], [1.0, 0, 0]]),  # -90 deg about Y
+    ("z", "x"): np.array([[0, 0, 1.0], [0, 1.0, 0], [-1.0, 0, 0]]),  # +90 deg about Y
+    ("x", "y"): np.array([[0, -1.0, 0], [1.0, 0, 0], [0, 0, 1.0]]),  # +90 deg about Z
+    ("y", "x"): np.array([[0, 1.0, 0], [-1.0, 0, 0], [0, 0, 1.0]]),  # -90 deg about Z
+}
+
+
+def up_axis_rotation(src: str, dst: str) -> np.ndarray:
+    """The proper rotation ``R`` (``x_new = R @ x_old``) taking up axis ``src`` to ``dst``."""
+    src, dst = src.lower(), dst.lower()
+    for axis in (src, dst):
+        if axis not in ("x", "y", "z"):
+            raise InputError("up_axis", "up_axis", f"must be one of x, y, z, got {axis!r}")
+    if src == dst:
+        return np.eye(3)
+    return _UP_ROTATIONS[(src, dst)].copy()
+
+
+@dataclass(frozen=True)
+class Take:
+    """Joint trajectories of one performance.
+
+    Attributes
+    ----------
+    joints:
+        Joint names, one per column of ``positions``.
+    positions:
+        ``(F, J, 3)`` float64 millimetres; ``NaN`` where a sample is missing.
+    fps:
+        Frame rate in frames per second (see :func:`exact_rate` for NTSC rates).
+    source:
+        Where the take came from (a path, or a description of how it was generated).
+    first_frame:
+        Frame number, in the source's numbering at ``fps``, of row 0.
+    up_axis:
+        The world axis that points up (``"x"``, ``"y"`` or ``"z"``).
+    rig:
+        Name of the rig the joints are on, or ``""`` for raw source names.
+    """
+
+    joints: tuple[str, ...]
+    positions: np.ndarray
+    fps: float
+    source: str = ""
+    first_frame: int = 0
+    up_axis: str = "z"
+    rig: str = ""
+    meta: dict = field(default_factory=dict, compare=False)
+
+    def __post_init__(self) -> None:
+        pos = np.asarray(self.positions, dtype=np.float64)
+        if pos.ndim != 3 or pos.shape[2] != 3:
+            raise InputError(self.source or "take", "positions", f"must have shape (frames, joints, 3), got {pos.shape}")
+        if pos.shape[1] != len(self.joints):
+            raise InputError(self.source or "take", "joints",
+                             f"{len(self.joints)} names for {pos.shape[1]} position columns")
+        if len(set(self.joints)) != len(self.joints):
+            dup = sorted({j for j in self.joints if list(self.joints).count(j) > 1})
+            raise InputError(self.source or "take", "joints", f"duplicate joint names: {', '.join(dup)}")
+        if not (self.fps > 0 and np.isfinite(self.fps)):
+            raise InputError(self.source or "take", "fps", f"frame rate must be positive, got {self.fps!r}")
+        if self.up_axis not in ("x", "y", "z"):
+            raise InputError(self.source or "take", "up_axis", f"must be x, y or z, got {self.up_axis!r}")
+        pos = pos.copy()
+        # A sample is all-or-nothing: any NaN coordinate makes the whole point missing.
+        pos[np.isnan(pos).any(axis=2)] = np.nan
+        pos.setflags(write=False)
+        object.__setattr__(self, "joints", tuple(str(j) for j in self.joints))
+        object.__setattr__(self, "positions", pos)
+        object.__setattr__(self, "fps", float(self.fps))
+        object.__setattr__(self, "first_frame", int(self.first_frame))
+
+    # ------------------------------------------------------------------ basic facts
+    @property
+    def n_frames(self) -> int:
+        """Number of frames ``F``."""
+        return int(self.positions.shape[0])
+
+    @property
+    def n_joints(self) -> int:
+        """Number of joints ``J``."""
+        return int(self.positions.shape[1])
+
+    @property
+    def valid(self) -> np.ndarray:
+        """``(F, J)`` bool: True where the sample was measured (not NaN)."""
+        return ~np.isnan(self.positions[..., 0])
+
+    @property
+    def frames(self) -> np.ndarray:
+        """``(F,)`` int: the frame number of every row, in the source's numbering."""
+        return np.arange(self.first_frame, self.first_frame + self.n_frames, dtype=np.int64)
+
+    @property
+    def duration(self) -> float:
+        """Duration in seconds, ``F / fps``."""
+        return self.n_frames / self.fps
+
+    def index(self, joint: str) -> int:
+        """Column of ``joint``; raises :class:`InputError` listing the joints present."""
+        try:
+            return self.joints.index(joint)
+        except ValueError:
+            raise InputError(self.source or "take", "joints",
+                             f"no joint {joint!r}; the take has: {', '.join(self.joints)}") from None
+
+    def joint(self, joint: str) -> np.ndarray:
+        """``(F, 3)`` trajectory of one joint (read-only view)."""
+        return self.positions[:, self.index(joint)]
+
+    def missing_fraction(self) -> dict[str, float]:
+        """Fraction of frames in which each joint is missing."""
+        miss = 1.0 - self.valid.mean(axis=0) if self.n_frames else np.zeros(self.n_joints)
+        return {j: float(m) for j, m in zip(self.joints, miss)}
+
+    # ------------------------------------------------------------------ operations
+    def select(self, joints: list[str] | tuple[str, ...]) -> "Take":
+        """The take restricted to ``joints``, in that order."""
+        cols = [self.index(j) for j in joints]
+        return replace(self, joints=tuple(joints), positions=self.positions[:, cols])
+
+    def crop(self, start: int | None = None, stop: int | None = None) -> "Take":
+        """Frames ``start <= frame < stop`` in the source's own numbering (``None``: open end).
+
+        Raises :class:`InputError` when the range lies outside the take or is empty.
+        """
+        lo = self.first_frame if start is None else int(start)
+        hi = self.first_frame + self.n_frames if stop is None else int(stop)
+        if lo < self.first_frame or hi > self.first_frame + self.n_frames or hi <= lo:
+            raise InputError(self.source or "take", "frames",
+                             f"range {lo}:{hi} is outside the take's frames "
+                             f"{self.first_frame}:{self.first_frame + self.n_frames}")
+        i0, i1 = lo - self.first_frame, hi - self.first_frame
+        return replace(self, positions=self.positions[i0:i1], first_frame=lo)
+
+    def resample(self, fps: float) -> "Take":
+        """The take at another rate, by linear interpolation in time.
+
+        New frame ``k`` is at time ``t_k = k / fps'``; the source time axis is
+        ``t_i = (first_frame + i) / fps``. A new sample is interpolated from its two neighbours
+        and is missing (NaN) when either neighbour is missing or it lies outside the take; it is
+        never extrapolated. At an integer ratio (119.88 → 59.94) every new frame lands exactly on
+        a source frame and the values are copied, not averaged.
+        """
+        new_rate = exact_rate(fps)
+        old_rate = exact_rate(self.fps)
+        t0 = Fraction(self.first_frame) / old_rate
+        t1 = Fraction(self.first_frame + self.n_frames - 1) / old_rate
+        k0 = int(-((-t0 * new_rate) // 1))  # ceil
+        k1 = int((t1 * new_rate) // 1)  # floor
+        if k1 < k0:
+            raise InputError(self.source or "take", "fps", f"take too short to resample to {fps} fps")
+        ks = np.arange(k0, k1 + 1)
+        # source row position of each new frame, exactly where the ratio is rational
+        ratio = old_rate / new_rate
+        src = np.array([float(Fraction(int(k)) * ratio - self.first_frame) for k in ks])
+        lo = np.floor(src + 1e-9).astype(np.int64)
+        lo = np.clip(lo, 0, self.n_frames - 1)
+        frac = src - lo
+        frac[np.abs(frac) < 1e-9] = 0.0
+        hi = np.minimum(lo + 1, self.n_frames - 1)
+        a = self.positions[lo]
+        b = self.positions[hi]
+        w = frac[:, None, None]
+        out = a * (1.0 - w) + b * w
+        exact = (frac == 0.0)
+        out[exact] = a[exact]
+        return replace(self, positions=out, fps=float(new_rate), first_frame=int(k0))
+
+    def with_up_axis(self, axis: str) -> "Take":
+        """The take rotated (a proper rotation about the origin) so that ``axis`` points up."""
+        rot = up_axis_rotation(self.up_axis, axis)
+        return replace(self, positions=self.positions @ rot.T, up_axis=axis.lower())
+
+    def scaled(self, factor: float) -> "Take":
+        """Positions multiplied by ``factor`` (a unit correction: ``factor`` mm per old mm)."""
+        return replace(self, positions=self.positions * float(factor))
+
+    def converted_from(self, unit: str) -> "Take":
+        """Reinterpret the numbers as given in ``unit`` and convert them to millimetres."""
+        return self.scaled(mm_per_unit(unit, self.source or "take"))
+
+    def translated(self, offset_mm: np.ndarray) -> "Take":
+        """Positions plus a constant offset ``(3,)`` in millimetres."""
+        off = np.asarray(offset_mm, dtype=np.float64).reshape(1, 1, 3)
+        return replace(self, positions=self.positions + off)
+
+    def masked(self, hide: list[str] | tuple[str, ...]) -> "Take":
+        """The take with every sample of the joints in ``hide`` set missing (NaN)."""
+        pos = np.array(self.positions)
+        for j in hide:
+            pos[:, self.index(j)] = np.nan
+        return replace(self, positions=pos)
