@@ -1,0 +1,138 @@
+"""2D training labels in the COCO keypoint format, and a per-frame CSV.
+
+One category ``person`` whose ``keypoints`` are the rig's joint names (rig order) and whose
+``skeleton`` lists the rig's bones as 1-based index pairs (COCO's convention). Each video frame
+is an ``image`` (``id``, ``file_name``, ``width``, ``height``, plus ``video_frame`` and
+``mocap_frame``); each frame with at least one labelled joint gets one ``annotation`` with
+``keypoints = [x1, y1, v1, x2, y2, v2, ...]``.
+
+Visibility flags (COCO: 0 not labelled, 1 labelled but not visible, 2 labelled and visible):
+
+* ``v = 2``: the joint projects inside the image and is one the kimono leaves visible
+  (the rig's ``visible`` joints J′, e.g. head, wrists, ankles);
+* ``v = 1``: the joint projects inside the image but is hidden under the kimono (J \\ J′). Its
+  position is known from the reconstruction, so it *is* labelled; it is occluded, which is
+  exactly COCO's "labelled but not visible" (``hidden_visibility=2`` labels them as visible);
+* ``v = 0`` with ``x = y = 0``: no label — the joint has no 3D position in that frame (NaN,
+  e.g. the IK failed), lies behind the camera, or projects outside the image (COCO never
+  labels keypoints outside the image).
+
+No self-occlusion test is made (an arm in front of the chest does not lower the flag).
+
+``bbox = [x, y, w, h]`` is the box of the labelled keypoints enlarged by ``bbox_margin`` (10 %)
+of its width and height on every side, clipped to the image; ``area = w · h`` (there is no
+segmentation); ``num_keypoints`` counts ``v > 0``; ``iscrowd = 0``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from ..atomic import atomic_file
+from .projection import Projection
+
+
+@dataclass(frozen=True)
+class KeypointLabels:
+    """Per-frame 2D labels.
+
+    Attributes
+    ----------
+    video_frames, mocap_frames:
+        ``(F,)`` int frame numbers.
+    joints:
+        ``J`` names.
+    xy:
+        ``(F, J, 2)`` pixels, NaN where ``v == 0``.
+    v:
+        ``(F, J)`` int COCO visibility flags.
+    """
+
+    video_frames: np.ndarray
+    mocap_frames: np.ndarray
+    joints: tuple[str, ...]
+    xy: np.ndarray
+    v: np.ndarray
+
+
+def keypoint_labels(projection: Projection, joints: Sequence[str], visible_joints: Sequence[str],
+                    video_frames: np.ndarray, mocap_frames: np.ndarray, hidden_visibility: int = 1) -> KeypointLabels:
+    """COCO flags from an ``(F, J)`` :class:`Projection` (see the module docstring)."""
+    if hidden_visibility not in (1, 2):
+        raise ValueError("hidden_visibility must be 1 or 2")
+    shown = np.array([j in set(visible_joints) for j in joints])
+    v = np.where(shown[None, :], 2, hidden_visibility).astype(np.int64)
+    v = np.where(projection.visible, v, 0)
+    xy = np.where(v[..., None] > 0, projection.xy, np.nan)
+    return KeypointLabels(video_frames=np.asarray(video_frames, np.int64), mocap_frames=np.asarray(mocap_frames, np.int64),
+                          joints=tuple(joints), xy=xy, v=v)
+
+
+def _bbox(xy: np.ndarray, size: tuple[int, int], margin: float) -> list[float]:
+    lo, hi = xy.min(axis=0), xy.max(axis=0)
+    pad = (hi - lo) * margin
+    lo = np.maximum(lo - pad, 0.0)
+    hi = np.minimum(hi + pad, np.array([size[0] - 1, size[1] - 1], float))
+    return [float(lo[0]), float(lo[1]), float(hi[0] - lo[0]), float(hi[1] - lo[1])]
+
+
+def coco_dataset(labels: KeypointLabels, edges: Sequence[tuple[int, int]], image_size: tuple[int, int],
+                 file_names: Sequence[str] | None = None, bbox_margin: float = 0.1,
+                 description: str = "wasou-ik labels") -> dict:
+    """The COCO keypoints dict (``info``, ``images``, ``annotations``, ``categories``).
+
+    ``edges`` are 0-based ``(parent, child)`` joint indices (:attr:`wasou_ik.rig.Rig.edges`);
+    they are written 1-based. ``file_names`` defaults to ``frame_<video_frame:06d>.png``.
+    """
+    w, h = int(image_size[0]), int(image_size[1])
+    if file_names is None:
+        file_names = [f"frame_{int(f):06d}.png" for f in labels.video_frames]
+    images, anns = [], []
+    for i, (vf, mf, name) in enumerate(zip(labels.video_frames, labels.mocap_frames, file_names)):
+        image_id = i + 1
+        images.append({"id": image_id, "file_name": str(name), "width": w, "height": h,
+                       "video_frame": int(vf), "mocap_frame": int(mf)})
+        v = labels.v[i]
+        if not np.any(v > 0):
+            continue
+        kp = []
+        for (x, y), flag in zip(labels.xy[i], v):
+            kp += [float(x), float(y), int(flag)] if flag > 0 else [0.0, 0.0, 0]
+        bbox = _bbox(labels.xy[i][v > 0], (w, h), bbox_margin)
+        anns.append({"id": len(anns) + 1, "image_id": image_id, "category_id": 1, "iscrowd": 0,
+                     "keypoints": kp, "num_keypoints": int(np.sum(v > 0)), "bbox": bbox,
+                     "area": float(bbox[2] * bbox[3]), "segmentation": []})
+    category = {"id": 1, "name": "person", "supercategory": "person", "keypoints": list(labels.joints),
+                "skeleton": [[int(a) + 1, int(b) + 1] for a, b in edges]}
+    return {"info": {"description": description, "version": "1.0"}, "licenses": [],
+            "images": images, "annotations": anns, "categories": [category]}
+
+
+def save_coco(dataset: dict, path: str | Path) -> Path:
+    """Write a COCO dict as JSON atomically."""
+    p = Path(path)
+    with atomic_file(p) as tmp:
+        tmp.write_text(json.dumps(dataset), encoding="utf-8")
+    return p
+
+
+def save_labels_csv(labels: KeypointLabels, path: str | Path) -> Path:
+    """One row per frame: ``video_frame, mocap_frame, <joint>_x, <joint>_y, <joint>_v, ...``;
+    unlabelled coordinates are empty cells."""
+    p = Path(path)
+    with atomic_file(p) as tmp:
+        with open(tmp, "w", newline="", encoding="utf-8") as fh:
+            wr = csv.writer(fh)
+            wr.writerow(["video_frame", "mocap_frame"] + [f"{j}_{c}" for j in labels.joints for c in ("x", "y", "v")])
+            for i in range(len(labels.video_frames)):
+                row: list = [int(labels.video_frames[i]), int(labels.mocap_frames[i])]
+                for (x, y), flag in zip(labels.xy[i], labels.v[i]):
+                    row += ([f"{x:.3f}", f"{y:.3f}"] if flag > 0 else ["", ""]) + [int(flag)]
+                wr.writerow(row)
+    return p
