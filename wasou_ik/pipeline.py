@@ -1,0 +1,527 @@
+"""One take pair from files to labels: STEP 1-4 and every output (``wasou-ik run TAKE.toml``).
+
+:func:`run_take` does, in order:
+
+1. **Takes** (STEP 1): read the suit and kimono takes onto the rig (or generate them,
+   ``[synthetic]``), drop a prepended T-pose, crop (``frames``, in each file's own numbering),
+   resample both to the common rate (``[timing] fps``; the paper brought the joint data to the
+   video's 59.94 fps), and, with ``kimono.hide = "occluded"``, hide the joints J \\ J' of the
+   kimono take, keeping them as ground truth.
+2. **Actor**: the URDF given, the shipped default, or one measured on the suit take; the suit
+   take's joint angles θ_M(n) are fitted frame by frame.
+3. **Matching** (STEP 2): the MRF correspondence of the visible joints (TRW-S + ICM or DP).
+4. **IK** (STEP 3): every rig joint of every kimono frame, visible joints within ``d``.
+5. **Cameras** (STEP 4): per camera, projection of every reconstructed joint into its video
+   frames, COCO labels, per-frame CSV and a few overlays.
+6. **Outputs**: ``correspondence.npz``, ``reconstruction.{npz,csv,bvh,c3d}``, ``actor.urdf``,
+   ``cameras/<name>/{camera.json,keypoints.json,labels.csv,overlays/}``, ``report.html``,
+   ``summary.json`` (the numbers; deterministic) and ``timings.json`` (wall times).
+
+Everything is computed first and written into a temporary folder that replaces the output folder
+only when complete (:func:`wasou_ik.atomic.atomic_dir`): a crash or Ctrl-C leaves no
+half-written result, and an existing output folder is kept unless ``force``. The same take file
+gives the same outputs: every number in ``summary.json`` and every array is a deterministic
+function of the inputs (wall times live only in ``timings.json``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import logging
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .atomic import atomic_dir, atomic_file
+from .config import CameraSection, TakeConfig, load_config
+from .errors import InputError, WasouError
+from .progress import Progress
+from .rig import Rig, load_rig
+from .take import Take
+
+log = logging.getLogger("wasou_ik.pipeline")
+
+
+# ---------------------------------------------------------------------------------------- results
+@dataclass(frozen=True)
+class PreparedTakes:
+    """The two takes at the common rate, ready for matching.
+
+    ``truth`` is the kimono take with every joint (when the hidden joints were hidden by the
+    pipeline or generated), ``true_suit_frame`` the true time map (synthetic data only).
+    """
+
+    suit: Take
+    kimono: Take
+    truth: Take | None = None
+    true_suit_frame: np.ndarray | None = None
+    true_offset_mm: np.ndarray | None = None
+    urdf_path: str | None = None
+
+
+@dataclass(frozen=True)
+class CameraResult:
+    """STEP 4 for one camera."""
+
+    name: str
+    camera: Any
+    labels: Any
+    rows: np.ndarray
+    video_fps: float
+    overlay_frames: tuple[int, ...] = ()
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What :func:`run_take` did.
+
+    Attributes
+    ----------
+    name:
+        The take pair's name.
+    output:
+        The output folder (complete).
+    summary:
+        The content of ``summary.json``.
+    seconds:
+        Wall time per stage (the content of ``timings.json``).
+    """
+
+    name: str
+    output: Path
+    summary: dict
+    seconds: dict = field(default_factory=dict)
+
+    @property
+    def report(self) -> Path:
+        """The HTML report."""
+        return self.output / "report.html"
+
+
+# ---------------------------------------------------------------------------------------- STEP 1
+def _rig_of(cfg: TakeConfig) -> Rig:
+    ref = cfg.rig.name
+    path = cfg.resolve(ref)
+    return load_rig(path if (ref.endswith(".toml") or path.exists()) else ref)
+
+
+def _load_side(cfg: TakeConfig, side: str, rig: Rig) -> Take:
+    from .io import load_take
+
+    sec = getattr(cfg, side)
+    name_map: Any = None
+    if sec.name_map:
+        p = cfg.resolve(sec.name_map)
+        name_map = p if (sec.name_map.endswith(".toml") or p.exists()) else sec.name_map
+    take = load_take(cfg.resolve(sec.path), rig=rig, name_map=name_map, unit=sec.unit or None,
+                     fps=sec.fps or None)
+    if sec.drop_tpose:
+        tpose = sorted(int(f) for f in take.meta.get("tpose_frames", ()))
+        lead = 0
+        while lead < len(tpose) and tpose[lead] == take.first_frame + lead:
+            lead += 1
+        if lead and lead < take.n_frames:
+            take = take.crop(take.first_frame + lead, None)
+    if sec.frames is not None:
+        try:
+            take = take.crop(sec.frames[0], sec.frames[1])
+        except InputError as exc:
+            raise InputError(cfg.source, f"{side}.frames", exc.problem) from None
+    return take
+
+
+def common_rate(cfg: TakeConfig, suit: Take, kimono: Take) -> float:
+    """The rate matching and IK run at: ``[timing] fps``, or the lower of the takes' rates."""
+    return float(cfg.timing.fps) if cfg.timing.fps > 0 else float(min(suit.fps, kimono.fps))
+
+
+def _at_rate(take: Take, fps: float) -> Take:
+    from .take import exact_rate
+
+    return take if exact_rate(take.fps) == exact_rate(fps) else take.resample(fps)
+
+
+def prepare_takes(cfg: TakeConfig, rig: Rig) -> PreparedTakes:
+    """STEP 1: load (or generate), crop, resample and hide (see the module docstring)."""
+    if cfg.synthetic is not None:
+        from .synthetic import make_pair
+
+        s = cfg.synthetic
+        pair = make_pair(seed=s.seed, seconds=s.seconds, mocap_fps=s.mocap_fps, warp=s.warp,
+                         offset_mm=tuple(s.offset_mm), noise_mm=s.noise_mm, rig=rig)
+        suit, kimono, truth = pair.suit, pair.kimono, pair.kimono_truth
+        fps = common_rate(cfg, suit, kimono)
+        ratio = fps / suit.fps
+        suit_r, kim_r, truth_r = _at_rate(suit, fps), _at_rate(kimono, fps), _at_rate(truth, fps)
+        # true suit frame (at the common rate) of each resampled kimono frame
+        src_rows = truth_r.frames / ratio - truth.first_frame
+        true_map = np.interp(src_rows, np.arange(truth.n_frames), pair.true_suit_frame) * ratio
+        return PreparedTakes(suit_r, kim_r, truth_r, true_map, pair.offset_mm, pair.urdf_path)
+    suit = _load_side(cfg, "suit", rig)
+    kimono = _load_side(cfg, "kimono", rig)
+    fps = common_rate(cfg, suit, kimono)
+    suit, kimono = _at_rate(suit, fps), _at_rate(kimono, fps)
+    truth = None
+    if cfg.kimono.hide == "occluded":
+        present = [j for j in rig.hidden if j in kimono.joints]
+        if present and kimono.select(present).valid.any():
+            truth = kimono
+        kimono = kimono.masked(present)
+    return PreparedTakes(suit, kimono, truth)
+
+
+# ---------------------------------------------------------------------------------------- STEP 2-3
+def _actor(cfg: TakeConfig, prepared: PreparedTakes, rig: Rig) -> tuple[Any, str, str]:
+    """The actor model, its URDF text, and where it came from."""
+    from .actor.generate import generate_urdf_for_take
+    from .actor.model import default_urdf_path, load_actor
+
+    choice = cfg.actor.urdf
+    if choice == "measure":
+        text = generate_urdf_for_take(prepared.suit, rig)
+        return load_actor(None, rig, text=text), text, "measured from the suit take"
+    path = default_urdf_path() if choice == "default" else cfg.resolve(choice)
+    actor = load_actor(path, rig)
+    return actor, actor.urdf_text, str(choice if choice != "default" else "default (actor25)")
+
+
+def _match_params(cfg: TakeConfig) -> tuple[Any, tuple]:
+    from matching import Anchor, MatchParams
+
+    m = cfg.matching
+    params = MatchParams.preset(m.preset)
+    changes = {k: getattr(m, k) for k in ("w_d", "w_f", "w_v", "w_chi", "w_c1", "w_c2", "w_o", "k", "iterations")}
+    if m.global_alignment is not None:
+        changes["global_alignment"] = m.global_alignment
+    try:
+        params = params.with_(**changes)
+    except ValueError as exc:
+        raise InputError(cfg.source, f"matching.{getattr(exc, 'field', 'weights')}",
+                         getattr(exc, "problem", str(exc))) from None
+    anchors = tuple(Anchor(str(a["joint"]), int(a["suit_frame"]), int(a["kimono_frame"])) for a in m.anchors)
+    return params, anchors
+
+
+# ---------------------------------------------------------------------------------------- STEP 4
+def _camera(cfg: TakeConfig, index: int, sec: CameraSection, kimono: Take) -> Any:
+    from .camera.camera_file import load_camera
+
+    if sec.file:
+        return load_camera(cfg.resolve(sec.file))
+    from .camera.synthetic import synthetic_camera
+    from .synthetic import performance_centre_mm
+
+    centre = performance_centre_mm(kimono)
+    target = centre.copy()
+    horizontal = np.hypot(sec.distance_mm, 0.0)
+    elevation = float(np.degrees(np.arctan2(sec.height_mm - target[2], horizontal)))
+    return synthetic_camera(target, sec.distance_mm, tuple(sec.image_size), fov_deg=sec.fov_deg,
+                            azimuth_deg=sec.azimuth_deg, elevation_deg=elevation, up_axis="z")
+
+
+def _frame_image(cfg: TakeConfig, sec: CameraSection, video_frame: int, size: tuple[int, int]) -> np.ndarray:
+    """The video frame as a BGR image from ``images`` (``<frame>.png``/``.jpg``), or a grey canvas."""
+    import cv2
+
+    if sec.images:
+        folder = cfg.resolve(sec.images)
+        for name in (f"{video_frame}", f"{video_frame:06d}", f"frame_{video_frame:06d}"):
+            for ext in (".png", ".jpg", ".jpeg"):
+                p = folder / f"{name}{ext}"
+                if p.is_file():
+                    img = cv2.imread(str(p), cv2.IMREAD_COLOR)
+                    if img is not None:
+                        return img
+    img = np.full((size[1], size[0], 3), 235, np.uint8)
+    cv2.putText(img, f"video frame {video_frame}", (12, size[1] - 14), cv2.FONT_HERSHEY_SIMPLEX, 0.6,
+                (90, 90, 90), 1, cv2.LINE_AA)
+    return img
+
+
+def _overlay_images(cfg: TakeConfig, sec: CameraSection, cam: CameraResult, rig: Rig, rec: Any,
+                    suit_at_kimono: np.ndarray, kimono: Take) -> list[tuple[str, np.ndarray]]:
+    """Fig. 9 style overlays for ``cam.overlay_frames`` (indices into the camera's labels)."""
+    from .camera.overlay import BLUE, GREEN, RED, Layer, render_overlay
+    from .camera.projection import project_points
+
+    out = []
+    labels = cam.labels
+    vis_idx = [rig.index(j) for j in rig.visible]
+    for k in cam.overlay_frames:
+        row = int(cam.rows[k])
+        vf = int(labels.video_frames[k])
+        img = _frame_image(cfg, sec, vf, cam.camera.image_size)
+        p_rec = project_points(np.asarray(rec.positions[row]), cam.camera)
+        p_suit = project_points(suit_at_kimono[row], cam.camera)
+        measured = np.asarray(kimono.positions[row])[vis_idx]
+        p_meas = project_points(measured, cam.camera)
+        layers = [Layer(p_suit.xy, p_suit.visible, GREEN, "suit (matched, aligned)"),
+                  Layer(p_rec.xy, p_rec.visible, RED, "reconstruction"),
+                  Layer(p_meas.xy, p_meas.visible, BLUE, "measured visible joints")]
+        full = np.full((len(rig.joints), 2), np.nan)
+        fvis = np.zeros(len(rig.joints), bool)
+        full[vis_idx], fvis[vis_idx] = p_meas.xy, p_meas.visible
+        layers[2] = Layer(full, fvis, BLUE, "measured visible joints")
+        img = render_overlay(img, layers, rig.edges)
+        out.append((f"video frame {vf} (kimono frame {int(rec.frames[row])})", img))
+    return out
+
+
+# ---------------------------------------------------------------------------------------- metrics
+def _nanmean(x: np.ndarray) -> float:
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    return float(x.mean()) if x.size else float("nan")
+
+
+def joint_errors(positions: np.ndarray, truth: Take, joints: tuple[str, ...], names: tuple[str, ...]) -> dict[str, float]:
+    """Mean 3D error (mm) per joint in ``names`` over the frames where both are present."""
+    idx = {j: i for i, j in enumerate(joints)}
+    out = {}
+    for j in names:
+        d = np.linalg.norm(np.asarray(positions)[:, idx[j]] - truth.joint(j), axis=1)
+        out[j] = _nanmean(d)
+    return out
+
+
+def _r(x: Any, nd: int = 3) -> Any:
+    """Round floats for ``summary.json`` (NaN/inf as null)."""
+    if isinstance(x, dict):
+        return {k: _r(v, nd) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_r(v, nd) for v in x]
+    if isinstance(x, np.ndarray):
+        return _r(x.tolist(), nd)
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        x = float(x)
+        return round(x, nd) if np.isfinite(x) else None
+    return x
+
+
+# ---------------------------------------------------------------------------------------- run
+def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: bool = True,
+             output: str | Path | None = None, progress: Progress | None = None) -> RunResult:
+    """Run one take file (or a :class:`TakeConfig`) end to end; see the module docstring.
+
+    ``output`` overrides the take file's output folder. Raises :class:`InputError` for bad input
+    (before anything is written) and :class:`WasouError` when a stage fails.
+    """
+    cfg = config if isinstance(config, TakeConfig) else load_config(config)
+    out_dir = Path(output) if output is not None else cfg.output_dir
+    if out_dir.exists() and not force:
+        raise InputError(out_dir, "output", "already exists; pass --force to replace it")
+    progress = progress or Progress(quiet=quiet)
+    seconds: dict[str, float] = {}
+    t_all = time.perf_counter()
+
+    def timed(name: str, t0: float) -> None:
+        seconds[name] = round(time.perf_counter() - t0, 4)
+
+    rig = _rig_of(cfg)
+    t0 = time.perf_counter()
+    with progress.stage("takes"):
+        prepared = prepare_takes(cfg, rig)
+    timed("takes", t0)
+    suit, kimono = prepared.suit, prepared.kimono
+    progress.info("%s: suit %d frames, kimono %d frames at %.5g fps", cfg.title, suit.n_frames, kimono.n_frames,
+                  suit.fps)
+
+    t0 = time.perf_counter()
+    with progress.stage("actor + suit fit", total=suit.n_frames, unit="frame"):
+        actor, urdf_text, actor_source = _actor(cfg, prepared, rig)
+        from .actor import fit_suit
+
+        suit_fit = fit_suit(actor, suit)
+    timed("suit_fit", t0)
+
+    from .api import match_takes, project, reconstruct_full
+
+    params, anchors = _match_params(cfg)
+    t0 = time.perf_counter()
+    with progress.stage("matching", total=params.iterations, unit="iter") as st:
+        corr = match_takes(suit, kimono, rig, params=params, anchors=anchors, solver=cfg.matching.solver,
+                           progress=st.callback)
+    timed("matching", t0)
+
+    t0 = time.perf_counter()
+    with progress.stage("IK", total=kimono.n_frames, unit="frame") as st:
+        run = reconstruct_full(suit, kimono, corr, rig, actor=actor, suit_fit=suit_fit, d_mm=cfg.ik.d_mm,
+                               posture_weight=cfg.ik.posture_weight, mode=cfg.ik.mode, progress=st.callback)
+    rec = run.reconstruction
+    timed("ik", t0)
+
+    # the suit pose at each kimono frame's matched time (copy baseline, green overlay layer)
+    copy_pos = _copy_baseline(actor, suit, suit_fit, kimono, corr, rig)
+
+    t0 = time.perf_counter()
+    cams: list[CameraResult] = []
+    overlays: dict[str, list[tuple[str, np.ndarray]]] = {}
+    with progress.stage("projection", total=len(cfg.camera), unit="camera") as st:
+        for i, sec in enumerate(cfg.camera):
+            name = cfg.camera_name(i)
+            camera = _camera(cfg, i, sec, kimono)
+            lab = project(rec, camera, rig, video_fps=sec.video_fps, offset_frames=sec.offset_frames)
+            n = len(lab.rows)
+            picks = tuple(sorted({int(round(x)) for x in np.linspace(0, n - 1, cfg.outputs.overlays + 2)[1:-1]})) \
+                if n and cfg.outputs.overlays else ()
+            cam = CameraResult(name, camera, lab.labels, lab.rows, sec.video_fps, picks)
+            cams.append(cam)
+            overlays[name] = _overlay_images(cfg, sec, cam, rig, rec, copy_pos, kimono)
+            st.update()
+    timed("projection", t0)
+
+    summary = build_summary(cfg, rig, prepared, actor, actor_source, suit_fit, corr, rec, copy_pos, cams)
+
+    t0 = time.perf_counter()
+    with progress.stage("outputs"):
+        with atomic_dir(out_dir, force=force) as tmp:
+            write_outputs(tmp, cfg, rig, prepared, actor, urdf_text, corr, rec, copy_pos, cams, overlays, summary)
+            seconds["total"] = round(time.perf_counter() - t_all, 4)
+            with atomic_file(tmp / "timings.json") as p:
+                p.write_text(json.dumps(seconds, indent=2), encoding="utf-8")
+    timed("outputs", t0)
+    seconds["total"] = round(time.perf_counter() - t_all, 4)
+    progress.info("%s: done in %.1f s; report: %s", cfg.title, seconds["total"], out_dir / "report.html")
+    return RunResult(cfg.title, out_dir, summary, seconds)
+
+
+def _copy_baseline(actor: Any, suit: Take, suit_fit: Any, kimono: Take, corr: Any, rig: Rig) -> np.ndarray:
+    """``(F, J, 3)`` the suit pose at each kimono frame's matched time, translated so the
+    reference joints coincide (the paper's §7.1 alone: the "copy" baseline)."""
+    from .ik.baselines import copy_baseline
+
+    return np.asarray(copy_baseline(actor, suit, suit_fit, kimono, corr))
+
+
+# ---------------------------------------------------------------------------------------- summary
+def build_summary(cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: Any, actor_source: str, suit_fit: Any,
+                  corr: Any, rec: Any, copy_pos: np.ndarray, cams: list[CameraResult]) -> dict:
+    """The numbers of the run (the content of ``summary.json``; no wall times: deterministic)."""
+    from .ik.result import STATUS_LEGEND
+
+    suit, kimono = prepared.suit, prepared.kimono
+    err = np.asarray(rec.visible_error_mm, float)
+    present = np.isfinite(err)
+    with np.errstate(all="ignore"):
+        worst = np.where(present.any(axis=1), np.nanmax(np.where(present, err, -np.inf), axis=1), np.nan)
+    solved = np.isfinite(worst)
+    within = solved & (worst <= rec.d_mm + 1e-6)
+    status = np.asarray(rec.status)
+    s: dict[str, Any] = {
+        "name": cfg.title,
+        "status": "ok",
+        "rig": rig.name,
+        "fps": float(suit.fps),
+        "suit": {"source": suit.source, "frames": [int(suit.first_frame), int(suit.first_frame + suit.n_frames)]},
+        "kimono": {"source": kimono.source,
+                   "frames": [int(kimono.first_frame), int(kimono.first_frame + kimono.n_frames)]},
+        "visible_joints": list(rig.visible),
+        "actor": {"urdf": actor_source, "bone_length_mm": actor.bone_lengths_mm()},
+        "suit_fit": _fit_summary(suit_fit),
+        "matching": {
+            "solver": getattr(corr, "solver", ""), "energy": dict(corr.energy), "lower_bound": corr.lower_bound,
+            "crossings": int(corr.crossings), "iterations": int(corr.iterations),
+            "offset_mm": np.asarray(corr.offset_mm, float).tolist(),
+        },
+        "ik": {
+            "d_mm": float(rec.d_mm), "mode": getattr(rec, "mode", cfg.ik.mode), "frames": int(rec.n_frames),
+            "status_counts": {name: int(np.sum(status == code)) for code, name in STATUS_LEGEND.items()},
+            "infeasible_frames": int(np.sum(status == 2)),
+            "flagged_frames": int(np.sum(status != 0)),
+            "visible_within_d_fraction": float(within.sum() / max(1, solved.sum())),
+            "visible_max_mm": float(np.nanmax(worst)) if solved.any() else float("nan"),
+            "visible_median_mm": float(np.nanmedian(err)) if present.any() else float("nan"),
+        },
+        "cameras": {c.name: {"video_fps": c.video_fps, "image_size": list(c.camera.image_size),
+                             "video_frames": int(len(c.rows)),
+                             "labelled_keypoints": int(np.sum(np.asarray(c.labels.v) > 0)),
+                             "visible_keypoints": int(np.sum(np.asarray(c.labels.v) == 2))}
+                    for c in cams},
+    }
+    if prepared.true_suit_frame is not None:
+        k2s = corr.suit_time(kimono.frames)
+        e = np.abs(k2s - prepared.true_suit_frame)
+        s["matching"]["time_map_error_frames"] = {"median": float(np.median(e)), "max": float(np.max(e)),
+                                                  "within_2": float(np.mean(e <= 2.0))}
+    if prepared.true_offset_mm is not None:
+        s["matching"]["true_offset_mm"] = np.asarray(prepared.true_offset_mm, float).tolist()
+    if prepared.truth is not None:
+        hidden = tuple(j for j in rig.hidden if j in prepared.truth.joints)
+        per = joint_errors(rec.positions, prepared.truth, rec.joints, hidden)
+        base = joint_errors(copy_pos, prepared.truth, rec.joints, hidden)
+        mp, bp = _nanmean(list(per.values())), _nanmean(list(base.values()))
+        s["ground_truth"] = {"occluded_mpjpe_mm": mp, "per_joint_mm": per,
+                             "copy_baseline": {"occluded_mpjpe_mm": bp, "per_joint_mm": base},
+                             "ratio_to_copy": mp / bp if bp > 0 else float("nan")}
+    return _r(s)
+
+
+def _fit_summary(fit: Any) -> dict:
+    out: dict[str, Any] = {}
+    for name in ("residual_median_mm", "residual_max_mm", "median_mm", "max_mm"):
+        v = getattr(fit, name, None)
+        if isinstance(v, dict):
+            out[name] = v
+        elif v is not None:
+            out[name] = float(np.nanmax(np.asarray(v, float))) if np.size(v) > 1 else float(v)
+    return out
+
+
+# ---------------------------------------------------------------------------------------- outputs
+def write_outputs(folder: Path, cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: Any, urdf_text: str,
+                  corr: Any, rec: Any, copy_pos: np.ndarray, cams: list[CameraResult],
+                  overlays: dict[str, list[tuple[str, np.ndarray]]], summary: dict) -> None:
+    """Write every output of the run into ``folder`` (a temporary folder, see :func:`run_take`)."""
+    import cv2
+
+    from .camera.camera_file import save_camera
+    from .camera.coco import coco_dataset, save_coco, save_labels_csv
+    from .ik import export
+
+    with atomic_file(folder / "actor.urdf") as p:
+        p.write_text(urdf_text, encoding="utf-8")
+    # the correspondence without its wall time (deterministic bytes apart from the zip dates)
+    with atomic_file(folder / "correspondence.npz") as p:
+        dataclasses.replace(corr, seconds=0.0).save(p)
+    o = cfg.outputs
+    if o.npz:
+        export.save_npz(rec, folder / "reconstruction.npz")
+    if o.csv:
+        export.save_csv(rec, folder / "reconstruction.csv")
+    if o.c3d:
+        export.save_c3d(rec, folder / "reconstruction.c3d")
+    if o.bvh:
+        export.save_bvh(rec, actor, folder / "reconstruction.bvh")
+    overlay_pngs: list[tuple[str, bytes]] = []
+    for cam in cams:
+        cdir = folder / "cameras" / cam.name
+        cdir.mkdir(parents=True, exist_ok=True)
+        save_camera(cam.camera, cdir / "camera.json")
+        if o.coco:
+            ds = coco_dataset(cam.labels, rig.edges, cam.camera.image_size,
+                              description=f"wasou-ik labels: {cfg.title}, camera {cam.name}")
+            save_coco(ds, cdir / "keypoints.json")
+            save_labels_csv(cam.labels, cdir / "labels.csv")
+        for caption, img in overlays.get(cam.name, []):
+            ok, buf = cv2.imencode(".png", img)
+            if not ok:
+                raise WasouError(f"{cdir}: could not encode an overlay PNG")
+            vf = int(caption.split()[2])
+            (cdir / "overlays").mkdir(exist_ok=True)
+            with atomic_file(cdir / "overlays" / f"frame_{vf:06d}.png") as p:
+                p.write_bytes(buf.tobytes())
+            if len(overlay_pngs) < 4:
+                overlay_pngs.append((f"{cam.name}: {caption}", buf.tobytes()))
+    from .report import build_report
+
+    html = build_report(cfg, rig, prepared, corr, rec, copy_pos, summary, overlay_pngs)
+    with atomic_file(folder / "report.html") as p:
+        p.write_text(html, encoding="utf-8")
+    with atomic_file(folder / "summary.json") as p:
+        p.write_text(json.dumps(summary, indent=2, sort_keys=False), encoding="utf-8")
