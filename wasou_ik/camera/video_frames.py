@@ -2,8 +2,11 @@
 
 A video holds hundreds of near-identical board views, many blurred by motion. Frames are read
 every ``step`` frames; in each the board is looked for (with the fast check) and its sharpness
-measured as the variance of the Laplacian inside the board's bounding box. Frames below
-``min_sharpness_ratio`` × the median sharpness of the found frames are dropped (motion blur).
+measured as the variance of the Laplacian inside the board's bounding box. Sharpness depends
+on how large and how textured the board appears, so a frame is compared with its neighbours in
+time, which show nearly the same view: a frame whose sharpness is below ``min_sharpness_ratio``
+(0.5) × the largest sharpness among the found frames within ``window`` frames of it is motion
+blurred and dropped.
 From the rest, ``count`` frames are chosen by greedy farthest-point sampling on a descriptor
 of where and how the board appears::
 
@@ -89,9 +92,24 @@ def farthest_point_order(features: np.ndarray, first: int, count: int) -> list[i
     return chosen
 
 
+def sharp_frames(sharpness: dict[int, float], window: int, ratio: float) -> list[int]:
+    """Frames whose sharpness is at least ``ratio`` × the maximum within ``±window`` frames."""
+    frames = np.array(sorted(sharpness), dtype=np.int64)
+    values = np.array([sharpness[f] for f in frames])
+    keep = []
+    for f, v in zip(frames, values):
+        near = np.abs(frames - f) <= window
+        if v >= ratio * values[near].max():
+            keep.append(int(f))
+    return keep
+
+
 def sample_video(path: str | Path, pattern: tuple[int, int] = (9, 6), count: int = 20, step: int = 5,
-                 min_sharpness_ratio: float = 0.5) -> VideoSample:
-    """Scan every ``step``-th frame of ``path`` and choose up to ``count`` sharp, diverse views."""
+                 min_sharpness_ratio: float = 0.5, window: int = 30) -> VideoSample:
+    """Scan every ``step``-th frame of ``path`` and choose up to ``count`` sharp, diverse views.
+
+    ``window`` is in video frames (compare a frame with the views around it).
+    """
     p = Path(path)
     if not p.is_file():
         raise InputError(p, "video", "file not found")
@@ -129,8 +147,7 @@ def sample_video(path: str | Path, pattern: tuple[int, int] = (9, 6), count: int
     found = tuple(sorted(corners))
     if not found:
         return VideoSample(views=(), frames=(), scanned=scanned, found=(), sharpness={})
-    median = float(np.median([sharp[f] for f in found]))
-    keep = [f for f in found if sharp[f] >= min_sharpness_ratio * median]
+    keep = sharp_frames(sharp, window, min_sharpness_ratio)
     feats = np.array([board_descriptor(corners[f], size, pattern) for f in keep])
     first = int(np.argmax([sharp[f] for f in keep]))
     order = [keep[i] for i in farthest_point_order(feats, first, count)]
