@@ -1,0 +1,119 @@
+"""The take file: defaults are the paper's, every bad file is rejected before work, docs can't drift."""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from wasou_ik.cli import main
+from wasou_ik.config import load_config, parse_config, render_docs
+from wasou_ik.errors import InputError
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _write(tmp_path: Path, text: str, name: str = "take.toml") -> Path:
+    p = tmp_path / name
+    p.write_text(textwrap.dedent(text), encoding="utf-8")
+    return p
+
+
+@pytest.fixture()
+def takes(tmp_path: Path) -> Path:
+    """A take file pointing at two existing (empty) take files next to it."""
+    (tmp_path / "a.bvh").write_text("x")
+    (tmp_path / "b.bvh").write_text("x")
+    return _write(tmp_path, """
+        [suit]
+        path = "a.bvh"
+        [kimono]
+        path = "b.bvh"
+    """)
+
+
+def test_docs_file_matches_the_dataclasses():
+    doc = (REPO / "docs" / "take_file.md").read_text(encoding="utf-8")
+    assert doc == render_docs(), "docs/take_file.md is stale: run `python -m wasou_ik.config > docs/take_file.md`"
+
+
+def test_every_setting_is_documented():
+    doc = render_docs()
+    for key in ("d_mm", "posture_weight", "mode", "w_d", "w_f", "w_v", "w_chi", "w_c1", "w_c2", "w_o", "k",
+                "frames", "name_map", "urdf", "video_fps", "offset_frames", "images", "hide", "output"):
+        assert f"| `{key}` |" in doc, key
+
+
+def test_defaults_are_the_papers_values(takes: Path):
+    cfg = load_config(takes)
+    assert cfg.ik.d_mm == 5.0  # §8.3
+    assert cfg.ik.mode == "frame"
+    assert cfg.timing.fps == 59.94  # §8.1: joint data brought to the video rate
+    m = cfg.matching
+    assert (m.w_d, m.w_f, m.w_v, m.w_chi, m.w_c1, m.w_c2, m.w_o) == (1, 15, 3, 500, 600, 200, 300)  # §8.2.1
+    assert (m.k, m.iterations, m.solver) == (200, 10, "trws")
+    assert cfg.rig.name == "paper25"
+    assert cfg.actor.urdf == "measure"
+    assert cfg.kimono.hide == "occluded"
+
+
+def test_relative_paths_resolve_against_the_take_file(takes: Path, tmp_path: Path, monkeypatch):
+    monkeypatch.chdir("/")
+    cfg = load_config(takes)
+    assert cfg.resolve(cfg.suit.path) == tmp_path / "a.bvh"
+    assert cfg.output_dir == tmp_path / "take_out"
+    assert cfg.title == "take"
+
+
+@pytest.mark.parametrize("body, key, reason", [
+    ('[suit]\npath="a.bvh"\nframs=[0,10]\n[kimono]\npath="b.bvh"', "suit.frams", "unknown key"),
+    ('colour="red"\n[suit]\npath="a.bvh"\n[kimono]\npath="b.bvh"', "colour", "unknown key"),
+    ('[suit]\npath="a.bvh"\n[kimono]\npath="b.bvh"\n[ik]\nd_mm="5"', "ik.d_mm", "must be a number"),
+    ('[suit]\npath="a.bvh"\n[kimono]\npath="b.bvh"\n[ik]\nd_mm=0', "ik.d_mm", "must be > 0"),
+    ('[suit]\npath="a.bvh"\n[kimono]\npath="b.bvh"\n[ik]\nmode="fast"', "ik.mode", "must be one of"),
+    ('[suit]\npath="a.bvh"\n[kimono]\npath="b.bvh"\n[matching]\nk=0', "matching.k", "must be ≥ 1"),
+    ('[suit]\npath="a.bvh"\n[kimono]\npath="b.bvh"\n[matching]\nk=2.5', "matching.k", "must be an integer"),
+    ('[suit]\npath="a.bvh"\n[kimono]\npath="b.bvh"\n[matching]\nw_c1=-1', "matching.w_c1", "must be ≥ 0"),
+    ('[suit]\npath="a.bvh"\n[kimono]\npath="b.bvh"\n[outputs]\nnpz="yes"', "outputs.npz", "true or false"),
+    ('[suit]\npath="a.bvh"\nframes=[10,5]\n[kimono]\npath="b.bvh"', "suit.frames", "start < stop"),
+    ('[suit]\npath="missing.bvh"\n[kimono]\npath="b.bvh"', "suit.path", "file not found"),
+    ('[suit]\npath="a.bvh"', "kimono.path", "missing"),
+    ('[suit]\npath="a.bvh"\n[kimono]\npath="b.bvh"\n[actor]\nurdf="nope.urdf"', "actor.urdf", "file not found"),
+    ('[suit]\npath="a.bvh"\n[kimono]\npath="b.bvh"\n[rig]\nname="paper99"', "rig.name", "unknown rig"),
+    ('[suit]\npath="a.bvh"\n[kimono]\npath="b.bvh"\n[[camera]]\nvideo_fps=59.94', "camera[0].file", "exactly one"),
+    ('[suit]\npath="a.bvh"\n[kimono]\npath="b.bvh"\n[[camera]]\nfile="cam.json"', "camera[0].file", "file not found"),
+    ('[suit]\npath="a.bvh"\n[kimono]\npath="b.bvh"\n[[camera]]\nsynthetic=true\nimages="frames"',
+     "camera[0].images", "folder not found"),
+    ('[suit]\npath="a.bvh"\n[kimono]\npath="b.bvh"\n[matching]\nanchors=[{joint="head", suit_frame=3}]',
+     "matching.anchors[0].kimono_frame", "missing"),
+    ('[synthetic]\nseed=1\n[suit]\npath="a.bvh"', "suit", "not allowed together"),
+    ('hide="none"\n[suit]\npath="a.bvh"\n[kimono]\npath="b.bvh"', "hide", "unknown key"),
+    ('[suit]\npath="a.bvh"\n[kimono]\npath="b.bvh"\nhide="all"', "kimono.hide", "must be one of"),
+    ('[suit\npath="a.bvh"', "toml", ""),
+])
+def test_bad_take_files_name_the_key_and_the_reason(tmp_path: Path, body: str, key: str, reason: str):
+    (tmp_path / "a.bvh").write_text("x")
+    (tmp_path / "b.bvh").write_text("x")
+    p = _write(tmp_path, body)
+    with pytest.raises(InputError) as err:
+        load_config(p)
+    assert err.value.source == str(p)
+    assert err.value.field == key
+    assert reason in err.value.problem
+
+
+def test_run_rejects_a_bad_take_file_before_any_work(tmp_path: Path, capsys):
+    (tmp_path / "a.bvh").write_text("x")
+    p = _write(tmp_path, '[suit]\npath="a.bvh"\n[kimono]\npath="gone.bvh"\noutput_dir="x"\n')
+    assert main(["run", str(p)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(p) in err[0] and "kimono.output_dir" in err[0] and "unknown key" in err[0]
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["a.bvh", "take.toml"]  # nothing written
+
+
+def test_in_memory_config_validates_too():
+    cfg = parse_config({"synthetic": {"seed": 3}, "camera": [{"synthetic": True}]}, source="demo")
+    assert cfg.synthetic.seed == 3 and cfg.camera_name(0) == "cam0"
+    with pytest.raises(InputError, match="synthetic.seconds: must be > 0"):
+        parse_config({"synthetic": {"seconds": 0}}, source="demo")
