@@ -1,0 +1,173 @@
+"""Reading and writing takes: BVH, C3D, CSV and NPZ onto a rig.
+
+:func:`load_take` turns a file into a :class:`~wasou_ik.take.Take` on a rig (the paper's 25
+joints by default), in millimetres, with **Z up**:
+
+1. read the file's named points (:mod:`.bvh` forward kinematics, :mod:`.c3d` markers,
+   :mod:`.csv_format`, :mod:`.npz_format`);
+2. choose the name map: the one given, else the shipped naming recognised from the file's names
+   (:func:`wasou_ik.name_map.recognise_map`), else none when the file already has the rig's
+   joints; ``name_map="none"`` keeps the source's own names;
+3. length unit: the ``unit`` argument, else the file's (C3D ``POINT:UNITS``, CSV/NPZ header),
+   else the map's (``cmu`` for CMU BVH, ``cm`` for iClone), else an error asking for one;
+4. evaluate the map (names or marker formulas, :mod:`wasou_ik.markers`) in rig joint order;
+5. rotate to Z up from the source's up axis (argument, file, map, BVH convention Y) and record
+   ``meta["source_up_axis"]``;
+6. reject implausible units (femur outside 250–650 mm) and record a leading T-pose in
+   ``meta["tpose_frames"]``.
+
+An NPZ or CSV written by :func:`save_take` and loaded without ``rig``/``name_map`` comes back as
+it was stored (exactly, NaNs included).
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError, RigMismatchError, UnitError
+from ..name_map import MapChoice, NameMap, load_name_map, recognise_map
+from ..markers import joints_from_points
+from ..rig import Rig, load_rig
+from ..take import Take
+from ..units import mm_per_unit
+from .bvh import read_bvh_hierarchy, read_bvh_points
+from .c3d import read_c3d
+from .csv_format import read_csv, write_csv
+from .npz_format import read_npz, write_npz
+from .plausibility import check_unit, tpose_frames
+from .points import SourcePoints
+
+__all__ = ["load_take", "save_take", "read_points", "read_bvh_hierarchy", "SourcePoints", "READERS"]
+
+log = logging.getLogger(__name__)
+
+#: File suffix → reader returning :class:`SourcePoints`.
+READERS = {".bvh": read_bvh_points, ".c3d": read_c3d, ".csv": read_csv, ".npz": read_npz}
+WRITERS = {".npz": write_npz, ".csv": write_csv}
+#: Up axis by format convention when neither the file, the map nor the user says.
+_DEFAULT_UP = {"bvh": "y", "c3d": "z", "csv": "z", "npz": "z"}
+
+
+def read_points(path: str | Path) -> SourcePoints:
+    """The named points of a file, dispatching on its suffix."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in READERS:
+        raise InputError(path, "format", f"unknown file type {suffix or '(no suffix)'!r}; readable: "
+                         f"{', '.join(sorted(READERS))}")
+    if not path.exists():
+        raise InputError(path, "file", "not found")
+    if not path.is_file():
+        raise InputError(path, "file", "is not a file")
+    return READERS[suffix](path)
+
+
+def _resolve_map(points: SourcePoints, rig: Rig, name_map: str | Path | NameMap | None) -> MapChoice:
+    if isinstance(name_map, NameMap):
+        return MapChoice(name_map, f"map {name_map.name} given")
+    if name_map is not None:
+        nmap = load_name_map(name_map)
+        return MapChoice(nmap, f"map {nmap.name} given")
+    return recognise_map(points.names, rig.joints, rig.name, points.source)
+
+
+def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: str | Path | NameMap | None = None,
+              unit: str | None = None, fps: float | None = None, up_axis: str | None = None) -> Take:
+    """Read ``path`` into a take on ``rig`` (default ``paper25``), millimetres, Z up.
+
+    Parameters
+    ----------
+    path:
+        A ``.bvh``, ``.c3d``, ``.csv`` or ``.npz`` file.
+    rig:
+        Rig name or TOML path (or a :class:`Rig`); ``None``: ``paper25`` (for NPZ/CSV written by
+        :func:`save_take`: the take as stored).
+    name_map:
+        Map name or TOML path (or a :class:`NameMap`); ``None``: recognised from the names;
+        ``"none"``: keep the source's names (no rig).
+    unit:
+        Length unit of the file's numbers when the file does not state it (overrides the map).
+    fps:
+        Frame rate when the file does not state it (a differing file rate is overridden, logged).
+    up_axis:
+        The source's up axis, overriding the file, the map and the format convention.
+    """
+    points = read_points(path)
+    source = points.source
+    raw = isinstance(name_map, str) and name_map.lower() in ("none", "raw")
+    stored = rig is None and name_map is None and points.fmt in ("npz", "csv")
+    rig_obj = None if (raw or stored) else (rig if isinstance(rig, Rig) else load_rig(rig))
+    choice = None if rig_obj is None else _resolve_map(points, rig_obj, name_map)
+    nmap = choice.map if choice is not None else None
+
+    if unit is not None:
+        unit_name = unit
+    elif points.unit is not None:
+        unit_name = points.unit
+    elif nmap is not None and nmap.unit is not None:
+        unit_name = nmap.unit
+    else:
+        how = f"the {nmap.name} map sets none" if nmap is not None else "no name map sets one"
+        raise UnitError(source, "unit", f"the file does not state its length unit and {how}; pass --unit "
+                        "(mm, cm, m, in, cmu)")
+    scale = mm_per_unit(unit_name, source)
+
+    if fps is not None:
+        if points.fps is not None and abs(points.fps - fps) > 1e-9:
+            log.warning("%s: the file says %g fps; using %g fps as given", source, points.fps, fps)
+        rate = float(fps)
+    elif points.fps is not None:
+        rate = float(points.fps)
+    else:
+        raise InputError(source, "fps", "the file does not state its frame rate; pass --fps")
+
+    src_up = (up_axis or points.up_axis or (nmap.up_axis if nmap is not None else None)
+              or _DEFAULT_UP[points.fmt]).lower()
+
+    if rig_obj is None:
+        joints, pos = points.names, points.positions * scale if scale != 1.0 else points.positions
+        rig_name = points.rig if stored else ""
+    elif nmap is None:  # the file already has the rig's joints
+        cols = [points.names.index(j) for j in rig_obj.joints]
+        joints, pos = rig_obj.joints, points.positions[:, cols] * scale
+        rig_name = rig_obj.name
+    else:
+        undefined = [j for j in rig_obj.joints if j not in nmap.joints]
+        if undefined:
+            raise RigMismatchError(nmap.source, "joints", f"map {nmap.name!r} does not define rig joints "
+                                   f"{', '.join(undefined)} of rig {rig_obj.name}")
+        nmap.check(points.names, source)
+        params = {**nmap.parameters, **points.parameters}
+        values = joints_from_points(nmap.definitions, points.as_dict(scale), params, source=nmap.source)
+        joints = rig_obj.joints
+        pos = np.stack([values[j] for j in joints], axis=1) if points.n_frames else np.zeros((0, len(joints), 3))
+        rig_name = rig_obj.name
+
+    meta = dict(points.meta)
+    meta.update({"format": points.fmt, "unit": unit_name, "source_up_axis": src_up,
+                 "map": choice.name if choice is not None else ("stored" if stored else "none"),
+                 "map_reason": choice.reason if choice is not None else
+                 ("the take as stored in the file" if stored else "source names kept (no map)")})
+    if points.parameters:
+        meta["parameters"] = dict(points.parameters)
+    src_label = meta.pop("npz_source", None) or meta.pop("csv_source", None) if stored else None
+    take = Take(joints=tuple(joints), positions=pos, fps=rate, source=src_label or source,
+                first_frame=points.first_frame, up_axis=src_up, rig=rig_name, meta=meta)
+    if src_up != "z" and not stored:
+        take = take.with_up_axis("z")
+    if rig_obj is not None:
+        check_unit(take, unit_name)
+        take.meta["tpose_frames"] = tpose_frames(take)
+    return take
+
+
+def save_take(take: Take, path: str | Path) -> Path:
+    """Write ``take`` as ``.npz`` or ``.csv`` (chosen by suffix), atomically."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in WRITERS:
+        raise InputError(path, "format", f"cannot write {suffix or '(no suffix)'!r}; writable: {', '.join(sorted(WRITERS))}")
+    return WRITERS[suffix](take, path)

@@ -1,0 +1,346 @@
+"""BVH files: hierarchy parsing and forward kinematics.
+
+A BVH file is a ``HIERARCHY`` of joints, each with an ``OFFSET`` (its position in the parent's
+frame in the rest pose) and ``CHANNELS`` (the motion values of this joint, in the order they
+appear in every data row), followed by ``MOTION``: ``Frames: F``, ``Frame Time: dt`` and ``F``
+rows of numbers.
+
+Forward kinematics (per frame, every joint ``j`` with parent ``p``)::
+
+    R_j^local = Π_k R_{a_k}(θ_k)            (rotation channels in file order, k = 1..n)
+    t_j^local = OFFSET_j + (Xposition, Yposition, Zposition)_j   (0 where a joint has none)
+    R_j = R_p · R_j^local,   X_j = X_p + R_p · t_j^local        (root: R_p = I, X_p = 0)
+
+``R_a(θ)`` is the right-handed rotation by ``θ`` degrees about axis ``a``. The product is taken in
+the order the channels are listed, so ``Zrotation Xrotation Yrotation`` means
+``R = R_z · R_x · R_y`` (intrinsic Z, then X, then Y), read per joint: CMU files use ``Z Y X``
+for most joints and ``Z X Y`` for the arms.
+
+``End Site`` blocks become extra joints named ``<Parent>_End`` (with ``_End2``, ... should a name
+be taken), positioned at ``X_p + R_p · OFFSET`` and carrying no channels. Zero-length bones
+(``OFFSET 0 0 0``, as CMU's ``LHipJoint``) are kept: the joint coincides with its parent.
+
+The FK is vectorised over frames: one pass over the joints, each a batched ``(F, 3, 3)``
+product.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+
+_ROT_CHANNELS = {"xrotation": 0, "yrotation": 1, "zrotation": 2}
+_POS_CHANNELS = {"xposition": 0, "yposition": 1, "zposition": 2}
+
+
+@dataclass(frozen=True)
+class BvhHierarchy:
+    """The skeleton of a BVH file.
+
+    Attributes
+    ----------
+    names:
+        Joint names in file order (End Sites included as ``<Parent>_End``).
+    parents:
+        Parent index of each joint, ``-1`` for the root.
+    offsets:
+        ``(J, 3)`` rest offsets in the file's length unit.
+    channels:
+        Channel names of each joint in file order (empty for End Sites).
+    channel_start:
+        Column of each joint's first channel in a data row.
+    end_site:
+        True for joints that come from ``End Site`` blocks.
+    """
+
+    names: tuple[str, ...]
+    parents: tuple[int, ...]
+    offsets: np.ndarray
+    channels: tuple[tuple[str, ...], ...]
+    channel_start: tuple[int, ...]
+    end_site: tuple[bool, ...]
+
+    @property
+    def n_channels(self) -> int:
+        """Number of values in one data row."""
+        return sum(len(c) for c in self.channels)
+
+
+@dataclass(frozen=True)
+class BvhMotion:
+    """A parsed BVH file: hierarchy, frame time and the raw channel values."""
+
+    hierarchy: BvhHierarchy
+    frame_time: float
+    fps: float
+    values: np.ndarray  # (F, C) in file order, degrees / file length unit
+    source: str
+
+
+def _tokens(text: str) -> list[tuple[str, int]]:
+    out: list[tuple[str, int]] = []
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        for tok in line.split():
+            out.append((tok, lineno))
+    return out
+
+
+def _split(path: Path) -> tuple[str, str, int]:
+    """Text of the HIERARCHY part, of the MOTION part, and the MOTION line number."""
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise InputError(path, "file", "not found") from None
+    except (IsADirectoryError, PermissionError, OSError) as exc:
+        raise InputError(path, "file", f"cannot be read ({exc.strerror or exc})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        text = raw.decode("latin-1")
+    m = re.search(r"^\s*MOTION\s*$", text, flags=re.MULTILINE)
+    if not text.lstrip().startswith("HIERARCHY"):
+        raise InputError(path, "HIERARCHY", "file does not start with HIERARCHY; not a BVH file")
+    if m is None:
+        raise InputError(path, "MOTION", "no MOTION section")
+    return text[: m.start()], text[m.end():], text.count("\n", 0, m.start()) + 1
+
+
+def _parse_hierarchy(text: str, source: str) -> BvhHierarchy:
+    toks = _tokens(text)
+    names: list[str] = []
+    parents: list[int] = []
+    offsets: list[list[float]] = []
+    channels: list[tuple[str, ...]] = []
+    end_site: list[bool] = []
+    stack: list[int] = []
+    pending: int | None = None  # joint declared, waiting for "{"
+    i = 1  # skip HIERARCHY
+
+    def need(k: int, what: str) -> None:
+        if i + k > len(toks):
+            line = toks[-1][1] if toks else 1
+            raise InputError(source, f"HIERARCHY line {line}", f"file ends inside the hierarchy (expected {what})")
+
+    while i < len(toks):
+        tok, line = toks[i]
+        word = tok.upper()
+        if word in ("ROOT", "JOINT"):
+            need(1, "a joint name")
+            if word == "ROOT" and (stack or names):
+                raise InputError(source, f"HIERARCHY line {line}", "only one ROOT is supported")
+            name = toks[i + 1][0]
+            if name in names:
+                raise InputError(source, f"HIERARCHY line {line}", f"joint {name!r} declared twice")
+            names.append(name)
+            parents.append(stack[-1] if stack else -1)
+            offsets.append([0.0, 0.0, 0.0])
+            channels.append(())
+            end_site.append(False)
+            pending = len(names) - 1
+            i += 2
+        elif word == "END":
+            need(1, "Site")
+            if not stack:
+                raise InputError(source, f"HIERARCHY line {line}", "End Site outside a joint")
+            parent = stack[-1]
+            base = f"{names[parent]}_End"
+            name, k = base, 1
+            while name in names:
+                k += 1
+                name = f"{base}{k}"
+            names.append(name)
+            parents.append(parent)
+            offsets.append([0.0, 0.0, 0.0])
+            channels.append(())
+            end_site.append(True)
+            pending = len(names) - 1
+            i += 2
+        elif tok == "{":
+            if pending is None:
+                raise InputError(source, f"HIERARCHY line {line}", "'{' without a joint")
+            stack.append(pending)
+            pending = None
+            i += 1
+        elif tok == "}":
+            if not stack:
+                raise InputError(source, f"HIERARCHY line {line}", "unbalanced '}'")
+            stack.pop()
+            i += 1
+        elif word == "OFFSET":
+            need(3, "three OFFSET numbers")
+            try:
+                offsets[stack[-1]] = [float(toks[i + k][0]) for k in (1, 2, 3)]
+            except (ValueError, IndexError):
+                raise InputError(source, f"HIERARCHY line {line}", "OFFSET needs three numbers") from None
+            i += 4
+        elif word == "CHANNELS":
+            need(1, "a channel count")
+            try:
+                n = int(toks[i + 1][0])
+            except ValueError:
+                raise InputError(source, f"HIERARCHY line {line}", f"channel count {toks[i + 1][0]!r} is not an integer") from None
+            need(1 + n, f"{n} channel names")
+            chans = tuple(toks[i + 2 + k][0] for k in range(n))
+            for c in chans:
+                if c.lower() not in _ROT_CHANNELS and c.lower() not in _POS_CHANNELS:
+                    raise InputError(source, f"HIERARCHY line {line}",
+                                     f"CHANNELS {n} lists {' '.join(chans)}; {c!r} is not a channel name "
+                                     "(the count and the names disagree?)")
+            if not stack or end_site[stack[-1]]:
+                raise InputError(source, f"HIERARCHY line {line}", "CHANNELS outside a joint")
+            channels[stack[-1]] = chans
+            i += 2 + n
+        else:
+            raise InputError(source, f"HIERARCHY line {line}", f"unexpected {tok!r}")
+    if stack:
+        raise InputError(source, "HIERARCHY", f"{len(stack)} unclosed '{{' at the end of the hierarchy")
+    if not names:
+        raise InputError(source, "HIERARCHY", "no ROOT joint")
+    starts, c = [], 0
+    for ch in channels:
+        starts.append(c)
+        c += len(ch)
+    return BvhHierarchy(tuple(names), tuple(parents), np.array(offsets, dtype=np.float64), tuple(channels),
+                        tuple(starts), tuple(end_site))
+
+
+def read_bvh_hierarchy(path: str | Path) -> BvhHierarchy:
+    """The skeleton (names, parents, offsets, channels) of a BVH file, without its motion."""
+    path = Path(path)
+    head, _, _ = _split(path)
+    return _parse_hierarchy(head, str(path))
+
+
+def bvh_rate(frame_time: float, text: str = "") -> float:
+    """Frame rate meant by a ``Frame Time`` value printed with limited digits.
+
+    ``.0083333`` is 120 fps, ``0.016667`` is 60 fps: a rate whose period rounds to the printed
+    value (integer rates and the NTSC rates ``n·1000/1001`` are tried) is preferred over
+    ``1 / frame_time``.
+    """
+    decimals = len(text.split(".")[1]) if "." in text else 6
+    tol = 0.5 * 10.0 ** (-decimals) + 1e-12
+    raw = 1.0 / frame_time
+    candidates = [Fraction(round(raw))] + [Fraction(n * 1000, 1001) for n in (24, 30, 48, 60, 120, 240)]
+    best = [c for c in candidates if c > 0 and abs(1.0 / float(c) - frame_time) <= tol]
+    if best:
+        return float(min(best, key=lambda c: abs(float(c) - raw)))
+    return raw
+
+
+def read_bvh(path: str | Path) -> BvhMotion:
+    """Parse a BVH file; raises :class:`InputError` when frames or channels disagree with the data."""
+    path = Path(path)
+    source = str(path)
+    head, motion, motion_line = _split(path)
+    hier = _parse_hierarchy(head, source)
+    lines = motion.split("\n")
+    # header lines: Frames: N, Frame Time: dt
+    idx = 0
+    while idx < len(lines) and not lines[idx].strip():
+        idx += 1
+    m = re.match(r"\s*Frames:\s*(\S+)\s*$", lines[idx]) if idx < len(lines) else None
+    if m is None:
+        raise InputError(source, f"MOTION line {motion_line + idx}", "expected 'Frames: N'")
+    try:
+        n_frames = int(m.group(1))
+    except ValueError:
+        raise InputError(source, "Frames", f"{m.group(1)!r} is not an integer") from None
+    idx += 1
+    m = re.match(r"\s*Frame\s+Time:\s*(\S+)\s*$", lines[idx]) if idx < len(lines) else None
+    if m is None:
+        raise InputError(source, f"MOTION line {motion_line + idx}", "expected 'Frame Time: seconds'")
+    try:
+        frame_time = float(m.group(1))
+    except ValueError:
+        raise InputError(source, "Frame Time", f"{m.group(1)!r} is not a number") from None
+    if not (frame_time > 0 and np.isfinite(frame_time)):
+        raise InputError(source, "Frame Time", f"must be positive, got {m.group(1)}")
+    fps = bvh_rate(frame_time, m.group(1))
+    rows = [ln for ln in lines[idx + 1:] if ln.strip()]
+    if len(rows) != n_frames:
+        raise InputError(source, "Frames", f"header says {n_frames} frames, data has {len(rows)} rows")
+    n_ch = hier.n_channels
+    flat = " ".join(rows).split()
+    if len(flat) != n_frames * n_ch:
+        for k, row in enumerate(rows):
+            cnt = len(row.split())
+            if cnt != n_ch:
+                raise InputError(source, f"MOTION frame {k}",
+                                 f"row has {cnt} values, the hierarchy declares {n_ch} channels")
+    try:
+        values = np.array(flat, dtype=np.float64).reshape(n_frames, n_ch)
+    except ValueError:
+        raise InputError(source, "MOTION", "data rows contain a value that is not a number") from None
+    return BvhMotion(hier, frame_time, fps, values, source)
+
+
+def _axis_rotation(axis: int, deg: np.ndarray) -> np.ndarray:
+    """``(F, 3, 3)`` right-handed rotations by ``deg`` degrees about axis 0/1/2 (x/y/z)."""
+    rad = np.deg2rad(deg)
+    c, s = np.cos(rad), np.sin(rad)
+    out = np.zeros(deg.shape + (3, 3))
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    out[..., axis, axis] = 1.0
+    out[..., i, i] = c
+    out[..., j, j] = c
+    out[..., i, j] = -s
+    out[..., j, i] = s
+    return out
+
+
+def forward_kinematics(hier: BvhHierarchy, values: np.ndarray) -> np.ndarray:
+    """World positions ``(F, J, 3)`` of every joint (End Sites included), in the file's unit.
+
+    Implements ``R_j = R_p R_j^local``, ``X_j = X_p + R_p t_j^local`` (module docstring),
+    vectorised over the ``F`` frames.
+    """
+    values = np.asarray(values, dtype=np.float64)
+    n_frames = values.shape[0]
+    n_j = len(hier.names)
+    pos = np.zeros((n_frames, n_j, 3))
+    rot = np.empty((n_j, n_frames, 3, 3))
+    eye = np.broadcast_to(np.eye(3), (n_frames, 3, 3))
+    for j in range(n_j):
+        local_t = np.broadcast_to(hier.offsets[j], (n_frames, 3)).copy()
+        local_r = None
+        for k, ch in enumerate(hier.channels[j]):
+            col = values[:, hier.channel_start[j] + k]
+            key = ch.lower()
+            if key in _POS_CHANNELS:
+                local_t[:, _POS_CHANNELS[key]] += col
+            else:
+                r = _axis_rotation(_ROT_CHANNELS[key], col)
+                local_r = r if local_r is None else local_r @ r
+        p = hier.parents[j]
+        if p < 0:
+            pos[:, j] = local_t
+            rot[j] = eye if local_r is None else local_r
+        else:
+            pos[:, j] = pos[:, p] + np.einsum("fab,fb->fa", rot[p], local_t)
+            rot[j] = rot[p] if local_r is None else rot[p] @ local_r
+    return pos
+
+
+def read_bvh_points(path: str | Path) -> "SourcePoints":
+    """Joint positions of a BVH file by forward kinematics, in the file's (undeclared) unit.
+
+    BVH states neither its length unit nor its up axis; by convention Y is up, and the unit
+    comes from the user or from the name map (``cmu``: 1 unit = 56.444 mm; ``iclone``: cm).
+    """
+    from .points import SourcePoints
+
+    motion = read_bvh(path)
+    pos = forward_kinematics(motion.hierarchy, motion.values)
+    meta = {"bvh_frame_time": motion.frame_time,
+            "bvh_rotation_orders": sorted({"".join(c[0].upper() for c in ch if c.lower().endswith("rotation"))
+                                           for ch in motion.hierarchy.channels if ch}),
+            "bvh_end_sites": [n for n, e in zip(motion.hierarchy.names, motion.hierarchy.end_site) if e]}
+    return SourcePoints(names=motion.hierarchy.names, positions=pos, source=motion.source, fmt="bvh",
+                        unit=None, fps=motion.fps, up_axis=None, meta=meta)

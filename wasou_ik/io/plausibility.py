@@ -1,0 +1,85 @@
+"""Sanity checks on a freshly loaded take: length unit and a leading T-pose.
+
+Unit: the femur (``*_pelvis`` → ``*_knee``) of an adult is 250–650 mm
+(:data:`wasou_ik.units.FEMUR_RANGE_MM`). A median femur outside that range under the declared
+unit means the unit is wrong; :func:`check_unit` raises :class:`UnitError` naming the unit under
+which the femur would be plausible (:func:`wasou_ik.units.suggest_unit`).
+
+T-pose: a frame is a T-pose when both arms are straight out to the side: the upper arm
+(shoulder → elbow) and the forearm (elbow → wrist) make less than 20° with the horizontal plane,
+the two arms point in opposite directions (cosine < −0.8) and the wrists are farther apart than
+the shoulders plus both arms' lengths times 0.8. :func:`tpose_frames` tests frame 0, where
+converters prepend one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import UnitError
+from ..take import Take
+from ..units import FEMUR_RANGE_MM, mm_per_unit, suggest_unit
+
+_FEMURS = (("left_pelvis", "left_knee"), ("right_pelvis", "right_knee"))
+
+
+def femur_median_mm(take: Take) -> float | None:
+    """Median femur length (mm) over both legs and all frames, ``None`` without those joints."""
+    lengths = []
+    for p, c in _FEMURS:
+        if p in take.joints and c in take.joints:
+            lengths.append(np.linalg.norm(take.joint(c) - take.joint(p), axis=1))
+    if not lengths:
+        return None
+    values = np.concatenate(lengths)
+    values = values[np.isfinite(values)]
+    return float(np.median(values)) if values.size else None
+
+
+def check_unit(take: Take, unit: str) -> None:
+    """Raise :class:`UnitError` when the femur is implausible under ``unit`` (module docstring)."""
+    femur = femur_median_mm(take)
+    if femur is None:
+        return
+    lo, hi = FEMUR_RANGE_MM
+    if lo <= femur <= hi:
+        return
+    hint = suggest_unit(femur, mm_per_unit(unit))
+    value = femur / mm_per_unit(unit)
+    advice = f"; the file is probably in {hint} (pass --unit {hint})" if hint else "; no known unit makes it plausible"
+    raise UnitError(take.source, "unit",
+                    f"femur (pelvis->knee) median is {value:.4g} {unit} = {femur:.4g} mm, outside the plausible "
+                    f"{lo:.0f}-{hi:.0f} mm{advice}")
+
+
+def _horizontal_deg(v: np.ndarray, up: np.ndarray) -> float:
+    n = np.linalg.norm(v)
+    if not np.isfinite(n) or n == 0:
+        return 90.0
+    return float(np.degrees(np.arcsin(min(1.0, abs(v @ up) / n))))
+
+
+def is_tpose(take: Take, row: int) -> bool:
+    """Whether row ``row`` of ``take`` (rig joint names, any up axis) is a T-pose."""
+    need = [f"{s}_{j}" for s in ("left", "right") for j in ("shoulder", "elbow", "wrist")]
+    if not all(j in take.joints for j in need) or take.n_frames <= row:
+        return False
+    up = np.eye(3)["xyz".index(take.up_axis)]
+    p = {j: take.positions[row, take.index(j)] for j in need}
+    arms = {}
+    for s in ("left", "right"):
+        upper = p[f"{s}_elbow"] - p[f"{s}_shoulder"]
+        fore = p[f"{s}_wrist"] - p[f"{s}_elbow"]
+        if max(_horizontal_deg(upper, up), _horizontal_deg(fore, up)) > 20.0:
+            return False
+        arms[s] = (upper + fore, np.linalg.norm(upper) + np.linalg.norm(fore))
+    a, b = arms["left"][0], arms["right"][0]
+    cos = a @ b / (np.linalg.norm(a) * np.linalg.norm(b))
+    span = np.linalg.norm(p["left_wrist"] - p["right_wrist"])
+    shoulders = np.linalg.norm(p["left_shoulder"] - p["right_shoulder"])
+    return bool(cos < -0.8 and span > shoulders + 0.8 * (arms["left"][1] + arms["right"][1]))
+
+
+def tpose_frames(take: Take) -> list[int]:
+    """Frame numbers (source numbering) of a leading T-pose: ``[first_frame]`` or ``[]``."""
+    return [take.first_frame] if is_tpose(take, 0) else []

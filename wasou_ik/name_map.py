@@ -1,0 +1,193 @@
+"""Name maps: how a source's joint or marker names become the joints of a rig.
+
+A name map is a TOML file. Each entry of ``[joints]`` defines one rig joint, either as the name
+of a source point (a BVH joint, a C3D marker) or as a formula over source points (see
+:mod:`wasou_ik.markers`)::
+
+    name = "cmu"
+    description = "CMU / cgspeed BVH naming"
+    rig = "paper25"          # the rig the map targets
+    unit = "cmu"             # length unit of sources with this naming (optional)
+    up_axis = "y"            # up axis of sources with this naming (optional)
+    [joints]
+    hip = "Hips"
+    head_top = "Head_End"
+    [parameters]             # default subject parameters (mm) for formulas (optional)
+    [helpers]                # named points that formulas reference as "@name" (optional)
+
+Shipped maps (``wasou_ik/data/maps``): ``cmu`` (CMU / cgspeed BVH), ``iclone`` (Reallusion
+iClone ``CC_Base_*`` BVH), ``plug-in-gait`` (Vicon Plug-in-Gait full-body markers, C3D).
+
+Recognition (:func:`recognise_map`): a map fits a file when every one of its joints is
+computable from the file's names; among fitting maps the one whose definitions use the most of
+the file's names wins. The choice and the reason are returned, so that callers can state it.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, Iterable
+
+from .errors import InputError, RigMismatchError
+from .markers import missing_names, referenced_names
+from .units import mm_per_unit
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+
+@dataclass(frozen=True)
+class NameMap:
+    """Rig joint → source expression, with the source's unit and up axis when the naming fixes them."""
+
+    name: str
+    rig: str
+    joints: dict[str, Any]
+    unit: str | None = None
+    up_axis: str | None = None
+    parameters: dict[str, float] = field(default_factory=dict)
+    description: str = ""
+    source: str = ""
+    helpers: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def definitions(self) -> dict[str, Any]:
+        """Helper points and rig joints together: what ``"@name"`` references resolve to."""
+        return {**self.helpers, **self.joints}
+
+    def referenced(self) -> set[str]:
+        """Every source name the map mentions (alternatives included)."""
+        out: set[str] = set()
+        for expr in self.definitions.values():
+            out |= referenced_names(expr)
+        return out
+
+    def missing(self, names: Iterable[str]) -> dict[str, set[str]]:
+        """Rig joint → the source names it lacks, for the joints not computable from ``names``."""
+        have = set(names)
+        out = {}
+        for joint, expr in self.joints.items():
+            miss = missing_names(expr, have, self.definitions)
+            if miss:
+                out[joint] = miss
+        return out
+
+    def check(self, names: Iterable[str], source: str) -> None:
+        """Raise :class:`RigMismatchError` listing what is missing and what the file has."""
+        names = list(names)
+        miss = self.missing(names)
+        if miss:
+            lacking = sorted(set().union(*miss.values()))
+            raise RigMismatchError(
+                source, "joints",
+                f"map {self.name!r} needs {', '.join(lacking)} (for {', '.join(miss)}), which the file lacks; "
+                f"the file has: {', '.join(names)}")
+
+
+@dataclass(frozen=True)
+class MapChoice:
+    """Which map was chosen for a file, and why."""
+
+    map: NameMap | None  # None: the file already has the rig's joint names
+    reason: str
+
+    @property
+    def name(self) -> str:
+        """Name of the chosen map (``identity`` when the file already uses the rig's names)."""
+        return self.map.name if self.map is not None else "identity"
+
+
+def parse_name_map(data: dict, source: str) -> NameMap:
+    """Validate a parsed TOML table and build a :class:`NameMap`."""
+    if "joints" not in data or not isinstance(data["joints"], dict) or not data["joints"]:
+        raise InputError(source, "joints", "a name map needs a non-empty [joints] table")
+    unit = data.get("unit")
+    if unit is not None:
+        mm_per_unit(str(unit), source)  # raises UnitError on an unknown unit
+    up = data.get("up_axis")
+    if up is not None and str(up).lower() not in ("x", "y", "z"):
+        raise InputError(source, "up_axis", f"must be x, y or z, got {up!r}")
+    params = data.get("parameters", {})
+    for k, v in params.items():
+        if not isinstance(v, (int, float)) or isinstance(v, bool):
+            raise InputError(source, f"parameters.{k}", f"must be a number (mm), got {v!r}")
+    helpers = data.get("helpers", {})
+    for table, entries in (("joints", data["joints"]), ("helpers", helpers)):
+        for joint, expr in entries.items():
+            if not isinstance(expr, (str, dict)):
+                raise InputError(source, f"{table}.{joint}", f"must be a name or a formula table, got {expr!r}")
+    name = str(data.get("name") or Path(source).stem)
+    return NameMap(name=name, rig=str(data.get("rig", "paper25")), joints=dict(data["joints"]),
+                   unit=None if unit is None else str(unit), up_axis=None if up is None else str(up).lower(),
+                   parameters={k: float(v) for k, v in params.items()},
+                   description=str(data.get("description", "")), source=source, helpers=dict(helpers))
+
+
+def shipped_maps() -> tuple[str, ...]:
+    """Names of the name maps shipped with wasou-ik."""
+    folder = resources.files("wasou_ik") / "data" / "maps"
+    return tuple(sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml")))
+
+
+def load_name_map(name_or_path: str | Path) -> NameMap:
+    """A shipped map by name (``cmu``, ``iclone``, ``plug-in-gait``) or a map TOML file by path."""
+    path = Path(name_or_path)
+    if path.suffix == ".toml" or path.exists():
+        if not path.is_file():
+            raise InputError(path, "map", "file not found")
+        text, source = path.read_text(encoding="utf-8"), str(path)
+    else:
+        res = resources.files("wasou_ik") / "data" / "maps" / f"{name_or_path}.toml"
+        if not res.is_file():
+            raise InputError("--map", "map", f"unknown name map {str(name_or_path)!r}; shipped: "
+                             f"{', '.join(shipped_maps())}, or give a .toml path")
+        text, source = res.read_text(encoding="utf-8"), f"map:{name_or_path}"
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(source, "toml", str(exc)) from None
+    return parse_name_map(data, source)
+
+
+def recognise_map(names: Iterable[str], rig_joints: Iterable[str], rig_name: str, source: str) -> MapChoice:
+    """The map that turns a file with point ``names`` into the rig's joints.
+
+    ``identity`` when the file already carries every rig joint; otherwise the shipped map for
+    ``rig_name`` that is fully computable from ``names`` and uses most of them. Raises
+    :class:`RigMismatchError` naming the closest map and what it lacks when none fits.
+    """
+    names = list(names)
+    have = set(names)
+    rig_joints = list(rig_joints)
+    if set(rig_joints) <= have:
+        return MapChoice(None, f"the file already has all {len(rig_joints)} joints of rig {rig_name}")
+    fits: list[tuple[int, NameMap]] = []
+    near: list[tuple[int, NameMap, dict[str, set[str]]]] = []
+    for name in shipped_maps():
+        nmap = load_name_map(name)
+        if nmap.rig != rig_name:
+            continue
+        miss = nmap.missing(have)
+        used = len(nmap.referenced() & have)
+        if not miss:
+            fits.append((used, nmap))
+        else:
+            near.append((used, nmap, miss))
+    if fits:
+        fits.sort(key=lambda t: -t[0])
+        used, nmap = fits[0]
+        return MapChoice(nmap, f"recognised the {nmap.name} naming: all {len(nmap.joints)} joints computable, "
+                               f"{used} of the file's {len(names)} names used")
+    if near:
+        near.sort(key=lambda t: -t[0])
+        used, nmap, miss = near[0]
+        lacking = sorted(set().union(*miss.values()))
+        raise RigMismatchError(source, "joints",
+                               f"no shipped name map fits; closest is {nmap.name!r}, which needs "
+                               f"{', '.join(lacking)}; the file has: {', '.join(names)} (give --map FILE.toml)")
+    raise RigMismatchError(source, "joints", f"no shipped name map targets rig {rig_name!r}; give --map FILE.toml")
