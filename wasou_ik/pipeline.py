@@ -463,14 +463,12 @@ def build_summary(cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: Any
 
 
 def _fit_summary(fit: Any) -> dict:
-    out: dict[str, Any] = {}
-    for name in ("residual_median_mm", "residual_max_mm", "median_mm", "max_mm"):
-        v = getattr(fit, name, None)
-        if isinstance(v, dict):
-            out[name] = v
-        elif v is not None:
-            out[name] = float(np.nanmax(np.asarray(v, float))) if np.size(v) > 1 else float(v)
-    return out
+    """Suit-fit residuals: the worst joint's median and the overall maximum (mm), frames fitted."""
+    med = [v for v in fit.residual_median_mm.values() if np.isfinite(v)]
+    mx = [v for v in fit.residual_max_mm.values() if np.isfinite(v)]
+    return {"residual_median_mm_worst_joint": max(med) if med else float("nan"),
+            "residual_max_mm": max(mx) if mx else float("nan"),
+            "frames_fitted": int(np.sum(fit.ok)), "frames": int(len(fit.ok))}
 
 
 # ---------------------------------------------------------------------------------------- outputs
