@@ -147,7 +147,7 @@ def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: s
         rig_name = rig_obj.name
 
     meta = dict(points.meta)
-    meta.update({"format": points.fmt, "unit": unit_name, "source_up_axis": src_up,
+    meta.update({"file": source, "format": points.fmt, "unit": unit_name, "source_up_axis": src_up,
                  "map": choice.name if choice is not None else ("stored" if stored else "none"),
                  "map_reason": choice.reason if choice is not None else
                  ("the take as stored in the file" if stored else "source names kept (no map)")})

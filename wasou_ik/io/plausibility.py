@@ -48,7 +48,8 @@ def check_unit(take: Take, unit: str) -> None:
     value = femur / mm_per_unit(unit)
     advice = f"; the file is probably in {hint} (pass --unit {hint})" if hint else "; no known unit makes it plausible"
     raise UnitError(take.source, "unit",
-                    f"femur (pelvis->knee) median is {value:.4g} {unit} = {femur:.4g} mm, outside the plausible "
+                    f"femur (pelvis->knee) median is {value:.4g} {unit}"
+                    f"{'' if mm_per_unit(unit) == 1.0 else f' = {femur:.4g} mm'}, outside the plausible "
                     f"{lo:.0f}-{hi:.0f} mm{advice}")
 
 

@@ -1,0 +1,249 @@
+"""BVH reading and forward kinematics against known answers.
+
+Known answers: frame counts/rates of the shared files (data README), an independent FK
+(per-frame recursion with scipy Rotation from the Euler strings), exact positions of a
+hand-made BVH with right-angle rotations, and a physical fact: in the walk takes a foot is
+planted (toe speed < 150 mm/s) in most walking frames; a flipped rotation sign breaks that.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from wasou_ik.errors import InputError, UnitError
+from wasou_ik.io import load_take
+from wasou_ik.io.bvh import bvh_rate, forward_kinematics, read_bvh, read_bvh_hierarchy
+from wasou_ik.rig import load_rig
+
+CMU_MM = 56.444
+
+
+@pytest.mark.parametrize("name,frames,fps", [
+    ("cmu_131/131_01.bvh", 994, 120.0), ("cmu_131/131_02.bvh", 1247, 120.0), ("cmu_131/131_03.bvh", 1102, 120.0),
+    ("cmu_sword/002_08.bvh", 750, 60.0), ("cmu_sword/002_09.bvh", 517, 60.0),
+])
+def test_frame_counts_and_rates(shared_data, name, frames, fps):
+    take = load_take(shared_data / name)
+    assert take.n_frames == frames
+    assert take.fps == fps
+    assert take.joints == load_rig().joints
+    assert take.up_axis == "z" and take.meta["source_up_axis"] == "y"
+    assert take.valid.all()
+
+
+def test_frame_time_rounding():
+    assert bvh_rate(0.0083333, ".0083333") == 120.0
+    assert bvh_rate(0.016667, "0.016667") == 60.0
+    assert bvh_rate(1001 / 120000, "0.008342") == pytest.approx(120000 / 1001)
+    assert bvh_rate(0.04, "0.04") == 25.0
+
+
+def test_rotation_orders_read_per_joint(shared_data):
+    hier = read_bvh_hierarchy(shared_data / "cmu_131/131_01.bvh")
+    ch = dict(zip(hier.names, hier.channels))
+    assert ch["Hips"] == ("Xposition", "Yposition", "Zposition", "Zrotation", "Yrotation", "Xrotation")
+    assert ch["LeftKnee"] == ("Zrotation", "Yrotation", "Xrotation")
+    assert ch["LeftShoulder"] == ("Zrotation", "Xrotation", "Yrotation")
+    assert hier.n_channels == 6 + 3 * 30
+    # End Sites become <Parent>_End joints; CMU has 5 (toes, head, fingers/thumbs are 4 more)
+    ends = [n for n, e in zip(hier.names, hier.end_site) if e]
+    assert {"Head_End", "LeftToe_End", "RightToe_End"} <= set(ends)
+    np.testing.assert_allclose(hier.offsets[hier.names.index("Head_End")], [-0.00458, 1.63304, -0.00592])
+
+
+def _independent_fk(hier, values: np.ndarray) -> np.ndarray:
+    """Per frame, per joint recursion; rotations from Euler strings via scipy (intrinsic axes)."""
+    out = np.zeros((values.shape[0], len(hier.names), 3))
+    for f in range(values.shape[0]):
+        glob_r: dict[int, Rotation] = {}
+        for j, name in enumerate(hier.names):
+            chans = hier.channels[j]
+            vals = values[f, hier.channel_start[j]: hier.channel_start[j] + len(chans)]
+            t = np.array(hier.offsets[j], dtype=float)
+            axes, angles = "", []
+            for c, v in zip(chans, vals):
+                if c.endswith("position"):
+                    t["XYZ".index(c[0])] += v
+                else:
+                    axes += c[0].upper()
+                    angles.append(v)
+            local = Rotation.from_euler(axes, angles, degrees=True) if axes else Rotation.identity()
+            p = hier.parents[j]
+            if p < 0:
+                out[f, j] = t
+                glob_r[j] = local
+            else:
+                out[f, j] = out[f, p] + glob_r[p].apply(t)
+                glob_r[j] = glob_r[p] * local
+    return out
+
+
+@pytest.mark.parametrize("name", ["cmu_131/131_01.bvh", "cmu_sword/002_08.bvh"])
+def test_fk_matches_independent_implementation(shared_data, name):
+    motion = read_bvh(shared_data / name)
+    rows = motion.values[::97][:8]  # a spread of frames, cropped for speed
+    mine = forward_kinematics(motion.hierarchy, rows)
+    ref = _independent_fk(motion.hierarchy, rows)
+    np.testing.assert_allclose(mine, ref, atol=1e-9)
+
+
+_TOY = """HIERARCHY
+ROOT a
+{
+  OFFSET 1 2 3
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  JOINT b
+  {
+    OFFSET 0 10 0
+    CHANNELS 3 Xrotation Yrotation Zrotation
+    End Site
+    {
+      OFFSET 0 0 5
+    }
+  }
+}
+MOTION
+Frames: 2
+Frame Time: 0.5
+0 0 0 0 0 0 0 0 0
+10 0 0 90 0 0 90 0 0
+"""
+
+
+def test_fk_exact_on_right_angles(tmp_path):
+    path = tmp_path / "toy.bvh"
+    path.write_text(_TOY)
+    motion = read_bvh(path)
+    assert motion.hierarchy.names == ("a", "b", "b_End")
+    assert motion.fps == 2.0
+    pos = forward_kinematics(motion.hierarchy, motion.values)
+    # frame 0: rest pose, root at offset (1,2,3)
+    np.testing.assert_allclose(pos[0], [[1, 2, 3], [1, 12, 3], [1, 12, 8]], atol=1e-12)
+    # frame 1: root moved +10 x, turned +90 deg about z: (0,10,0) -> (-10,0,0);
+    # b turned +90 about its x: (0,0,5) -> (0,-5,0), then the root's z turn -> (5,0,0)
+    np.testing.assert_allclose(pos[1], [[11, 2, 3], [1, 2, 3], [6, 2, 3]], atol=1e-12)
+
+
+def _planted_share(pos_mm: np.ndarray, names, fps: float) -> float:
+    """Share of walking frames (hip speed > 300 mm/s) in which some toe moves < 150 mm/s."""
+    speed = {n: np.linalg.norm(np.diff(pos_mm[:, names.index(n)], axis=0), axis=1) * fps
+             for n in ("Hips", "LeftToe", "RightToe")}
+    walking = speed["Hips"] > 300.0
+    planted = np.minimum(speed["LeftToe"], speed["RightToe"]) < 150.0
+    assert walking.mean() > 0.3  # the takes do walk
+    return float(planted[walking].mean())
+
+
+@pytest.mark.parametrize("name", ["131_01", "131_02"])
+def test_walk_has_a_planted_foot_and_a_sign_flip_breaks_it(shared_data, name):
+    motion = read_bvh(shared_data / f"cmu_131/{name}.bvh")
+    hier = motion.hierarchy
+    good = _planted_share(forward_kinematics(hier, motion.values) * CMU_MM, list(hier.names), motion.fps)
+    assert good > 0.45
+    flipped = motion.values.copy()
+    for j, chans in enumerate(hier.channels):
+        for k, c in enumerate(chans):
+            if j > 0 and c == "Xrotation":
+                flipped[:, hier.channel_start[j] + k] *= -1.0
+    bad = _planted_share(forward_kinematics(hier, flipped) * CMU_MM, list(hier.names), motion.fps)
+    assert bad < 0.5 * good
+
+
+def test_zero_length_bones_coincide(shared_data):
+    motion = read_bvh(shared_data / "cmu_131/131_01.bvh")
+    pos = forward_kinematics(motion.hierarchy, motion.values[:50])
+    names = list(motion.hierarchy.names)
+    np.testing.assert_allclose(pos[:, names.index("LHipJoint")], pos[:, names.index("Hips")], atol=1e-12)
+    np.testing.assert_allclose(pos[:, names.index("lowerneck")], pos[:, names.index("Chest2")], atol=1e-12)
+
+
+@pytest.mark.parametrize("pair", [("cmu_131/131_01.bvh", "cmu_131/131_02.bvh"),
+                                  ("cmu_sword/002_08.bvh", "cmu_sword/002_09.bvh")])
+def test_pair_has_the_same_bone_lengths(shared_data, pair):
+    from wasou_ik.bones import bone_lengths
+
+    rig = load_rig()
+    a, b = (bone_lengths(load_take(shared_data / p), rig) for p in pair)
+    assert set(a) == set(b) and len(a) == 24
+    for child in a:
+        # one bone of the iClone map (neck -> head) spans the twist joint NeckTwist02 and is not
+        # rigid (spread ~0.8 mm); every rigid bone agrees to 1e-6 mm
+        rigid = a[child].spread_mm < 1e-6 and b[child].spread_mm < 1e-6
+        tol = 1e-6 if rigid else 0.5
+        assert a[child].median_mm == pytest.approx(b[child].median_mm, abs=tol), child
+    assert sum(a[c].spread_mm < 1e-6 for c in a) >= 23
+
+
+def test_cmu_femur_is_offset_times_cmu_unit(shared_data):
+    from wasou_ik.bones import bone_lengths
+
+    take = load_take(shared_data / "cmu_131/131_01.bvh")
+    femur = bone_lengths(take, load_rig())["left_knee"].median_mm
+    assert femur == pytest.approx(np.hypot(2.49329, 6.85026) * CMU_MM, rel=1e-9)  # LeftKnee OFFSET
+    assert take.meta["unit"] == "cmu" and take.meta["map"] == "cmu"
+
+
+def test_no_tpose_in_these_files(shared_data):
+    # The data README says frame 0 of the sword takes is a prepended T-pose; the files' frame 0
+    # moves on smoothly into frame 1 with the arms down, so none is recorded.
+    for name in ("cmu_sword/002_08.bvh", "cmu_131/131_01.bvh"):
+        assert load_take(shared_data / name).meta["tpose_frames"] == []
+
+
+# ----------------------------------------------------------------------------- bad input
+def _copy(shared_data, tmp_path, edit) -> "Path":
+    text = (shared_data / "cmu_131/131_01.bvh").read_text()
+    out = tmp_path / "bad.bvh"
+    out.write_text(edit(text))
+    return out
+
+
+def test_frame_count_disagrees(shared_data, tmp_path):
+    path = _copy(shared_data, tmp_path, lambda t: t.replace("Frames: 994", "Frames: 1000"))
+    with pytest.raises(InputError, match=r"bad\.bvh: Frames: header says 1000 frames, data has 994 rows"):
+        read_bvh(path)
+
+
+def test_channel_count_disagrees_with_data(shared_data, tmp_path):
+    def drop_value(t):
+        lines = t.split("\n")
+        i = lines.index("MOTION") + 3 + 5  # frame 5
+        lines[i] = " ".join(lines[i].split()[:-1])
+        return "\n".join(lines)
+
+    path = _copy(shared_data, tmp_path, drop_value)
+    with pytest.raises(InputError, match=r"MOTION frame 5: row has 95 values, the hierarchy declares 96 channels"):
+        read_bvh(path)
+
+
+def test_channel_count_disagrees_with_names(shared_data, tmp_path):
+    path = _copy(shared_data, tmp_path,
+                 lambda t: t.replace("CHANNELS 3 Zrotation Yrotation Xrotation", "CHANNELS 4 Zrotation Yrotation Xrotation", 1))
+    with pytest.raises(InputError, match=r"CHANNELS 4 lists .* not a channel name"):
+        read_bvh(path)
+
+
+def test_wrong_unit_is_rejected_with_a_suggestion(shared_data):
+    with pytest.raises(UnitError, match=r"femur .*\(pass --unit cmu\)"):
+        load_take(shared_data / "cmu_131/131_01.bvh", unit="mm")
+    with pytest.raises(UnitError, match=r"pass --unit cm"):
+        load_take(shared_data / "cmu_sword/002_08.bvh", unit="m")
+
+
+def test_unknown_unit(shared_data):
+    with pytest.raises(UnitError, match="unknown length unit 'furlong'"):
+        load_take(shared_data / "cmu_131/131_01.bvh", unit="furlong")
+
+
+def test_raw_bvh_without_unit_asks_for_one(shared_data):
+    with pytest.raises(UnitError, match="does not state its length unit"):
+        load_take(shared_data / "cmu_131/131_01.bvh", name_map="none")
+    raw = load_take(shared_data / "cmu_131/131_01.bvh", name_map="none", unit="cmu")
+    assert raw.n_joints == 38 and "Head_End" in raw.joints and raw.rig == ""
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(InputError, match=r"nope\.bvh: file: not found"):
+        load_take(tmp_path / "nope.bvh")

@@ -1,0 +1,61 @@
+"""``wasou-ik convert FILE OUT.npz|OUT.csv [--rig ...] [--map ...] [--frames a:b] [--fps F]``.
+
+Writes the take on its rig (millimetres, Z up) as NPZ (keys ``joints``, ``positions``, ``fps``,
+``valid`` + extras, see :mod:`wasou_ik.io.npz_format`) or CSV (:mod:`wasou_ik.io.csv_format`).
+``--frames a:b`` keeps source frames ``a <= frame < b`` (either side may be empty);
+``--fps F`` resamples to ``F`` frames per second (:meth:`wasou_ik.take.Take.resample`). The
+output appears whole or not at all.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from pathlib import Path
+
+from ..errors import InputError
+from ..io import WRITERS, save_take
+from .inspect import add_take_arguments, read_take
+
+log = logging.getLogger(__name__)
+
+
+def parse_frames(text: str) -> tuple[int | None, int | None]:
+    """``"a:b"`` → ``(a, b)`` with empty sides ``None``."""
+    if text.count(":") != 1:
+        raise InputError("--frames", "frames", f"expected a:b, got {text!r}")
+    lo, hi = text.split(":")
+    try:
+        return (int(lo) if lo.strip() else None, int(hi) if hi.strip() else None)
+    except ValueError:
+        raise InputError("--frames", "frames", f"expected integers a:b, got {text!r}") from None
+
+
+def run(args: argparse.Namespace) -> int:
+    """Handler of ``wasou-ik convert``."""
+    out = Path(args.out)
+    if out.suffix.lower() not in WRITERS:
+        raise InputError(out, "output", f"must end in {' or '.join(sorted(WRITERS))}")
+    frames = parse_frames(args.frames) if args.frames else None
+    take = read_take(args, fps=args.source_fps)
+    if frames is not None:
+        take = take.crop(*frames)
+    if args.fps is not None:
+        take = take.resample(args.fps)
+    save_take(take, out)
+    log.info("wrote %s: %d frames x %d joints at %g fps (rig %s)", out, take.n_frames, take.n_joints, take.fps,
+             take.rig or "none")
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``convert`` subcommand."""
+    p = subparsers.add_parser("convert", help="write a take on its rig as NPZ or CSV",
+                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("file", help="a .bvh, .c3d, .csv or .npz take")
+    p.add_argument("out", help="output .npz or .csv")
+    add_take_arguments(p)
+    p.add_argument("--frames", default=None, help="source frame range a:b to keep (b exclusive)")
+    p.add_argument("--fps", type=float, default=None, help="resample the output to this frame rate")
+    p.add_argument("--source-fps", type=float, default=None, help="frame rate of the file when it does not state it")
+    p.set_defaults(handler=run)

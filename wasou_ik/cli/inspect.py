@@ -1,0 +1,118 @@
+"""``wasou-ik inspect FILE [--rig NAME_OR_PATH] [--map NAME_OR_PATH] [--unit U] [--fps F] [--json]``.
+
+Reads a take (BVH, C3D, CSV, NPZ) onto a rig and reports frames, frame rate, duration, the map
+chosen (and why), joints found and missing, the fraction of missing samples per joint, and the
+bone lengths (median, spread = interquartile range) per bone, keyed by the bone's child joint.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+from ..bones import bone_lengths
+from ..io import load_take
+from ..rig import load_rig
+from ..take import Take
+
+
+def add_take_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options shared by ``inspect`` and ``convert`` for reading a take."""
+    parser.add_argument("--rig", default=None, help="rig name or TOML path (default paper25)")
+    parser.add_argument("--map", dest="name_map", default=None,
+                        help="name map: shipped name (cmu, iclone, plug-in-gait), TOML path, or 'none' for "
+                             "the file's own names (default: recognised from the file)")
+    parser.add_argument("--unit", default=None, help="length unit when the file does not state it (mm, cm, m, in, cmu)")
+    parser.add_argument("--up-axis", default=None, choices=("x", "y", "z"), help="the file's up axis (override)")
+
+
+def read_take(args: argparse.Namespace, fps: float | None = None) -> Take:
+    """The take named by ``args.file`` with the shared options."""
+    return load_take(args.file, rig=args.rig, name_map=args.name_map, unit=args.unit, fps=fps, up_axis=args.up_axis)
+
+
+def _num(x: float) -> float | None:
+    return None if x is None or (isinstance(x, float) and math.isnan(x)) else round(float(x), 3)
+
+
+def summary(take: Take) -> dict:
+    """The ``inspect --json`` object of a take."""
+    rig = None
+    if take.rig:
+        try:
+            rig = load_rig(take.rig)
+        except Exception:  # a stored take on a rig file that is not at hand: no bone table
+            rig = None
+    miss = take.missing_fraction()
+    bones = bone_lengths(take, rig) if rig is not None else {}
+    out = {
+        "file": take.meta.get("file", take.source),
+        "format": take.meta.get("format"),
+        "frames": take.n_frames,
+        "fps": take.fps,
+        "duration_s": round(take.duration, 6),
+        "first_frame": take.first_frame,
+        "rig": take.rig,
+        "map": take.meta.get("map"),
+        "map_reason": take.meta.get("map_reason"),
+        "unit": take.meta.get("unit"),
+        "up_axis": take.up_axis,
+        "source_up_axis": take.meta.get("source_up_axis"),
+        "tpose_frames": take.meta.get("tpose_frames", []),
+        "joints": list(take.joints),
+        "joints_missing": [j for j, m in miss.items() if m == 1.0],
+        "missing_fraction": {j: round(m, 6) for j, m in miss.items()},
+        "bone_length_mm": {c: _num(b.median_mm) for c, b in bones.items()},
+        "bone_spread_mm": {c: _num(b.spread_mm) for c, b in bones.items()},
+        "bone_parent": {c: b.parent for c, b in bones.items()},
+    }
+    return out
+
+
+def _text(info: dict) -> str:
+    lines = [
+        f"file          {info['file']} ({info['format']})",
+        f"map           {info['map']}: {info['map_reason']}",
+        f"rig           {info['rig'] or '(source names)'}",
+        f"frames        {info['frames']} (first {info['first_frame']}) at {info['fps']:g} fps = {info['duration_s']:.3f} s",
+        f"unit          {info['unit']} (positions in mm), up axis {info['up_axis']} (source: {info['source_up_axis']})",
+        f"T-pose frames {info['tpose_frames'] or 'none'}",
+        f"joints        {len(info['joints']) - len(info['joints_missing'])} found, "
+        f"{len(info['joints_missing'])} missing{': ' + ', '.join(info['joints_missing']) if info['joints_missing'] else ''}",
+        "",
+        f"{'joint':<24}{'missing':>9}{'bone from':>18}{'median mm':>11}{'spread mm':>11}",
+    ]
+    for j in info["joints"]:
+        m = info["missing_fraction"][j]
+        if j in info["bone_length_mm"]:
+            med, spr = info["bone_length_mm"][j], info["bone_spread_mm"][j]
+            bone = (f"{info['bone_parent'][j]:>18}{'-' if med is None else f'{med:.1f}':>11}"
+                    f"{'-' if spr is None else f'{spr:.1f}':>11}")
+        else:
+            bone = f"{'':>18}{'':>11}{'':>11}"
+        lines.append(f"{j:<24}{m:>8.1%} {bone}")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Handler of ``wasou-ik inspect``."""
+    take = read_take(args, fps=args.fps)
+    info = summary(take)
+    if args.json:
+        sys.stdout.write(json.dumps(info, indent=2) + "\n")
+    else:
+        sys.stdout.write(_text(info) + "\n")
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``inspect`` subcommand."""
+    p = subparsers.add_parser("inspect", help="report frames, rate, joints, missing samples and bone lengths of a take",
+                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("file", help="a .bvh, .c3d, .csv or .npz take")
+    add_take_arguments(p)
+    p.add_argument("--fps", type=float, default=None, help="frame rate when the file does not state it")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(handler=run)
