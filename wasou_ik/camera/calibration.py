@@ -110,7 +110,7 @@ def calibrate_views(views: Sequence[BoardView], pattern: tuple[int, int] = (9, 6
     if len(found) < min_views:
         raise InputError(source, "images",
                          f"the board was found in only {len(found)} image(s) ({', '.join(v.name for v in found)}); "
-                         f"need at least {min_views}; not found in: {', '.join(missing)}")
+                         f"need at least {min_views}" + (f"; not found in: {', '.join(missing)}" if missing else ""))
     for name in missing:
         log.info("board not found in %s", name)
     model = board_points(pattern, square_mm)

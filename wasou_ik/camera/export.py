@@ -1,0 +1,206 @@
+"""From a reconstruction to training labels: pair frames, project, flag, write (paper §8.4, Fig. 8–9).
+
+Steps, for a posed camera and a reconstruction on the rig's joints:
+
+1. pair mocap frames with video frames (:class:`~wasou_ik.camera.timesync.TimeSync`; exact
+   pairs when every video frame coincides with a mocap frame, i.e. ``r_v / r_m = 1 / n``;
+   otherwise the nearest mocap frame for every video frame);
+2. project the joints of every paired frame (:func:`~wasou_ik.camera.projection.project_points`);
+3. set COCO visibility flags (:func:`~wasou_ik.camera.coco.keypoint_labels`);
+4. write ``labels_coco.json`` and ``labels.csv`` and, when frames are given, one overlay PNG per
+   frame in ``overlays/``.
+
+Video frames come from a folder of images, where the last integer in a file's name is its
+video frame number (``frame_000123.png`` → 123), or from a video file read in order.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterator
+
+import cv2
+import numpy as np
+
+from ..errors import InputError, RigMismatchError
+from ..rig import Rig
+from .camera_file import Camera
+from .coco import KeypointLabels, coco_dataset, keypoint_labels, save_coco, save_labels_csv
+from .motion_file import Motion
+from .overlay import BLUE, GREEN, RED, Layer, render_overlay, save_png
+from .projection import project_points
+from .timesync import TimeSync
+
+log = logging.getLogger(__name__)
+
+_NUMBER = re.compile(r"(\d+)(?!.*\d)")
+IMAGE_SUFFIXES = {".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff", ".webp"}
+
+
+@dataclass(frozen=True)
+class ExportResult:
+    """What :func:`export_labels` wrote and found.
+
+    Attributes
+    ----------
+    labels:
+        The per-frame keypoint labels.
+    coco:
+        The COCO dict written to ``labels_coco.json``.
+    overlays:
+        Names of the overlay PNGs written.
+    frames_without_image:
+        Video frames that had labels but no image to draw on.
+    """
+
+    labels: KeypointLabels
+    coco: dict
+    overlays: tuple[str, ...]
+    frames_without_image: tuple[int, ...]
+
+
+def rig_columns(joints: tuple[str, ...], rig: Rig, source: str) -> list[int]:
+    """Column of every rig joint in ``joints`` (rig order); a missing one is a :class:`RigMismatchError`."""
+    missing = [j for j in rig.joints if j not in joints]
+    if missing:
+        raise RigMismatchError(source, "joints", f"missing rig {rig.name} joint(s): {', '.join(missing)}")
+    return [joints.index(j) for j in rig.joints]
+
+
+def pair_frames(frames: np.ndarray, sync: TimeSync) -> list[tuple[int, int]]:
+    """``(mocap_frame, video_frame)`` pairs (see step 1 of the module docstring)."""
+    return sync.pairs(frames, nearest=sync.ratio.numerator != 1)
+
+
+def image_files(folder: Path) -> dict[int, Path]:
+    """Video frame number → image file in ``folder`` (last integer of the name)."""
+    if not folder.is_dir():
+        raise InputError(folder, "images", "folder not found")
+    out: dict[int, Path] = {}
+    for p in sorted(folder.iterdir()):
+        if p.suffix.lower() not in IMAGE_SUFFIXES:
+            continue
+        m = _NUMBER.search(p.stem)
+        if m is None:
+            continue
+        n = int(m.group(1))
+        if n in out:
+            raise InputError(folder, "images", f"{out[n].name} and {p.name} both claim video frame {n}")
+        out[n] = p
+    if not out:
+        raise InputError(folder, "images", "no image file names with a frame number (like frame_000123.png)")
+    return out
+
+
+def video_frames(path: Path, wanted: set[int]) -> Iterator[tuple[int, np.ndarray]]:
+    """``(frame, image)`` for the wanted frame numbers of a video, read in order."""
+    cap = cv2.VideoCapture(str(path))
+    if not cap.isOpened():
+        raise InputError(path, "video", "not a video OpenCV can read")
+    try:
+        last = max(wanted) if wanted else -1
+        n = -1
+        while n < last:
+            if not cap.grab():
+                break
+            n += 1
+            if n in wanted:
+                ok, img = cap.retrieve()
+                if ok:
+                    yield n, img
+    finally:
+        cap.release()
+
+
+def export_labels(motion: Motion, camera: Camera, rig: Rig, sync: TimeSync, out_dir: Path,
+                  images: Path | None = None, video: Path | None = None,
+                  suit: Motion | None = None, measured: Motion | None = None,
+                  hidden_visibility: int = 1) -> ExportResult:
+    """Write COCO JSON, CSV and overlays for ``motion`` into the existing folder ``out_dir``.
+
+    ``suit`` / ``measured`` (or the reconstruction's own ``suit_positions`` /
+    ``measured_positions``) give the green and blue overlay layers, matched by frame number.
+    """
+    cols = rig_columns(motion.joints, rig, motion.source)
+    pairs = pair_frames(motion.frames, sync)
+    if not pairs:
+        raise InputError(motion.source, "frames", f"no frame of the reconstruction falls on a video frame "
+                         f"(rates {float(sync.mocap_rate):g} -> {float(sync.video_rate):g} fps, offset {sync.offset})")
+    row_of = {int(f): i for i, f in enumerate(motion.frames)}
+    mocap = np.array([p[0] for p in pairs], np.int64)
+    vid = np.array([p[1] for p in pairs], np.int64)
+    rows = [row_of[int(m)] for m in mocap]
+    proj = project_points(motion.positions[np.ix_(rows, cols)], camera)
+    labels = keypoint_labels(proj, rig.joints, rig.visible, vid, mocap, hidden_visibility)
+    files: dict[int, Path] = image_files(images) if images is not None else {}
+    for n, p in list(files.items())[:1]:
+        img = cv2.imread(str(p), cv2.IMREAD_UNCHANGED)
+        if img is None:
+            raise InputError(p, "image", "not an image OpenCV can read")
+        if (img.shape[1], img.shape[0]) != camera.image_size:
+            raise InputError(p, "image_size", f"{img.shape[1]}x{img.shape[0]} but the camera is "
+                             f"{camera.image_size[0]}x{camera.image_size[1]}")
+    names = [files[int(v)].name if int(v) in files else f"frame_{int(v):06d}.png" for v in vid]
+    coco = coco_dataset(labels, rig.edges, camera.image_size, names, description=f"wasou-ik labels from {motion.source}")
+    save_coco(coco, out_dir / "labels_coco.json")
+    save_labels_csv(labels, out_dir / "labels.csv")
+
+    overlays: list[str] = []
+    missing: list[int] = []
+    if images is not None or video is not None:
+        extra_layers = []
+        for other, key, color, label in ((suit, "suit_positions", GREEN, "suit"),
+                                         (None, None, RED, "reconstruction"),
+                                         (measured, "measured_positions", BLUE, "measured (visible)")):
+            if key is None:
+                extra_layers.append((proj, color, label, None))
+                continue
+            arr = _aligned(other, motion, key, rig)
+            if arr is not None:
+                only = np.array([j in rig.visible for j in rig.joints]) if key == "measured_positions" else None
+                extra_layers.append((project_points(arr[rows], camera), color, label, only))
+        (out_dir / "overlays").mkdir(exist_ok=True)
+        index = {int(v): i for i, v in enumerate(vid)}
+        if images is not None:
+            source = ((v, cv2.imread(str(files[v]), cv2.IMREAD_COLOR)) for v in sorted(index) if v in files)
+        else:
+            source = video_frames(video, set(index))
+        drawn: set[int] = set()
+        for v, img in source:
+            if img is None:
+                continue
+            i = index[v]
+            layers = []
+            for pr, color, label, only in extra_layers:
+                vis = pr.visible[i] if only is None else pr.visible[i] & only
+                layers.append(Layer(pr.xy[i], vis, color, label))
+            name = Path(names[i]).stem + ".png"
+            save_png(render_overlay(img, layers, rig.edges), out_dir / "overlays" / name)
+            overlays.append(name)
+            drawn.add(v)
+        missing = [int(v) for v in vid if int(v) not in drawn]
+        if missing:
+            log.info("%d labelled video frames had no image to draw on (first: %d)", len(missing), missing[0])
+    return ExportResult(labels=labels, coco=coco, overlays=tuple(overlays), frames_without_image=tuple(missing))
+
+
+def _aligned(other: Motion | None, motion: Motion, key: str, rig: Rig) -> np.ndarray | None:
+    """``(F, J_rig, 3)`` positions of another motion (or of ``motion.extra[key]``) on motion's frames."""
+    if other is None:
+        if key not in motion.extra:
+            return None
+        return motion.extra[key][:, rig_columns(motion.joints, rig, motion.source)]
+    ocols = [other.joints.index(j) if j in other.joints else -1 for j in rig.joints]
+    row = {int(f): i for i, f in enumerate(other.frames)}
+    out = np.full((len(motion.frames), len(rig.joints), 3), np.nan)
+    for i, f in enumerate(motion.frames):
+        r = row.get(int(f))
+        if r is None:
+            continue
+        for j, c in enumerate(ocols):
+            if c >= 0:
+                out[i, j] = other.positions[r, c]
+    return out
