@@ -92,6 +92,7 @@ class ReconstructionRun:
     actor: Any
     suit_fit: Any
     reconstruction: Any
+    copy_positions_mm: np.ndarray | None = None
 
 
 def reconstruct(suit: Take, kimono: Take, correspondence: Any, rig: Rig | str | None = None, *,
@@ -124,16 +125,43 @@ def reconstruct_full(suit: Take, kimono: Take, correspondence: Any, rig: Rig | s
     if actor is None:
         actor = load_actor(None, r, text=generate_urdf_for_take(suit, r))
     if suit_fit is None:
-        from .actor import fit_suit
+        from .actor.suit_fit import fit_suit
 
         suit_fit = fit_suit(actor, suit)
-    kwargs: dict[str, Any] = dict(d_mm=d_mm, mode=mode)
-    if posture_weight is not None:
-        kwargs["posture_weight"] = posture_weight
-    if progress is not None and _accepts(ik.reconstruct, "progress"):
-        kwargs["progress"] = progress
-    rec = ik.reconstruct(actor, suit, suit_fit, kimono, correspondence, **kwargs)
-    return ReconstructionRun(actor=actor, suit_fit=suit_fit, reconstruction=rec)
+    if hasattr(ik, "reconstruct"):
+        kwargs: dict[str, Any] = dict(d_mm=d_mm, mode=mode, posture_weight=posture_weight)
+        if progress is not None and _accepts(ik.reconstruct, "progress"):
+            kwargs["progress"] = progress
+        rec = ik.reconstruct(actor, suit, suit_fit, kimono, correspondence, **kwargs)
+        return ReconstructionRun(actor=actor, suit_fit=suit_fit, reconstruction=rec)
+    rec, ref = _reconstruct_per_frame(actor, suit, suit_fit, kimono, correspondence, r, d_mm, posture_weight)
+    return ReconstructionRun(actor=actor, suit_fit=suit_fit, reconstruction=rec, copy_positions_mm=ref.positions_mm)
+
+
+def _reconstruct_per_frame(actor: Any, suit: Take, suit_fit: Any, kimono: Take, correspondence: Any, rig: Rig,
+                           d_mm: float, posture_weight: float | None) -> tuple[Any, Any]:
+    """Per-frame IK from the IK package's parts: head-aligned reference poses at the matched suit
+    times (:func:`wasou_ik.ik.reference.reference_poses`), then one IPOPT solve per kimono frame
+    (:func:`wasou_ik.ik.per_frame.solve_frames`)."""
+    from .actor.casadi_fk import casadi_fk
+    from .ik.layout import q_layout
+    from .ik.per_frame import FrameSolver, solve_frames
+    from .ik.posture import PostureWeights
+    from .ik.reference import reference_poses
+
+    fk = casadi_fk(actor)
+    layout = q_layout(actor.model)
+    kim = kimono.select(list(rig.joints)) if all(j in kimono.joints for j in rig.joints) else kimono
+    suit_time = correspondence.suit_time(kimono.frames)
+    ref = reference_poses(fk, layout, suit_fit.q, int(suit_fit.frames[0]), suit_time, kim.joint(rig.reference),
+                          rig.index(rig.reference), correspondence.offset_mm)
+    weights = PostureWeights()
+    if posture_weight is not None and posture_weight != 1.0:
+        weights = weights.scaled(visible=weights.visible / float(posture_weight))
+    solver = FrameSolver(fk, layout, tuple(rig.joints), tuple(rig.visible), weights)
+    targets = kimono.select(list(rig.visible)).positions
+    rec = solve_frames(solver, ref.q, ref.positions_mm, targets, kimono.frames, kimono.fps, d_mm)
+    return rec, ref
 
 
 @dataclass(frozen=True)

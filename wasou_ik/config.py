@@ -163,8 +163,10 @@ class IKSection:
 
     d_mm: float = _f(5.0, "Bound d: every visible joint within d of its kimono measurement (hard constraint).",
                      paper="5 (§8.3)", minimum=0.0, exclusive=True)
-    posture_weight: float | None = _f(None, "Weight of the posture term keeping angles near the matched suit pose; "
-                                      "unset = the IK package's default.", minimum=0.0)
+    posture_weight: float = _f(1.0, "Scale of the posture term (keeps the joint angles and hidden joints near the "
+                               "matched suit pose) relative to the visible-joint objective; 1 = the IK's tuned weights. "
+                               "The paper has no explicit term (COBYLA stops near its start).",
+                               minimum=0.0, exclusive=True)
     mode: str = _f("frame", "`frame`: one NLP per kimono frame (the paper); `trajectory`: windows of frames with a "
                    "smoothness term.", paper="per frame, COBYLA (§8.3)", choices=("frame", "trajectory"))
 

@@ -335,7 +335,7 @@ def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: boo
     t0 = time.perf_counter()
     with progress.stage("actor + suit fit", total=suit.n_frames, unit="frame"):
         actor, urdf_text, actor_source = _actor(cfg, prepared, rig)
-        from .actor import fit_suit
+        from .actor.suit_fit import fit_suit
 
         suit_fit = fit_suit(actor, suit)
     timed("suit_fit", t0)
@@ -357,7 +357,8 @@ def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: boo
     timed("ik", t0)
 
     # the suit pose at each kimono frame's matched time (copy baseline, green overlay layer)
-    copy_pos = _copy_baseline(actor, suit, suit_fit, kimono, corr, rig)
+    copy_pos = run.copy_positions_mm if run.copy_positions_mm is not None else \
+        _copy_baseline(actor, suit, suit_fit, kimono, corr, rig)
 
     t0 = time.perf_counter()
     cams: list[CameraResult] = []
@@ -480,21 +481,26 @@ def write_outputs(folder: Path, cfg: TakeConfig, rig: Rig, prepared: PreparedTak
 
     from .camera.camera_file import save_camera
     from .camera.coco import coco_dataset, save_coco, save_labels_csv
-    from .ik import export
-
+    try:
+        from .ik import export
+    except ImportError:  # pragma: no cover - the IK package's exporters not available
+        export = None
+        log.warning("wasou_ik.ik.export is not available: reconstruction NPZ/CSV/C3D/BVH not written")
     with atomic_file(folder / "actor.urdf") as p:
         p.write_text(urdf_text, encoding="utf-8")
     # the correspondence without its wall time (deterministic bytes apart from the zip dates)
     with atomic_file(folder / "correspondence.npz") as p:
         dataclasses.replace(corr, seconds=0.0).save(p)
     o = cfg.outputs
-    if o.npz:
+    if export is None:
+        pass
+    elif o.npz:
         export.save_npz(rec, folder / "reconstruction.npz")
-    if o.csv:
+    if export is not None and o.csv:
         export.save_csv(rec, folder / "reconstruction.csv")
-    if o.c3d:
+    if export is not None and o.c3d:
         export.save_c3d(rec, folder / "reconstruction.c3d")
-    if o.bvh:
+    if export is not None and o.bvh:
         export.save_bvh(rec, actor, folder / "reconstruction.bvh")
     overlay_pngs: list[tuple[str, bytes]] = []
     for cam in cams:

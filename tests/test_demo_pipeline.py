@@ -1,0 +1,113 @@
+"""`wasou-ik demo`: the whole pipeline on generated data with a hidden ground truth."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wasou_ik.cli import main
+from wasou_ik.cli.demo import demo_config
+from wasou_ik.errors import InputError
+from wasou_ik.pipeline import run_take
+
+SECONDS = 2.5  # a shorter act than the CLI's default 4 s keeps the suite fast
+
+
+@pytest.fixture(scope="module")
+def demo_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo") / "out"
+    cfg = demo_config(out, seed=0, seconds=SECONDS)
+    return run_take(cfg)
+
+
+def test_demo_writes_every_output(demo_run):
+    out = demo_run.output
+    for name in ("report.html", "summary.json", "timings.json", "actor.urdf", "correspondence.npz",
+                 "reconstruction.npz", "reconstruction.csv", "reconstruction.bvh", "reconstruction.c3d",
+                 "cameras/cam0/camera.json", "cameras/cam0/keypoints.json", "cameras/cam0/labels.csv"):
+        assert (out / name).is_file(), name
+    assert len(list((out / "cameras/cam0/overlays").glob("frame_*.png"))) == 4
+    assert not [p for p in out.parent.iterdir() if p.name.startswith(".")]  # no temporary left over
+
+
+def test_demo_recovers_the_known_answers(demo_run):
+    s = json.loads((demo_run.output / "summary.json").read_text())
+    assert s == demo_run.summary
+    # the time map against the known warp (frames at 59.94 fps)
+    t = s["matching"]["time_map_error_frames"]
+    assert t["median"] <= 0.5 and t["within_2"] >= 0.99
+    # the rigid offset against the known one
+    assert np.allclose(s["matching"]["offset_mm"], s["matching"]["true_offset_mm"], atol=15.0)
+    # visible joints within d, infeasible frames counted, hidden joints better than copying the suit pose
+    ik = s["ik"]
+    assert ik["d_mm"] == 5.0 and ik["visible_within_d_fraction"] >= 0.99
+    gt = s["ground_truth"]
+    assert gt["occluded_mpjpe_mm"] < 0.8 * gt["copy_baseline"]["occluded_mpjpe_mm"]
+    assert set(gt["per_joint_mm"]) == {"hip", "right_pelvis", "right_knee", "right_toe_base", "right_toe_end",
+                                       "left_pelvis", "left_knee", "left_toe_base", "left_toe_end", "lower_spine",
+                                       "middle_spine", "upper_spine", "right_clavicle", "right_shoulder",
+                                       "right_elbow", "left_clavicle", "left_shoulder", "left_elbow", "neck",
+                                       "head_top"}
+
+
+def test_demo_labels_load_in_pycocotools(demo_run):
+    from pycocotools.coco import COCO
+
+    coco = COCO(str(demo_run.output / "cameras/cam0/keypoints.json"))
+    anns = coco.loadAnns(coco.getAnnIds())
+    assert len(anns) == demo_run.summary["cameras"]["cam0"]["video_frames"]
+    cat = coco.loadCats(1)[0]
+    assert len(cat["keypoints"]) == 25 and cat["keypoints"][23] == "head"
+    # the kimono's visible joints are v=2, the hidden ones v=1 (all inside the synthetic camera's image)
+    v = np.array(anns[0]["keypoints"]).reshape(25, 3)[:, 2]
+    assert v[23] == 2 and v[0] == 1
+
+
+def test_same_input_same_output(demo_run, tmp_path):
+    again = run_take(demo_config(tmp_path / "again", seed=0, seconds=SECONDS))
+    assert again.summary == demo_run.summary
+    for name in ("report.html", "summary.json", "reconstruction.csv", "cameras/cam0/keypoints.json", "actor.urdf"):
+        assert (again.output / name).read_bytes() == (demo_run.output / name).read_bytes(), name
+    for name in ("reconstruction.npz", "correspondence.npz"):
+        with np.load(again.output / name) as a, np.load(demo_run.output / name) as b:
+            assert sorted(a.files) == sorted(b.files)
+            for k in a.files:
+                if k != "seconds":
+                    np.testing.assert_array_equal(a[k], b[k], err_msg=f"{name}:{k}")
+
+
+def test_existing_output_is_kept_without_force(demo_run, capsys):
+    before = (demo_run.output / "summary.json").read_bytes()
+    with pytest.raises(InputError, match="already exists; pass --force"):
+        run_take(demo_config(demo_run.output, seconds=SECONDS))
+    assert main(["demo", str(demo_run.output), "--quiet"]) == 2
+    assert "already exists" in capsys.readouterr().err
+    assert (demo_run.output / "summary.json").read_bytes() == before
+
+
+def test_a_crash_leaves_no_half_written_output(tmp_path, monkeypatch):
+    import wasou_ik.pipeline as pipeline
+
+    def boom(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pipeline, "build_report", boom, raising=False)
+    monkeypatch.setattr("wasou_ik.report.build_report", boom)
+    out = tmp_path / "out"
+    with pytest.raises(KeyboardInterrupt):
+        run_take(demo_config(out, seconds=1.5))
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_demo_command_prints_where_the_report_is(tmp_path, capsys, monkeypatch):
+    import wasou_ik.cli.demo as demo
+
+    monkeypatch.setattr(demo, "demo_config", lambda out, seed=0: demo_config(out, seed, seconds=1.5))
+    out = tmp_path / "d"
+    assert main(["demo", str(out), "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert f"report: {out / 'report.html'}" in printed
+    assert (out / "report.html").is_file() and (out / "summary.json").is_file()
