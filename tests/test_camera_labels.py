@@ -268,3 +268,26 @@ def test_motion_file_errors(tmp_path):
     np.savez(tmp_path / "nofps.npz", joints=np.array(["a"]), positions=np.zeros((2, 1, 3)))
     with pytest.raises(InputError, match="nofps.npz: fps: missing"):
         load_motion(tmp_path / "nofps.npz")
+
+
+def test_pnp_cli_reads_a_bvh_take(shared_data, tmp_path, capsys):
+    """``pnp`` on the real CMU BVH, read onto paper25 by wasou_ik.io; 0.4 px noise, K_p = 5 frames."""
+    from wasou_ik.io import load_take
+
+    bvh = shared_data / "cmu_131" / "131_01.bvh"
+    take = load_take(bvh)
+    frames = [100, 300, 500, 700, 900]
+    pts3 = take.positions[frames]
+    cam = synthetic_camera(np.nanmean(take.positions.reshape(-1, 3), axis=0), 5000.0, (1920, 1080), 60.0,
+                           azimuth_deg=45.0, elevation_deg=10.0)
+    xy = project_points(pts3, cam).xy + np.random.default_rng(5).normal(0, 0.4, (5, 25, 2))
+    lines = ["frame,joint,x,y"] + [f"{f},{j},{xy[i, k, 0]:.3f},{xy[i, k, 1]:.3f}"
+                                   for i, f in enumerate(frames) for k, j in enumerate(take.joints)]
+    (tmp_path / "clicks.csv").write_text("\n".join(lines) + "\n")
+    intr = save_camera(Camera(cam.image_size, cam.camera_matrix, cam.dist_coeffs), tmp_path / "intr.json")
+    code, stdout, err = run_cli(["pnp", str(bvh), str(tmp_path / "clicks.csv"), "--camera", str(intr),
+                                 "--out", str(tmp_path / "posed.json")], capsys)
+    assert code == 0, err
+    assert "0 flagged" in stdout
+    posed = load_camera(tmp_path / "posed.json")
+    assert np.linalg.norm(posed.centre_mm - cam.centre_mm) < 15.0

@@ -197,3 +197,27 @@ def test_no_consistent_pose_is_an_error(camera, markers):
     noise = rng.uniform(0, 1000, (30, 2))
     with pytest.raises(WasouError, match="no camera pose"):
         solve_extrinsics(markers[:30], noise, camera, threshold_px=0.5)
+
+
+def test_pnp_round_trip_on_cmu_joints(shared_data):
+    """The same round trip on the 25 paper joints of the real CMU take 131_01 (via wasou_ik.io)."""
+    path = shared_data / "cmu_131" / "131_01.bvh"
+    if not path.is_file():
+        pytest.skip(f"{path} not found")
+    from wasou_ik.io import load_take
+
+    take = load_take(path)
+    x = take.positions[::3].reshape(-1, 3)  # every 3rd frame: 332 frames x 25 joints
+    x = x[np.isfinite(x).all(axis=1)]
+    cam = synthetic_camera(x.mean(axis=0), 5000.0, (1920, 1080), 60.0, azimuth_deg=45.0, elevation_deg=10.0,
+                           dist_coeffs=STUDIO_DIST)
+    proj = project_points(x, cam)
+    assert proj.visible.all()
+    rng = np.random.default_rng(11)
+    clicked = proj.xy + rng.normal(0.0, 0.5, proj.xy.shape)
+    clicked[1234] += [0.0, 30.0]
+    res = solve_extrinsics(x, clicked, Camera(cam.image_size, cam.camera_matrix, cam.dist_coeffs))
+    assert res.outlier_indices == (1234,)
+    assert rotation_error_deg(res.camera, cam) < 0.1
+    assert np.linalg.norm(res.camera.centre_mm - cam.centre_mm) < 1.0
+    assert np.linalg.norm(res.tvec - cam.tvec) < 1.0

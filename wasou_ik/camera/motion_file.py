@@ -9,8 +9,8 @@ layouts are read directly:
   ``frames`` (F,) int frame numbers, ``fps``, ``status``, ``visible_error_mm``; optionally
   ``suit_positions`` and ``measured_positions`` (F, J, 3) for the overlay layers.
 
-Samples marked invalid (``valid`` False) are set to NaN. Any other file type (BVH, C3D, TRC)
-is read with ``wasou_ik.io.load_take`` when that module is installed.
+Samples marked invalid (``valid`` False) are set to NaN. Any other file type (BVH, C3D, CSV)
+is read with :func:`wasou_ik.io.load_take` onto the given rig (default ``paper25``).
 """
 
 from __future__ import annotations
@@ -58,18 +58,19 @@ def _need(data, key: str, src: str) -> np.ndarray:
     return data[key]
 
 
-def load_motion(path: str | Path) -> Motion:
-    """Read a take or reconstruction (see the module docstring); bad files are :class:`InputError`."""
+def load_motion(path: str | Path, rig: str | Path | None = None) -> Motion:
+    """Read a take or reconstruction (see the module docstring); bad files are :class:`InputError`.
+
+    ``rig`` is passed to :func:`wasou_ik.io.load_take` for non-NPZ files.
+    """
     p = Path(path)
     src = str(p)
     if not p.is_file():
         raise InputError(p, "file", "not found")
     if p.suffix.lower() != ".npz":
-        try:
-            from ..io import load_take  # type: ignore[import-not-found]
-        except ModuleNotFoundError:
-            raise InputError(p, "format", "only .npz takes/reconstructions can be read here (wasou_ik.io is not available)") from None
-        take = load_take(p)
+        from ..io import load_take
+
+        take = load_take(p, rig=rig)
         return Motion(joints=tuple(take.joints), positions=np.asarray(take.positions, float),
                       frames=np.asarray(take.frames, np.int64), fps=float(take.fps), source=src)
     try:

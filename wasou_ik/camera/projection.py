@@ -27,6 +27,11 @@ from ..errors import InputError
 from .camera_file import Camera
 
 
+#: Points per ``cv2.projectPoints`` call. The Python binding always computes the (2N × 15)
+#: Jacobian; in blocks of ~2000 points it stays in cache (one 500k-point call is 15x slower).
+_CHUNK = 2048
+
+
 @dataclass(frozen=True)
 class Projection:
     """Pixels and visibility of projected points; arrays have the input's leading shape.
@@ -75,16 +80,19 @@ def project_points(points_mm: np.ndarray, camera: Camera, fov_margin: float = 1.
     lead = pts.shape[:-1]
     flat = pts.reshape(-1, 3)
     ok = np.all(np.isfinite(flat), axis=1)
-    R = camera.rotation
-    cam = flat @ R.T + camera.tvec
+    # camera-frame coordinates X_c = R X + t (cv2.transform with the 3x4 matrix [R | t])
+    rt = np.hstack([camera.rotation, camera.tvec.reshape(3, 1)])
+    cam = cv2.transform(np.where(ok[:, None], flat, 0.0).reshape(-1, 1, 3), rt).reshape(-1, 3)
     depth = cam[:, 2].copy()
     depth[~ok] = np.nan
     in_front = ok & (depth > 0)
     xy = np.full((flat.shape[0], 2), np.nan)
-    if np.any(in_front):
-        proj, _ = cv2.projectPoints(flat[in_front].reshape(-1, 1, 3), camera.rvec, camera.tvec,
+    front_idx = np.flatnonzero(in_front)
+    for start in range(0, front_idx.size, _CHUNK):
+        idx = front_idx[start:start + _CHUNK]
+        proj, _ = cv2.projectPoints(flat[idx].reshape(-1, 1, 3), camera.rvec, camera.tvec,
                                     camera.camera_matrix, camera.dist_coeffs)
-        xy[in_front] = proj.reshape(-1, 2)
+        xy[idx] = proj.reshape(-1, 2)
     w, h = camera.image_size
     with np.errstate(invalid="ignore"):
         inside = (xy[:, 0] >= -0.5) & (xy[:, 0] < w - 0.5) & (xy[:, 1] >= -0.5) & (xy[:, 1] < h - 0.5)

@@ -20,7 +20,7 @@ def run(args: argparse.Namespace) -> int:
     from ..camera.points_file import load_points, validate_points
 
     camera = load_camera(args.camera)
-    motion = load_motion(args.take)
+    motion = load_motion(args.take, rig=args.rig)
     points = load_points(args.points)
     if args.rig:
         from ..rig import load_rig
@@ -57,10 +57,10 @@ def register(subparsers) -> None:
                                           "frames and their clicked image positions (CSV/JSON frame,joint,x,y): "
                                           "RANSAC PnP + Levenberg-Marquardt; prints the reprojection error per "
                                           "point and flags wrong clicks.")
-    p.add_argument("take", type=Path, metavar="TAKE", help="take (.npz; other formats via wasou_ik.io)")
+    p.add_argument("take", type=Path, metavar="TAKE", help="take: .npz, or .bvh/.c3d/.csv read onto --rig by wasou_ik.io")
     p.add_argument("points", type=Path, metavar="POINTS", help="clicked points, CSV or JSON: frame, joint, x, y")
     p.add_argument("--camera", required=True, type=Path, help="camera JSON from `wasou-ik calibrate`")
     p.add_argument("--out", required=True, type=Path, help="posed camera JSON to write")
-    p.add_argument("--rig", default=None, help="check the clicked joints against this rig (name or .toml)")
+    p.add_argument("--rig", default=None, help="rig (name or .toml) to read a BVH/C3D take onto and to check the clicked joints against")
     p.add_argument("--threshold-px", type=float, default=4.0, help="inlier threshold in px (default 4)")
     p.set_defaults(handler=run)
