@@ -1,0 +1,132 @@
+"""Settings of the MRF matching (weights of eq. 1-14, candidate count, solver limits).
+
+Two presets:
+
+* :meth:`MatchParams.paper` is §8.2.1 exactly: ``w_d 1, w_f 15, w_v 3, w_χ 500, w_c1 600,
+  w_c2 200, w_o 300, k 200``, at most 10 TRW-S iterations, raw frame numbers in eq. 1 and
+  eq. 11, no global alignment. Its time term ``w_f |n_m - n_c|`` (eq. 1) and continuity term
+  ``|(n_c - n_m) - (n'_c - (n_m + 1))|`` (eq. 11) both pull towards ``n_c - n_m = const``, i.e.
+  equal speed, and §9 reports failure when the two performances differ in speed.
+* :meth:`MatchParams.default` keeps every weight of the paper but replaces the raw frame numbers
+  by a first-pass time map ``τ(n_m)`` (``time_map="dp"``): eq. 1 becomes
+  ``w_d Σ|m_k - c_k| + w_f |τ(n_m) - n_c|`` and eq. 11 becomes
+  ``|(n'_c - n_c) - (τ(n_m + 1) - τ(n_m))|``, so the terms pull towards the estimated speed ratio
+  instead of 1. ``τ`` comes from the exact shared-warp dynamic programme (:mod:`matching.dp`) run
+  with ``w_f = 0`` and the first-pass continuity weights ``first_pass_w_c1`` /
+  ``first_pass_w_c2`` (a DTW-like monotone warp), then smoothed. It also estimates the global
+  rigid offset (:mod:`matching.alignment`). This preset passes the ±20 % time-warp test.
+
+Positions are millimetres and frames integers at the matching rate; the weights are the paper's
+numbers in those units (the paper's rate was 59.94 fps).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, replace
+import math
+
+from .errors import MatchingInputError
+
+_WEIGHTS = ("w_d", "w_f", "w_v", "w_chi", "w_c1", "w_c2", "w_o")
+
+
+@dataclass(frozen=True)
+class MatchParams:
+    """Weights and limits of the matching MRF (see the module docstring for the two presets).
+
+    Attributes
+    ----------
+    w_d, w_f:
+        Eq. 1: weight of the L1 position distance (per mm) and of the frame distance (per frame).
+    w_v, w_chi:
+        Eq. 10: weights of the speed difference ``d_v = |‖v_m‖ - ‖v_c‖|`` (mm/frame) and of the
+        curvature difference ``d_χ = |χ_m - χ_c|`` (eq. 9, 1/mm).
+    w_c1, w_c2:
+        Eq. 11 continuity and eq. 12 crossing penalty (``w_penalty``) along time within a joint.
+    w_o:
+        Eq. 13: cross-joint term between nodes of the same suit frame.
+    k:
+        Candidates per node, the nearest kimono samples of the same joint under eq. 1.
+    max_distance:
+        Candidates with ``d_m`` (eq. 1) above this are dropped (the paper's unstated threshold);
+        ``inf`` keeps all ``k``. The nearest candidate is always kept.
+    iterations:
+        Maximum TRW-S iterations (the paper: 10); ICM then runs until no node changes.
+    tolerance:
+        TRW-S stops early when the lower bound improves by less than this (relative) in a sweep.
+    time_map:
+        ``"none"``: raw frame numbers in eq. 1 / eq. 11 (the paper). ``"dp"``: a first-pass time
+        map from the shared-warp dynamic programme replaces them.
+    first_pass_w_c1, first_pass_w_c2:
+        Continuity and crossing weights of the first pass (``w_f = 0`` there).
+    smooth_frames:
+        Width (frames) of the moving average applied to the first-pass map.
+    global_alignment:
+        Estimate and remove a rigid offset ``kimono ≈ suit + offset`` (not in the paper).
+    """
+
+    w_d: float = 1.0
+    w_f: float = 15.0
+    w_v: float = 3.0
+    w_chi: float = 500.0
+    w_c1: float = 600.0
+    w_c2: float = 200.0
+    w_o: float = 300.0
+    k: int = 200
+    max_distance: float = math.inf
+    iterations: int = 10
+    tolerance: float = 1e-6
+    time_map: str = "dp"
+    first_pass_w_c1: float = 20.0
+    first_pass_w_c2: float = 2000.0
+    smooth_frames: int = 9
+    global_alignment: bool = True
+
+    @classmethod
+    def paper(cls) -> "MatchParams":
+        """§8.2.1 exactly: raw frame numbers, no alignment, 10 TRW-S iterations."""
+        return cls(time_map="none", global_alignment=False)
+
+    @classmethod
+    def default(cls) -> "MatchParams":
+        """The paper's weights with a first-pass time map and global alignment (passes the warp test)."""
+        return cls()
+
+    @classmethod
+    def preset(cls, name: str) -> "MatchParams":
+        """``"default"`` or ``"paper"``."""
+        if name == "paper":
+            return cls.paper()
+        if name == "default":
+            return cls.default()
+        raise MatchingInputError("params", "preset", f"unknown preset {name!r}; use 'default' or 'paper'")
+
+    def with_(self, **changes: object) -> "MatchParams":
+        """A copy with some fields changed (validated); ``None`` values keep the current value."""
+        unknown = sorted(set(changes) - set(self.__dataclass_fields__))
+        if unknown:
+            raise MatchingInputError("params", unknown[0], "unknown matching parameter")
+        out = replace(self, **{k: v for k, v in changes.items() if v is not None})
+        out.validate()
+        return out
+
+    def validate(self) -> None:
+        """Raise :class:`MatchingInputError` for negative weights, ``k < 1`` and the like."""
+        for name in _WEIGHTS + ("first_pass_w_c1", "first_pass_w_c2"):
+            value = float(getattr(self, name))
+            if not (value >= 0.0) or not math.isfinite(value):
+                raise MatchingInputError("params", name, f"weight must be a finite number >= 0, got {value!r}")
+        if int(self.k) != self.k or self.k < 1:
+            raise MatchingInputError("params", "k", f"need at least 1 candidate per node, got {self.k!r}")
+        if int(self.iterations) != self.iterations or self.iterations < 0:
+            raise MatchingInputError("params", "iterations", f"must be an integer >= 0, got {self.iterations!r}")
+        if not (self.max_distance > 0):
+            raise MatchingInputError("params", "max_distance", f"must be > 0, got {self.max_distance!r}")
+        if self.time_map not in ("none", "dp"):
+            raise MatchingInputError("params", "time_map", f"must be 'none' or 'dp', got {self.time_map!r}")
+        if int(self.smooth_frames) != self.smooth_frames or self.smooth_frames < 1:
+            raise MatchingInputError("params", "smooth_frames", f"must be an integer >= 1, got {self.smooth_frames!r}")
+
+    def as_dict(self) -> dict:
+        """Plain dict for the result record."""
+        return asdict(self)

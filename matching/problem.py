@@ -1,0 +1,78 @@
+"""The data side of the matching problem: features, candidates and data costs of every joint.
+
+:func:`node_costs` runs, per visible joint, the eq. 1 nearest-neighbour search
+(:mod:`matching.candidates`) and the eq. 10 data cost (:mod:`matching.costs`), with the time
+coordinate ``t(n_m)`` of eq. 1 given (``n_m`` or ``τ(n_m)``), and applies the anchors (a pinned
+node has exactly one candidate). :func:`chain_problem` turns the same per-joint costs into the
+shared-warp chain of :mod:`matching.dp`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .candidates import nearest_candidates
+from .costs import data_costs
+from .dp import chain_labels, shared_unary
+from .features import joint_features
+
+
+@dataclass(frozen=True)
+class Features:
+    """Speeds (eq. 5, mm/frame) and curvatures (eq. 8, 1/mm), ``(N, J)`` for each take."""
+
+    suit_speed: np.ndarray
+    suit_chi: np.ndarray
+    kimono_speed: np.ndarray
+    kimono_chi: np.ndarray
+
+    @classmethod
+    def of(cls, suit: np.ndarray, kimono: np.ndarray) -> "Features":
+        ss, sc = joint_features(suit)
+        ks, kc = joint_features(kimono)
+        return cls(ss, sc, ks, kc)
+
+
+def node_costs(suit: np.ndarray, kimono: np.ndarray, feats: Features, suit_time: np.ndarray, *, w_d: float,
+               w_f: float, w_v: float, w_chi: float, k: int, max_distance: float = np.inf,
+               pins: dict[tuple[int, int], int] | None = None) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Per joint ``(Nm, K)`` candidate kimono indices (``-1`` = none) and eq. 10 costs.
+
+    ``pins`` maps ``(joint index, suit index)`` to the kimono index the node must take.
+    """
+    frames, costs = [], []
+    pins = pins or {}
+    for j in range(suit.shape[1]):
+        f, _ = nearest_candidates(suit[:, j], kimono[:, j], suit_time, w_d=w_d, w_f=w_f, k=k, max_distance=max_distance)
+        for (pj, pn), c in pins.items():
+            if pj == j:
+                f[pn] = -1
+                f[pn, 0] = c
+        D = data_costs(suit[:, j], kimono[:, j], suit_time, f, feats.suit_speed[:, j], feats.kimono_speed[:, j],
+                       feats.suit_chi[:, j], feats.kimono_chi[:, j], w_d=w_d, w_f=w_f, w_v=w_v, w_chi=w_chi)
+        frames.append(f)
+        costs.append(D)
+    return frames, costs
+
+
+def chain_problem(suit: np.ndarray, kimono: np.ndarray, feats: Features, suit_time: np.ndarray,
+                  frames: list[np.ndarray], costs: list[np.ndarray], *, w_d: float, w_f: float, w_v: float,
+                  w_chi: float, pins: dict[tuple[int, int], int] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Labels ``(Nm, L)`` (union of the joints' candidates; a pinned frame keeps only its pin) and
+    the shared unary ``U_n(y) = Σ_j D_j(n, y)`` of :mod:`matching.dp`."""
+    labels, real = chain_labels(frames)
+    for (j, n), c in (pins or {}).items():
+        labels[n] = c
+        real[n] = False
+        real[n, 0] = True
+    per_joint, caps = [], []
+    for j in range(suit.shape[1]):
+        D = data_costs(suit[:, j], kimono[:, j], suit_time, labels, feats.suit_speed[:, j], feats.kimono_speed[:, j],
+                       feats.suit_chi[:, j], feats.kimono_chi[:, j], w_d=w_d, w_f=w_f, w_v=w_v, w_chi=w_chi,
+                       missing_candidate=np.nan)
+        c = np.where(np.isfinite(costs[j]), costs[j], -np.inf).max(axis=1)
+        per_joint.append(D)
+        caps.append(np.where(np.isfinite(c), c, 0.0))
+    return labels, shared_unary(real, per_joint, caps)
