@@ -24,6 +24,11 @@ millimetres, evaluated frame by frame. An expression is one of
 
         J = m + (δ²/d) ê + (δ √(d² − δ²)/d) n̂
 
+``{ rigid_fill = e, from = [a, b, c] }``
+    ``e`` where present; where missing, rebuilt from three markers on the same rigid segment
+    (a head band, a cluster): with the frame ``R = [x̂ ŷ ẑ]``, ``x̂ = (b − a)/‖·‖``,
+    ``ẑ = x̂ × (c − a)/‖·‖``, ``ŷ = ẑ × x̂``, the local position ``ℓ = median_n Rᵀ(e − a)`` over
+    the frames where all four exist gives ``e = a + R ℓ`` (Vicon's "rigid body fill").
 ``{ normal = [m, a, b], mm = δ }``
     ``m + δ n̂`` with ``n̂ = ((a − m) × (b − m))/‖·‖``: ``m`` moved by ``δ`` along the normal of the
     plane (m, a, b). The elbow marker sits on the flexion axis, which is normal to the arm's
@@ -57,7 +62,7 @@ from .errors import InputError
 
 Expr = Any  # str | dict: see the module docstring
 
-_OPS = ("centroid", "first_of", "along", "shift", "chord", "normal", "davis_hjc")
+_OPS = ("centroid", "first_of", "along", "shift", "chord", "normal", "rigid_fill", "davis_hjc")
 
 
 @dataclass
@@ -222,6 +227,8 @@ def evaluate(expr: Expr, ctx: Context) -> np.ndarray:
     if op == "chord":
         a, w, m = (evaluate(e, ctx) for e in expr["chord"])
         return chord(a, w, m, parameter_value(expr["mm"], ctx))
+    if op == "rigid_fill":
+        return rigid_fill(evaluate(expr["rigid_fill"], ctx), *(evaluate(e, ctx) for e in expr["from"]))
     if op == "normal":
         m, a, b = (evaluate(e, ctx) for e in expr["normal"])
         return m + parameter_value(expr["mm"], ctx) * _unit(np.cross(a - m, b - m))
@@ -245,6 +252,30 @@ def chord(a: np.ndarray, w: np.ndarray, m: np.ndarray, delta: float) -> np.ndarr
     with np.errstate(invalid="ignore"):
         h = delta * np.sqrt(np.maximum(d ** 2 - delta ** 2, 0.0)) / d
     return m + (delta ** 2 / d) * e + h * n
+
+
+def _segment_frame(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """``(F, 3, 3)`` rotation with columns x̂, ŷ, ẑ built from three markers."""
+    x = _unit(b - a)
+    z = _unit(np.cross(x, c - a))
+    y = np.cross(z, x)
+    return np.stack([x, y, z], axis=-1)
+
+
+def rigid_fill(target: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """``target`` with its gaps filled from markers ``a, b, c`` of the same rigid segment."""
+    out = np.array(target, dtype=np.float64)
+    gap = np.isnan(out).any(axis=1)
+    if not gap.any():
+        return out
+    rot = _segment_frame(a, b, c)
+    local = np.einsum("fji,fj->fi", rot, out - a)  # Rᵀ (e − a)
+    seen = np.isfinite(local).all(axis=1)
+    if not seen.any():
+        return out
+    ell = np.median(local[seen], axis=0)
+    out[gap] = a[gap] + np.einsum("fij,j->fi", rot[gap], ell)
+    return out
 
 
 _THETA = 0.5
