@@ -19,7 +19,6 @@ import pytest
 from wasou_ik.camera import Camera, load_camera, project_points, save_camera, synthetic_camera
 from wasou_ik.camera.coco import coco_dataset, keypoint_labels
 from wasou_ik.camera.motion_file import load_motion, save_motion_npz
-from wasou_ik.camera.timesync import TimeSync
 from wasou_ik.cli import main
 from wasou_ik.rig import load_rig
 
@@ -291,3 +290,30 @@ def test_pnp_cli_reads_a_bvh_take(shared_data, tmp_path, capsys):
     assert "0 flagged" in stdout
     posed = load_camera(tmp_path / "posed.json")
     assert np.linalg.norm(posed.centre_mm - cam.centre_mm) < 15.0
+
+
+def test_project_cli_reads_frames_from_a_video(tmp_path, recon, camera, capsys):
+    video = tmp_path / "kimono.avi"
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), 30, camera.image_size)
+    for v in range(20):
+        writer.write(np.full((camera.image_size[1], camera.image_size[0], 3), 10 * v, np.uint8))
+    writer.release()
+    cam_path = save_camera(camera, tmp_path / "cam.json")
+    out = tmp_path / "labels"
+    # 2:1 with offset -95: mocap 200..258 -> video 5..34; the 20-frame video covers 5..19
+    code, stdout, err = run_cli(["project", str(recon), "--camera", str(cam_path), "--video-fps", "59.94",
+                                 "--offset", "-95", "--video", str(video), "--out", str(out)], capsys)
+    assert code == 0, err
+    pngs = sorted(p.name for p in (out / "overlays").iterdir())
+    assert pngs == [f"frame_{v:06d}.png" for v in range(5, 20)]
+    img = cv2.imread(str(out / "overlays" / "frame_000012.png"))
+    assert abs(int(img[5, 630, 0]) - 120) <= 3  # the background is video frame 12 (grey level 120)
+
+
+def test_calibrate_cli_images_of_different_sizes(shared_data, tmp_path, capsys):
+    board = shared_data / "chessboard"
+    small = tmp_path / "small.png"
+    cv2.imwrite(str(small), cv2.resize(cv2.imread(str(board / "left02.jpg")), (320, 240)))
+    out = tmp_path / "camera.json"
+    code, _, err = run_cli(["calibrate", str(board / "left01.jpg"), str(small), "--out", str(out)], capsys)
+    assert code == 2 and "small.png: image_size: 320x240 differs" in err and not out.exists()

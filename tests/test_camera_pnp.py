@@ -12,7 +12,6 @@ against a second, hand-written pin-hole implementation (the test's own, not the 
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import cv2

@@ -14,7 +14,8 @@ OpenCV's convention. Modules, one idea each:
 * :mod:`.coco` — COCO keypoint export and per-frame CSV;
 * :mod:`.overlay` — Fig. 9 style overlays;
 * :mod:`.synthetic` — ``synthetic_camera`` looking at a point;
-* :mod:`.motion_file` — reading takes / reconstructions as arrays.
+* :mod:`.motion_file` — reading takes / reconstructions as arrays;
+* :mod:`.export` — reconstruction → COCO JSON, CSV and overlays (what ``wasou-ik project`` runs).
 """
 
 from .calibration import CalibrationResult, calibrate_camera

@@ -37,6 +37,7 @@ import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+import cv2
 import numpy as np
 
 from ..atomic import atomic_file
@@ -125,8 +126,6 @@ class Camera:
     @property
     def rotation(self) -> np.ndarray:
         """``(3, 3)`` world → camera rotation ``R(rvec)`` (``cv2.Rodrigues``)."""
-        import cv2
-
         self._need_pose("rotation")
         return cv2.Rodrigues(self.rvec)[0]
 
