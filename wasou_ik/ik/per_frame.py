@@ -1,0 +1,211 @@
+"""Per-frame IK: one IPOPT solve per kimono frame, warm-started from the previous frame.
+
+For every frame ``n`` the parametric NLP of :mod:`.problem` is solved with the frame's reference
+pose and targets. The start point is the previous frame's solution re-expressed relative to the
+new reference (``x_0 = x(q_{n−1}; q_ref(n))``); the first frame and frames after a gap start at
+the reference itself (``t = t_ref, δ = 0, θ = θ_ref``).
+
+Honest infeasibility (issue 5): IPOPT's ``return_status`` is kept for every frame. A frame whose
+solve does not end with every present visible joint within ``d`` (checked on the returned
+point, not trusted from the status) is solved again with every bound lifted, and flagged
+``infeasible``; its true distances are reported. Frames with some visible joints missing are
+solved on the others and flagged ``partial``; frames with none get NaN and ``no_targets``.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..errors import InputError
+from .kinematics import batch_positions_mm
+from .layout import QLayout
+from .posture import PostureWeights
+from .problem import FrameModel
+from .result import INFEASIBLE, NO_TARGETS, OK, PARTIAL, SOLVER_FAILED, Reconstruction
+
+log = logging.getLogger(__name__)
+
+#: Slack (mm) on the bound when checking a returned point: IPOPT's constraint tolerance.
+BOUND_TOL_MM = 1e-3
+
+
+@dataclass(frozen=True)
+class IpoptSettings:
+    """IPOPT options used by the IK (tuned for ~60 unknowns started near the optimum; bench_ik.py).
+
+    ``mu_init`` is small because the start point (previous frame + Levenberg-Marquardt predictor)
+    is already close to the solution: a large initial barrier would first push the iterate away.
+    ``lm_iterations`` bounds the predictor (0 disables it: IPOPT then starts from the warm start).
+    """
+
+    tol: float = 1e-5
+    acceptable_tol: float = 1e-3
+    max_iter: int = 300
+    constr_viol_tol: float = 1e-4
+    mu_init: float = 1e-6
+    mu_strategy: str = "monotone"
+    linear_solver: str = "mumps"
+    lm_iterations: int = 12
+
+    def options(self, mu_init: float | None = None) -> dict:
+        """The ``nlpsol`` options dict."""
+        ipopt = {
+            "print_level": 0, "sb": "yes", "tol": self.tol, "acceptable_tol": self.acceptable_tol,
+            "max_iter": self.max_iter, "constr_viol_tol": self.constr_viol_tol,
+            "mu_strategy": self.mu_strategy, "hessian_approximation": "exact",
+            "linear_solver": self.linear_solver, "mu_init": self.mu_init if mu_init is None else mu_init,
+            "constr_mult_init_max": 0.0,
+        }
+        return {"ipopt": ipopt, "print_time": False, "expand": True, "error_on_fail": False}
+
+
+def check_d(d_mm: float) -> float:
+    """``d`` as float; :class:`InputError` unless ``d > 0`` and finite."""
+    d = float(d_mm)
+    if not (d > 0 and np.isfinite(d)):
+        raise InputError("--d", "d", f"the visible-joint bound must be a positive number of mm, got {d_mm!r}")
+    return d
+
+
+class FrameSolver:
+    """The per-frame NLP compiled once, solved for many frames.
+
+    Each solve: (1) a Levenberg-Marquardt predictor on ``f = ‖r‖²`` (projected on the variable
+    bounds) from the warm start, a handful of Gauss-Newton steps costing a few tens of µs each;
+    (2) IPOPT on the full NLP with the hard bound, exact Hessian, small initial barrier, from the
+    predictor's point; (3) if the returned point violates the bound: IPOPT again from the
+    reference with the default barrier; (4) if still violated: IPOPT without the bound, flagged.
+    """
+
+    def __init__(self, fk: ca.Function, layout: QLayout, joints: tuple[str, ...], visible: tuple[str, ...],
+                 weights: PostureWeights | None = None, settings: IpoptSettings | None = None) -> None:
+        self.fk = fk
+        self.model = FrameModel(fk, layout, joints, visible, weights or PostureWeights())
+        self.settings = settings or IpoptSettings()
+        x = ca.SX.sym("x", self.model.nx)
+        p = ca.SX.sym("p", self.model.np_)
+        f, g, e = self.model.terms(x, p)
+        nlp = {"x": x, "p": p, "f": f, "g": g}
+        self.solver = ca.nlpsol("ik", "ipopt", nlp, self.settings.options())
+        robust = IpoptSettings(**{**self.settings.__dict__, "mu_strategy": "adaptive"})
+        self.robust_solver = ca.nlpsol("ik_robust", "ipopt", nlp, robust.options(mu_init=0.1))
+        self.dist = ca.Function("dist", [x, p], [e])
+        self.res_jac = self.model.residuals.expand()
+
+    def reference_x(self, q_ref: np.ndarray) -> np.ndarray:
+        """Unknowns of the reference pose itself (``t = t_ref``, ``δ = 0``, ``θ = θ_ref``)."""
+        x0 = np.concatenate([q_ref[0:3], np.zeros(3), q_ref[7:]])
+        return np.clip(x0, self.model.lbx, self.model.ubx)
+
+    def predict(self, x0: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """Levenberg-Marquardt on ``min ‖r(x)‖²`` from ``x0``, projected on the bounds."""
+        lo, hi = self.model.lbx, self.model.ubx
+        x = np.clip(x0, lo, hi)
+        r, jac = self.res_jac(x, p)
+        r, jac = np.array(r).ravel(), np.array(jac)
+        cost = r @ r
+        lam = 1e-3
+        for _ in range(self.settings.lm_iterations):
+            jtj = jac.T @ jac
+            grad = jac.T @ r
+            step = np.linalg.solve(jtj + lam * (np.diag(np.diag(jtj)) + 1e-9 * np.eye(len(x))), -grad)
+            xn = np.clip(x + step, lo, hi)
+            rn, jn = self.res_jac(xn, p)
+            rn = np.array(rn).ravel()
+            cn = rn @ rn
+            if cn < cost:
+                x, r, jac, small = xn, rn, np.array(jn), cost - cn < 1e-10 * (1.0 + cost)
+                cost = cn
+                lam = max(lam / 5.0, 1e-7)
+                if small or np.max(np.abs(step)) < 1e-8:
+                    break
+            else:
+                lam *= 8.0
+                if lam > 1e6:
+                    break
+        return x
+
+    def _run(self, solver, x0, p, ubg) -> tuple[np.ndarray, dict, np.ndarray]:
+        sol = solver(x0=x0, p=p, lbx=self.model.lbx, ubx=self.model.ubx, lbg=-np.inf, ubg=ubg)
+        x = np.array(sol["x"]).ravel()
+        return x, solver.stats(), np.array(self.dist(x, p)).ravel()
+
+    def solve(self, q_ref: np.ndarray, x_ref_mm: np.ndarray, targets_mm: np.ndarray, d_mm: float,
+              x0: np.ndarray | None = None) -> dict:
+        """Solve one frame. Returns a dict with ``x, q, status, ipopt_status, iterations, error_mm``."""
+        p, present = self.model.pack(q_ref, x_ref_mm, targets_mm)
+        if not present.any():
+            return {"status": NO_TARGETS, "ipopt_status": "", "iterations": 0}
+        ubg = np.where(present, d_mm**2, np.inf)
+        start = self.reference_x(q_ref) if x0 is None else x0
+        if self.settings.lm_iterations > 0:
+            start = self.predict(start, p)
+        x, st, err = self._run(self.solver, start, p, ubg)
+        iters = int(st.get("iter_count", 0))
+        statuses = [str(st.get("return_status", ""))]
+
+        def within(e: np.ndarray) -> bool:
+            return bool(np.all(e[present] <= d_mm + BOUND_TOL_MM))
+
+        status = OK if present.all() else PARTIAL
+        if not within(err):
+            x, st, err = self._run(self.robust_solver, self.reference_x(q_ref), p, ubg)
+            iters += int(st.get("iter_count", 0))
+            statuses.append("retry:" + str(st.get("return_status", "")))
+        if not within(err):
+            x, st, err = self._run(self.robust_solver, x, p, np.full_like(ubg, np.inf))
+            iters += int(st.get("iter_count", 0))
+            statuses.append("unbounded:" + str(st.get("return_status", "")))
+            status = INFEASIBLE if st.get("success", False) else SOLVER_FAILED
+        err = np.where(present, err, np.nan)
+        return {"x": x, "q": self.model.q_from_x(x, q_ref), "status": status, "ipopt_status": ";".join(statuses),
+                "iterations": iters, "error_mm": err}
+
+
+def solve_frames(solver: FrameSolver, q_ref: np.ndarray, x_ref_mm: np.ndarray, targets_mm: np.ndarray,
+                 frames: np.ndarray, fps: float, d_mm: float = 5.0, warm_start: bool = True) -> Reconstruction:
+    """Per-frame IK over ``K`` frames.
+
+    ``q_ref`` ``(K, nq)`` reference configurations, ``x_ref_mm`` ``(K, J, 3)`` their positions,
+    ``targets_mm`` ``(K, V, 3)`` visible targets (NaN = missing) in the order of
+    ``solver.model.visible``.
+    """
+    d = check_d(d_mm)
+    k = len(q_ref)
+    nq = solver.model.layout.nq
+    q_out = np.full((k, nq), np.nan)
+    status = np.zeros(k, dtype=np.int64)
+    err = np.full((k, len(solver.model.visible)), np.nan)
+    iters = np.zeros(k, dtype=np.int64)
+    secs = np.zeros(k)
+    ist: list[str] = []
+    prev_q = None
+    for i in range(k):
+        x0 = None
+        if warm_start and prev_q is not None:
+            x0 = solver.model.x_from_q(prev_q, q_ref[i])
+        t0 = time.perf_counter()
+        r = solver.solve(q_ref[i], x_ref_mm[i], targets_mm[i], d, x0=x0)
+        secs[i] = time.perf_counter() - t0
+        status[i] = r["status"]
+        ist.append(r["ipopt_status"])
+        iters[i] = r["iterations"]
+        if r["status"] == NO_TARGETS:
+            prev_q = None
+            continue
+        q_out[i] = r["q"]
+        err[i] = r["error_mm"]
+        prev_q = r["q"] if r["status"] in (OK, PARTIAL) else None
+    pos = batch_positions_mm(solver.fk, q_out)
+    n_inf = int(np.sum(status == INFEASIBLE))
+    if n_inf:
+        log.info("%d of %d frames infeasible at d = %g mm (re-solved without the bound, flagged)", n_inf, k, d)
+    return Reconstruction(joints=solver.model.joints, positions=pos, frames=np.asarray(frames, dtype=np.int64),
+                          fps=float(fps), q=q_out, status=status, visible_joints=solver.model.visible,
+                          visible_error_mm=err, d_mm=d, ipopt_status=tuple(ist), iterations=iters,
+                          seconds=secs, mode="frame")

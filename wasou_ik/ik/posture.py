@@ -1,0 +1,115 @@
+"""The posture term: what decides the hidden joints.
+
+Five visible joints (15 coordinates) cannot determine ~60 angles; the paper leaves the problem
+under-determined and lets COBYLA stop near its start, the reference pose θ_ref (§7.2). Here that
+preference is explicit. With ``x = (t, δ, θ)`` (root translation, root rotation relative to the
+reference, revolute angles) the posture cost is
+
+.. math::
+
+    P(x) = \\sum_k a_{j(k)} (θ_k − θ_{ref,k})^2
+           + a_δ ‖δ‖^2
+           + \\sum_{h ∈ J∖J'} b_h ‖X_h(x) − X_h^{ref}‖^2 / σ^2
+
+* **Angle part** with a weight per rig joint ``a_j`` (per rad²): stiff at the core (spine, neck,
+  clavicles, the root rotation), compliant at the limbs (shoulders, elbows, hips, knees). A single
+  weight for all angles spreads a wrist correction over spine, clavicle and shoulder, because
+  many small rotations near the core cost less than one larger rotation at the shoulder; making
+  the core stiff sends the correction to the joints that really moved.
+* **Position part** (per mm², σ = 10 mm): hidden joints stay near where the head-aligned
+  reference pose has them, which prefers the least Cartesian displacement of the body (a knee
+  moves about half as far as its ankle, as in a two-link chain pulled at its end).
+
+Weights were tuned on ``cmu_131`` 01→02 and validated on ``cmu_sword`` 08→09 (see the README and
+``scripts/bench_ik.py``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+#: Default angle weights per rig joint (per rad²); joints not listed use ``PostureWeights.angle_default``.
+DEFAULT_ANGLE_WEIGHTS: dict[str, float] = {
+    "lower_spine": 50.0,
+    "middle_spine": 50.0,
+    "upper_spine": 50.0,
+    "neck": 20.0,
+    "head": 5.0,
+    "right_clavicle": 50.0,
+    "left_clavicle": 50.0,
+    "right_shoulder": 1.0,
+    "left_shoulder": 1.0,
+    "right_elbow": 1.0,
+    "left_elbow": 1.0,
+    "right_pelvis": 1.0,
+    "left_pelvis": 1.0,
+    "right_knee": 1.0,
+    "left_knee": 1.0,
+    "right_ankle": 5.0,
+    "left_ankle": 5.0,
+}
+
+
+@dataclass(frozen=True)
+class PostureWeights:
+    """Weights of the posture term (see the module docstring for the formula).
+
+    Attributes
+    ----------
+    angle:
+        Per rig joint weight ``a_j`` on its angles' deviation from the reference (per rad²).
+    angle_default:
+        ``a_j`` for joints not in ``angle``.
+    root_rotation:
+        ``a_δ``, weight on the root rotation relative to the reference (per rad²).
+    position:
+        ``b``: weight on every hidden joint's displacement from the reference, per (10 mm)².
+    visible:
+        Weight of the visible-joint objective ``Σ_j ‖X_j − X^c_j‖²`` per (10 mm)².
+    """
+
+    angle: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_ANGLE_WEIGHTS))
+    angle_default: float = 1.0
+    root_rotation: float = 50.0
+    position: float = 0.1
+    visible: float = 100.0
+
+    def angle_weight(self, joint: str) -> float:
+        """``a_j`` of one rig joint."""
+        return float(self.angle.get(joint, self.angle_default))
+
+    def scaled(self, **changes: float) -> "PostureWeights":
+        """A copy with some fields replaced (``angle`` entries by ``angle_<joint>=...``)."""
+        angle = dict(self.angle)
+        kw = {}
+        for k, v in changes.items():
+            if k.startswith("angle_") and k != "angle_default":
+                angle[k[6:]] = float(v)
+            else:
+                kw[k] = v
+        return PostureWeights(angle=angle, **{**dict(angle_default=self.angle_default,
+                                                     root_rotation=self.root_rotation,
+                                                     position=self.position, visible=self.visible), **kw})
+
+
+#: Length scale σ of the position terms, mm.
+SIGMA_MM = 10.0
+
+
+def posture_residuals(theta: ca.SX, theta_ref: ca.SX, delta: ca.SX, x_mm: ca.SX, x_ref_mm: ca.SX,
+                      rev_joints: list[str], hidden_cols: list[int], weights: PostureWeights) -> ca.SX:
+    """Residual vector ``r_P`` with ``P(x) = ‖r_P‖²`` (the posture cost is a sum of squares).
+
+    ``theta``/``theta_ref`` are the revolute angles and their reference, ``rev_joints[k]`` the rig
+    joint of angle ``k``; ``x_mm``/``x_ref_mm`` are ``(3, J)`` positions in mm; ``hidden_cols``
+    the columns of the hidden joints.
+    """
+    a = np.sqrt([weights.angle_weight(j) for j in rev_joints])
+    parts = [ca.DM(a) * (theta - theta_ref), np.sqrt(weights.root_rotation) * delta]
+    if weights.position > 0 and hidden_cols:
+        dx = x_mm[:, hidden_cols] - x_ref_mm[:, hidden_cols]
+        parts.append(np.sqrt(weights.position) / SIGMA_MM * ca.vec(dx))
+    return ca.vertcat(*parts)

@@ -1,0 +1,183 @@
+"""The per-frame IK problem as one parametric CasADi NLP, built once (paper §7.2, eq. 24-25).
+
+Unknowns ``x = (t, δ, θ)``:
+
+* ``t`` ∈ R³, root (hip) translation in metres;
+* ``δ`` ∈ R³, root rotation *relative to the reference root orientation* as small intrinsic XYZ
+  Euler angles, so the root quaternion is ``r = r_ref ⊗ r_x(δ_1) ⊗ r_y(δ_2) ⊗ r_z(δ_3)``: no unit-norm
+  constraint, and no gimbal lock near the reference (``|δ_i| ≤ 1.2`` rad);
+* ``θ``, the revolute angles, bounded by the URDF's joint limits.
+
+Parameters ``p`` (so the NLP is built and compiled once and every frame only changes numbers):
+the reference configuration ``q_ref``, its joint positions ``X^ref`` (mm), the visible targets
+``X^c_j`` (mm) and a mask ``m_j ∈ {0, 1}`` (0 for a target missing in that frame).
+
+The objective is a sum of squares ``f = ‖r(x)‖²`` (visible residuals and the posture residuals of
+:mod:`.posture`), which :mod:`.per_frame` exploits for a cheap Levenberg-Marquardt predictor that
+gives IPOPT its start point.
+
+Objective (squared distances rather than the paper's ``Σ ‖X_j − X^c_j‖``: the norm is not
+differentiable where a joint reaches its target, which is exactly where the solution lies, and the
+hard bound below already enforces the paper's requirement; the square keeps exact Newton steps
+well defined):
+
+.. math::
+
+    \\min_x \\; w_v \\sum_{j ∈ J'} m_j ‖X_j(x) − X^c_j‖^2 / σ^2 + P(x)
+
+subject to the hard bound of §7.2 for every visible joint present in the frame,
+
+.. math::
+
+    g_j(x) = m_j ‖X_j(x) − X^c_j‖^2 ≤ d^2 \\quad (mm^2)
+
+where a missing joint gets the upper bound ``+∞`` (and ``m_j = 0``), and a re-solve "without the
+bound" sets every upper bound to ``+∞``. ``P`` is the posture term of :mod:`.posture`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from ..units import m_to_mm
+from .layout import QLayout
+from .posture import SIGMA_MM, PostureWeights, posture_residuals
+
+#: Bound on the relative root rotation angles δ (rad).
+DELTA_BOUND = 1.2
+
+_MM_PER_M = m_to_mm(1.0)
+
+
+def quat_mul(p: ca.SX, q: ca.SX) -> ca.SX:
+    """Hamilton product of quaternions in (x, y, z, w) order."""
+    pv, pw = p[0:3], p[3]
+    qv, qw = q[0:3], q[3]
+    w = pw * qw - ca.dot(pv, qv)
+    v = pw * qv + qw * pv + ca.cross(pv, qv)
+    return ca.vertcat(v, w)
+
+
+def quat_xyz(delta: ca.SX) -> ca.SX:
+    """Quaternion (x, y, z, w) of ``R_x(δ_1) R_y(δ_2) R_z(δ_3)``."""
+    qx = ca.vertcat(ca.sin(delta[0] / 2), 0, 0, ca.cos(delta[0] / 2))
+    qy = ca.vertcat(0, ca.sin(delta[1] / 2), 0, ca.cos(delta[1] / 2))
+    qz = ca.vertcat(0, 0, ca.sin(delta[2] / 2), ca.cos(delta[2] / 2))
+    return quat_mul(quat_mul(qx, qy), qz)
+
+
+@dataclass(frozen=True)
+class ParamLayout:
+    """Slices of the parameter vector ``p``."""
+
+    nq: int
+    n_joints: int
+    n_visible: int
+
+    @property
+    def q_ref(self) -> slice:
+        return slice(0, self.nq)
+
+    @property
+    def x_ref(self) -> slice:
+        return slice(self.nq, self.nq + 3 * self.n_joints)
+
+    @property
+    def targets(self) -> slice:
+        s = self.nq + 3 * self.n_joints
+        return slice(s, s + 3 * self.n_visible)
+
+    @property
+    def mask(self) -> slice:
+        s = self.nq + 3 * self.n_joints + 3 * self.n_visible
+        return slice(s, s + self.n_visible)
+
+    @property
+    def size(self) -> int:
+        return self.nq + 3 * self.n_joints + 4 * self.n_visible
+
+
+class FrameModel:
+    """Symbolic pieces of one frame: ``x → q``, objective and constraints (built once).
+
+    Attributes
+    ----------
+    nx, np_:
+        Sizes of ``x`` and ``p``.
+    terms:
+        ``ca.Function("terms", [x, p], [f, g, e])``: objective, constraint vector (mm²) and the
+        visible distances ``e_j`` (mm); SX, so it can be expanded and mapped over frames.
+    lbx, ubx:
+        Variable bounds.
+    """
+
+    def __init__(self, fk: ca.Function, layout: QLayout, joints: tuple[str, ...], visible: tuple[str, ...],
+                 weights: PostureWeights) -> None:
+        self.layout = layout
+        self.joints = tuple(joints)
+        self.visible = tuple(visible)
+        self.weights = weights
+        self.vis_cols = [self.joints.index(j) for j in self.visible]
+        self.hidden_cols = [i for i, j in enumerate(self.joints) if j not in self.visible]
+        nq, nr = layout.nq, layout.n_rev
+        self.nx = 6 + nr
+        self.params = ParamLayout(nq=nq, n_joints=len(self.joints), n_visible=len(self.visible))
+        self.np_ = self.params.size
+        x = ca.SX.sym("x", self.nx)
+        p = ca.SX.sym("p", self.np_)
+        q_ref = p[self.params.q_ref]
+        x_ref = ca.reshape(p[self.params.x_ref], 3, len(self.joints))
+        tgt = ca.reshape(p[self.params.targets], 3, len(self.visible))
+        mask = p[self.params.mask]
+        q = self.q_expr(x, q_ref)
+        pos = _MM_PER_M * fk(q)  # (3, J) mm
+        ev = pos[:, self.vis_cols] - tgt  # (3, V) mm
+        e2 = ca.sum1(ev**2).T  # (V,) mm²
+        mrow = ca.vec(ca.repmat(mask.T, 3, 1))  # mask per coordinate, column-major like vec(ev)
+        r_vis = np.sqrt(weights.visible) / SIGMA_MM * mrow * ca.vec(ev)
+        r_post = posture_residuals(x[6:], q_ref[7:], x[3:6], pos, x_ref, layout.rev_joint_names(),
+                                   self.hidden_cols, weights)
+        r = ca.vertcat(r_vis, r_post)
+        g = mask * e2
+        self.terms = ca.Function("terms", [x, p], [ca.sumsqr(r), g, ca.sqrt(e2 + 1e-300)])
+        # residuals and their Jacobian for the Levenberg-Marquardt predictor (f = ‖r‖²)
+        self.residuals = ca.Function("residuals", [x, p], [r, ca.jacobian(r, x)])
+        self.q_of_x = ca.Function("q_of_x", [x, q_ref], [q])
+        lbx = np.full(self.nx, -np.inf)
+        ubx = np.full(self.nx, np.inf)
+        lbx[3:6], ubx[3:6] = -DELTA_BOUND, DELTA_BOUND
+        lbx[6:], ubx[6:] = layout.lower[7:], layout.upper[7:]
+        self.lbx, self.ubx = lbx, ubx
+
+    @staticmethod
+    def q_expr(x: ca.SX, q_ref: ca.SX) -> ca.SX:
+        """``q(x; q_ref) = (t, r_ref ⊗ r(δ), θ)``."""
+        return ca.vertcat(x[0:3], quat_mul(q_ref[3:7], quat_xyz(x[3:6])), x[6:])
+
+    # ------------------------------------------------------------------ numeric helpers
+    def x_from_q(self, q: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
+        """Unknowns ``x`` that reproduce configuration ``q`` relative to ``q_ref`` (δ clipped to its bound)."""
+        rel = Rotation.from_quat(q_ref[3:7]).inv() * Rotation.from_quat(q[3:7])
+        delta = np.clip(rel.as_euler("XYZ"), -DELTA_BOUND, DELTA_BOUND)
+        theta = np.clip(q[7:], self.lbx[6:], self.ubx[6:])
+        return np.concatenate([q[0:3], delta, theta])
+
+    def q_from_x(self, x: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
+        """Configuration ``q`` of unknowns ``x`` (numeric)."""
+        return np.array(self.q_of_x(x, q_ref)).ravel()
+
+    def pack(self, q_ref: np.ndarray, x_ref_mm: np.ndarray, targets_mm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Parameter vector and presence mask for one frame; NaN targets become masked zeros.
+
+        ``x_ref_mm`` is ``(J, 3)``, ``targets_mm`` ``(V, 3)`` in the order of ``visible``.
+        """
+        present = np.isfinite(targets_mm).all(axis=1)
+        tg = np.where(present[:, None], targets_mm, 0.0)
+        # ca.reshape(.., 3, J) is column-major: row-major (J, 3) ravel puts joint k at 3k:3k+3
+        p = np.concatenate([np.asarray(q_ref, float), np.asarray(x_ref_mm, float).ravel(), tg.ravel(),
+                            present.astype(float)])
+        return p, present

@@ -1,0 +1,107 @@
+"""The result of the IK stage: every rig joint for every kimono frame.
+
+Status codes (one per frame, :data:`STATUS_LEGEND`):
+
+====  ==================  ==================================================================
+code  name                meaning
+====  ==================  ==================================================================
+0     ``ok``              solved, every present visible joint within ``d`` of its target
+1     ``partial``         solved and within ``d``, but some visible joints were missing
+2     ``infeasible``      the hard bound could not be met; re-solved without it (flagged)
+3     ``no_targets``      every visible joint missing: not solved, positions NaN
+4     ``solver_failed``   IPOPT failed even without the bound; positions are its last iterate
+====  ==================  ==================================================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+OK, PARTIAL, INFEASIBLE, NO_TARGETS, SOLVER_FAILED = 0, 1, 2, 3, 4
+
+#: Frame status code -> name.
+STATUS_LEGEND: dict[int, str] = {
+    OK: "ok",
+    PARTIAL: "partial",
+    INFEASIBLE: "infeasible",
+    NO_TARGETS: "no_targets",
+    SOLVER_FAILED: "solver_failed",
+}
+
+
+@dataclass(frozen=True)
+class Reconstruction:
+    """All rig joints of every kimono frame.
+
+    Attributes
+    ----------
+    joints:
+        Rig joint names (columns of ``positions``).
+    positions:
+        ``(F, J, 3)`` millimetres; NaN in frames with status ``no_targets``.
+    frames:
+        ``(F,)`` kimono frame numbers (the source file's numbering at ``fps``).
+    fps:
+        Frame rate of ``frames``.
+    q:
+        ``(F, nq)`` actor configuration per frame (Pinocchio convention: metres, quaternion
+        x, y, z, w, radians); NaN rows where not solved.
+    status:
+        ``(F,)`` int codes, see :data:`STATUS_LEGEND`.
+    visible_joints:
+        The visible joints J' (columns of ``visible_error_mm``).
+    visible_error_mm:
+        ``(F, |J'|)`` distance ``‖X_j − X_j^c‖`` in mm; NaN where the target was missing.
+    d_mm:
+        The bound the frames were solved with.
+    ipopt_status:
+        IPOPT's ``return_status`` string per frame (``""`` where not solved).
+    iterations:
+        ``(F,)`` IPOPT iterations per frame (summed over a re-solve).
+    seconds:
+        ``(F,)`` wall time of the solve(s) of each frame (per-frame mode; in trajectory mode
+        the window time divided by its frames).
+    mode:
+        ``"frame"`` or ``"trajectory"``.
+    """
+
+    joints: tuple[str, ...]
+    positions: np.ndarray
+    frames: np.ndarray
+    fps: float
+    q: np.ndarray
+    status: np.ndarray
+    visible_joints: tuple[str, ...]
+    visible_error_mm: np.ndarray
+    d_mm: float
+    ipopt_status: tuple[str, ...] = ()
+    iterations: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    seconds: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    mode: str = "frame"
+
+    @property
+    def n_frames(self) -> int:
+        """Number of frames ``F``."""
+        return int(self.positions.shape[0])
+
+    @property
+    def flagged(self) -> np.ndarray:
+        """``(F,)`` bool: frames whose status is not ``ok``."""
+        return self.status != OK
+
+    def count(self, code: int) -> int:
+        """Number of frames with status ``code``."""
+        return int(np.sum(self.status == code))
+
+    def status_names(self) -> list[str]:
+        """Status name of every frame."""
+        return [STATUS_LEGEND[int(s)] for s in self.status]
+
+    def within_bound(self, tol_mm: float = 1e-6) -> np.ndarray:
+        """``(F,)`` bool: every present visible joint within ``d_mm + tol_mm`` (False when none)."""
+        err = self.visible_error_mm
+        present = np.isfinite(err)
+        ok = np.where(present, err <= self.d_mm + tol_mm, True).all(axis=1)
+        return ok & present.any(axis=1)
