@@ -9,6 +9,8 @@ model, STEP 4 camera projection.
 from .errors import InputError, WasouError
 from .rig import Rig, load_rig
 from .take import Take
+from .api import evaluate, load_take, match_takes, project, reconstruct, run_take  # the library API (api.py)
 
-__all__ = ["InputError", "WasouError", "Rig", "Take", "load_rig"]
+__all__ = ["InputError", "WasouError", "Rig", "Take", "load_rig",
+           "load_take", "match_takes", "reconstruct", "project", "evaluate", "run_take"]
 __version__ = "0.1.0"

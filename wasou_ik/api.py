@@ -134,12 +134,13 @@ def reconstruct_full(suit: Take, kimono: Take, correspondence: Any, rig: Rig | s
             kwargs["progress"] = progress
         rec = ik.reconstruct(actor, suit, suit_fit, kimono, correspondence, **kwargs)
         return ReconstructionRun(actor=actor, suit_fit=suit_fit, reconstruction=rec)
-    rec, ref = _reconstruct_per_frame(actor, suit, suit_fit, kimono, correspondence, r, d_mm, posture_weight)
+    rec, ref = _reconstruct_per_frame(actor, suit, suit_fit, kimono, correspondence, r, d_mm, posture_weight,
+                                      progress)
     return ReconstructionRun(actor=actor, suit_fit=suit_fit, reconstruction=rec, copy_positions_mm=ref.positions_mm)
 
 
 def _reconstruct_per_frame(actor: Any, suit: Take, suit_fit: Any, kimono: Take, correspondence: Any, rig: Rig,
-                           d_mm: float, posture_weight: float | None) -> tuple[Any, Any]:
+                           d_mm: float, posture_weight: float | None, progress: Any = None) -> tuple[Any, Any]:
     """Per-frame IK from the IK package's parts: head-aligned reference poses at the matched suit
     times (:func:`wasou_ik.ik.reference.reference_poses`), then one IPOPT solve per kimono frame
     (:func:`wasou_ik.ik.per_frame.solve_frames`)."""
@@ -158,10 +159,28 @@ def _reconstruct_per_frame(actor: Any, suit: Take, suit_fit: Any, kimono: Take, 
     weights = PostureWeights()
     if posture_weight is not None and posture_weight != 1.0:
         weights = weights.scaled(visible=weights.visible / float(posture_weight))
-    solver = FrameSolver(fk, layout, tuple(rig.joints), tuple(rig.visible), weights)
+    solver: Any = FrameSolver(fk, layout, tuple(rig.joints), tuple(rig.visible), weights)
+    if progress is not None:
+        solver = _Counting(solver, progress)
     targets = kimono.select(list(rig.visible)).positions
     rec = solve_frames(solver, ref.q, ref.positions_mm, targets, kimono.frames, kimono.fps, d_mm)
     return rec, ref
+
+
+class _Counting:
+    """A solver proxy that reports every solved frame to ``progress(done)``."""
+
+    def __init__(self, solver: Any, progress: Any) -> None:
+        self._solver, self._progress, self._done = solver, progress, 0
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._solver, name)
+
+    def solve(self, *args: Any, **kwargs: Any) -> Any:
+        out = self._solver.solve(*args, **kwargs)
+        self._done += 1
+        self._progress(self._done)
+        return out
 
 
 @dataclass(frozen=True)
