@@ -289,7 +289,8 @@ def test_pnp_cli_reads_a_bvh_take(shared_data, tmp_path, capsys):
     assert code == 0, err
     assert "0 flagged" in stdout
     posed = load_camera(tmp_path / "posed.json")
-    assert np.linalg.norm(posed.centre_mm - cam.centre_mm) < 15.0
+    # 125 pairs at 5 m: over 20 noise seeds the centre error was at most 3.8 mm (median 1.7 mm)
+    assert np.linalg.norm(posed.centre_mm - cam.centre_mm) < 6.0
 
 
 def test_project_cli_reads_frames_from_a_video(tmp_path, recon, camera, capsys):
@@ -317,3 +318,31 @@ def test_calibrate_cli_images_of_different_sizes(shared_data, tmp_path, capsys):
     out = tmp_path / "camera.json"
     code, _, err = run_cli(["calibrate", str(board / "left01.jpg"), str(small), "--out", str(out)], capsys)
     assert code == 2 and "small.png: image_size: 320x240 differs" in err and not out.exists()
+
+
+def test_coco_keypoint_evaluation_accepts_the_labels(joints_3d, camera, tmp_path):
+    """pycocotools' own OKS evaluation runs on the export: labels vs themselves score AP 1,
+    the same labels shifted by 15 px score clearly less."""
+    from pycocotools.coco import COCO
+    from pycocotools.cocoeval import COCOeval
+
+    proj = project_points(joints_3d[:20], camera)
+    lab = keypoint_labels(proj, RIG.joints, RIG.visible, np.arange(20), np.arange(20) * 2)
+    data = coco_dataset(lab, RIG.edges, camera.image_size)
+    (tmp_path / "gt.json").write_text(json.dumps(data))
+    gt = COCO(str(tmp_path / "gt.json"))
+    scores = []
+    for shift in (0.0, 15.0):
+        dets = []
+        for a in data["annotations"]:
+            kp = np.array(a["keypoints"], float).reshape(-1, 3)
+            kp[:, :2] += shift
+            dets.append({"image_id": a["image_id"], "category_id": 1, "keypoints": kp.ravel().tolist(), "score": 1.0})
+        ev = COCOeval(gt, gt.loadRes(dets), iouType="keypoints")
+        ev.params.kpt_oks_sigmas = np.full(25, 0.05)
+        ev.evaluate()
+        ev.accumulate()
+        ev.summarize()
+        scores.append(ev.stats[0])
+    assert scores[0] == pytest.approx(1.0)
+    assert scores[1] < 0.9
