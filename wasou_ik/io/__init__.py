@@ -153,8 +153,11 @@ def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: s
                  ("the take as stored in the file" if stored else "source names kept (no map)")})
     if points.parameters:
         meta["parameters"] = dict(points.parameters)
-    src_label = meta.pop("npz_source", None) or meta.pop("csv_source", None) if stored else None
-    take = Take(joints=tuple(joints), positions=pos, fps=rate, source=src_label or source,
+    recorded = meta.pop("npz_source", "") or meta.pop("csv_source", "")
+    meta.pop("csv_source", None)
+    if recorded:
+        meta["recorded_source"] = recorded
+    take = Take(joints=tuple(joints), positions=pos, fps=rate, source=(recorded if stored and recorded else source),
                 first_frame=points.first_frame, up_axis=src_up, rig=rig_name, meta=meta)
     if src_up != "z" and not stored:
         take = take.with_up_axis("z")
