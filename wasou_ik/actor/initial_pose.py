@@ -101,21 +101,29 @@ def initial_configuration(actor: ActorModel, targets_mm: np.ndarray, valid: np.n
             q[3:7] = pin.Quaternion(w).normalized().coeffs()
             world[joint] = w
             continue
-        ids = [actor.q_index(revolute_name(joint, axis)) for axis in AXES]
+        ids = _euler_ids(actor, joint)
+        if ids is None:  # not the j_rx, j_ry, j_rz chain (a hand-edited URDF): leave it at rest
+            world[joint] = base
+            continue
         clipped = angles_within(euler_xyz_angles(base.T @ w), actor.lower[ids], actor.upper[ids])
         q[ids] = clipped
         world[joint] = base @ euler_xyz_matrix(*clipped)
     return q
 
 
+def _euler_ids(actor: ActorModel, joint: str) -> list[int] | None:
+    """Indices in ``q`` of ``θ_{joint,x}, θ_{joint,y}, θ_{joint,z}``, or ``None`` without that chain."""
+    ids = [actor.joint_q_index.get(revolute_name(joint, axis)) for axis in AXES]
+    return None if any(i is None for i in ids) else ids
+
+
 def hinge_joints(actor: ActorModel) -> set[str]:
     """Rotating rig joints with at least one angle narrower than ``±π`` (knees, elbows)."""
     out = set()
     for joint in actor.rig.joints:
-        for axis in AXES:
-            i = actor.joint_q_index.get(revolute_name(joint, axis))
-            if i is not None and (actor.lower[i] > -np.pi or actor.upper[i] < np.pi):
-                out.add(joint)
+        ids = _euler_ids(actor, joint)
+        if ids is not None and any(actor.lower[i] > -np.pi or actor.upper[i] < np.pi for i in ids):
+            out.add(joint)
     return out
 
 
@@ -129,7 +137,9 @@ def _clipped_child(actor: ActorModel, child: str, w_parent: np.ndarray, x: np.nd
     origin = x[idx[child]]
     meas = [x[idx[c]] - origin for c in kids]
     w = _group_rotation(w_parent, [rest[c] for c in kids], meas)
-    ids = [actor.q_index(revolute_name(child, axis)) for axis in AXES]
+    ids = _euler_ids(actor, child)
+    if ids is None:
+        return 0.0, w_parent
     clipped = angles_within(euler_xyz_angles(w_parent.T @ w), actor.lower[ids], actor.upper[ids])
     wc = w_parent @ euler_xyz_matrix(*clipped)
     err = sum(float(np.sum((wc @ rest[c] - m) ** 2)) for c, m in zip(kids, meas))
