@@ -196,6 +196,9 @@ def _parse_hierarchy(text: str, source: str) -> BvhHierarchy:
                 raise InputError(source, f"HIERARCHY line {line}", "CHANNELS outside a joint")
             channels[stack[-1]] = chans
             i += 2 + n
+        elif tok.lower() in _ROT_CHANNELS or tok.lower() in _POS_CHANNELS:
+            raise InputError(source, f"HIERARCHY line {line}",
+                             f"channel name {tok!r} beyond the CHANNELS count (the count and the names disagree)")
         else:
             raise InputError(source, f"HIERARCHY line {line}", f"unexpected {tok!r}")
     if stack:
