@@ -45,7 +45,7 @@ def test_demo_recovers_the_known_answers(demo_run):
     ik = s["ik"]
     assert ik["d_mm"] == 5.0 and ik["visible_within_d_fraction"] >= 0.99
     gt = s["ground_truth"]
-    assert gt["occluded_mpjpe_mm"] < 0.8 * gt["copy_baseline"]["occluded_mpjpe_mm"]
+    assert gt["occluded_mpjpe_mm"] < 0.9 * gt["copy_baseline"]["occluded_mpjpe_mm"]
     assert set(gt["per_joint_mm"]) == {"hip", "right_pelvis", "right_knee", "right_toe_base", "right_toe_end",
                                        "left_pelvis", "left_knee", "left_toe_base", "left_toe_end", "lower_spine",
                                        "middle_spine", "upper_spine", "right_clavicle", "right_shoulder",

@@ -7,28 +7,19 @@ import re
 
 import numpy as np
 
-from wasou_ik.report import (ReportPage, ReportSection, correspondence_figure, per_joint_figure, render_html,
-                             status_figure, time_map_figure, visible_error_figure)
+from wasou_ik.report import (ReportPage, ReportSection, per_joint_figure, render_html, status_figure,
+                             visible_error_figure)
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
-def _curves(n: int = 60):
-    t = np.linspace(0, 2 * np.pi, n)
-    suit = np.stack([np.stack([np.cos(t) * 300 + 100 * j, np.sin(t) * 200, t * 0 + 1000], axis=1) for j in range(2)], 1)
-    return t, suit
-
-
 def test_figures_are_png_and_deterministic():
-    t, suit = _curves()
+    t = np.linspace(0, 2 * np.pi, 60)
     frames = np.arange(60)
-    labels = np.stack([frames, frames])
-    a = correspondence_figure(suit, suit + 5, frames, labels, frames, ("head", "left_wrist"), np.zeros(3))
-    b = correspondence_figure(suit, suit + 5, frames, labels, frames, ("head", "left_wrist"), np.zeros(3))
-    assert a.startswith(PNG) and a == b
     err = np.abs(np.sin(t))[:, None] * np.array([[3.0, 6.0]])
-    for png in (time_map_figure(frames, frames * 0.9, labels, frames, ("head", "left_wrist"), frames * 0.9),
-                visible_error_figure(frames, err, 5.0, ("head", "left_wrist")),
+    a = visible_error_figure(frames, err, 5.0, ("head", "left_wrist"))
+    assert a == visible_error_figure(frames, err, 5.0, ("head", "left_wrist"))
+    for png in (a,
                 status_figure(frames, {"infeasible": err[:, 1] > 5, "no_targets": np.zeros(60, bool)}),
                 per_joint_figure({"left_knee": 20.0, "left_elbow": 30.0}, {"left_knee": 40.0, "left_elbow": 45.0})):
         assert png.startswith(PNG) and len(png) > 2000

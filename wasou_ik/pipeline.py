@@ -473,6 +473,39 @@ def _fit_summary(fit: Any) -> dict:
 
 
 # ---------------------------------------------------------------------------------------- outputs
+def correspondence_figures(folder: Path, rig: Rig, prepared: PreparedTakes, corr: Any) -> list:
+    """Fig. 6/7 per visible joint and the time map, drawn by :mod:`matching.figures` into
+    ``folder`` (``correspondence_<joint>.png``, ``time_map.png``); returned as report sections."""
+    from matching.figures import plot_joint, plot_time_map
+
+    from .report import ReportSection
+
+    folder.mkdir(parents=True, exist_ok=True)
+    suit, kimono = prepared.suit, prepared.kimono
+    s_rows = np.asarray(corr.suit_frames) - suit.first_frame
+    k_rows = np.asarray(corr.kimono_frames) - kimono.first_frame
+    truth = None
+    if prepared.true_suit_frame is not None:
+        truth = np.interp(corr.kimono_frames, kimono.frames, prepared.true_suit_frame)
+    joints = []
+    for joint in corr.joints:
+        with atomic_file(folder / f"correspondence_{joint}.png") as p:
+            plot_joint(suit.joint(joint)[s_rows], kimono.joint(joint)[k_rows], corr, joint, p)
+            joints.append((joint, p.read_bytes()))
+    with atomic_file(folder / "time_map.png") as p:
+        plot_time_map(corr, p, truth=truth)
+        time_map = p.read_bytes()
+    return [
+        ReportSection("Correspondence (Fig. 6/7)",
+                      "Per visible joint: suit trajectory (black) and kimono trajectory (white, shifted by the "
+                      "estimated rigid offset); a line from every suit sample to the kimono sample its MRF node is "
+                      "labelled with, coloured by suit frame.", images=tuple(joints)),
+        ReportSection("Time map", "Fractional suit frame of every kimono frame (the dense map) and the MRF labels "
+                      "of every visible joint" + (", with the true map of the generated data (red, dashed)."
+                                                  if truth is not None else "."), time_map),
+    ]
+
+
 def write_outputs(folder: Path, cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: Any, urdf_text: str,
                   corr: Any, rec: Any, copy_pos: np.ndarray, cams: list[CameraResult],
                   overlays: dict[str, list[tuple[str, np.ndarray]]], summary: dict) -> None:
@@ -524,7 +557,8 @@ def write_outputs(folder: Path, cfg: TakeConfig, rig: Rig, prepared: PreparedTak
                 overlay_pngs.append((f"{cam.name}: {caption}", buf.tobytes()))
     from .report import build_report
 
-    html = build_report(cfg, rig, prepared, corr, rec, copy_pos, summary, overlay_pngs)
+    figures = correspondence_figures(folder / "figures", rig, prepared, corr)
+    html = build_report(rec, summary, figures, overlay_pngs)
     with atomic_file(folder / "report.html") as p:
         p.write_text(html, encoding="utf-8")
     with atomic_file(folder / "summary.json") as p:

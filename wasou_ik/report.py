@@ -1,12 +1,9 @@
 """The run report: one self-contained HTML page (images embedded as base64 PNG) and its numbers.
 
-Figures, each a function of plain arrays so it can be tested and reused:
+The correspondence figures (the paper's Fig. 6/7 per visible joint, and the time map) are drawn by
+:mod:`matching.figures` into the run's ``figures/`` folder and embedded here. The IK figures, each a
+function of plain arrays so it can be tested and reused:
 
-- :func:`correspondence_figure`: the paper's Fig. 6/7: suit trajectory of each visible joint
-  (black), kimono trajectory (grey), a line from every suit sample to its matched kimono sample,
-  coloured by suit frame number.
-- :func:`time_map_figure`: the dense map kimono frame → fractional suit frame
-  (``Correspondence.kimono_to_suit``), the MRF labels per joint, and the true map when known.
 - :func:`visible_error_figure`: per kimono frame the largest distance
   ``max_{j∈J'} ‖X_j − X_j^c‖`` of the reconstruction's visible joints from their measurement,
   against the bound ``d`` of §7.2 (frames above ``d`` are flagged, never clipped).
@@ -45,67 +42,6 @@ def figure_png(fig) -> bytes:
     fig.tight_layout()
     fig.savefig(buf, format="png", metadata=_PNG_META)
     return buf.getvalue()
-
-
-def correspondence_figure(suit_xyz: np.ndarray, kimono_xyz: np.ndarray, suit_frames: np.ndarray,
-                          labels: np.ndarray, kimono_frames: np.ndarray, joints: Sequence[str],
-                          offset_mm: np.ndarray | None = None, every: int = 4) -> bytes:
-    """Fig. 6/7 of the paper, viewed from above (x–y plane, mm).
-
-    ``suit_xyz`` ``(Nm, J', 3)`` at ``suit_frames``; ``kimono_xyz`` ``(Nc, J', 3)`` at
-    ``kimono_frames``; ``labels`` ``(J', Nm)`` kimono frame number per node (−1 = none). The suit
-    trajectory is drawn shifted by ``offset_mm`` (kimono ≈ suit + offset) so that matched points
-    lie on top of each other; one correspondence line per ``every`` suit frames.
-    """
-    from matplotlib import cm
-
-    off = np.zeros(3) if offset_mm is None else np.asarray(offset_mm, float)
-    n = len(joints)
-    fig, _ = _new_figure(4.2 * min(n, 3), 3.8 * ((n + 2) // 3))
-    fig.clear()
-    cmap = cm.get_cmap("viridis") if hasattr(cm, "get_cmap") else __import__("matplotlib").colormaps["viridis"]
-    k_index = {int(f): i for i, f in enumerate(kimono_frames)}
-    norm_den = max(1, int(suit_frames[-1] - suit_frames[0])) if len(suit_frames) else 1
-    for j, name in enumerate(joints):
-        ax = fig.add_subplot((n + 2) // 3, min(n, 3), j + 1)
-        s = suit_xyz[:, j] + off
-        c = kimono_xyz[:, j]
-        for m in range(0, len(suit_frames), max(1, every)):
-            lab = int(labels[j, m]) if labels.size else -1
-            if lab < 0 or lab not in k_index or not np.isfinite(s[m]).all():
-                continue
-            ck = c[k_index[lab]]
-            if not np.isfinite(ck).all():
-                continue
-            ax.plot([s[m, 0], ck[0]], [s[m, 1], ck[1]], lw=0.6,
-                    color=cmap((suit_frames[m] - suit_frames[0]) / norm_den))
-        ax.scatter(c[:, 0], c[:, 1], s=5, facecolors="white", edgecolors="0.55", linewidths=0.5, label="kimono")
-        ax.scatter(s[:, 0], s[:, 1], s=3, color="black", label="suit (aligned)")
-        ax.set_title(name, fontsize=9)
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.tick_params(labelsize=7)
-        if j == 0:
-            ax.legend(fontsize=7, loc="best")
-    return figure_png(fig)
-
-
-def time_map_figure(kimono_frames: np.ndarray, kimono_to_suit: np.ndarray, labels: np.ndarray | None = None,
-                    suit_frames: np.ndarray | None = None, joints: Sequence[str] = (),
-                    truth: np.ndarray | None = None) -> bytes:
-    """Suit time against kimono frame: the dense map, per-joint labels, and the true map if known."""
-    fig, ax = _new_figure()
-    if labels is not None and suit_frames is not None:
-        for j, name in enumerate(joints):
-            ok = labels[j] >= 0
-            ax.scatter(labels[j][ok], suit_frames[ok], s=2, alpha=0.5, label=f"labels {name}")
-    if truth is not None:
-        ax.plot(kimono_frames, truth, color="tab:green", lw=2.5, alpha=0.6, label="true map")
-    ax.plot(kimono_frames, kimono_to_suit, color="black", lw=1.2, label="dense map")
-    ax.set_xlabel("kimono frame")
-    ax.set_ylabel("suit frame")
-    ax.legend(fontsize=7, ncol=3, loc="upper left")
-    ax.grid(alpha=0.3)
-    return figure_png(fig)
 
 
 def visible_error_figure(frames: np.ndarray, visible_error_mm: np.ndarray, d_mm: float,
@@ -262,32 +198,13 @@ def summary_rows(summary: dict) -> tuple[tuple[str, str], ...]:
     return tuple(rows)
 
 
-def build_report(cfg, rig, prepared, corr, rec, copy_pos, summary: dict,
+def build_report(rec, summary: dict, figures: Sequence[ReportSection] = (),
                  overlay_pngs: Sequence[tuple[str, bytes]] = ()) -> str:
-    """The run's HTML page from the pipeline's objects (see :mod:`wasou_ik.pipeline`)."""
-    suit, kimono = prepared.suit, prepared.kimono
-    vis = tuple(rig.visible)
-    sections = []
-    s_xyz = suit.select(vis).positions
-    s_rows = np.asarray(corr.suit_frames) - suit.first_frame
-    s_rows = s_rows[(s_rows >= 0) & (s_rows < suit.n_frames)]
-    k_rows = np.asarray(corr.kimono_frames) - kimono.first_frame
-    ok_k = (k_rows >= 0) & (k_rows < kimono.n_frames)
-    sections.append(ReportSection(
-        "Correspondence (Fig. 6/7)",
-        "Suit trajectory (black, shifted by the estimated rigid offset) and kimono trajectory (grey) of each "
-        "visible joint seen from above; lines join every 4th suit sample to the kimono sample its MRF node is "
-        "labelled with, coloured by suit frame.",
-        correspondence_figure(s_xyz[s_rows], kimono.select(vis).positions[k_rows[ok_k]], np.asarray(corr.suit_frames),
-                              np.asarray(corr.labels), np.asarray(corr.kimono_frames)[ok_k], corr.joints,
-                              corr.offset_mm)))
-    sections.append(ReportSection(
-        "Time map", "Fractional suit frame of every kimono frame (the dense map), with the MRF labels per joint"
-        + (" and the true map of the generated data." if prepared.true_suit_frame is not None else "."),
-        time_map_figure(np.asarray(corr.kimono_frames), np.asarray(corr.kimono_to_suit), np.asarray(corr.labels),
-                        np.asarray(corr.suit_frames), corr.joints,
-                        None if prepared.true_suit_frame is None else
-                        np.interp(corr.kimono_frames, kimono.frames, prepared.true_suit_frame))))
+    """The run's HTML page: the summary table, the pre-drawn ``figures`` (title, text, PNG: the
+    correspondence and time map sections), the IK figures drawn from ``rec`` (a
+    :class:`wasou_ik.ik.Reconstruction`), the ground-truth comparison from ``summary`` and the
+    overlays."""
+    sections = list(figures)
     frames = np.asarray(rec.frames)
     sections.append(ReportSection(
         "Visible joints against d", "Distance of each reconstructed visible joint from its kimono measurement "

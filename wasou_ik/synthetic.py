@@ -15,7 +15,8 @@ hidden ground truth:
       s(t) = r · (t + warp · T_c / (3π) · (1 − cos(3π t / T_c))),   ds/dt = r · (1 + warp · sin(3π t / T_c))
 
   (speed varying by ``±warp`` around ``r``), with a small smooth "style" difference on every
-  joint angle (a few degrees, so that copying the suit pose is not already the answer), shifted by
+  joint angle (a few degrees, so that copying the suit pose is not already the answer; not on the
+  joints that only turn unobservable leaves, :data:`UNSTYLED`), shifted by
   a known rigid offset (the takes don't start on the same spot), with Gaussian noise on the
   visible joints. :attr:`SyntheticPair.kimono` has the occluded joints hidden (NaN);
   :attr:`SyntheticPair.kimono_truth` keeps them.
@@ -39,6 +40,9 @@ from .units import mm_to_m
 GAIT_HZ: float = 0.9
 #: Mean walking speed of the suit act, mm/s.
 WALK_MM_S: float = 700.0
+#: Joints whose angles the kimono performance repeats exactly: the ones that only turn leaves no
+#: visible joint constrains (the feet below the visible ankles, the top of the head above it).
+UNSTYLED: frozenset[str] = frozenset({"right_ankle", "left_ankle", "right_toe_base", "left_toe_base", "head"})
 #: Ratio r of the warp: the kimono act runs at this mean fraction of the suit act's speed.
 KIMONO_PACE: float = 0.9
 
@@ -212,7 +216,7 @@ def make_pair(seed: int = 0, seconds: float = 4.0, mocap_fps: float = 119.88, wa
     n_kim = int(round(kimono_duration * rate))
     t_kim = np.arange(n_kim) / rate
     s = true_warp(t_kim, kimono_duration, warp)
-    keys = _angle_keys(actor)
+    keys = [k for k in _angle_keys(actor) if k[0] not in UNSTYLED]
     style = style_offsets(rng, keys)
     q_kim = _configurations(actor, s, seconds, style, t_kim)
     off = np.asarray(offset_mm, float).reshape(3)
