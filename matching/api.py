@@ -166,7 +166,7 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
         iterations = 1
     energy["gap"] = float(energy["total"] - lower_bound)
     crossings = int((np.diff(labels, axis=1) < 0).sum())
-    k2s, s2k = dense_maps(labels, nc)
+    k2s, s2k = dense_maps(labels, nc, int(P.smooth_frames) if P.time_map == "dp" else 1)
     s0, k0 = int(suit_first_frame), int(kimono_first_frame)
     rec = P.as_dict()
     rec["anchors"] = [[a.joint, int(a.suit_frame), int(a.kimono_frame)] for a in anchors]

@@ -6,7 +6,8 @@ unassigned or doubled. From the labels ``ℓ_j(n_m)``:
 1. the shared label of suit frame ``n_m`` is the median over joints, ``ℓ(n_m)`` (frames where no
    joint has a label are interpolated);
 2. isotonic regression (pool-adjacent-violators, least squares) makes ``ℓ`` non-decreasing;
-3. each distinct value ``c`` of the result is a knot ``(c, mean of the suit frames mapped to c)``;
+3. optionally a centred moving average (``smooth_frames``) removes the integer rounding;
+4. each distinct value ``c`` of the result is a knot ``(c, mean of the suit frames mapped to c)``;
    the kimono -> suit map is linear interpolation between knots (clamped at the ends), so every
    kimono frame gets a fractional suit time, and the suit -> kimono map interpolates the same knots
    the other way round.
@@ -43,9 +44,18 @@ def shared_labels(labels: np.ndarray) -> np.ndarray:
     return np.interp(n, n[ok], med[ok])
 
 
-def dense_maps(labels: np.ndarray, n_kimono: int) -> tuple[np.ndarray, np.ndarray]:
-    """``(kimono_to_suit (Nc,), suit_to_kimono (Nm,))`` in crop-relative frame indices."""
+def dense_maps(labels: np.ndarray, n_kimono: int, smooth_frames: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """``(kimono_to_suit (Nc,), suit_to_kimono (Nm,))`` in crop-relative frame indices.
+
+    ``smooth_frames > 1`` applies the centred moving average of
+    :func:`matching.timemap.smooth_monotone` to the isotonic labels before the knots are taken
+    (integer labels carry up to ±0.5 frame of rounding; the average removes most of it).
+    """
+    from .timemap import smooth_monotone
+
     ell = isotonic(shared_labels(labels))
+    if smooth_frames > 1:
+        ell = smooth_monotone(ell, smooth_frames)
     n = np.arange(ell.size, dtype=float)
     knots, inv = np.unique(ell, return_inverse=True)
     suit_at = np.bincount(inv, weights=n) / np.bincount(inv)

@@ -10,9 +10,9 @@ as eq. 11-12 (``σ_n = 1``, or the first-pass slope). The chain is minimised exa
 forward recursion ``F_{n+1}(y) = U_{n+1}(y) + min_x [F_n(x) + f_n(y - x)]`` (min-convolutions of
 :mod:`matching.distance_transform`, ``O(L)`` per frame) and back-tracking.
 
-Labels of frame ``n`` are the union of the joints' candidates (eq. 1 nearest neighbours). For a
-joint whose own kimono sample at ``y`` is missing, ``D_j(n, y)`` is replaced by that node's largest
-kept candidate cost (a label outside a node's ``k`` nearest is at least that far under eq. 1).
+Labels of frame ``n`` are the union of the joints' candidates (eq. 1 nearest neighbours); for a
+joint whose own kimono sample at ``y`` is missing, ``D_j(n, y)`` is interpolated from the joint's
+nearest measured frames (:func:`matching.problem.chain_problem`).
 """
 
 from __future__ import annotations
@@ -22,7 +22,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import distance_transform as dtf
-from .graph import PAD_COST
 
 
 @dataclass
@@ -76,12 +75,3 @@ def solve_chain(labels: np.ndarray, unary: np.ndarray, *, a1: float, a2: float, 
         f = a1 * np.abs(d - sigma[n]) + a2 * np.maximum(0.0, -d)
         out[n] = int(np.argmin(F[n] + f))
     return ChainResult(labels[np.arange(nm), out], energy)
-
-
-def shared_unary(real: np.ndarray, per_joint: list[np.ndarray], caps: list[np.ndarray]) -> np.ndarray:
-    """``U_n(y) = Σ_j D_j(n, y)``; ``D_j`` is NaN where joint j's kimono sample is missing and is
-    then replaced by the node's cap (see module); padding costs :data:`PAD_COST`."""
-    U = np.zeros(real.shape)
-    for D, cap in zip(per_joint, caps):
-        U += np.where(np.isnan(D), cap[:, None], D)
-    return np.where(real, U, PAD_COST)

@@ -4,7 +4,8 @@ For a joint trajectory ``m(n)`` (``(N, 3)`` mm, NaN = missing):
 
 * velocity, eq. 2: ``v(n) = (m(n+1) - m(n-1)) / 2`` inside, ``m(1) - m(0)`` at the start and
   ``m(N-1) - m(N-2)`` at the end (mm/frame). Where a neighbour is missing the one-sided difference
-  with the other neighbour is used; with both missing the velocity is NaN.
+  with the other neighbour is used; with both missing, or the sample itself missing, the velocity
+  is NaN.
 * speed, eq. 5: ``ds/dt = ‖v(n)‖``.
 * unit tangent, eq. 6: ``T = v / ‖v‖`` (NaN where the speed is below ``eps``: zero speed has no
   direction).
@@ -33,7 +34,7 @@ def _difference(x: np.ndarray) -> np.ndarray:
     out = central
     out = np.where(np.isnan(out), forward, out)
     out = np.where(np.isnan(out), backward, out)
-    return out
+    return np.where(np.isnan(x), np.nan, out)  # a missing sample has no derivative
 
 
 def velocity(traj: np.ndarray) -> np.ndarray:

@@ -15,7 +15,8 @@ import numpy as np
 
 from .candidates import nearest_candidates
 from .costs import data_costs
-from .dp import chain_labels, shared_unary
+from .dp import chain_labels
+from .graph import PAD_COST
 from .features import joint_features
 
 
@@ -57,22 +58,47 @@ def node_costs(suit: np.ndarray, kimono: np.ndarray, feats: Features, suit_time:
     return frames, costs
 
 
+def _neighbour_frames(valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For every kimono index, the nearest measured index at or before / at or after it (-1 = none)."""
+    n = valid.size
+    idx = np.where(valid, np.arange(n), -1)
+    prev = np.maximum.accumulate(idx)
+    nxt = np.where(valid, np.arange(n), n)
+    nxt = np.minimum.accumulate(nxt[::-1])[::-1]
+    return prev, np.where(nxt >= n, -1, nxt)
+
+
 def chain_problem(suit: np.ndarray, kimono: np.ndarray, feats: Features, suit_time: np.ndarray,
                   frames: list[np.ndarray], costs: list[np.ndarray], *, w_d: float, w_f: float, w_v: float,
                   w_chi: float, pins: dict[tuple[int, int], int] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Labels ``(Nm, L)`` (union of the joints' candidates; a pinned frame keeps only its pin) and
-    the shared unary ``U_n(y) = Σ_j D_j(n, y)`` of :mod:`matching.dp`."""
+    the shared unary ``U_n(y) = Σ_j D_j(n, y)`` of :mod:`matching.dp`.
+
+    Where joint ``j``'s kimono sample at ``y`` is missing, ``D_j(n, y)`` is interpolated linearly
+    (in frame distance) between ``D_j(n, y⁻)`` and ``D_j(n, y⁺)`` at the nearest measured kimono
+    frames of that joint before and after ``y``. No sample is invented; only the cost of a label
+    is estimated, without favouring or penalising frames where a marker dropped out.
+    """
     labels, real = chain_labels(frames)
     for (j, n), c in (pins or {}).items():
         labels[n] = c
         real[n] = False
         real[n, 0] = True
-    per_joint, caps = [], []
+    w = dict(w_d=w_d, w_f=w_f, w_v=w_v, w_chi=w_chi)
+    U = np.zeros(labels.shape)
     for j in range(suit.shape[1]):
-        D = data_costs(suit[:, j], kimono[:, j], suit_time, labels, feats.suit_speed[:, j], feats.kimono_speed[:, j],
-                       feats.suit_chi[:, j], feats.kimono_chi[:, j], w_d=w_d, w_f=w_f, w_v=w_v, w_chi=w_chi,
-                       missing_candidate=np.nan)
-        c = np.where(np.isfinite(costs[j]), costs[j], -np.inf).max(axis=1)
-        per_joint.append(D)
-        caps.append(np.where(np.isfinite(c), c, 0.0))
-    return labels, shared_unary(real, per_joint, caps)
+        args = (suit[:, j], kimono[:, j], suit_time)
+        rest = (feats.suit_speed[:, j], feats.kimono_speed[:, j], feats.suit_chi[:, j], feats.kimono_chi[:, j])
+        D = data_costs(*args, labels, *rest, missing_candidate=np.nan, **w)
+        gone = np.isnan(D)
+        if gone.any():
+            prev, nxt = _neighbour_frames(~np.isnan(kimono[:, j, 0]))
+            lp, ln = prev[labels], nxt[labels]
+            Dp = data_costs(*args, np.where(lp >= 0, lp, ln), *rest, **w)
+            Dn = data_costs(*args, np.where(ln >= 0, ln, lp), *rest, **w)
+            gp = np.where(lp >= 0, labels - lp, 0).astype(float)
+            gn = np.where(ln >= 0, ln - labels, 0).astype(float)
+            t = np.where(gp + gn > 0, gp / np.maximum(gp + gn, 1), 0.0)
+            D = np.where(gone, Dp * (1 - t) + Dn * t, D)
+        U += D
+    return labels, np.where(real, U, PAD_COST)

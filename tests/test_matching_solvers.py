@@ -1,0 +1,98 @@
+"""Solvers against second implementations: brute-force messages, brute-force optima, exact chains."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from matching import distance_transform as dtf
+from matching.costs import energy_terms
+from matching.dp import solve_chain
+from matching.graph import build_graph
+from matching.icm import icm
+from matching.trws import trws
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_min_convolution_equals_quadratic_minimum(seed):
+    rng = np.random.default_rng(seed)
+    R, K = 40, 9
+    xs = np.array([np.sort(rng.choice(40, K, replace=False)) for _ in range(R)])
+    ys = np.array([np.sort(rng.choice(40, K, replace=False)) for _ in range(R)])
+    h = rng.normal(0, 20, (R, K))
+    a1, a2 = rng.uniform(0, 9, R), rng.uniform(0, 9, R)
+    sigma = rng.choice([0.0, 1.0, 0.4, 1.3, 2.0, 2.6], R)
+    back = rng.integers(0, 2, R).astype(bool)
+    p = dtf.plan(xs, ys, a1, a2, sigma, back)
+    m = dtf.apply(p, h, xs.astype(float), ys.astype(float))
+    for r in range(R):
+        ref = dtf.brute_force(xs[r], ys[r], h[r], a1[r], a2[r], sigma[r], back[r])
+        assert np.allclose(m[r], ref, atol=1e-9)
+
+
+def random_graph(rng, J, nm, K, w_o=3.0):
+    frames = [np.array([np.sort(rng.choice(12, K, replace=False)) for _ in range(nm)]) for _ in range(J)]
+    costs = [rng.uniform(0, 40, (nm, K)) for _ in range(J)]
+    return build_graph(frames, costs, w_c1=8.0, w_c2=5.0, w_o=w_o, sigma=rng.uniform(0.0, 2.0, nm - 1))
+
+
+def brute(g):
+    best = np.inf
+    for c in itertools.product(range(g.n_labels), repeat=g.n_nodes):
+        best = min(best, energy_terms(g, np.array(c))["total"])
+    return best
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_trws_icm_reaches_brute_force_optimum_and_bound_is_below(seed):
+    rng = np.random.default_rng(100 + seed)
+    g = random_graph(rng, J=2, nm=4, K=3)  # 8 nodes, 3^8 labellings, cycles through cross edges
+    res = trws(g, iterations=20, bound_every=1)
+    choice, _ = icm(g, res.choice)
+    e = energy_terms(g, choice)["total"]
+    opt = brute(g)
+    assert all(b <= opt + 1e-6 for b in res.bounds)
+    assert res.lower_bound <= e + 1e-9
+    assert e == pytest.approx(opt, abs=1e-9)
+
+
+def test_bound_never_exceeds_energy_on_a_larger_problem():
+    rng = np.random.default_rng(7)
+    J, nm, K = 3, 60, 25
+    frames = [np.array([np.sort(rng.choice(200, K, replace=False)) for _ in range(nm)]) for _ in range(J)]
+    costs = [rng.uniform(0, 500, (nm, K)) for _ in range(J)]
+    g = build_graph(frames, costs, w_c1=30.0, w_c2=20.0, w_o=10.0)
+    res = trws(g, iterations=8, bound_every=1)
+    choice, _ = icm(g, res.choice)
+    e = energy_terms(g, choice)["total"]
+    assert len(res.bounds) >= 2
+    assert max(res.bounds) <= e
+    assert energy_terms(g, choice)["total"] <= energy_terms(g, res.choice)["total"] + 1e-9  # ICM never worsens
+
+
+def test_chain_dp_equals_brute_force():
+    rng = np.random.default_rng(3)
+    nm, L = 5, 4
+    labels = np.array([np.sort(rng.choice(15, L, replace=False)) for _ in range(nm)])
+    unary = rng.uniform(0, 30, (nm, L))
+    sigma = rng.uniform(0, 2, nm - 1)
+    res = solve_chain(labels, unary, a1=6.0, a2=4.0, sigma=sigma)
+    best, arg = np.inf, None
+    for c in itertools.product(range(L), repeat=nm):
+        y = labels[np.arange(nm), c].astype(float)
+        d = np.diff(y)
+        e = unary[np.arange(nm), c].sum() + (6.0 * np.abs(d - sigma) + 4.0 * np.maximum(0, -d)).sum()
+        if e < best:
+            best, arg = e, y
+    assert res.energy == pytest.approx(best)
+    assert np.array_equal(res.labels, arg)
+
+
+def test_single_chain_trws_is_exact_after_one_sweep():
+    # a tree: TRW-S = exact min-sum BP, bound equals the optimum
+    rng = np.random.default_rng(11)
+    g = random_graph(rng, J=1, nm=7, K=3, w_o=0.0)
+    res = trws(g, iterations=1)
+    opt = brute(g)
+    assert res.lower_bound == pytest.approx(opt, abs=1e-9)
+    assert energy_terms(g, res.choice)["total"] == pytest.approx(opt, abs=1e-9)
