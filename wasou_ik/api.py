@@ -135,15 +135,17 @@ def reconstruct_full(suit: Take, kimono: Take, correspondence: Any, rig: Rig | s
         rec = ik.reconstruct(actor, suit, suit_fit, kimono, correspondence, **kwargs)
         return ReconstructionRun(actor=actor, suit_fit=suit_fit, reconstruction=rec)
     rec, ref = _reconstruct_per_frame(actor, suit, suit_fit, kimono, correspondence, r, d_mm, posture_weight,
-                                      progress)
+                                      progress, mode)
     return ReconstructionRun(actor=actor, suit_fit=suit_fit, reconstruction=rec, copy_positions_mm=ref.positions_mm)
 
 
 def _reconstruct_per_frame(actor: Any, suit: Take, suit_fit: Any, kimono: Take, correspondence: Any, rig: Rig,
-                           d_mm: float, posture_weight: float | None, progress: Any = None) -> tuple[Any, Any]:
+                           d_mm: float, posture_weight: float | None, progress: Any = None,
+                           mode: str = "frame") -> tuple[Any, Any]:
     """Per-frame IK from the IK package's parts: head-aligned reference poses at the matched suit
     times (:func:`wasou_ik.ik.reference.reference_poses`), then one IPOPT solve per kimono frame
-    (:func:`wasou_ik.ik.per_frame.solve_frames`)."""
+    (:func:`wasou_ik.ik.per_frame.solve_frames`); ``mode="trajectory"`` goes through
+    :func:`wasou_ik.ik.evaluate.run_ik` (windows with temporal smoothness)."""
     from .actor.casadi_fk import casadi_fk
     from .ik.layout import q_layout
     from .ik.per_frame import FrameSolver, solve_frames
@@ -163,8 +165,15 @@ def _reconstruct_per_frame(actor: Any, suit: Take, suit_fit: Any, kimono: Take, 
     if progress is not None:
         solver = _Counting(solver, progress)
     targets = kimono.select(list(rig.visible)).positions
-    rec = solve_frames(solver, ref.q, ref.positions_mm, targets, kimono.frames, kimono.fps, d_mm)
-    return rec, ref
+    if mode == "frame":
+        rec = solve_frames(solver, ref.q, ref.positions_mm, targets, kimono.frames, kimono.fps, d_mm)
+        return rec, ref
+    from .ik.evaluate import PairContext, run_ik
+
+    ctx = PairContext(rig=rig, actor=actor, fk=fk, layout=layout, suit=suit, second=kim, q_suit=suit_fit.q,
+                      correspondence=correspondence, reference=ref, targets_mm=targets,
+                      truth_mm=np.array(kim.positions), seconds={})
+    return run_ik(ctx, d_mm=d_mm, mode=mode, weights=weights), ref
 
 
 class _Counting:
@@ -229,13 +238,18 @@ def project(reconstruction: Any, camera: Any, rig: Rig | str | None = None, *, v
     return Labels2D(labels=labels, projection=proj, rows=rows)
 
 
-def evaluate(suit: Take, second: Take, rig: Rig | str | None = None, **kwargs: Any) -> Any:
+def evaluate(suit: Take, second: Take, rig: Rig | str | None = None, *, d_mm: float = 5.0, mode: str = "frame",
+             cobyla: int = 0, **kwargs: Any) -> Any:
     """Research check: hide the occluded joints of ``second`` (a take with every joint), match,
-    reconstruct, and compare with the hidden truth (occluded MPJPE, per-joint errors, copy
-    baseline). Thin wrapper of :func:`wasou_ik.ik.evaluate.evaluate`."""
-    from .ik.evaluate import evaluate as _evaluate
+    reconstruct, and compare with the hidden truth: occluded MPJPE, per-joint errors, visible
+    error, infeasible frames, and the copy baseline (plus COBYLA, the paper's solver, on
+    ``cobyla`` sampled frames). Returns a :class:`wasou_ik.ik.evaluate.Evaluation`
+    (``.to_dict()`` is what ``wasou-ik evaluate --json`` prints). Wraps
+    :func:`wasou_ik.ik.evaluate.evaluate_pair`."""
+    from .ik.evaluate import evaluate_pair
 
-    return _evaluate(suit, second, rig=_rig(rig), **kwargs)
+    evaluation, _rec, _ctx = evaluate_pair(suit, second, _rig(rig), d_mm=d_mm, mode=mode, cobyla=cobyla, **kwargs)
+    return evaluation
 
 
 def run_take(config: Any, *, force: bool = False, quiet: bool = True, output: str | Path | None = None) -> Any:
