@@ -50,7 +50,7 @@ def test_limits_knee_and_elbow_one_way():
     assert actor.lower[k] == pytest.approx(np.deg2rad(-10)) and actor.upper[k] == pytest.approx(np.deg2rad(160))
     e = actor.q_index("left_elbow_rz")
     assert actor.upper[e] == pytest.approx(np.deg2rad(10))
-    w = actor.q_index("hip" if False else "neck_rx")
+    w = actor.q_index("neck_rx")
     assert actor.upper[w] == pytest.approx(2 * np.pi)
 
 

@@ -31,14 +31,12 @@ def test_fit_recovers_hidden_truth_below_a_micrometre(actor):
 
 
 def test_first_frame_from_closed_form_pose_is_exact(actor):
-    rng = np.random.default_rng(11)
     for seed in range(5):
         q = smooth_motion(actor, 1, seed=seed, amplitude=1.0)[0]
         x = actor.positions_mm(q)
         q0 = initial_configuration(actor, x, np.ones(25, dtype=bool))
         # every rigid group is placed exactly: the start is already the answer (up to twist)
         assert np.abs(actor.positions_mm(q0) - x).max() < 1e-6
-    del rng
 
 
 def test_missing_joints_are_left_out_and_empty_frames_flagged(actor):

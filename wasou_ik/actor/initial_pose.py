@@ -29,28 +29,8 @@ import pinocchio as pin
 from ..units import mm_to_m
 from .euler import angles_within, euler_xyz_angles, euler_xyz_matrix
 from .model import ActorModel
+from .rotation_fit import kabsch, min_rotation
 from .urdf_writer import AXES, revolute_name
-
-
-def _kabsch(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``R`` minimising ``Σ‖R a_k − b_k‖²`` for rows ``a_k, b_k``."""
-    u, _s, vt = np.linalg.svd(a.T @ b)
-    d = np.sign(np.linalg.det(vt.T @ u.T)) or 1.0
-    return vt.T @ np.diag([1.0, 1.0, d]) @ u.T
-
-
-def _min_rotation(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """The smallest rotation taking the direction of ``u`` onto that of ``v``."""
-    u = u / np.linalg.norm(u)
-    v = v / np.linalg.norm(v)
-    axis = np.cross(u, v)
-    s, c = np.linalg.norm(axis), float(np.dot(u, v))
-    if s < 1e-12:
-        if c > 0:
-            return np.eye(3)
-        perp = np.cross(u, [1.0, 0, 0]) if abs(u[0]) < 0.9 else np.cross(u, [0, 1.0, 0])
-        return pin.exp3(np.pi * perp / np.linalg.norm(perp))
-    return pin.exp3(axis / s * np.arctan2(s, c))
 
 
 def _group_rotation(base: np.ndarray, rest: list[np.ndarray], meas: list[np.ndarray]) -> np.ndarray:
@@ -62,9 +42,9 @@ def _group_rotation(base: np.ndarray, rest: list[np.ndarray], meas: list[np.ndar
         cross = max(np.linalg.norm(np.cross(a[i], a[k])) / (n[i] * n[k])
                     for i in range(len(a)) for k in range(i + 1, len(a)))
         if cross > 0.05:
-            return _kabsch(a, b)
+            return kabsch(a, b)
     k = int(np.argmax(np.linalg.norm(a, axis=1)))
-    return _min_rotation(base @ a[k], b[k]) @ base
+    return min_rotation(base @ a[k], b[k]) @ base
 
 
 def initial_configuration(actor: ActorModel, targets_mm: np.ndarray, valid: np.ndarray,

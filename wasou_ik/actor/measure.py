@@ -28,6 +28,7 @@ from ..bones import BoneStats, bone_lengths
 from ..errors import InputError, RigMismatchError
 from ..rig import Rig
 from ..take import Take
+from .rotation_fit import kabsch
 from .template import TEMPLATE_DIRECTIONS
 
 #: Below this median length (mm) a bone is treated as zero-length.
@@ -70,19 +71,6 @@ class Measurement:
         worst = max(self.bones.values(), key=lambda s: s.spread_mm, default=None)
         w = f"; largest spread {worst.spread_mm:.3f} mm ({worst.parent} -> {worst.child})" if worst else ""
         return f"measured on {self.source}: median bone lengths over valid frames{w}"
-
-
-def _kabsch(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Rotation(s) ``R`` minimising ``Σ_k ‖R a_k − b_k‖²``; ``a, b`` are ``(..., k, 3)``."""
-    h = np.swapaxes(a, -1, -2) @ b  # (..., 3, 3) = Σ a_k b_k^T
-    u, _s, vt = np.linalg.svd(h)
-    d = np.sign(np.linalg.det(np.swapaxes(vt, -1, -2) @ np.swapaxes(u, -1, -2)))
-    d = np.where(d == 0, 1.0, d)
-    corr = np.zeros(h.shape)
-    corr[..., 0, 0] = 1.0
-    corr[..., 1, 1] = 1.0
-    corr[..., 2, 2] = d
-    return np.swapaxes(vt, -1, -2) @ corr @ np.swapaxes(u, -1, -2)
 
 
 def _template_dirs(take: Take, rig: Rig) -> dict[str, np.ndarray]:
@@ -136,7 +124,7 @@ def measure_offsets(take: Take, rig: Rig, min_frames: int = 10, abs_spread_mm: f
             continue
         v = vec[ok]
         ref = v[0]
-        rot = _kabsch(v, np.broadcast_to(ref, v.shape))
+        rot = kabsch(v, np.broadcast_to(ref, v.shape))
         aligned = v @ np.swapaxes(rot, -1, -2)
         shape = np.median(aligned, axis=0)
         # collinear bones (e.g. a spine continuing a straight chain) leave the group's twist free
@@ -145,11 +133,11 @@ def measure_offsets(take: Take, rig: Rig, min_frames: int = 10, abs_spread_mm: f
                     for a in range(len(kids)) for b in range(a + 1, len(kids)))
         if cross < 0.05:
             continue
-        rot_s = _kabsch(aligned, np.broadcast_to(shape, aligned.shape))
+        rot_s = kabsch(aligned, np.broadcast_to(shape, aligned.shape))
         resid = np.sqrt(np.mean(np.sum((aligned @ np.swapaxes(rot_s, -1, -2) - shape) ** 2, axis=-1), axis=-1))
         residual[joint] = float(np.median(resid))
         templ = np.stack([dirs[c] * stats[c].median_mm for c in kids])
-        r = _kabsch(shape, templ)
+        r = kabsch(shape, templ)
         for c, o in zip(kids, shape @ r.T):
             offsets[c] = o
     return Measurement(source=src, offsets_mm=offsets, bones={c: stats[c] for _p, c in rig.bones},

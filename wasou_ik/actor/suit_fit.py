@@ -16,8 +16,8 @@ is built from ``pin.computeJointJacobians``: the world spatial Jacobian column o
 projects the angles onto their limits (an angle resting on a bound with the descent pointing
 outward is held fixed for that step: the active set of a projected Gauss–Newton); a step is kept only when it lowers the cost (``λ`` shrinks),
 else ``λ`` grows tenfold. Each frame starts from the previous frame's solution (warm start);
-the first frame, and any frame after a gap or a poor warm-started fit, also starts from the
-closed-form pose of :mod:`wasou_ik.actor.initial_pose` and keeps the better result.
+the first frame, and any frame after a gap or a poor warm-started fit (see :func:`fit_suit`),
+also starts from the closed-form pose of :mod:`wasou_ik.actor.initial_pose` and keeps the better result.
 
 A joint missing in a frame is left out of that frame's sum; a frame without any joint gets ``NaN``
 angles and the status ``"no_joints"``.
@@ -203,8 +203,9 @@ def fit_suit(actor: ActorModel, take: Take, max_iter: int = 50, tol_mm: float = 
     """Fit ``actor`` to every frame of the suit ``take`` (all rig joints are targets).
 
     ``tol_mm``: stop a frame when the RMS joint residual is below it. ``restart_mm``: a
-    warm-started frame whose largest residual exceeds this is re-fitted from the closed-form
-    pose and the better result kept. Returns a :class:`SuitFit`.
+    warm-started frame whose largest residual ``e`` exceeds this, and either rests an angle on a
+    limit (a warm start that slid into a limit corner) or jumped (``e > 3 e_prev + restart_mm``), is
+    re-fitted from the closed-form pose and the better result kept. Returns a :class:`SuitFit`.
     """
     rig = actor.rig
     src = take.source or "take"
@@ -222,6 +223,7 @@ def fit_suit(actor: ActorModel, take: Take, max_iter: int = 50, tol_mm: float = 
     iters = np.zeros(nf, dtype=np.int64)
     tol_m = float(mm_to_m(tol_mm))
     prev: np.ndarray | None = None
+    prev_err = 0.0
     for n in range(nf):
         x = pos[n]
         valid = np.isfinite(x[:, 0])
@@ -233,7 +235,12 @@ def fit_suit(actor: ActorModel, take: Take, max_iter: int = 50, tol_mm: float = 
         fits = []
         if prev is not None:
             fits.append(solver.solve(prev, x, rows, max_iter, tol_m))
-        need_init = prev is None or _max_err(fits[0][4], x, rows) > mm_to_m(restart_mm)
+        need_init = prev is None
+        if not need_init:
+            err = _max_err(fits[0][4], x, rows)
+            qa = fits[0][0][7:]
+            at_limit = bool(np.any((qa <= solver.lo + 1e-9) | (qa >= solver.hi - 1e-9)))
+            need_init = err > mm_to_m(restart_mm) and (at_limit or err > 3.0 * prev_err + mm_to_m(restart_mm))
         if need_init:
             q0 = initial_configuration(actor, m_to_mm(np.where(valid[:, None], x, 0.0)), valid, solver.rest)
             fits.append(solver.solve(q0, x, rows, max_iter, tol_m))
@@ -243,6 +250,7 @@ def fit_suit(actor: ActorModel, take: Take, max_iter: int = 50, tol_mm: float = 
         status[n] = STATUS_OK if conv else STATUS_NOT_CONVERGED
         iters[n] = sum(f[2] for f in fits)
         prev = q
+        prev_err = _max_err(pts, x, rows)
     bad = int(np.sum(status != STATUS_OK))
     if bad:
         log.info("%s: %d of %d frames not fitted (no joints or not converged)", src, bad, nf)

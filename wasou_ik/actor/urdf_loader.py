@@ -184,15 +184,14 @@ def rig_offsets_m(tree: UrdfTree, rig: Rig) -> dict[str, np.ndarray]:
 
 def link_rest_positions(tree: UrdfTree) -> dict[str, np.ndarray]:
     """World position (metres) of every link at the zero configuration, root at the origin."""
-    import pinocchio as _pin  # SE3 maths
     by_child = {j.child: j for j in tree.joints}
-    out: dict[str, _pin.SE3] = {tree.root: _pin.SE3.Identity()}
+    out: dict[str, pin.SE3] = {tree.root: pin.SE3.Identity()}
 
-    def place(link: str) -> _pin.SE3:
+    def place(link: str) -> pin.SE3:
         if link in out:
             return out[link]
         j = by_child[link]
-        m = place(j.parent) * _pin.SE3(_pin.rpy.rpyToMatrix(*j.rpy), np.array(j.xyz))
+        m = place(j.parent) * pin.SE3(pin.rpy.rpyToMatrix(*j.rpy), np.array(j.xyz))
         out[link] = m
         return m
 
