@@ -53,7 +53,7 @@ _REFS = [
     ("left_ankle", "LTIO", 1.5, 1.5), ("right_ankle", "RTIO", 1.5, 1.5),
     ("left_elbow", "LHUO", 10.0, 12.0), ("right_elbow", "RHUO", 10.0, 12.0),
     ("left_shoulder", "LCLO", 15.0, 18.0), ("right_shoulder", "RCLO", 15.0, 18.0),
-    ("left_wrist", "LRAO", 30.0, 32.0), ("right_wrist", "RRAO", 30.0, 32.0),
+    ("left_wrist", "LRAO", 2.0, 2.5), ("right_wrist", "RRAO", 2.0, 2.5),
     ("left_toe_base", "LFOO", 25.0, 30.0), ("right_toe_base", "RFOO", 25.0, 30.0),
     ("left_toe_end", "LTOO", 30.0, 35.0), ("right_toe_end", "RTOO", 30.0, 35.0),
 ]

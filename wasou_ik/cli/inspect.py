@@ -42,7 +42,7 @@ def summary(take: Take) -> dict:
     rig = None
     if take.rig:
         try:
-            rig = load_rig(take.rig)
+            rig = load_rig(take.meta.get("rig_file") or take.rig)
         except Exception:  # a stored take on a rig file that is not at hand: no bone table
             rig = None
     miss = take.missing_fraction()

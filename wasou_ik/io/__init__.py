@@ -153,6 +153,8 @@ def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: s
                  ("the take as stored in the file" if stored else "source names kept (no map)")})
     if points.parameters:
         meta["parameters"] = dict(points.parameters)
+    if rig_obj is not None and rig_obj.source and not rig_obj.source.startswith("rig:"):
+        meta["rig_file"] = rig_obj.source
     recorded = meta.pop("npz_source", "") or meta.pop("csv_source", "")
     meta.pop("csv_source", None)
     if recorded:
