@@ -50,7 +50,7 @@ class IpoptSettings:
     mu_init: float = 1e-6
     mu_strategy: str = "monotone"
     linear_solver: str = "mumps"
-    lm_iterations: int = 12
+    lm_iterations: int = 3
 
     def options(self, mu_init: float | None = None) -> dict:
         """The ``nlpsol`` options dict."""

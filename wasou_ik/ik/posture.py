@@ -74,8 +74,8 @@ class PostureWeights:
     angle: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_ANGLE_WEIGHTS))
     angle_default: float = 1.0
     root_rotation: float = 50.0
-    position: float = 0.1
-    visible: float = 100.0
+    position: float = 0.0
+    visible: float = 1.0
 
     def angle_weight(self, joint: str) -> float:
         """``a_j`` of one rig joint."""

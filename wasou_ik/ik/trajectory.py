@@ -1,0 +1,175 @@
+"""Trajectory mode: one sparse NLP over a window of frames with temporal smoothness.
+
+The paper's future work (temporal continuity). For a window of ``W`` consecutive kimono frames
+with unknowns ``x_1 … x_W`` (each as in :mod:`.problem`):
+
+.. math::
+
+    \\min_{x_1..x_W} \\sum_{n=1}^{W} f(x_n; p_n)
+        + s \\sum_{n=2}^{W-1} \\big( ‖θ_{n+1} − 2θ_n + θ_{n−1}‖^2
+        + ‖(t_{n+1} − 2t_n + t_{n−1}) / τ‖^2 \\big)
+
+subject to the same hard bounds ``m_{n,j} ‖X_j(x_n) − X^c_{n,j}‖² ≤ d²`` for every frame and every
+visible joint present, and the joint limits. ``f`` is the per-frame objective (visible term +
+posture term), ``θ`` the revolute angles (rad) and ``t`` the root translation (``τ`` = 10 mm, so
+that 10 mm of translational acceleration costs as much as 1 rad of angular acceleration).
+The Hessian is block-banded, which IPOPT/MUMPS exploit.
+
+Windows of ``W`` frames overlap by ``overlap`` frames; each window is started from the per-frame
+Levenberg-Marquardt predictor chained through the window (and the previous window's solution on
+the overlap), and of every overlap the first half is kept from the earlier window, the second from
+the later one. A frame whose bound cannot be met is released (its upper bounds set to ``+∞``) and
+the window solved again; such frames are flagged ``infeasible``. Frames without any visible joint
+are carried through the smoothness term only and returned as NaN, ``no_targets``.
+"""
+
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+
+from ..units import mm_to_m
+from .kinematics import batch_positions_mm
+from .per_frame import BOUND_TOL_MM, FrameSolver, check_d
+from .result import INFEASIBLE, NO_TARGETS, OK, PARTIAL, SOLVER_FAILED, Reconstruction
+
+#: Translation scale τ of the smoothness term, mm.
+TAU_MM = 10.0
+
+
+class TrajectorySolver:
+    """Window NLPs (one per window length, built on first use) sharing one :class:`FrameSolver`."""
+
+    def __init__(self, frame_solver: FrameSolver, window: int = 40, smooth: float = 50.0) -> None:
+        if window < 3:
+            raise ValueError("window must be at least 3 frames")
+        self.fs = frame_solver
+        self.window = int(window)
+        self.smooth = float(smooth)
+        self._solvers: dict[int, ca.Function] = {}
+
+    def nlp_solver(self, w: int) -> ca.Function:
+        """The IPOPT solver of a window of ``w`` frames."""
+        if w in self._solvers:
+            return self._solvers[w]
+        m = self.fs.model
+        xs = ca.SX.sym("X", m.nx, w)
+        ps = ca.SX.sym("P", m.np_, w)
+        fmap = m.terms.map(w)
+        f, g, _e = fmap(xs, ps)
+        obj = ca.sum2(f)
+        if w >= 3:
+            th = xs[6:, :]
+            acc = th[:, 2:] - 2 * th[:, 1:-1] + th[:, :-2]
+            tr = xs[0:3, :] / mm_to_m(TAU_MM)
+            acc_t = tr[:, 2:] - 2 * tr[:, 1:-1] + tr[:, :-2]
+            obj = obj + self.smooth * (ca.sumsqr(acc) + ca.sumsqr(acc_t))
+        nlp = {"x": ca.vec(xs), "p": ca.vec(ps), "f": obj, "g": ca.vec(g)}
+        opts = self.fs.settings.options(mu_init=1e-4)
+        solver = ca.nlpsol(f"ik_window{w}", "ipopt", nlp, opts)
+        self._solvers[w] = solver
+        return solver
+
+
+def _windows(k: int, w: int, overlap: int) -> list[tuple[int, int]]:
+    if k <= w:
+        return [(0, k)]
+    step = max(1, w - overlap)
+    out = []
+    a = 0
+    while True:
+        b = min(a + w, k)
+        out.append((a, b))
+        if b == k:
+            break
+        a += step
+    return out
+
+
+def solve_trajectory(ts: TrajectorySolver, q_ref: np.ndarray, x_ref_mm: np.ndarray, targets_mm: np.ndarray,
+                     frames: np.ndarray, fps: float, d_mm: float = 5.0, overlap: int = 10) -> Reconstruction:
+    """Trajectory-mode IK over ``K`` frames (same inputs as :func:`.per_frame.solve_frames`)."""
+    d = check_d(d_mm)
+    fs = ts.fs
+    m = fs.model
+    k = len(q_ref)
+    v = len(m.visible)
+    overlap = int(min(max(overlap, 0), ts.window - 1))
+    x_all = np.full((k, m.nx), np.nan)
+    status = np.zeros(k, dtype=np.int64)
+    secs = np.zeros(k)
+    iters = np.zeros(k, dtype=np.int64)
+    ist = [""] * k
+    params = []
+    present = np.zeros((k, v), dtype=bool)
+    for i in range(k):
+        p, pr = m.pack(q_ref[i], x_ref_mm[i], targets_mm[i])
+        params.append(p)
+        present[i] = pr
+    params = np.array(params)
+    wins = _windows(k, ts.window, overlap)
+    prev_sol: dict[int, np.ndarray] = {}
+    for wi, (a, b) in enumerate(wins):
+        w = b - a
+        t0 = time.perf_counter()
+        x0 = np.zeros((w, m.nx))
+        last = None
+        for n in range(w):
+            i = a + n
+            if i in prev_sol:
+                x0[n] = prev_sol[i]
+            else:
+                start = fs.reference_x(q_ref[i]) if last is None else m.x_from_q(m.q_from_x(last, q_ref[i - 1]), q_ref[i])
+                x0[n] = fs.predict(start, params[i]) if present[i].any() else fs.reference_x(q_ref[i])
+            last = x0[n]
+        ubg = np.where(present[a:b], d**2, np.inf)
+        solver = ts.nlp_solver(w)
+        released = np.zeros(w, dtype=bool)
+        tot_it = 0
+        names = []
+        for _attempt in range(3):
+            sol = solver(x0=x0.ravel(), p=params[a:b].ravel(), lbx=np.tile(m.lbx, w), ubx=np.tile(m.ubx, w),
+                         lbg=-np.inf, ubg=ubg.ravel())
+            st = solver.stats()
+            tot_it += int(st.get("iter_count", 0))
+            names.append(str(st.get("return_status", "")))
+            xw = np.array(sol["x"]).reshape(w, m.nx)
+            err = np.array([np.array(fs.dist(xw[n], params[a + n])).ravel() for n in range(w)])
+            viol = (np.where(present[a:b], err > d + BOUND_TOL_MM, False)).any(axis=1) & ~released
+            if not viol.any():
+                break
+            released |= viol
+            ubg[viol] = np.inf
+            x0 = xw
+        dt = (time.perf_counter() - t0) / w
+        keep_lo = 0 if wi == 0 else overlap // 2
+        keep_hi = w if wi == len(wins) - 1 else w - (overlap - overlap // 2)
+        for n in range(w):
+            prev_sol[a + n] = xw[n]
+        for n in range(keep_lo, keep_hi):
+            i = a + n
+            x_all[i] = xw[n]
+            secs[i] = dt
+            iters[i] = tot_it
+            ist[i] = ";".join(names)
+            if not present[i].any():
+                status[i] = NO_TARGETS
+            elif released[n]:
+                status[i] = INFEASIBLE if st.get("success", False) else SOLVER_FAILED
+            else:
+                status[i] = OK if present[i].all() else PARTIAL
+        prev_sol = {i: x for i, x in prev_sol.items() if i >= b - overlap}
+    q_out = np.full((k, m.layout.nq), np.nan)
+    err_out = np.full((k, v), np.nan)
+    for i in range(k):
+        if status[i] == NO_TARGETS or not np.isfinite(x_all[i]).all():
+            continue
+        q_out[i] = m.q_from_x(x_all[i], q_ref[i])
+        e = np.array(fs.dist(x_all[i], params[i])).ravel()
+        err_out[i] = np.where(present[i], e, np.nan)
+    pos = batch_positions_mm(fs.fk, q_out)
+    return Reconstruction(joints=m.joints, positions=pos, frames=np.asarray(frames, dtype=np.int64), fps=float(fps),
+                          q=q_out, status=status, visible_joints=m.visible, visible_error_mm=err_out, d_mm=d,
+                          ipopt_status=tuple(ist), iterations=iters, seconds=secs, mode="trajectory")
