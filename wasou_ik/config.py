@@ -207,7 +207,10 @@ class OutputsSection:
 
 @dataclass(frozen=True)
 class TakeConfig:
-    """A whole take file. ``source`` and ``base`` are filled in by :func:`load_config`."""
+    """The settings outside any section.
+
+    ``source`` (the take file) and ``base`` (its folder) are filled in by :func:`load_config`.
+    """
 
     name: str = _f("", "Name of the take pair in reports and batch tables; empty = the take file's stem.")
     output: str = _f("", "Output folder; empty = `<take file stem>_out` next to the take file.", kind="out")
@@ -504,7 +507,11 @@ def render_docs() -> str:
     ]
     for title, cls, _ in _SECTIONS:
         hints = typing.get_type_hints(cls)
-        lines += [f"## {title}", "", (cls.__doc__ or "").strip().splitlines()[0], "",
+        first = (cls.__doc__ or "").strip().splitlines()[0]
+        if first.startswith("``") and "``: " in first:
+            first = first.split("``: ", 1)[1]
+            first = first[0].upper() + first[1:]
+        lines += [f"## {title}", "", first.replace("``", "`"), "",
                   "| key | type | default | paper | meaning |", "|---|---|---|---|---|"]
         for f in dataclasses.fields(cls):
             if f.metadata.get("internal") or _is_dataclass_type(_strip_optional(hints[f.name])):
@@ -518,6 +525,27 @@ def render_docs() -> str:
                 doc += " One of " + ", ".join(f"`{c}`" for c in meta["choices"]) + "."
             lines.append(f"| `{f.name}` | {tp} | {_default_text(f)} | {meta.get('paper', '')} | {doc} |")
         lines.append("")
+    lines += [
+        "## What `wasou-ik run` writes",
+        "",
+        "Into the output folder, which appears only when the run is complete (a crash or Ctrl-C leaves",
+        "nothing; an existing folder is replaced only with `--force`):",
+        "",
+        "| file | content |",
+        "|---|---|",
+        "| `report.html` | one self-contained page: summary, Fig. 6/7 correspondence, time map, visible error "
+        "against d, flagged frames, per-joint error against ground truth, overlays |",
+        "| `summary.json` | the numbers of the report (deterministic: same input, same file) |",
+        "| `timings.json` | wall time per stage, seconds |",
+        "| `actor.urdf` | the actor used by the IK |",
+        "| `correspondence.npz` | the matching result (`kimono_to_suit`: fractional suit frame per kimono frame) |",
+        "| `reconstruction.npz` / `.csv` / `.bvh` / `.c3d` | every rig joint of every kimono frame, mm |",
+        "| `figures/*.png` | the correspondence figure per visible joint and the time map |",
+        "| `cameras/<name>/camera.json` | the camera used (a synthetic one is written out too) |",
+        "| `cameras/<name>/keypoints.json`, `labels.csv` | COCO keypoint labels and the same per frame as CSV |",
+        "| `cameras/<name>/overlays/frame_<video frame>.png` | Fig. 9 style overlays |",
+        "",
+    ]
     return "\n".join(lines)
 
 
