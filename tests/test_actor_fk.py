@@ -106,3 +106,28 @@ def test_casadi_fk_is_sx_and_expands_for_ipopt():
     x0[7:] += 0.05
     sol = solver(x0=x0)
     np.testing.assert_allclose(np.array(fk(sol["x"])), target, atol=1e-6)
+
+
+def test_casadi_fk_handles_hand_edited_joint_types():
+    """A swapped URDF may use unaligned, continuous or prismatic joints: CasADi still equals Pinocchio."""
+    text = default_actor_urdf(RIG)
+    # neck: tilted revolute axis; head: continuous about y; right wrist bone: prismatic elbow slide
+    i = text.index('<joint name="neck_rx"')
+    text = text[:i] + text[i:].replace('<axis xyz="1 0 0"/>', '<axis xyz="0.6 0.8 0"/>', 1)
+    i = text.index('<joint name="head_ry"')
+    j = text.index("</joint>", i)
+    block = text[i:j].replace('type="revolute"', 'type="continuous"')
+    block = block[:block.index("<limit")] + block[block.index("/>", block.index("<limit")) + 2:]
+    text = text[:i] + block + text[j:]
+    i = text.index('<joint name="right_wrist_fixed"')
+    j = text.index("</joint>", i)
+    block = text[i:j].replace('type="fixed"', 'type="prismatic"').replace(
+        "</joint>", "") + '    <axis xyz="0 1 0"/><limit lower="-0.1" upper="0.1" effort="1" velocity="1"/>\n  '
+    text = text[:i] + block + text[j:]
+    actor = load_actor(text=text, rig=RIG)
+    kinds = {actor.model.joints[k].shortname() for k in range(1, actor.model.njoints)}
+    assert {"JointModelRevoluteUnaligned", "JointModelRUBY", "JointModelPY"} <= kinds
+    fk = casadi_fk(actor)
+    for _ in range(3):
+        q = pin.randomConfiguration(actor.model, np.full(actor.nq, -2.0), np.full(actor.nq, 2.0))
+        np.testing.assert_allclose(np.array(fk(q)), _pinocchio_positions(actor, q), atol=1e-12)

@@ -119,3 +119,12 @@ def test_zero_length_collar_bones_load():
     actor = load_actor(text=urdf_text(RIG, off), rig=RIG)
     lengths = actor.bone_lengths_mm()
     assert lengths["right_clavicle"] == 0.0 and lengths["right_shoulder"] == pytest.approx(150.0)
+
+
+def test_wrong_topology_is_named():
+    text = default_actor_urdf(RIG)
+    # hang the left shoulder from the right clavicle instead of the left one
+    text = text.replace('<parent link="left_clavicle"/><child link="left_shoulder_rx_link"/>',
+                        '<parent link="right_clavicle"/><child link="left_shoulder_rx_link"/>')
+    with pytest.raises(RigMismatchError, match="link left_shoulder: hangs below rig joint 'right_clavicle'"):
+        load_actor(text=text, rig=RIG)

@@ -14,8 +14,11 @@ of eq. 20: the bone vector in the parent frame) and the joint motion
   ``M = [R(x,y,z,w)  p; 0 1]`` with ``R`` the unit-quaternion rotation matrix
   ``R = I + 2w[v]ₓ + 2[v]ₓ²``, ``v = (x, y, z)`` (the quaternion is assumed unit, as Pinocchio does);
 * revolute about x, y or z (``JointModelRX/RY/RZ``) or about a unit axis ``a``
-  (``JointModelRevoluteUnaligned``): ``M = [exp(θ[a]ₓ)  0; 0 1]``;
-* prismatic along x, y, z: ``M = [I  θ e_k; 0 1]``.
+  (``JointModelRevoluteUnaligned``): ``M = [exp(θ[a]ₓ)  0; 0 1]``, by Rodrigues
+  ``exp(θ[a]ₓ) = I + sin θ [a]ₓ + (1 − cos θ)[a]ₓ²``;
+* continuous (unbounded) revolute (``JointModelRUBX/RUBY/RUBZ``, ``…RevoluteUnboundedUnaligned``),
+  stored as ``q = (cos θ, sin θ)``: the same Rodrigues formula with those two entries;
+* prismatic along x, y, z or a unit axis ``a``: ``M = [I  θ a; 0 1]``.
 
 Chaining the three revolute joints ``j_rx, j_ry, j_rz`` of one rig joint gives
 ``R_j = R_x(θ_{j,x}) R_y(θ_{j,y}) R_z(θ_{j,z})`` (intrinsic XYZ Euler). A rig joint's position is that
@@ -40,11 +43,16 @@ def _skew(v):
     return ca.vertcat(ca.horzcat(0, -v[2], v[1]), ca.horzcat(v[2], 0, -v[0]), ca.horzcat(-v[1], v[0], 0))
 
 
-def _rot_axis(axis: np.ndarray, theta) -> ca.SX:
+def _rot_cs(axis: np.ndarray, cos, sin) -> ca.SX:
     """Rodrigues: ``exp(θ[a]ₓ) = I + sin θ [a]ₓ + (1 − cos θ)[a]ₓ²`` for a unit axis ``a``."""
-    a = axis / np.linalg.norm(axis)
+    a = np.asarray(axis, dtype=float)
+    a = a / np.linalg.norm(a)
     k = ca.DM(np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]]))
-    return ca.SX.eye(3) + ca.sin(theta) * k + (1 - ca.cos(theta)) * (k @ k)
+    return ca.SX.eye(3) + sin * k + (1 - cos) * (k @ k)
+
+
+def _rot_axis(axis: np.ndarray, theta) -> ca.SX:
+    return _rot_cs(axis, ca.cos(theta), ca.sin(theta))
 
 
 def quaternion_matrix(quat) -> ca.SX:
@@ -65,10 +73,17 @@ def joint_motion(joint: pin.JointModel, q: ca.SX) -> tuple[ca.SX, ca.SX]:
         axis = np.eye(3)["XYZ".index(kind[-1])]
         return _rot_axis(axis, q[i]), ca.SX.zeros(3)
     if kind == "JointModelRevoluteUnaligned":
-        return _rot_axis(np.array(joint.axis), q[i]), ca.SX.zeros(3)
+        return _rot_axis(np.array(joint.extract().axis), q[i]), ca.SX.zeros(3)
+    if kind in ("JointModelRUBX", "JointModelRUBY", "JointModelRUBZ"):  # continuous: q = (cos θ, sin θ)
+        axis = np.eye(3)["XYZ".index(kind[-1])]
+        return _rot_cs(axis, q[i], q[i + 1]), ca.SX.zeros(3)
+    if kind == "JointModelRevoluteUnboundedUnaligned":
+        return _rot_cs(np.array(joint.extract().axis), q[i], q[i + 1]), ca.SX.zeros(3)
     if kind in ("JointModelPX", "JointModelPY", "JointModelPZ"):
         axis = np.eye(3)["XYZ".index(kind[-1])]
         return ca.SX.eye(3), ca.DM(axis) * q[i]
+    if kind == "JointModelPrismaticUnaligned":
+        return ca.SX.eye(3), ca.DM(np.array(joint.extract().axis)) * q[i]
     raise InputError("urdf", f"joint {joint.id}", f"joint type {kind} is not supported by the CasADi kinematics")
 
 
