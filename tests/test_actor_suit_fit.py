@@ -93,3 +93,35 @@ def test_euler_xyz_round_trip():
         r = euler_xyz_matrix(a, b, c)
         np.testing.assert_allclose(euler_xyz_matrix(*euler_xyz_angles(r)), r, atol=1e-12)
     np.testing.assert_allclose(euler_xyz_angles(euler_xyz_matrix(0.3, -0.2, 0.1)), (0.3, -0.2, 0.1), atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["131_01", "131_02"])
+def test_cmu_131_fit_is_sub_millimetre_on_every_frame(shared_data, name):
+    from wasou_ik.actor import generate_urdf_for_take
+    from wasou_ik.io import load_take
+    rig = actor_rig()
+    take = load_take(shared_data / "cmu_131" / f"{name}.bvh", rig=rig)
+    actor = load_actor(text=generate_urdf_for_take(take, rig), rig=rig)
+    fit = fit_suit(actor, take)
+    assert (fit.status == "ok").all() and len(fit.q) == take.n_frames
+    # the take's joints come from a skeleton whose bones are rigid: the fit is exact to ~1e-3 mm
+    assert max(fit.residual_max_mm.values()) < 1e-2
+
+
+def test_iclone_sword_fit_is_sub_millimetre_at_the_median(shared_data):
+    """iClone retarget: its neck chain is not rigid (neck -> head spread ~0.8 mm), arms and legs are."""
+    from wasou_ik.actor import generate_urdf_for_take
+    from wasou_ik.io import load_take
+    rig = actor_rig()
+    take = load_take(shared_data / "cmu_sword" / "002_08.bvh", rig=rig).crop(400, 560)
+    actor = load_actor(text=generate_urdf_for_take(take, rig), rig=rig)
+    fit = fit_suit(actor, take)
+    assert (fit.status == "ok").all()
+    assert max(fit.residual_median_mm.values()) < 1.0  # worst: the head, on the non-rigid neck
+    for limb in ("right_wrist", "left_wrist", "right_toe_end", "left_toe_end"):
+        assert fit.residual_max_mm[limb] < 0.5
+
+
+def actor_rig():
+    from wasou_ik.rig import load_rig
+    return load_rig("paper25")
