@@ -51,9 +51,10 @@ _REFS = [
     ("left_pelvis", "LFEP", 1.5, 1.5), ("right_pelvis", "RFEP", 1.5, 1.5),
     ("left_knee", "LFEO", 1.5, 1.5), ("right_knee", "RFEO", 1.5, 1.5),
     ("left_ankle", "LTIO", 1.5, 1.5), ("right_ankle", "RTIO", 1.5, 1.5),
-    ("left_elbow", "LHUO", 10.0, 12.0), ("right_elbow", "RHUO", 10.0, 12.0),
-    ("left_shoulder", "LCLO", 15.0, 18.0), ("right_shoulder", "RCLO", 15.0, 18.0),
-    ("left_wrist", "LRAO", 2.0, 2.5), ("right_wrist", "RRAO", 2.0, 2.5),
+    ("left_shoulder", "LCLO", 1.5, 1.5), ("right_shoulder", "RCLO", 1.5, 1.5),
+    ("left_elbow", "LHUO", 1.5, 1.5), ("right_elbow", "RHUO", 1.5, 1.5),
+    ("left_wrist", "LRAO", 1.5, 1.5), ("right_wrist", "RRAO", 1.5, 1.5),
+    # Plug-in-Gait's foot and toe origins are not the rig's toe joints; they stay close
     ("left_toe_base", "LFOO", 25.0, 30.0), ("right_toe_base", "RFOO", 25.0, 30.0),
     ("left_toe_end", "LTOO", 30.0, 35.0), ("right_toe_end", "RTOO", 30.0, 35.0),
 ]
@@ -83,6 +84,22 @@ def test_hjc_in_functional_walk_is_exact(shared_data):
     for joint, label in (("left_pelvis", "LFEP"), ("right_knee", "RFEO"), ("left_ankle", "LTIO")):
         err = np.linalg.norm(take.joint(joint) - ref.positions[:, ref.names.index(label)], axis=1)
         assert np.nanmax(err) < 0.01, joint
+
+
+def test_pig_motion_is_exact_with_16_mm_markers(shared_data):
+    """PiG_Motion states no marker diameter; with 16 mm markers (radius 8) instead of the default
+    14 mm, every centre Plug-in-Gait defines matches Vicon's to 0.01 mm: the 1 mm above is the
+    marker radius, not the formulas."""
+    from wasou_ik.markers import joints_from_points
+    from wasou_ik.name_map import load_name_map
+
+    nmap = load_name_map("plug-in-gait")
+    pts = read_c3d(shared_data / PIG)
+    params = {**nmap.parameters, **pts.parameters, "MarkerRadius": 8.0}
+    joints = joints_from_points(nmap.definitions, pts.as_dict(), params)
+    for joint, label, _, _ in _REFS[:12]:
+        err = np.linalg.norm(joints[joint] - pts.positions[:, pts.names.index(label)], axis=1)
+        assert np.nanmax(err) < 0.01, (joint, np.nanmax(err))
 
 
 def test_head_survives_the_lost_lfhd_by_rigid_fill(shared_data):

@@ -24,6 +24,10 @@ millimetres, evaluated frame by frame. An expression is one of
 
         J = m + (δ²/d) ê + (δ √(d² − δ²)/d) n̂
 
+``{ orthogonal = [a, b], to = [c, d] }``
+    ``a + û`` with ``û`` the unit part of ``b − a`` perpendicular to ``ẑ = (d − c)/‖·‖``:
+    ``û = (v − (v·ẑ) ẑ)/‖·‖``, ``v = b − a`` (a segment axis made orthogonal to another, as
+    Plug-in-Gait builds the thorax's forward axis from its long axis).
 ``{ rigid_fill = e, from = [a, b, c] }``
     ``e`` where present; where missing, rebuilt from three markers on the same rigid segment
     (a head band, a cluster): with the frame ``R = [x̂ ŷ ẑ]``, ``x̂ = (b − a)/‖·‖``,
@@ -62,7 +66,7 @@ from .errors import InputError
 
 Expr = Any  # str | dict: see the module docstring
 
-_OPS = ("centroid", "first_of", "along", "shift", "chord", "normal", "rigid_fill", "davis_hjc")
+_OPS = ("centroid", "first_of", "along", "shift", "chord", "normal", "orthogonal", "rigid_fill", "davis_hjc")
 
 
 @dataclass
@@ -227,6 +231,12 @@ def evaluate(expr: Expr, ctx: Context) -> np.ndarray:
     if op == "chord":
         a, w, m = (evaluate(e, ctx) for e in expr["chord"])
         return chord(a, w, m, parameter_value(expr["mm"], ctx))
+    if op == "orthogonal":
+        a, b = (evaluate(e, ctx) for e in expr["orthogonal"])
+        c, d = (evaluate(e, ctx) for e in expr["to"])
+        z = _unit(d - c)
+        v = b - a
+        return a + _unit(v - np.sum(v * z, axis=-1, keepdims=True) * z)
     if op == "rigid_fill":
         return rigid_fill(evaluate(expr["rigid_fill"], ctx), *(evaluate(e, ctx) for e in expr["from"]))
     if op == "normal":
