@@ -224,18 +224,20 @@ def fit_suit(actor: ActorModel, take: Take, max_iter: int = 50, tol_mm: float = 
     tol_m = float(mm_to_m(tol_mm))
     prev: np.ndarray | None = None
     prev_err = 0.0
+    after_gap = False
     for n in range(nf):
         x = pos[n]
         valid = np.isfinite(x[:, 0])
         rows = np.flatnonzero(valid)
         if rows.size == 0:
             status[n] = STATUS_NO_JOINTS
-            prev = None
+            after_gap = True
             continue
         fits = []
         if prev is not None:
             fits.append(solver.solve(prev, x, rows, max_iter, tol_m))
-        need_init = prev is None
+        need_init = prev is None or after_gap
+        after_gap = False
         if not need_init:
             err = _max_err(fits[0][4], x, rows)
             qa = fits[0][0][7:]
@@ -244,7 +246,7 @@ def fit_suit(actor: ActorModel, take: Take, max_iter: int = 50, tol_mm: float = 
         if need_init:
             q0 = initial_configuration(actor, m_to_mm(np.where(valid[:, None], x, 0.0)), valid, solver.rest)
             fits.append(solver.solve(q0, x, rows, max_iter, tol_m))
-        q, _cost, it, conv, pts = min(fits, key=lambda f: f[1])
+        q, _cost, _it, conv, pts = min(fits, key=lambda f: f[1])
         qs[n] = q
         resid[n, rows] = m_to_mm(np.linalg.norm(pts[rows] - x[rows], axis=1))
         status[n] = STATUS_OK if conv else STATUS_NOT_CONVERGED
