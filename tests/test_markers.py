@@ -103,3 +103,10 @@ def test_references_and_parameters():
         joints_from_points({"a": "@b", "b": "@a"}, pts, {})
     with pytest.raises(InputError, match="point 'Z' is not in the file"):
         joints_from_points({"a": "Z"}, pts, {})
+
+
+def test_orthogonal_axis_point():
+    pts = {"A": np.array([[1.0, 1, 1]]), "B": np.array([[4.0, 1, 5.0]]), "C": np.zeros((1, 3)), "D": np.array([[0, 0, 2.0]])}
+    ctx = Context(pts, {}, {})
+    # b - a = (3, 0, 4); its part perpendicular to z is (3, 0, 0) -> unit x
+    np.testing.assert_allclose(evaluate({"orthogonal": ["A", "B"], "to": ["C", "D"]}, ctx), [[2.0, 1, 1]])
