@@ -237,9 +237,9 @@ class TakeConfig:
     def output_dir(self) -> Path:
         """The output folder (see ``output``)."""
         if self.output:
-            return self.resolve(self.output)
+            return self.resolve(self.output).resolve()
         stem = Path(self.source).stem if self.source != "<memory>" else "take"
-        return Path(self.base) / f"{stem}_out"
+        return (Path(self.base) / f"{stem}_out").resolve()
 
     @property
     def title(self) -> str:

@@ -514,27 +514,22 @@ def write_outputs(folder: Path, cfg: TakeConfig, rig: Rig, prepared: PreparedTak
 
     from .camera.camera_file import save_camera
     from .camera.coco import coco_dataset, save_coco, save_labels_csv
-    try:
-        from .ik import export
-    except ImportError:  # pragma: no cover - the IK package's exporters not available
-        export = None
-        log.warning("wasou_ik.ik.export is not available: reconstruction NPZ/CSV/C3D/BVH not written")
+    from .ik import export
+
     with atomic_file(folder / "actor.urdf") as p:
         p.write_text(urdf_text, encoding="utf-8")
     # the correspondence without its wall time (deterministic bytes apart from the zip dates)
     with atomic_file(folder / "correspondence.npz") as p:
         dataclasses.replace(corr, seconds=0.0).save(p)
     o = cfg.outputs
-    if export is None:
-        pass
-    elif o.npz:
-        export.save_npz(rec, folder / "reconstruction.npz")
-    if export is not None and o.csv:
-        export.save_csv(rec, folder / "reconstruction.csv")
-    if export is not None and o.c3d:
-        export.save_c3d(rec, folder / "reconstruction.c3d")
-    if export is not None and o.bvh:
-        export.save_bvh(rec, actor, folder / "reconstruction.bvh")
+    if o.npz:
+        export.write_npz(rec, folder / "reconstruction.npz")
+    if o.csv:
+        export.write_csv(rec, folder / "reconstruction.csv")
+    if o.c3d:
+        export.write_c3d(rec, folder / "reconstruction.c3d")
+    if o.bvh:
+        export.write_bvh(rec, actor, folder / "reconstruction.bvh")
     overlay_pngs: list[tuple[str, bytes]] = []
     for cam in cams:
         cdir = folder / "cameras" / cam.name
