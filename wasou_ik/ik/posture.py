@@ -33,9 +33,9 @@ import numpy as np
 
 #: Default angle weights per rig joint (per rad²); joints not listed use ``PostureWeights.angle_default``.
 DEFAULT_ANGLE_WEIGHTS: dict[str, float] = {
-    "lower_spine": 50.0,
-    "middle_spine": 50.0,
-    "upper_spine": 50.0,
+    "lower_spine": 20.0,
+    "middle_spine": 20.0,
+    "upper_spine": 20.0,
     "neck": 20.0,
     "head": 5.0,
     "right_clavicle": 50.0,

@@ -1,0 +1,121 @@
+"""``wasou-ik evaluate``: reconstruct hidden joints of a fully measured take and compare with the truth.
+
+::
+
+    wasou-ik evaluate SUIT SECOND [--rig paper25] [--suit-frames a:b] [--second-frames a:b]
+                      [--d 5] [--mode frame|trajectory] [--cobyla N] [--match-fps F]
+                      [--solver trws|dp] [--window 40] [--overlap 10] [--out DIR [--force]] [--json]
+
+SECOND must carry every rig joint: every joint the kimono hides is removed from it, the takes are
+matched on the visible joints, the hidden joints are reconstructed by IK (hard bound ``d`` mm on
+the visible joints) and compared with the hidden truth. Frame ranges are the files' own frame
+numbers (``a`` inclusive, ``b`` exclusive); without a range a leading T-pose that the reader
+detected is cropped. ``--json`` prints one object with ``occluded_mpjpe_mm``, ``per_joint_mm``,
+``visible_max_mm``, ``frames``, ``infeasible_frames``, ``seconds`` (per stage) and ``baselines``
+(``copy`` always, ``cobyla`` with ``--cobyla N`` on N evenly spaced frames). ``--out DIR`` also
+writes the reconstruction (``reconstruction.npz``, ``.csv``, ``.c3d``, ``.bvh``) and
+``evaluation.json``, atomically.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+from pathlib import Path
+
+from ..atomic import atomic_dir
+from ..errors import InputError
+from ..rig import DEFAULT_RIG, load_rig
+from ..take import Take
+
+log = logging.getLogger(__name__)
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("evaluate", help="hide the kimono-covered joints of a full take, reconstruct, compare",
+                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("suit", help="suit take (all rig joints)")
+    p.add_argument("second", help="second take of the same act, all rig joints (the hidden truth)")
+    p.add_argument("--rig", default=DEFAULT_RIG, help="rig name or TOML file (default %(default)s)")
+    p.add_argument("--suit-frames", metavar="A:B", help="crop of the suit take, file frame numbers")
+    p.add_argument("--second-frames", metavar="A:B", help="crop of the second take, file frame numbers")
+    p.add_argument("--d", type=float, default=5.0, help="visible-joint bound in mm (default %(default)s)")
+    p.add_argument("--mode", choices=("frame", "trajectory"), default="frame", help="default %(default)s")
+    p.add_argument("--cobyla", type=int, default=0, metavar="N", help="also run the paper's COBYLA on N frames")
+    p.add_argument("--match-fps", type=float, default=0.0,
+                   help="matching rate; 0 = the lower of the takes' rates, at most 60 fps")
+    p.add_argument("--solver", choices=("trws", "dp"), default="trws", help="matching solver (default %(default)s)")
+    p.add_argument("--window", type=int, default=40, help="trajectory window in frames (default %(default)s)")
+    p.add_argument("--overlap", type=int, default=10, help="trajectory window overlap (default %(default)s)")
+    p.add_argument("--out", help="write the reconstruction and evaluation.json into this folder")
+    p.add_argument("--force", action="store_true", help="replace an existing --out folder")
+    p.add_argument("--json", action="store_true", help="print the figures as one JSON object on stdout")
+    p.set_defaults(handler=run)
+
+
+def _range(text: str | None, arg: str) -> tuple[int | None, int | None] | None:
+    if not text:
+        return None
+    try:
+        a, b = text.split(":")
+        return (int(a) if a.strip() else None), (int(b) if b.strip() else None)
+    except ValueError:
+        raise InputError(arg, arg, f"expected A:B with integer frame numbers, got {text!r}") from None
+
+
+def _load(path: str, rig, frames: str | None, arg: str) -> Take:
+    from ..io import load_take
+
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(p, "path", "no such file")
+    take = load_take(p, rig=rig)
+    rng = _range(frames, arg)
+    if rng is not None:
+        return take.crop(*rng)
+    tpose = [int(f) for f in take.meta.get("tpose_frames", [])]
+    lead = 0
+    while lead in [f - take.first_frame for f in tpose]:
+        lead += 1
+    if lead and lead < take.n_frames:
+        log.info("%s: cropping %d leading T-pose frame(s)", p, lead)
+        return take.crop(take.first_frame + lead, None)
+    return take
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..ik.evaluate import evaluate_pair
+    from ..ik.per_frame import check_d
+
+    check_d(args.d)
+    if args.cobyla < 0:
+        raise InputError("--cobyla", "cobyla", f"must be >= 0, got {args.cobyla}")
+    if args.window < 3:
+        raise InputError("--window", "window", f"must be at least 3 frames, got {args.window}")
+    if args.out and Path(args.out).exists() and not args.force:
+        raise InputError(args.out, "output", "already exists; pass --force to replace it")
+    rig = load_rig(args.rig)
+    suit = _load(args.suit, rig, args.suit_frames, "--suit-frames")
+    second = _load(args.second, rig, args.second_frames, "--second-frames")
+    ev, rec, ctx = evaluate_pair(suit, second, rig, d_mm=args.d, mode=args.mode, cobyla=args.cobyla,
+                                 match_fps=args.match_fps or None, solver=args.solver, window=args.window,
+                                 overlap=args.overlap)
+    out = ev.to_dict()
+    if args.out:
+        from ..ik.export import write_bvh, write_c3d, write_csv, write_npz
+
+        with atomic_dir(args.out, force=args.force) as tmp:
+            write_npz(rec, tmp / "reconstruction.npz")
+            write_csv(rec, tmp / "reconstruction.csv")
+            write_c3d(rec, tmp / "reconstruction.c3d")
+            write_bvh(rec, ctx.actor, tmp / "reconstruction.bvh")
+            (tmp / "evaluation.json").write_text(json.dumps(out, indent=2) + "\n", encoding="utf-8")
+    if args.json:
+        print(json.dumps(out))
+    else:
+        b = ev.baselines["copy"]
+        print(f"occluded MPJPE {ev.ik.occluded_mpjpe_mm:.1f} mm (copy {b.occluded_mpjpe_mm:.1f} mm, "
+              f"ratio {ev.ratio_to_copy:.3f}); visible within d in {100 * ev.ik.within_d_fraction:.2f} % of "
+              f"{ev.ik.frames} frames; infeasible {ev.ik.infeasible_frames}; IK {ev.ik_ms_per_frame_median:.2f} ms/frame")
+    return 0
