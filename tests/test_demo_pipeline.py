@@ -113,3 +113,23 @@ def test_demo_command_prints_where_the_report_is(tmp_path, capsys, monkeypatch):
     printed = capsys.readouterr().out
     assert f"report: {out / 'report.html'}" in printed
     assert (out / "report.html").is_file() and (out / "summary.json").is_file()
+
+
+def test_reconstruction_files_reload_to_the_same_joints(demo_run):
+    import ezc3d
+
+    from wasou_ik.ik.export import read_csv, read_npz
+
+    out = demo_run.output
+    rec = read_npz(out / "reconstruction.npz")
+    s = demo_run.summary
+    assert rec.n_frames == s["ik"]["frames"] and rec.joints[23] == "head"
+    assert list(rec.frames[[0, -1]]) == [s["kimono"]["frames"][0], s["kimono"]["frames"][1] - 1]
+    assert np.isfinite(rec.positions).all()
+    joints, frames, pos, _status = read_csv(out / "reconstruction.csv")
+    assert joints == rec.joints
+    np.testing.assert_allclose(pos, rec.positions, atol=1e-3)
+    c3d = ezc3d.c3d(str(out / "reconstruction.c3d"))
+    pts = c3d["data"]["points"][:3].transpose(2, 1, 0)
+    np.testing.assert_allclose(pts, rec.positions, atol=1e-2)
+    assert "ROOT hip" in (out / "reconstruction.bvh").read_text()

@@ -243,7 +243,7 @@ def _frame_image(cfg: TakeConfig, sec: CameraSection, video_frame: int, size: tu
 
 
 def _overlay_images(cfg: TakeConfig, sec: CameraSection, cam: CameraResult, rig: Rig, rec: Any,
-                    suit_at_kimono: np.ndarray, kimono: Take) -> list[tuple[str, np.ndarray]]:
+                    suit_at_kimono: np.ndarray, kimono: Take) -> list[tuple[int, str, np.ndarray]]:
     """Fig. 9 style overlays for ``cam.overlay_frames`` (indices into the camera's labels)."""
     from .camera.overlay import BLUE, GREEN, RED, Layer, render_overlay
     from .camera.projection import project_points
@@ -267,7 +267,7 @@ def _overlay_images(cfg: TakeConfig, sec: CameraSection, cam: CameraResult, rig:
         full[vis_idx], fvis[vis_idx] = p_meas.xy, p_meas.visible
         layers[2] = Layer(full, fvis, BLUE, "measured visible joints")
         img = render_overlay(img, layers, rig.edges)
-        out.append((f"video frame {vf} (kimono frame {int(rec.frames[row])})", img))
+        out.append((vf, f"video frame {vf} (kimono frame {int(rec.frames[row])})", img))
     return out
 
 
@@ -347,6 +347,7 @@ def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: boo
     with progress.stage("matching", total=params.iterations, unit="iter") as st:
         corr = match_takes(suit, kimono, rig, params=params, anchors=anchors, solver=cfg.matching.solver,
                            progress=st.callback)
+        st.set(int(corr.iterations), int(corr.iterations))  # the matcher reports no progress of its own
     timed("matching", t0)
 
     t0 = time.perf_counter()
@@ -362,7 +363,7 @@ def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: boo
 
     t0 = time.perf_counter()
     cams: list[CameraResult] = []
-    overlays: dict[str, list[tuple[str, np.ndarray]]] = {}
+    overlays: dict[str, list[tuple[int, str, np.ndarray]]] = {}
     with progress.stage("projection", total=len(cfg.camera), unit="camera") as st:
         for i, sec in enumerate(cfg.camera):
             name = cfg.camera_name(i)
@@ -508,7 +509,7 @@ def correspondence_figures(folder: Path, rig: Rig, prepared: PreparedTakes, corr
 
 def write_outputs(folder: Path, cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: Any, urdf_text: str,
                   corr: Any, rec: Any, copy_pos: np.ndarray, cams: list[CameraResult],
-                  overlays: dict[str, list[tuple[str, np.ndarray]]], summary: dict) -> None:
+                  overlays: dict[str, list[tuple[int, str, np.ndarray]]], summary: dict) -> None:
     """Write every output of the run into ``folder`` (a temporary folder, see :func:`run_take`)."""
     import cv2
 
@@ -540,11 +541,10 @@ def write_outputs(folder: Path, cfg: TakeConfig, rig: Rig, prepared: PreparedTak
                               description=f"wasou-ik labels: {cfg.title}, camera {cam.name}")
             save_coco(ds, cdir / "keypoints.json")
             save_labels_csv(cam.labels, cdir / "labels.csv")
-        for caption, img in overlays.get(cam.name, []):
+        for vf, caption, img in overlays.get(cam.name, []):
             ok, buf = cv2.imencode(".png", img)
             if not ok:
                 raise WasouError(f"{cdir}: could not encode an overlay PNG")
-            vf = int(caption.split()[2])
             (cdir / "overlays").mkdir(exist_ok=True)
             with atomic_file(cdir / "overlays" / f"frame_{vf:06d}.png") as p:
                 p.write_bytes(buf.tobytes())
