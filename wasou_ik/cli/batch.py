@@ -1,7 +1,8 @@
 """``wasou-ik batch TAKE.toml... --workers N``: many take files in parallel processes.
 
 Each take file runs :func:`wasou_ik.pipeline.run_take` in its own worker process
-(:class:`concurrent.futures.ProcessPoolExecutor`); a take that fails (bad input or a failed stage)
+(:class:`concurrent.futures.ProcessPoolExecutor`, forked after the pipeline is imported so workers start
+warm; spawned where fork is unavailable); a take that fails (bad input or a failed stage)
 is reported and the others go on. At the end a table lists every take's status and figures.
 Exit status 0 when every take succeeded, 1 when any failed, 2 for bad usage.
 """
@@ -62,7 +63,9 @@ def run_batch(paths: list[str], workers: int = 1, force: bool = False) -> list[T
     """Run every take file, ``workers`` at a time in separate processes; outcomes in input order."""
     if workers <= 1 or len(paths) <= 1:
         return [run_one(p, force) for p in paths]
-    ctx = multiprocessing.get_context("spawn")
+    import wasou_ik.pipeline  # noqa: F401  (import once here, so forked workers start warm)
+
+    ctx = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn")
     results: dict[int, TakeOutcome] = {}
     with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
         futures = {pool.submit(run_one, p, force): i for i, p in enumerate(paths)}
