@@ -109,6 +109,75 @@ def plan(xs: np.ndarray, ys: np.ndarray, a1: np.ndarray, a2: np.ndarray, sigma: 
     return Plan(ip.astype(small), is_.astype(small), iw, alpha_p, beta_p, alpha_s, beta_s, cw)
 
 
+def plan_nodes(labels: np.ndarray, src: np.ndarray, dst: np.ndarray, a1: np.ndarray, a2: np.ndarray,
+               sigma: np.ndarray, backward: np.ndarray, width: int | None = None,
+               table_bytes: int = 512 * 2**20) -> Plan:
+    """:func:`plan` for messages ``labels[src[r]] -> labels[dst[r]]`` between nodes of one graph.
+
+    Labels are integer frames, so when it fits in ``table_bytes`` a per-node rank table
+    ``cnt_s(v) = #{x in labels[s] : x <= v}`` replaces the binary searches: "last x <= q" is
+    ``cnt(q) - 1``, "first x >= q" is ``cnt(q - 1)``, and ``q`` is present iff
+    ``cnt(q) > cnt(q - 1)``. Otherwise it falls back to :func:`plan` in chunks.
+    """
+    N, K = labels.shape
+    R = src.size
+    sigma = np.maximum(np.asarray(sigma, dtype=float), 0.0)
+    W = window_width(sigma) if width is None else width
+    if R == 0:
+        return plan(np.zeros((0, K)), np.zeros((0, K)), a1, a2, sigma, backward, width=W)
+    c = np.ceil(sigma - 1e-9)
+    pad = int(max(float(np.max(c)), 1.0)) + W + 2
+    lo = labels.min(axis=1) - pad
+    span = int((labels.max(axis=1) - lo).max()) + pad + 1
+    small = np.int16 if K < 32000 else np.int32
+    if N * span * np.dtype(small).itemsize > table_bytes:
+        parts = []
+        for a in range(0, R, 20000):
+            sl = slice(a, min(a + 20000, R))
+            parts.append(plan(labels[src[sl]], labels[dst[sl]], a1[sl], a2[sl], sigma[sl], backward[sl], width=W))
+        return Plan(*[np.concatenate([getattr(q, f) for q in parts]) for f in Plan.__dataclass_fields__])
+    flat = ((labels - lo[:, None]) + (np.arange(N) * span)[:, None]).ravel()
+    hist = np.bincount(flat, minlength=N * span).reshape(N, span).astype(small)
+    cnt = np.cumsum(hist, axis=1, dtype=small)  # cnt[s, v - lo_s] = #x <= v
+    del hist
+    a1 = np.asarray(a1, dtype=float)
+    a2 = np.asarray(a2, dtype=float)
+    bw = np.asarray(backward, dtype=bool)
+    dP = np.where(bw, 1, c).astype(np.int64)
+    dS = np.where(bw, c, 1).astype(np.int64)
+    alpha_p = np.where(bw, a1 + a2, a1)
+    beta_p = np.where(bw, a1 * sigma, -a1 * sigma)
+    alpha_s = np.where(bw, a1, a1 + a2)
+    beta_s = np.where(bw, -a1 * sigma, a1 * sigma)
+    eps = np.where(bw, -1, 1)
+    iw = np.full((R, W, K), K, dtype=small)
+    cw = np.full((R, W), np.inf)
+    ip = np.empty((R, K), dtype=small)
+    is_ = np.empty((R, K), dtype=small)
+    step = 20000
+    for a in range(0, R, step):
+        sl = slice(a, min(a + step, R))
+        s = src[sl][:, None]
+        rel = labels[dst[sl]] - lo[src[sl]][:, None]  # y - lo_s
+
+        def count(q: np.ndarray) -> np.ndarray:  # #x <= lo_s + q
+            inside = q >= 0
+            v = cnt[s, np.clip(q, 0, span - 1)]
+            return np.where(inside, v, 0).astype(np.int64)
+
+        p = count(rel - dP[sl][:, None]) - 1
+        ip[sl] = np.where(p < 0, K, p)
+        is_[sl] = np.minimum(count(rel + dS[sl][:, None] - 1), K)
+        for k in range(W):
+            q = rel - (eps[sl] * k)[:, None]
+            first = count(q - 1)
+            hit = (count(q) > first) & (k < c[sl])[:, None]
+            iw[sl, k] = np.where(hit, first, K)
+    for k in range(W):
+        cw[:, k] = np.where(k < c, a1 * (sigma - k), np.inf)
+    return Plan(ip, is_, iw, alpha_p, beta_p, alpha_s, beta_s, cw)
+
+
 def apply(p: Plan, h: np.ndarray, xs: np.ndarray, ys: np.ndarray,
           rows: np.ndarray | slice = slice(None)) -> np.ndarray:
     """Messages ``m(y)`` (``(R', K)``) for source costs ``h``, source labels ``xs`` and target
@@ -134,6 +203,36 @@ def apply(p: Plan, h: np.ndarray, xs: np.ndarray, ys: np.ndarray,
         iw = p.iw[rows]
         for k in np.flatnonzero(live):
             np.minimum(m, cw[:, k:k + 1] + np.take(buf, iw[:, k] + base), out=m)
+    return m
+
+
+def apply_based(p: Plan, h: np.ndarray, xs: np.ndarray, ys: np.ndarray, rows: slice,
+                cp: np.ndarray | None = None, cs: np.ndarray | None = None) -> np.ndarray:
+    """:func:`apply` for a contiguous block of plan rows whose indices already include the row
+    offset ``r (K + 1)`` of the block's flattened buffers; ``cp = α_P y + β_P`` and
+    ``cs = -α_S y + β_S`` may be passed precomputed."""
+    R, K = h.shape
+    buf = np.empty((R, K + 1))
+    buf[:, K] = np.inf
+    ap, as_ = p.alpha_p[rows][:, None], p.alpha_s[rows][:, None]
+    np.minimum.accumulate(h - ap * xs, axis=1, out=buf[:, :K])
+    m = np.take(buf, p.ip[rows])
+    if cp is None:
+        cp = ap * ys + p.beta_p[rows][:, None]
+    m += cp
+    np.minimum.accumulate((h + as_ * xs)[:, ::-1], axis=1, out=buf[:, K - 1::-1])
+    s = np.take(buf, p.is_[rows])
+    if cs is None:
+        cs = -as_ * ys + p.beta_s[rows][:, None]
+    s += cs
+    np.minimum(m, s, out=m)
+    cw = p.cw[rows]
+    live = np.isfinite(cw).any(axis=0)
+    if live.any():
+        buf[:, :K] = h
+        iw = p.iw[rows]
+        for k in np.flatnonzero(live):
+            np.minimum(m, cw[:, k:k + 1] + np.take(buf, iw[:, k]), out=m)
     return m
 
 

@@ -59,6 +59,8 @@ class MatchParams:
         map from the shared-warp dynamic programme replaces them.
     first_pass_w_c1, first_pass_w_c2:
         Continuity and crossing weights of the first pass (``w_f = 0`` there).
+    first_pass_k:
+        Candidates per node in the first pass (its chain's labels are the union over joints).
     smooth_frames:
         Width (frames) of the moving average applied to the first-pass map.
     global_alignment:
@@ -79,6 +81,7 @@ class MatchParams:
     time_map: str = "dp"
     first_pass_w_c1: float = 20.0
     first_pass_w_c2: float = 2000.0
+    first_pass_k: int = 60
     smooth_frames: int = 9
     global_alignment: bool = True
 
@@ -116,8 +119,10 @@ class MatchParams:
             value = float(getattr(self, name))
             if not (value >= 0.0) or not math.isfinite(value):
                 raise MatchingInputError("params", name, f"weight must be a finite number >= 0, got {value!r}")
-        if int(self.k) != self.k or self.k < 1:
-            raise MatchingInputError("params", "k", f"need at least 1 candidate per node, got {self.k!r}")
+        for name in ("k", "first_pass_k"):
+            v = getattr(self, name)
+            if int(v) != v or v < 1:
+                raise MatchingInputError("params", name, f"need at least 1 candidate per node, got {v!r}")
         if int(self.iterations) != self.iterations or self.iterations < 0:
             raise MatchingInputError("params", "iterations", f"must be an integer >= 0, got {self.iterations!r}")
         if not (self.max_distance > 0):

@@ -93,12 +93,18 @@ def chain_problem(suit: np.ndarray, kimono: np.ndarray, feats: Features, suit_ti
         gone = np.isnan(D)
         if gone.any():
             prev, nxt = _neighbour_frames(~np.isnan(kimono[:, j, 0]))
-            lp, ln = prev[labels], nxt[labels]
-            Dp = data_costs(*args, np.where(lp >= 0, lp, ln), *rest, **w)
-            Dn = data_costs(*args, np.where(ln >= 0, ln, lp), *rest, **w)
-            gp = np.where(lp >= 0, labels - lp, 0).astype(float)
-            gn = np.where(ln >= 0, ln - labels, 0).astype(float)
-            t = np.where(gp + gn > 0, gp / np.maximum(gp + gn, 1), 0.0)
-            D = np.where(gone, Dp * (1 - t) + Dn * t, D)
+            rows, cols = np.nonzero(gone)
+            y = labels[rows, cols]
+            lp, ln = prev[y], nxt[y]
+            lp, ln = np.where(lp >= 0, lp, ln), np.where(ln >= 0, ln, lp)
+
+            def at(frames: np.ndarray) -> np.ndarray:
+                return data_costs(suit[rows, j], kimono[:, j], suit_time[rows], frames[:, None],
+                                  feats.suit_speed[rows, j], feats.kimono_speed[:, j], feats.suit_chi[rows, j],
+                                  feats.kimono_chi[:, j], **w)[:, 0]
+
+            gp, gn = (y - lp).astype(float), (ln - y).astype(float)
+            t = np.where(gp + gn > 0, gp / np.maximum(gp + gn, 1.0), 0.0)
+            D[rows, cols] = at(lp) * (1 - t) + at(ln) * t
         U += D
     return labels, np.where(real, U, PAD_COST)

@@ -38,7 +38,7 @@ def first_pass(suit: np.ndarray, kimono: np.ndarray, feats: "Features", params: 
     nm = suit.shape[0]
     t = np.arange(nm, dtype=float)
     w = dict(w_d=params.w_d, w_f=0.0, w_v=params.w_v, w_chi=params.w_chi)
-    frames, costs = node_costs(suit, kimono, feats, t, k=params.k, max_distance=params.max_distance, pins=pins, **w)
+    frames, costs = node_costs(suit, kimono, feats, t, k=int(params.first_pass_k), max_distance=params.max_distance, pins=pins, **w)
     labels, unary = chain_problem(suit, kimono, feats, t, frames, costs, pins=pins, **w)
     J = suit.shape[1]
     res = solve_chain(labels, unary, a1=J * params.first_pass_w_c1, a2=J * params.first_pass_w_c2,

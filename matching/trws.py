@@ -48,7 +48,16 @@ class TRWSResult:
 
 
 class TRWS:
-    """TRW-S solver state for one graph (messages, plans, wave schedule)."""
+    """TRW-S solver state for one graph (messages, plans, wave schedule).
+
+    Directed edge ``2e`` is ``u -> v`` and ``2e + 1`` is ``v -> u`` of edge ``e = (u, v)``.
+    Messages and plan rows are stored in *slot* order: the forward messages leaving wave 0, wave 1,
+    ..., then the backward ones, so that each vectorised step works on a contiguous block (views,
+    no gathers) and its look-up indices can be pre-offset into the step's flattened buffers.
+    """
+
+    #: Cache the per-row constants ``α y + β`` when they take at most this many bytes.
+    cache_bytes: int = 256 * 2**20
 
     def __init__(self, g: MatchGraph, table: Neighbours | None = None) -> None:
         self.g = g
@@ -64,37 +73,46 @@ class TRWS:
         out_later = np.bincount(g.eu, minlength=N) if E else np.zeros(N, int)
         in_earlier = np.bincount(g.ev, minlength=N) if E else np.zeros(N, int)
         self.gamma = 1.0 / np.maximum(np.maximum(out_later, in_earlier), 1)
-        # directed edges: 2e = u->v (forward), 2e+1 = v->u (backward)
         src = np.empty(2 * E, np.int64)
         dst = np.empty(2 * E, np.int64)
         src[0::2], dst[0::2] = g.eu, g.ev
         src[1::2], dst[1::2] = g.ev, g.eu
-        self.src, self.dst = src, dst
-        a1 = np.repeat(g.a1, 2)
-        a2 = np.repeat(g.a2, 2)
-        sg = np.repeat(g.sigma, 2)
-        bw = np.tile([False, True], E)
-        W = dtf.window_width(g.sigma)
-        parts = []
-        chunk = 20000
-        for lo in range(0, 2 * E, chunk):
-            sl = slice(lo, min(lo + chunk, 2 * E))
-            parts.append(dtf.plan(g.labels[src[sl]], g.labels[dst[sl]], a1[sl], a2[sl], sg[sl], bw[sl], width=W))
-        if parts:
-            self.plan = dtf.Plan(*[np.concatenate([getattr(p, f) for p in parts]) for f in
-                                   ("ip", "is_", "iw", "alpha_p", "beta_p", "alpha_s", "beta_s", "cw")])
-        else:
-            self.plan = dtf.plan(np.zeros((0, K)), np.zeros((0, K)), np.zeros(0), np.zeros(0), np.zeros(0),
-                                 np.zeros(0, bool), width=1)
-        self.msg = np.zeros((2 * E + 1, K))  # last row: the empty slot's zero message
-        # schedule: nodes of each wave, and the directed edges leaving a wave in each direction
         order = np.argsort(wave, kind="stable")
         bounds = np.searchsorted(wave[order], np.arange(n_waves + 1))
         self.wave_nodes = [np.sort(order[bounds[w]:bounds[w + 1]]) for w in range(n_waves)]
         fwd = np.arange(0, 2 * E, 2)
         bwd = np.arange(1, 2 * E, 2)
-        self.out_fwd = self._group(fwd, wave[src[fwd]], n_waves)
-        self.out_bwd = self._group(bwd, wave[src[bwd]], n_waves)
+        out_fwd = self._group(fwd, wave[src[fwd]], n_waves)
+        out_bwd = self._group(bwd, wave[src[bwd]], n_waves)
+        # slot order: forward groups by wave, then backward groups by wave
+        seq = np.concatenate(out_fwd + out_bwd) if E else np.zeros(0, np.int64)
+        self.slot = np.empty(2 * E + 1, np.int64)
+        self.slot[seq] = np.arange(2 * E)
+        self.slot[2 * E] = 2 * E  # the empty neighbour slot -> the zero row
+        sizes = [d.size for d in out_fwd + out_bwd]
+        starts = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+        self.src, self.dst = src[seq], dst[seq]  # by slot
+        self.din = self.slot[self.t.din]  # neighbour table -> slots
+        a1, a2, sg = np.repeat(g.a1, 2)[seq], np.repeat(g.a2, 2)[seq], np.repeat(g.sigma, 2)[seq]
+        bw = (seq % 2 == 1)
+        W = dtf.window_width(g.sigma)
+        p = dtf.plan_nodes(g.labels, self.src, self.dst, a1, a2, sg, bw, width=W)
+        # pre-offset indices by the row's position within its step (flattened (rows, K+1) buffers)
+        local = np.arange(2 * E) - np.repeat(starts[:-1], sizes)
+        top = (max(sizes) if sizes else 1) * (K + 1)
+        itype = np.int16 if top < 32000 else np.int32
+        off = (local * (K + 1))[:, None]
+        self.plan = dtf.Plan((p.ip + off).astype(itype), (p.is_ + off).astype(itype),
+                             (p.iw + off[:, :, None]).astype(itype), p.alpha_p, p.beta_p, p.alpha_s, p.beta_s, p.cw)
+        self.msg = np.zeros((2 * E + 1, K))  # by slot; last row: the empty slot's zero message
+        self.cache = None
+        if 2 * (2 * E) * K * 8 <= self.cache_bytes and E:
+            ys = g.labels[self.dst].astype(float)
+            self.cache = (p.alpha_p[:, None] * ys + p.beta_p[:, None], -p.alpha_s[:, None] * ys + p.beta_s[:, None])
+        nf = len(out_fwd)
+        self.fwd_steps = [self._step(self.wave_nodes[w], starts[w], starts[w + 1]) for w in range(n_waves)]
+        self.bwd_steps = [self._step(self.wave_nodes[w], starts[nf + w], starts[nf + w + 1]) for w in range(n_waves)]
+        self.rev_slot = self.slot[np.concatenate([seq ^ 1, [2 * E]])] if E else np.array([0])
 
     @staticmethod
     def _group(ids: np.ndarray, key: np.ndarray, n: int) -> list[np.ndarray]:
@@ -102,41 +120,36 @@ class TRWS:
         b = np.searchsorted(key[order], np.arange(n + 1))
         return [ids[order[b[w]:b[w + 1]]] for w in range(n)]
 
-    def _belief(self, nodes: np.ndarray) -> np.ndarray:
-        return self.g.unary[nodes] + self.msg[self.t.din[nodes]].sum(axis=1)
+    def _step(self, nodes: np.ndarray, lo: int, hi: int) -> tuple | None:
+        if hi <= lo:
+            return None
+        s = self.src[lo:hi]
+        return (nodes, slice(int(lo), int(hi)), np.searchsorted(nodes, s), self.gamma[s][:, None], s, self.dst[lo:hi])
 
-    def _steps(self, groups: list[np.ndarray]) -> list[tuple]:
-        """Per wave: (nodes, directed ids, source position in nodes, γ of the sources, reverse ids,
-        source labels, target labels) for the messages leaving the wave."""
-        out = []
+    def _belief(self, nodes: np.ndarray) -> np.ndarray:
+        return self.g.unary[nodes] + self.msg[self.din[nodes]].sum(axis=1)
+
+    def _message(self, sl: slice, h: np.ndarray, s: np.ndarray, t: np.ndarray) -> np.ndarray:
         lab = self.g.labels
-        for nodes, d in zip(self.wave_nodes, groups):
-            if d.size == 0:
-                out.append(None)
-                continue
-            s = self.src[d]
-            pos = np.searchsorted(nodes, s)
-            out.append((nodes, d, pos, self.gamma[s][:, None], d ^ 1, s, self.dst[d]))
-        return out
+        cp = cs = None
+        if self.cache is not None:
+            cp, cs = self.cache[0][sl], self.cache[1][sl]
+        return dtf.apply_based(self.plan, h, lab[s], lab[t], sl, cp, cs)
 
     def _send(self, step: tuple | None) -> None:
         if step is None:
             return
-        nodes, d, pos, gam, rev, s, t = step
-        lab = self.g.labels
-        h = gam * self._belief(nodes)[pos] - self.msg[rev]
-        m = dtf.apply(self.plan, h, lab[s].astype(float), lab[t].astype(float), rows=d)
+        nodes, sl, pos, gam, s, t = step
+        h = gam * self._belief(nodes)[pos] - self.msg[self.rev_slot[sl]]
+        m = self._message(sl, h, s, t)
         m -= m.min(axis=1, keepdims=True)
-        self.msg[d] = m
+        self.msg[sl] = m
 
     def sweep(self) -> None:
         """One forward and one backward pass."""
-        if not hasattr(self, "_fwd_steps"):
-            self._fwd_steps = self._steps(self.out_fwd)
-            self._bwd_steps = self._steps(self.out_bwd)
-        for st in self._fwd_steps:
+        for st in self.fwd_steps:
             self._send(st)
-        for st in reversed(self._bwd_steps):
+        for st in reversed(self.bwd_steps):
             self._send(st)
 
     def _chains(self) -> None:
@@ -184,18 +197,19 @@ class TRWS:
         M = np.zeros((self.E + 1, K))  # chain DP value entering ev[e] through e; last row zero
         pair = np.where(self.pair_in >= 0, self.pair_in, self.E)
         lb = 0.0
-        for nodes, d in zip(self.wave_nodes, self.out_fwd):
+        seq_of_slot = np.empty(2 * self.E, np.int64)
+        seq_of_slot[self.slot[:-1]] = np.arange(2 * self.E)
+        for nodes, step in zip(self.wave_nodes, self.fwd_steps):
             # chains ending here: in-edges of these nodes not continued, and isolated nodes
             if self.isolated[nodes].any():
                 iso = nodes[self.isolated[nodes]]
                 lb += float(self._belief(iso).min(axis=1).sum())
-            if d.size:
-                e = d // 2
-                u = self.src[d]
-                A = self.gamma[u][:, None] * self._belief(u) + M[pair[e]]
-                m = dtf.apply(self.plan, A - self.msg[d + 1], g.labels[u].astype(float),
-                              g.labels[self.dst[d]].astype(float), rows=d)
-                M[e] = m - self.msg[d]
+            if step is not None:
+                _, sl, pos, gam, u, v = step
+                e = seq_of_slot[sl] // 2
+                A = gam * self._belief(nodes)[pos] + M[pair[e]]
+                m = self._message(sl, A - self.msg[self.rev_slot[sl]], u, v)
+                M[e] = m - self.msg[sl]
             # chains ending at this wave (their M entries were completed by earlier waves)
             ends = self._terminal_edges(nodes)
             if ends.size:
@@ -219,7 +233,7 @@ class TRWS:
             earlier = ~t.later[nodes] & (t.nb[nodes] >= 0)
             cost = conditional_costs(g, t, nodes, choice, mask=earlier)
             later = t.later[nodes] & (t.nb[nodes] >= 0)
-            din = np.where(later, t.din[nodes], 2 * self.E)
+            din = np.where(later, self.din[nodes], 2 * self.E)
             cost += self.msg[din].sum(axis=1)
             choice[nodes] = cost.argmin(axis=1)
         return choice

@@ -1,0 +1,173 @@
+"""Benchmark of the matching stage (issue 4): time, iterations, energy, bound and warp error.
+
+Cases (each run in a fresh subprocess so that its peak memory, ``ru_maxrss``, is its own):
+
+* ``paper``: the paper's size, 390 suit x 440 kimono frames, 5 visible joints, k = 200. Suit =
+  ``cmu_131/131_01`` (file frames 300:690 at 120 fps, walking throughout); kimono = the same take played 13 % slower with a
+  ±10 % speed wobble, 2 mm noise, 10 % dropped samples, moved 0.73 m. Presets ``paper``
+  (§8.2.1 exactly) and ``default`` (first-pass time map), solvers ``trws`` (TRW-S + ICM) and
+  ``dp`` (exact shared warp).
+* ``long``: a 10,000-frame pair (smooth synthetic 3-D curves, 5 joints, ±20 % warp, same noise and
+  dropout), preset ``default``, both solvers. Targets: <= 30 s, <= 2 GB peak.
+
+The reference in the same run is dtaidistance's multivariate DTW (``dtw_ndim.warping_path``, C
+library) on the same visible-joint trajectories (missing samples linearly interpolated for DTW
+only, since DTW cannot skip them); its warp error is measured the same way (the path turned into
+a kimono -> suit map by averaging the suit frames paired with each kimono frame).
+
+Run::
+
+    python scripts/bench_matching.py            # all cases, a table on stdout
+    python scripts/bench_matching.py --case paper
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+RATE = 60000 / 1001
+VISIBLE = ("head", "right_wrist", "left_wrist", "right_ankle", "left_ankle")
+
+
+def shared_data() -> Path:
+    import os
+
+    return Path(os.environ.get("WASOU_SHARED_DATA", ROOT.parent / "shared" / "data"))
+
+
+def paper_case() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    from matching.warp import warp_take
+    from wasou_ik.io import load_take
+
+    take = load_take(shared_data() / "cmu_131" / "131_01.bvh", rig="paper25").select(list(VISIBLE))
+    suit = np.array(take.positions[300:690])  # 120 fps, the walking part (no standing still at the ends)
+    c = np.arange(440, dtype=float)
+    ratio = 389.0 / 439.0
+    om = 2 * np.pi / 200.0
+    w = ratio * (c + 0.1 / om * np.sin(om * c))
+    w = w * (389.0 / w[-1])
+    kim = warp_take(suit, w, 2.0, 0.1, np.random.default_rng(3)) + np.array([731.0, -254.0, 0.0])
+    return suit, kim, w
+
+
+def long_case(n: int = 10_000) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    from matching.warp import smooth_warp, warp_take
+
+    rng = np.random.default_rng(4)
+    t = np.arange(n) / RATE
+    suit = np.zeros((n, 5, 3))
+    for j in range(5):
+        for d in range(3):
+            f = rng.uniform(0.05, 1.2, 6)
+            a = rng.uniform(50, 300, 6) / (1 + f)
+            ph = rng.uniform(0, 2 * np.pi, 6)
+            suit[:, j, d] = (a[:, None] * np.sin(2 * np.pi * f[:, None] * t[None, :] + ph[:, None])).sum(axis=0)
+        suit[:, j, 0] += 150.0 * t  # slow drift: the performance travels
+    w = smooth_warp(n, amplitude=0.2, period=300.0, ratio=1.0, phase=0.3)
+    kim = warp_take(suit, w, 2.0, 0.1, np.random.default_rng(5)) + np.array([500.0, 200.0, 0.0])
+    return suit, kim, w
+
+
+def warp_error(k2s: np.ndarray, w: np.ndarray) -> dict:
+    e = np.abs(np.asarray(k2s) - w)
+    return {"median": float(np.median(e)), "within2": float(np.mean(e <= 2.0)), "max": float(e.max())}
+
+
+def dtw_reference(suit: np.ndarray, kim: np.ndarray, w: np.ndarray, window: int | None) -> dict:
+    from dtaidistance import dtw_ndim
+
+    def filled(a: np.ndarray) -> np.ndarray:
+        out = np.array(a, dtype=np.double)
+        n = np.arange(out.shape[0])
+        for j in range(out.shape[1]):
+            ok = ~np.isnan(out[:, j, 0])
+            for d in range(3):
+                out[:, j, d] = np.interp(n, n[ok], out[ok, j, d])
+        return out.reshape(out.shape[0], -1)
+
+    s, k = filled(suit), filled(kim)
+    s = s - s.mean(axis=0)  # DTW has no alignment: centre both (the offset is known to be rigid)
+    k = k - k.mean(axis=0)
+    kw = {"use_c": True}
+    if window is not None:
+        kw["window"] = window
+    t0 = time.perf_counter()
+    path = dtw_ndim.warping_path(s, k, **kw)
+    sec = time.perf_counter() - t0
+    p = np.asarray(path)
+    k2s = np.bincount(p[:, 1], weights=p[:, 0], minlength=len(k)) / np.maximum(np.bincount(p[:, 1], minlength=len(k)), 1)
+    return {"seconds": sec, "error": warp_error(k2s, w)}
+
+
+def run_one(case: str, preset: str, solver: str) -> dict:
+    from matching import MatchParams, match
+
+    suit, kim, w = paper_case() if case == "paper" else long_case()
+    params = MatchParams.preset(preset)
+    t0 = time.perf_counter()
+    corr = match(suit, kim, joints=VISIBLE, fps=RATE if case == "long" else 120.0, params=params, solver=solver)
+    sec = time.perf_counter() - t0
+    out = {"case": case, "preset": preset, "solver": solver, "n_suit": len(suit), "n_kimono": len(kim),
+           "seconds": sec, "iterations": corr.iterations, "energy": corr.energy["total"],
+           "lower_bound": corr.lower_bound, "gap": corr.energy["total"] - corr.lower_bound,
+           "crossings": corr.crossings, "error": warp_error(corr.kimono_to_suit, w),
+           "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
+    return out
+
+
+def run_dtw(case: str) -> dict:
+    suit, kim, w = paper_case() if case == "paper" else long_case()
+    r = dtw_reference(suit, kim, w, window=None if case == "paper" else 600)
+    r.update(case=case, preset="-", solver="dtaidistance dtw_ndim" + ("" if case == "paper" else " (window 600)"),
+             peak_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
+    return r
+
+
+def child(args: list[str]) -> dict:
+    r = subprocess.run([sys.executable, __file__, "--child", *args], capture_output=True, text=True)
+    if r.returncode != 0:
+        raise SystemExit(r.stderr)
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--case", choices=("paper", "long", "all"), default="all")
+    ap.add_argument("--child", nargs="*", help=argparse.SUPPRESS)
+    a = ap.parse_args()
+    if a.child is not None:
+        res = run_dtw(a.child[0]) if a.child[1] == "dtw" else run_one(*a.child)
+        print(json.dumps(res))
+        return
+    cases = ("paper", "long") if a.case == "all" else (a.case,)
+    rows = []
+    for case in cases:
+        runs = [("paper", "trws"), ("paper", "dp"), ("default", "trws"), ("default", "dp")] if case == "paper" \
+            else [("default", "trws"), ("default", "dp")]
+        rows.append(child([case, "dtw"]))
+        for preset, solver in runs:
+            rows.append(child([case, preset, solver]))
+    base = {r["case"]: r["seconds"] for r in rows if r["preset"] == "-"}
+    print(f"{'case':6} {'preset':8} {'solver':32} {'sec':>7} {'x DTW':>6} {'iter':>5} {'energy':>12} "
+          f"{'bound':>12} {'gap %':>7} {'cross':>5} {'med err':>7} {'<=2f %':>7} {'max':>6} {'peak MB':>8}")
+    for r in rows:
+        e = r["error"]
+        gap = 100 * r["gap"] / abs(r["energy"]) if "energy" in r else float("nan")
+        print(f"{r['case']:6} {r['preset']:8} {r['solver']:32} {r['seconds']:7.2f} {r['seconds'] / base[r['case']]:6.1f} "
+              f"{r.get('iterations', 0):5d} {r.get('energy', float('nan')):12.0f} {r.get('lower_bound', float('nan')):12.0f} "
+              f"{gap:7.2f} {r.get('crossings', 0):5d} {e['median']:7.3f} {100 * e['within2']:7.1f} {e['max']:6.1f} "
+              f"{r['peak_mb']:8.0f}")
+
+
+if __name__ == "__main__":
+    main()
