@@ -27,6 +27,7 @@ relative to the folder of the take file.
 from __future__ import annotations
 
 import dataclasses
+import os
 import sys
 import types
 import typing
@@ -231,7 +232,7 @@ class TakeConfig:
     def resolve(self, path: str) -> Path:
         """``path`` relative to the take file's folder (absolute paths unchanged)."""
         p = Path(path).expanduser()
-        return p if p.is_absolute() else Path(self.base) / p
+        return Path(os.path.normpath(p if p.is_absolute() else Path(self.base) / p))
 
     @property
     def output_dir(self) -> Path:

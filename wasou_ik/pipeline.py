@@ -532,7 +532,11 @@ def write_outputs(folder: Path, cfg: TakeConfig, rig: Rig, prepared: PreparedTak
     if o.bvh:
         export.write_bvh(rec, actor, folder / "reconstruction.bvh")
     overlay_pngs: list[tuple[str, bytes]] = []
+    per_camera = max(2, 4 // max(1, len(cams)))  # the report shows about four overlays in all
     for cam in cams:
+        items = overlays.get(cam.name, [])
+        shown = {int(i) for i in np.round(np.linspace(0, len(items) - 1, min(per_camera, len(items))))} \
+            if items else set()
         cdir = folder / "cameras" / cam.name
         cdir.mkdir(parents=True, exist_ok=True)
         save_camera(cam.camera, cdir / "camera.json")
@@ -541,14 +545,14 @@ def write_outputs(folder: Path, cfg: TakeConfig, rig: Rig, prepared: PreparedTak
                               description=f"wasou-ik labels: {cfg.title}, camera {cam.name}")
             save_coco(ds, cdir / "keypoints.json")
             save_labels_csv(cam.labels, cdir / "labels.csv")
-        for vf, caption, img in overlays.get(cam.name, []):
+        for k, (vf, caption, img) in enumerate(items):
             ok, buf = cv2.imencode(".png", img)
             if not ok:
                 raise WasouError(f"{cdir}: could not encode an overlay PNG")
             (cdir / "overlays").mkdir(exist_ok=True)
             with atomic_file(cdir / "overlays" / f"frame_{vf:06d}.png") as p:
                 p.write_bytes(buf.tobytes())
-            if len(overlay_pngs) < 4:
+            if k in shown:
                 overlay_pngs.append((f"{cam.name}: {caption}", buf.tobytes()))
     from .report import build_report
 
