@@ -215,10 +215,9 @@ def _camera(cfg: TakeConfig, index: int, sec: CameraSection, kimono: Take) -> An
     from .camera.synthetic import synthetic_camera
     from .synthetic import performance_centre_mm
 
-    centre = performance_centre_mm(kimono)
-    target = centre.copy()
-    horizontal = np.hypot(sec.distance_mm, 0.0)
-    elevation = float(np.degrees(np.arctan2(sec.height_mm - target[2], horizontal)))
+    target = performance_centre_mm(kimono)
+    # the camera sits at target + d·(cos e cos a, cos e sin a, sin e): height h means sin e = (h − z_T) / d
+    elevation = float(np.degrees(np.arcsin(np.clip((sec.height_mm - target[2]) / sec.distance_mm, -0.98, 0.98))))
     return synthetic_camera(target, sec.distance_mm, tuple(sec.image_size), fov_deg=sec.fov_deg,
                             azimuth_deg=sec.azimuth_deg, elevation_deg=elevation, up_axis="z")
 
