@@ -116,8 +116,7 @@ def reconstruct_full(suit: Take, kimono: Take, correspondence: Any, rig: Rig | s
                      actor: Any = None, suit_fit: Any = None, d_mm: float = 5.0,
                      posture_weight: float | None = None, mode: str = "frame",
                      progress: Any = None) -> ReconstructionRun:
-    """:func:`reconstruct`, also returning the actor and the suit fit it used."""
-    from . import ik
+    """:func:`reconstruct`, also returning the actor, the suit fit and the copy baseline it used."""
     from .actor.generate import generate_urdf_for_take
     from .actor.model import load_actor
 
@@ -128,12 +127,6 @@ def reconstruct_full(suit: Take, kimono: Take, correspondence: Any, rig: Rig | s
         from .actor.suit_fit import fit_suit
 
         suit_fit = fit_suit(actor, suit)
-    if hasattr(ik, "reconstruct"):
-        kwargs: dict[str, Any] = dict(d_mm=d_mm, mode=mode, posture_weight=posture_weight)
-        if progress is not None and _accepts(ik.reconstruct, "progress"):
-            kwargs["progress"] = progress
-        rec = ik.reconstruct(actor, suit, suit_fit, kimono, correspondence, **kwargs)
-        return ReconstructionRun(actor=actor, suit_fit=suit_fit, reconstruction=rec)
     rec, ref = _reconstruct_per_frame(actor, suit, suit_fit, kimono, correspondence, r, d_mm, posture_weight,
                                       progress, mode)
     return ReconstructionRun(actor=actor, suit_fit=suit_fit, reconstruction=rec, copy_positions_mm=ref.positions_mm)

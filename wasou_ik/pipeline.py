@@ -357,8 +357,7 @@ def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: boo
     timed("ik", t0)
 
     # the suit pose at each kimono frame's matched time (copy baseline, green overlay layer)
-    copy_pos = run.copy_positions_mm if run.copy_positions_mm is not None else \
-        _copy_baseline(actor, suit, suit_fit, kimono, corr, rig)
+    copy_pos = run.copy_positions_mm
 
     t0 = time.perf_counter()
     cams: list[CameraResult] = []
@@ -390,14 +389,6 @@ def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: boo
     seconds["total"] = round(time.perf_counter() - t_all, 4)
     progress.info("%s: done in %.1f s; report: %s", cfg.title, seconds["total"], out_dir / "report.html")
     return RunResult(cfg.title, out_dir, summary, seconds)
-
-
-def _copy_baseline(actor: Any, suit: Take, suit_fit: Any, kimono: Take, corr: Any, rig: Rig) -> np.ndarray:
-    """``(F, J, 3)`` the suit pose at each kimono frame's matched time, translated so the
-    reference joints coincide (the paper's §7.1 alone: the "copy" baseline)."""
-    from .ik.baselines import copy_baseline
-
-    return np.asarray(copy_baseline(actor, suit, suit_fit, kimono, corr))
 
 
 # ---------------------------------------------------------------------------------------- summary
