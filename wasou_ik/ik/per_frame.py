@@ -30,6 +30,9 @@ from .result import INFEASIBLE, NO_TARGETS, OK, PARTIAL, SOLVER_FAILED, Reconstr
 
 log = logging.getLogger(__name__)
 
+#: Levenberg-Marquardt iterations of the retry from the reference.
+RETRY_LM_ITERATIONS = 40
+
 #: Slack (mm) on the bound when checking a returned point: IPOPT's constraint tolerance.
 BOUND_TOL_MM = 1e-3
 
@@ -60,6 +63,8 @@ class IpoptSettings:
             "mu_strategy": self.mu_strategy, "hessian_approximation": "exact",
             "linear_solver": self.linear_solver, "mu_init": self.mu_init if mu_init is None else mu_init,
             "constr_mult_init_max": 0.0,
+            # the start point is trusted: do not push it 1 % into the interior of the bounds
+            "bound_push": 1e-8, "bound_frac": 1e-8,
         }
         return {"ipopt": ipopt, "print_time": False, "expand": True, "error_on_fail": False}
 
@@ -78,8 +83,9 @@ class FrameSolver:
     Each solve: (1) a Levenberg-Marquardt predictor on ``f = ‖r‖²`` (projected on the variable
     bounds) from the warm start, a handful of Gauss-Newton steps costing a few tens of µs each;
     (2) IPOPT on the full NLP with the hard bound, exact Hessian, small initial barrier, from the
-    predictor's point; (3) if the returned point violates the bound: IPOPT again from the
-    reference with the default barrier; (4) if still violated: IPOPT without the bound, flagged.
+    predictor's point; (3) if the returned point violates the bound: a longer predictor run from
+    the reference and IPOPT again; (4) if still violated: IPOPT without the bound from the best
+    point, flagged ``infeasible`` (``solver_failed`` if that fails too).
     """
 
     def __init__(self, fk: ca.Function, layout: QLayout, joints: tuple[str, ...], visible: tuple[str, ...],
@@ -92,8 +98,6 @@ class FrameSolver:
         f, g, e = self.model.terms(x, p)
         nlp = {"x": x, "p": p, "f": f, "g": g}
         self.solver = ca.nlpsol("ik", "ipopt", nlp, self.settings.options())
-        robust = IpoptSettings(**{**self.settings.__dict__, "mu_strategy": "adaptive"})
-        self.robust_solver = ca.nlpsol("ik_robust", "ipopt", nlp, robust.options(mu_init=0.1))
         self.dist = ca.Function("dist", [x, p], [e])
         self.res_jac = self.model.residuals.expand()
 
@@ -102,7 +106,7 @@ class FrameSolver:
         x0 = np.concatenate([q_ref[0:3], np.zeros(3), q_ref[7:]])
         return np.clip(x0, self.model.lbx, self.model.ubx)
 
-    def predict(self, x0: np.ndarray, p: np.ndarray) -> np.ndarray:
+    def predict(self, x0: np.ndarray, p: np.ndarray, iterations: int | None = None) -> np.ndarray:
         """Levenberg-Marquardt on ``min ‖r(x)‖²`` from ``x0``, projected on the bounds."""
         lo, hi = self.model.lbx, self.model.ubx
         x = np.clip(x0, lo, hi)
@@ -110,7 +114,7 @@ class FrameSolver:
         r, jac = np.array(r).ravel(), np.array(jac)
         cost = r @ r
         lam = 1e-3
-        for _ in range(self.settings.lm_iterations):
+        for _ in range(self.settings.lm_iterations if iterations is None else iterations):
             jtj = jac.T @ jac
             grad = jac.T @ r
             step = np.linalg.solve(jtj + lam * (np.diag(np.diag(jtj)) + 1e-9 * np.eye(len(x))), -grad)
@@ -154,11 +158,14 @@ class FrameSolver:
 
         status = OK if present.all() else PARTIAL
         if not within(err):
-            x, st, err = self._run(self.robust_solver, self.reference_x(q_ref), p, ubg)
-            iters += int(st.get("iter_count", 0))
-            statuses.append("retry:" + str(st.get("return_status", "")))
+            start2 = self.predict(self.reference_x(q_ref), p, iterations=RETRY_LM_ITERATIONS)
+            x2, st2, err2 = self._run(self.solver, start2, p, ubg)
+            iters += int(st2.get("iter_count", 0))
+            statuses.append("retry:" + str(st2.get("return_status", "")))
+            if within(err2) or np.nanmax(err2[present]) < np.nanmax(err[present]):
+                x, st, err = x2, st2, err2
         if not within(err):
-            x, st, err = self._run(self.robust_solver, x, p, np.full_like(ubg, np.inf))
+            x, st, err = self._run(self.solver, x, p, np.full_like(ubg, np.inf))
             iters += int(st.get("iter_count", 0))
             statuses.append("unbounded:" + str(st.get("return_status", "")))
             status = INFEASIBLE if st.get("success", False) else SOLVER_FAILED

@@ -6,18 +6,17 @@ with unknowns ``x_1 … x_W`` (each as in :mod:`.problem`):
 .. math::
 
     \\min_{x_1..x_W} \\sum_{n=1}^{W} f(x_n; p_n)
-        + s \\sum_{n=2}^{W-1} \\big( ‖θ_{n+1} − 2θ_n + θ_{n−1}‖^2
-        + ‖(t_{n+1} − 2t_n + t_{n−1}) / τ‖^2 \\big)
+        + s \\sum_{n=2}^{W-1} ‖θ_{n+1} − 2θ_n + θ_{n−1}‖^2
 
 subject to the same hard bounds ``m_{n,j} ‖X_j(x_n) − X^c_{n,j}‖² ≤ d²`` for every frame and every
 visible joint present, and the joint limits. ``f`` is the per-frame objective (visible term +
-posture term), ``θ`` the revolute angles (rad) and ``t`` the root translation (``τ`` = 10 mm, so
-that 10 mm of translational acceleration costs as much as 1 rad of angular acceleration).
+posture term) and ``θ`` the revolute angles (rad). (A term on the root translation's acceleration
+was tried and dropped: combined with the angle term it made IPOPT's inertia correction diverge on
+this badly scaled problem; the root follows the smoothed limbs through the visible targets.)
 The Hessian is block-banded, which IPOPT/MUMPS exploit.
 
 Windows of ``W`` frames overlap by ``overlap`` frames; each window is started from the per-frame
-Levenberg-Marquardt predictor chained through the window (and the previous window's solution on
-the overlap), and of every overlap the first half is kept from the earlier window, the second from
+solutions (:mod:`.per_frame`; the previous window's solution on the overlap), and of every overlap the first half is kept from the earlier window, the second from
 the later one. A frame whose bound cannot be met is released (its upper bounds set to ``+∞``) and
 the window solved again; such frames are flagged ``infeasible``. Frames without any visible joint
 are carried through the smoothness term only and returned as NaN, ``no_targets``.
@@ -30,19 +29,14 @@ import time
 import casadi as ca
 import numpy as np
 
-from ..units import mm_to_m
 from .kinematics import batch_positions_mm
 from .per_frame import BOUND_TOL_MM, FrameSolver, check_d
 from .result import INFEASIBLE, NO_TARGETS, OK, PARTIAL, SOLVER_FAILED, Reconstruction
 
-#: Translation scale τ of the smoothness term, mm.
-TAU_MM = 10.0
-
-
 class TrajectorySolver:
     """Window NLPs (one per window length, built on first use) sharing one :class:`FrameSolver`."""
 
-    def __init__(self, frame_solver: FrameSolver, window: int = 40, smooth: float = 50.0) -> None:
+    def __init__(self, frame_solver: FrameSolver, window: int = 40, smooth: float = 5.0) -> None:
         if window < 3:
             raise ValueError("window must be at least 3 frames")
         self.fs = frame_solver
@@ -63,11 +57,9 @@ class TrajectorySolver:
         if w >= 3:
             th = xs[6:, :]
             acc = th[:, 2:] - 2 * th[:, 1:-1] + th[:, :-2]
-            tr = xs[0:3, :] / mm_to_m(TAU_MM)
-            acc_t = tr[:, 2:] - 2 * tr[:, 1:-1] + tr[:, :-2]
-            obj = obj + self.smooth * (ca.sumsqr(acc) + ca.sumsqr(acc_t))
+            obj = obj + self.smooth * ca.sumsqr(acc)
         nlp = {"x": ca.vec(xs), "p": ca.vec(ps), "f": obj, "g": ca.vec(g)}
-        opts = self.fs.settings.options(mu_init=1e-4)
+        opts = self.fs.settings.options()
         solver = ca.nlpsol(f"ik_window{w}", "ipopt", nlp, opts)
         self._solvers[w] = solver
         return solver
@@ -109,21 +101,25 @@ def solve_trajectory(ts: TrajectorySolver, q_ref: np.ndarray, x_ref_mm: np.ndarr
         params.append(p)
         present[i] = pr
     params = np.array(params)
+    # start every window from the per-frame solutions (feasible, near the optimum): the window
+    # NLP then only trades the per-frame optimum against smoothness
+    from .per_frame import solve_frames
+
+    start_q = solve_frames(fs, q_ref, x_ref_mm, targets_mm, frames, fps, d).q
     wins = _windows(k, ts.window, overlap)
     prev_sol: dict[int, np.ndarray] = {}
     for wi, (a, b) in enumerate(wins):
         w = b - a
         t0 = time.perf_counter()
         x0 = np.zeros((w, m.nx))
-        last = None
         for n in range(w):
             i = a + n
             if i in prev_sol:
                 x0[n] = prev_sol[i]
+            elif np.isfinite(start_q[i]).all():
+                x0[n] = m.x_from_q(start_q[i], q_ref[i])
             else:
-                start = fs.reference_x(q_ref[i]) if last is None else m.x_from_q(m.q_from_x(last, q_ref[i - 1]), q_ref[i])
-                x0[n] = fs.predict(start, params[i]) if present[i].any() else fs.reference_x(q_ref[i])
-            last = x0[n]
+                x0[n] = fs.reference_x(q_ref[i])
         ubg = np.where(present[a:b], d**2, np.inf)
         solver = ts.nlp_solver(w)
         released = np.zeros(w, dtype=bool)

@@ -1,0 +1,123 @@
+"""Constrained IK on frames made by the actor model itself (a hidden ground truth)."""
+
+import numpy as np
+import pytest
+
+from ik_toy import make_actor, smooth_motion
+from wasou_ik.errors import InputError
+from wasou_ik.ik.kinematics import batch_positions_mm
+from wasou_ik.ik.layout import q_layout
+from wasou_ik.ik.per_frame import FrameSolver, solve_frames
+from wasou_ik.ik.result import INFEASIBLE, NO_TARGETS, OK, PARTIAL
+from wasou_ik.ik.trajectory import TrajectorySolver, solve_trajectory
+
+D = 5.0
+
+
+@pytest.fixture(scope="module")
+def setup():
+    actor, fk = make_actor()
+    layout = q_layout(actor.model)
+    rig = actor.rig
+    solver = FrameSolver(fk, layout, rig.joints, rig.visible)
+    truth_q = smooth_motion(actor.model, 30, np.random.default_rng(7), fps=120.0)
+    truth = batch_positions_mm(fk, truth_q)
+    vis = [rig.joints.index(j) for j in rig.visible]
+    return actor, fk, layout, rig, solver, truth_q, truth, vis
+
+
+def _perturbed(setup, sigma=0.08, seed=3):
+    actor, fk, layout, rig, solver, truth_q, truth, vis = setup
+    q = truth_q.copy()
+    q[:, 7:] += np.random.default_rng(seed).normal(0.0, sigma, layout.n_rev)  # a consistent style offset
+    q[:, 7:] = np.clip(q[:, 7:], layout.lower[7:] + 1e-3, layout.upper[7:] - 1e-3)
+    return q, batch_positions_mm(fk, q)
+
+
+def test_exact_reference_recovers_the_truth(setup):
+    actor, fk, layout, rig, solver, truth_q, truth, vis = setup
+    rec = solve_frames(solver, truth_q, truth, truth[:, vis], np.arange(30), 120.0, D)
+    assert (rec.status == OK).all()
+    assert np.max(np.linalg.norm(rec.positions - truth, axis=2)) < 0.1  # mm, IPOPT tolerance
+    np.testing.assert_allclose(rec.q[:, 7:], truth_q[:, 7:], atol=2e-3)
+
+
+def test_perturbed_reference_lands_visible_within_d_and_improves_hidden(setup):
+    actor, fk, layout, rig, solver, truth_q, truth, vis = setup
+    q_ref, x_ref = _perturbed(setup)
+    # the reference is head-aligned like the pipeline's
+    head = rig.joints.index("head")
+    shift = truth[:, head] - x_ref[:, head]
+    q_ref[:, 0:3] += shift / 1000.0
+    x_ref = x_ref + shift[:, None, :]
+    rec = solve_frames(solver, q_ref, x_ref, truth[:, vis], np.arange(30), 120.0, D)
+    assert (rec.status == OK).all()
+    assert np.nanmax(rec.visible_error_mm) <= D + 1e-3
+    # the stored distances are the real ones
+    np.testing.assert_allclose(np.linalg.norm(rec.positions[:, vis] - truth[:, vis], axis=2), rec.visible_error_mm,
+                               atol=1e-6)
+    hid = [rig.joints.index(j) for j in rig.hidden]
+    copy = np.linalg.norm(x_ref[:, hid] - truth[:, hid], axis=2).mean()
+    ik = np.linalg.norm(rec.positions[:, hid] - truth[:, hid], axis=2).mean()
+    assert ik < 0.8 * copy
+
+
+def test_no_frame_violates_d_unless_flagged(setup):
+    actor, fk, layout, rig, solver, truth_q, truth, vis = setup
+    q_ref, x_ref = _perturbed(setup, sigma=0.3, seed=11)  # a poor reference: far targets
+    rec = solve_frames(solver, q_ref, x_ref, truth[:, vis], np.arange(30), 120.0, 2.0)
+    viol = np.nanmax(rec.visible_error_mm, axis=1) > 2.0 + 1e-3
+    assert not np.any(viol & ~rec.flagged)
+    assert rec.within_bound().sum() >= 28
+
+
+def test_out_of_reach_target_is_flagged_and_not_clipped(setup):
+    actor, fk, layout, rig, solver, truth_q, truth, vis = setup
+    tg = truth[:6, vis].copy()
+    wr = list(rig.visible).index("right_wrist")
+    tg[2:4, wr] += np.array([0.0, -3000.0, 0.0])  # 3 m beyond the arm's reach
+    rec = solve_frames(solver, truth_q[:6], truth[:6], tg, np.arange(6), 120.0, D)
+    assert rec.status.tolist() == [OK, OK, INFEASIBLE, INFEASIBLE, OK, OK]
+    # the re-solve without the bound reports its true distance (> 1 m), nothing clipped to d
+    assert np.all(rec.visible_error_mm[2:4, wr] > 1000.0)
+    np.testing.assert_allclose(np.linalg.norm(rec.positions[2:4, vis[wr]] - tg[2:4, wr], axis=1),
+                               rec.visible_error_mm[2:4, wr], atol=1e-6)
+    assert "unbounded" in rec.ipopt_status[2]
+    assert rec.count(INFEASIBLE) == 2
+
+
+def test_missing_visible_joints(setup):
+    actor, fk, layout, rig, solver, truth_q, truth, vis = setup
+    tg = truth[:5, vis].copy()
+    tg[1, 1] = np.nan  # one wrist missing
+    tg[3] = np.nan  # every visible joint missing
+    rec = solve_frames(solver, truth_q[:5], truth[:5], tg, np.arange(10, 15), 120.0, D)
+    assert rec.status.tolist() == [OK, PARTIAL, OK, NO_TARGETS, OK]
+    assert np.isnan(rec.positions[3]).all() and np.isnan(rec.q[3]).all()
+    assert np.isnan(rec.visible_error_mm[1, 1]) and np.isfinite(rec.visible_error_mm[1, [0, 2, 3, 4]]).all()
+    assert np.nanmax(rec.visible_error_mm[1]) <= D + 1e-3
+    assert np.isfinite(rec.positions[[0, 1, 2, 4]]).all()
+    assert rec.frames.tolist() == [10, 11, 12, 13, 14]
+
+
+@pytest.mark.parametrize("d", [0.0, -1.0, float("nan")])
+def test_d_must_be_positive(setup, d):
+    actor, fk, layout, rig, solver, truth_q, truth, vis = setup
+    with pytest.raises(InputError, match="d"):
+        solve_frames(solver, truth_q[:2], truth[:2], truth[:2, vis], np.arange(2), 120.0, d)
+
+
+def test_trajectory_mode_is_smoother_and_keeps_the_bound(setup):
+    actor, fk, layout, rig, solver, truth_q, truth, vis = setup
+    q_ref, x_ref = _perturbed(setup, sigma=0.05, seed=5)
+    noisy = truth[:, vis] + np.random.default_rng(1).normal(0.0, 2.0, truth[:, vis].shape)  # 2 mm marker noise
+    pf = solve_frames(solver, q_ref, x_ref, noisy, np.arange(30), 120.0, D)
+    tr = solve_trajectory(TrajectorySolver(solver, window=12), q_ref, x_ref, noisy, np.arange(30), 120.0, D, overlap=4)
+    assert tr.mode == "trajectory" and tr.n_frames == 30
+    assert (tr.status == OK).all()
+    assert np.nanmax(tr.visible_error_mm) <= D + 1e-3
+    acc = lambda p: np.linalg.norm(p[2:] - 2 * p[1:-1] + p[:-2], axis=2).mean()  # noqa: E731
+    assert acc(tr.positions) < 0.95 * acc(pf.positions)
+    hid = [rig.joints.index(j) for j in rig.hidden]
+    err = lambda p: np.linalg.norm(p[:, hid] - truth[:, hid], axis=2).mean()  # noqa: E731
+    assert err(tr.positions) < 1.05 * err(pf.positions)
