@@ -9,7 +9,8 @@ apart), which breaks eq. 1's position distance. Two estimates, both over the vis
   of ``c_j(round τ(n)) - m_j(n)`` (per coordinate), robust to the few badly matched frames.
 
 :func:`matching.match` alternates them with the first-pass time map: centroid, time map, paired
-offset, time map again.
+offset, and the time map again when the paired estimate moved the offset by more than
+``MatchParams.realign_mm``.
 """
 
 from __future__ import annotations

@@ -124,9 +124,11 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
     if P.time_map == "dp":
         tau = first_pass(suit, kim, feats, P, pins)
         if P.global_alignment:
-            offset = offset + paired_offset(suit, kim, tau)
+            step = paired_offset(suit, kim, tau)
+            offset = offset + step
             kim = kimono - offset
-            tau = first_pass(suit, kim, feats, P, pins)
+            if float(np.linalg.norm(step)) > P.realign_mm:  # the time map saw a different offset: redo it
+                tau = first_pass(suit, kim, feats, P, pins)
         sigma = np.diff(tau)
     else:
         tau = np.arange(nm, dtype=float)

@@ -111,7 +111,7 @@ def plan(xs: np.ndarray, ys: np.ndarray, a1: np.ndarray, a2: np.ndarray, sigma: 
 
 def plan_nodes(labels: np.ndarray, src: np.ndarray, dst: np.ndarray, a1: np.ndarray, a2: np.ndarray,
                sigma: np.ndarray, backward: np.ndarray, width: int | None = None,
-               table_bytes: int = 512 * 2**20) -> Plan:
+               table_bytes: int = 128 * 2**20) -> Plan:
     """:func:`plan` for messages ``labels[src[r]] -> labels[dst[r]]`` between nodes of one graph.
 
     Labels are integer frames, so when it fits in ``table_bytes`` a per-node rank table

@@ -46,7 +46,10 @@ class MatchParams:
     w_o:
         Eq. 13: cross-joint term between nodes of the same suit frame.
     k:
-        Candidates per node, the nearest kimono samples of the same joint under eq. 1.
+        Candidates per node, the nearest kimono samples of the same joint under eq. 1. The paper
+        uses 200; the default preset 64, since its first-pass time map already localises the
+        labels (the true label lies within a frame or two of ``τ``), which cuts time and memory
+        threefold.
     max_distance:
         Candidates with ``d_m`` (eq. 1) above this are dropped (the paper's unstated threshold);
         ``inf`` keeps all ``k``. The nearest candidate is always kept.
@@ -65,6 +68,9 @@ class MatchParams:
         Width (frames) of the moving average applied to the first-pass map.
     global_alignment:
         Estimate and remove a rigid offset ``kimono ≈ suit + offset`` (not in the paper).
+    realign_mm:
+        The first-pass time map is recomputed after the paired offset estimate only when that
+        estimate moved the offset by more than this (mm).
     """
 
     w_d: float = 1.0
@@ -74,7 +80,7 @@ class MatchParams:
     w_c1: float = 600.0
     w_c2: float = 200.0
     w_o: float = 300.0
-    k: int = 200
+    k: int = 64
     max_distance: float = math.inf
     iterations: int = 10
     tolerance: float = 1e-6
@@ -84,11 +90,12 @@ class MatchParams:
     first_pass_k: int = 60
     smooth_frames: int = 9
     global_alignment: bool = True
+    realign_mm: float = 10.0
 
     @classmethod
     def paper(cls) -> "MatchParams":
-        """§8.2.1 exactly: raw frame numbers, no alignment, 10 TRW-S iterations."""
-        return cls(time_map="none", global_alignment=False)
+        """§8.2.1 exactly: raw frame numbers, k = 200, no alignment, 10 TRW-S iterations."""
+        return cls(k=200, time_map="none", global_alignment=False)
 
     @classmethod
     def default(cls) -> "MatchParams":

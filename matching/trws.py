@@ -8,7 +8,7 @@ neighbour ``t`` later in the current direction,
     m_st(x_t) = min_{x_s} [ γ_s θ̂_s(x_s) - m_ts(x_s) + θ_st(x_s, x_t) ],     γ_s = 1 / max(n_in, n_out)
 
 (``n_in`` / ``n_out`` = neighbours before / after ``s``: the number of monotonic chains through
-``s``), normalised to ``min m_st = 0``. The minimisation is the O(K) min-convolution of
+``s``), normalised to ``min m_st = 0`` after every sweep. The minimisation is the O(K) min-convolution of
 :mod:`matching.distance_transform`.
 
 Parallel waves: node ``(j, n_m)`` has wave ``n_m + j``. No edge joins two nodes of one wave and
@@ -109,10 +109,10 @@ class TRWS:
         if 2 * (2 * E) * K * 8 <= self.cache_bytes and E:
             ys = g.labels[self.dst].astype(float)
             self.cache = (p.alpha_p[:, None] * ys + p.beta_p[:, None], -p.alpha_s[:, None] * ys + p.beta_s[:, None])
+        self.rev_slot = self.slot[np.concatenate([seq ^ 1, [2 * E]])] if E else np.array([0])
         nf = len(out_fwd)
         self.fwd_steps = [self._step(self.wave_nodes[w], starts[w], starts[w + 1]) for w in range(n_waves)]
         self.bwd_steps = [self._step(self.wave_nodes[w], starts[nf + w], starts[nf + w + 1]) for w in range(n_waves)]
-        self.rev_slot = self.slot[np.concatenate([seq ^ 1, [2 * E]])] if E else np.array([0])
 
     @staticmethod
     def _group(ids: np.ndarray, key: np.ndarray, n: int) -> list[np.ndarray]:
@@ -124,7 +124,8 @@ class TRWS:
         if hi <= lo:
             return None
         s = self.src[lo:hi]
-        return (nodes, slice(int(lo), int(hi)), np.searchsorted(nodes, s), self.gamma[s][:, None], s, self.dst[lo:hi])
+        return (nodes, slice(int(lo), int(hi)), np.searchsorted(nodes, s), self.gamma[s][:, None], s, self.dst[lo:hi],
+                self.din[nodes], self.rev_slot[lo:hi])
 
     def _belief(self, nodes: np.ndarray) -> np.ndarray:
         return self.g.unary[nodes] + self.msg[self.din[nodes]].sum(axis=1)
@@ -139,11 +140,10 @@ class TRWS:
     def _send(self, step: tuple | None) -> None:
         if step is None:
             return
-        nodes, sl, pos, gam, s, t = step
-        h = gam * self._belief(nodes)[pos] - self.msg[self.rev_slot[sl]]
-        m = self._message(sl, h, s, t)
-        m -= m.min(axis=1, keepdims=True)
-        self.msg[sl] = m
+        nodes, sl, pos, gam, s, t, din, rev = step
+        bel = self.g.unary[nodes] + self.msg[din].sum(axis=1)
+        h = gam * bel[pos] - self.msg[rev]
+        self.msg[sl] = self._message(sl, h, s, t)
 
     def sweep(self) -> None:
         """One forward and one backward pass."""
@@ -151,6 +151,8 @@ class TRWS:
             self._send(st)
         for st in reversed(self.bwd_steps):
             self._send(st)
+        # normalise (min m = 0) once per sweep: a constant per message changes no minimiser
+        self.msg[:-1] -= self.msg[:-1].min(axis=1, keepdims=True)
 
     def _chains(self) -> None:
         """Pair, at every node, its k-th edge from an earlier node with its k-th edge to a later one.
@@ -205,10 +207,10 @@ class TRWS:
                 iso = nodes[self.isolated[nodes]]
                 lb += float(self._belief(iso).min(axis=1).sum())
             if step is not None:
-                _, sl, pos, gam, u, v = step
+                _, sl, pos, gam, u, v, _, rev = step
                 e = seq_of_slot[sl] // 2
                 A = gam * self._belief(nodes)[pos] + M[pair[e]]
-                m = self._message(sl, A - self.msg[self.rev_slot[sl]], u, v)
+                m = self._message(sl, A - self.msg[rev], u, v)
                 M[e] = m - self.msg[sl]
             # chains ending at this wave (their M entries were completed by earlier waves)
             ends = self._terminal_edges(nodes)
