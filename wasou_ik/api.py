@@ -69,9 +69,7 @@ def match_takes(suit: Take, kimono: Take, rig: Rig | str | None = None, params: 
         kwargs["progress"] = progress
     try:
         return matching.match(suit.select(joints).positions, kimono.select(joints).positions, **kwargs)
-    except InputError:
-        raise
-    except ValueError as exc:  # matching.errors.MatchingInputError carries source/field/problem
+    except matching.MatchingInputError as exc:  # carries source/field/problem
         raise InputError(getattr(exc, "source", "matching"), getattr(exc, "field", "input"),
                          getattr(exc, "problem", str(exc))) from None
 
