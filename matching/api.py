@@ -139,7 +139,8 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
     if solver == "trws":
         g = build_graph(frames, costs, w_c1=P.w_c1, w_c2=P.w_c2, w_o=P.w_o, sigma=sigma)
         table = neighbour_table(g)
-        res = trws(g, iterations=int(P.iterations), tolerance=P.tolerance, table=table)
+        res = trws(g, iterations=int(P.iterations), tolerance=P.tolerance, table=table,
+                   bound_every=int(P.bound_every) or max(int(P.iterations), 1))
         start = res.choice
         decoded = energy_terms(g, start)["total"]
         if P.time_map == "dp":

@@ -154,21 +154,23 @@ def plan_nodes(labels: np.ndarray, src: np.ndarray, dst: np.ndarray, a1: np.ndar
     cw = np.full((R, W), np.inf)
     ip = np.empty((R, K), dtype=small)
     is_ = np.empty((R, K), dtype=small)
+    flat_cnt = np.concatenate([cnt.ravel(), np.zeros(1, small)])  # last entry: "below the table" -> 0
+    below = flat_cnt.size - 1
     step = 20000
     for a in range(0, R, step):
         sl = slice(a, min(a + step, R))
-        s = src[sl][:, None]
-        rel = labels[dst[sl]] - lo[src[sl]][:, None]  # y - lo_s
+        rowbase = (src[sl] * span)[:, None]
+        rel = (labels[dst[sl]] - lo[src[sl]][:, None]).astype(np.int64)  # y - lo_s, >= pad
 
-        def count(q: np.ndarray) -> np.ndarray:  # #x <= lo_s + q
-            inside = q >= 0
-            v = cnt[s, np.clip(q, 0, span - 1)]
-            return np.where(inside, v, 0).astype(np.int64)
+        def count(q: np.ndarray) -> np.ndarray:  # #x <= lo_s + q  (q < 0 -> 0, q >= span -> K)
+            return flat_cnt[np.where(q >= 0, rowbase + np.minimum(q, span - 1), below)]
 
-        p = count(rel - dP[sl][:, None]) - 1
+        p = count(rel - dP[sl][:, None]).astype(np.int32) - 1
         ip[sl] = np.where(p < 0, K, p)
-        is_[sl] = np.minimum(count(rel + dS[sl][:, None] - 1), K)
+        is_[sl] = count(rel + (dS[sl] - 1)[:, None])  # <= K by construction
         for k in range(W):
+            if not (k < c[sl]).any():
+                continue
             q = rel - (eps[sl] * k)[:, None]
             first = count(q - 1)
             hit = (count(q) > first) & (k < c[sl])[:, None]

@@ -45,11 +45,11 @@ def plot_joint(suit: np.ndarray, kimono: np.ndarray, corr: Correspondence, joint
     pins = np.isin(corr.suit_frames[n], np.asarray(pinned, dtype=int))
     fig, ax = plt.subplots(figsize=(7, 5.5), dpi=110)
     segs = np.stack([a, b], axis=1)
-    lc = LineCollection(segs[good & ~pins], cmap="viridis", linewidths=0.6, alpha=0.8)
+    lc = LineCollection(segs[good & ~pins], cmap="viridis", linewidths=0.8, alpha=0.9, zorder=3)
     lc.set_array(corr.suit_frames[n][good & ~pins].astype(float))
     ax.add_collection(lc)
     if (good & pins).any():
-        ax.add_collection(LineCollection(segs[good & pins], colors="0.55", linewidths=2.0))
+        ax.add_collection(LineCollection(segs[good & pins], colors="0.55", linewidths=2.0, zorder=4))
     ax.plot(kim[:, ax_i[0]], kim[:, ax_i[1]], "o", ms=2.5, mfc="white", mec="0.45", mew=0.5, label="kimono")
     ax.plot(suit[:, ax_i[0]], suit[:, ax_i[1]], "o", ms=2.0, color="black", label="suit")
     fig.colorbar(lc, ax=ax, label="suit frame")

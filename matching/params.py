@@ -56,7 +56,11 @@ class MatchParams:
     iterations:
         Maximum TRW-S iterations (the paper: 10); ICM then runs until no node changes.
     tolerance:
-        TRW-S stops early when the lower bound improves by less than this (relative) in a sweep.
+        TRW-S stops early when the lower bound improves by less than this (relative) between two
+        evaluations of the bound.
+    bound_every:
+        Evaluate the TRW-S bound every this many sweeps (each costs about one sweep); ``0``: only
+        after the last sweep (no early stop).
     time_map:
         ``"none"``: raw frame numbers in eq. 1 / eq. 11 (the paper). ``"dp"``: a first-pass time
         map from the shared-warp dynamic programme replaces them.
@@ -84,13 +88,14 @@ class MatchParams:
     max_distance: float = math.inf
     iterations: int = 10
     tolerance: float = 1e-6
+    bound_every: int = 0
     time_map: str = "dp"
     first_pass_w_c1: float = 20.0
     first_pass_w_c2: float = 2000.0
     first_pass_k: int = 60
     smooth_frames: int = 9
     global_alignment: bool = True
-    realign_mm: float = 10.0
+    realign_mm: float = 50.0
 
     @classmethod
     def paper(cls) -> "MatchParams":

@@ -48,3 +48,17 @@ def test_cli_writes_correspondence_and_figures(case):
     r2 = subprocess.run([sys.executable, "-m", "wasou_ik", "match", str(bvh), str(kfile), "--suit-frames", "260:800",
                          "--solver", "dp", "--out", str(out)], capture_output=True, text=True)
     assert r2.returncode == 2 and "already exists" in r2.stderr
+
+
+def test_cli_anchor_pins_and_bad_anchor(case):
+    bvh, kfile, w, d = case
+    out = d / "pinned"
+    truth = int(np.argmin(np.abs(w + 130 - 200)))  # kimono index showing suit frame 200
+    args = [sys.executable, "-m", "wasou_ik", "match", str(bvh), str(kfile), "--suit-frames", "260:800",
+            "--solver", "dp", "--out", str(out), "--anchor", f"head:200:{truth + 7 + 2}"]
+    r = subprocess.run(args, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    corr = Correspondence.load(out / "correspondence.npz")
+    assert corr.labels[0, 200 - 130] == truth + 7 + 2
+    bad = subprocess.run(args[:-1] + ["head:two:3"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "--anchor: expected JOINT:SUIT:KIMONO" in bad.stderr

@@ -96,3 +96,19 @@ def test_single_chain_trws_is_exact_after_one_sweep():
     opt = brute(g)
     assert res.lower_bound == pytest.approx(opt, abs=1e-9)
     assert energy_terms(g, res.choice)["total"] == pytest.approx(opt, abs=1e-9)
+
+
+@pytest.mark.parametrize("table_bytes", [10, 2**30])  # binary-search fallback and rank tables
+def test_node_plans_match_binary_search_plans(table_bytes):
+    rng = np.random.default_rng(21)
+    N, K, R = 30, 8, 300
+    labels = np.sort(np.array([rng.choice(60, K, replace=False) for _ in range(N)]), axis=1)
+    labels[3, -2:] = labels[3, -3]  # padding repeats the last real label
+    src, dst = rng.integers(0, N, R), rng.integers(0, N, R)
+    a1, a2 = rng.uniform(0, 5, R), rng.uniform(0, 5, R)
+    sg = rng.choice([0.0, 1.0, 0.4, 1.6, 2.3], R)
+    bw = rng.integers(0, 2, R).astype(bool)
+    ref = dtf.plan(labels[src], labels[dst], a1, a2, sg, bw, width=3)
+    got = dtf.plan_nodes(labels, src, dst, a1, a2, sg, bw, width=3, table_bytes=table_bytes)
+    for f in ("ip", "is_", "iw", "cw", "alpha_p", "beta_p", "alpha_s", "beta_s"):
+        assert np.array_equal(getattr(ref, f), getattr(got, f)), f

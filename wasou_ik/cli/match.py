@@ -3,7 +3,8 @@
 ::
 
     wasou-ik match SUIT KIMONO [--rig paper25] [--suit-frames a:b] [--kimono-frames a:b]
-                   [--solver trws|dp] [--preset default|paper] [--fps F] --out DIR [--force] [--json]
+                   [--solver trws|dp] [--preset default|paper] [--anchor J:S:K ...] [--fps F]
+                   --out DIR [--force] [--json]
 
 Both takes are read onto the rig, cropped (ranges in each file's own frame numbers, ``a``
 inclusive, ``b`` exclusive), brought to one rate (the faster take is resampled with
@@ -40,6 +41,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--solver", choices=("trws", "dp"), default="trws", help="default %(default)s")
     p.add_argument("--preset", choices=("default", "paper"), default="default",
                    help="matching weights: default (first-pass time map) or paper (§8.2.1 exactly)")
+    p.add_argument("--anchor", action="append", default=[], metavar="JOINT:SUIT:KIMONO",
+                   help="pin a known pair (file frame numbers at the matching rate); repeatable")
     p.add_argument("--fps", type=float, default=0.0, help="matching rate; 0 = the lower of the takes' rates")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--force", action="store_true", help="replace an existing output folder")
@@ -94,10 +97,17 @@ def run(args: argparse.Namespace) -> int:
     if abs(float(exact_rate(kimono.fps)) - rate) > 1e-9:
         kimono = kimono.resample(rate)
     params = matching.MatchParams.preset(args.preset)
+    anchors = []
+    for text in args.anchor:
+        try:
+            jn, sf, kf = text.split(":")
+            anchors.append(matching.Anchor(jn, int(sf), int(kf)))
+        except ValueError:
+            raise InputError("--anchor", "--anchor", f"expected JOINT:SUIT:KIMONO, got {text!r}") from None
     try:
         corr = matching.match(suit.positions, kimono.positions, joints=tuple(joints), fps=rate,
                               suit_first_frame=suit.first_frame, kimono_first_frame=kimono.first_frame,
-                              params=params, solver=args.solver)
+                              params=params, anchors=anchors, solver=args.solver)
     except matching.MatchingInputError as exc:
         src = {"suit": args.suit, "kimono": args.kimono}.get(exc.source, exc.source)
         raise InputError(src, exc.field, exc.problem) from None
@@ -112,7 +122,8 @@ def run(args: argparse.Namespace) -> int:
     with atomic_dir(args.out, force=args.force) as tmp:
         corr.save(tmp / "correspondence.npz")
         for j, name in enumerate(joints):
-            plot_joint(suit.positions[:, j], kimono.positions[:, j], corr, name, tmp / f"match_{name}.png")
+            pins = [a.suit_frame for a in anchors if a.joint == name]
+            plot_joint(suit.positions[:, j], kimono.positions[:, j], corr, name, tmp / f"match_{name}.png", pinned=pins)
         plot_time_map(corr, tmp / "time_map.png")
         (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
     if args.json:
