@@ -95,7 +95,7 @@ class MatchParams:
     first_pass_k: int = 60
     smooth_frames: int = 9
     global_alignment: bool = True
-    realign_mm: float = 50.0
+    realign_mm: float = 10.0
 
     @classmethod
     def paper(cls) -> "MatchParams":

@@ -15,12 +15,14 @@ Parallel waves: node ``(j, n_m)`` has wave ``n_m + j``. No edge joins two nodes 
 every edge goes from a lower to a higher wave, so processing a whole wave at once (vectorised over
 its nodes) gives exactly the sequential result; a sweep is ``N_m + J - 1`` vectorised steps.
 
-Lower bound: for any messages, with ``θ̄_s = θ_s + Σ_t m_ts`` and
-``θ̄_st = θ_st - m_ts(x_s) - m_st(x_t)`` the energy of every labelling is
-``Σ_s θ̄_s(x_s) + Σ_st θ̄_st(x_s, x_t)``, so ``LB = Σ_s min θ̄_s + Σ_st min θ̄_st ≤ min E``. The
-inner ``min_{x_s}`` of ``θ̄_st`` is again a min-convolution, so the bound costs one more sweep's
-work. Labels are decoded as in Kolmogorov's paper: in the forward order each node takes
-``argmin θ_s(x_s) + Σ_(t earlier) θ_st(x_t*, x_s) + Σ_(t later) m_ts(x_s)``.
+Lower bound (the TRW bound): the graph is cut into monotonic chains, pairing at every node its
+k-th edge from an earlier node with its k-th edge to a later one, so that exactly
+``max(n_in, n_out) = 1/γ_s`` chains pass through ``s``. Chain ``T`` receives ``γ_s θ̂_s`` of each
+of its nodes and ``θ̄_st = θ_st - m_ts(x_s) - m_st(x_t)`` of each of its edges; these pieces sum to
+``E(x)`` for every labelling ``x`` whatever the messages, so ``LB = Σ_T min_x E_T(x) ≤ min E``.
+Each chain minimum is an exact dynamic programme whose steps are again min-convolutions, so the
+bound costs about one sweep. Labels are decoded as in Kolmogorov's paper: in the forward order
+each node takes ``argmin θ_s(x_s) + Σ_(t earlier) θ_st(x_t*, x_s) + Σ_(t later) m_ts(x_s)``.
 """
 
 from __future__ import annotations
