@@ -4,7 +4,7 @@
 
     wasou-ik evaluate SUIT SECOND [--rig paper25] [--suit-frames a:b] [--second-frames a:b]
                       [--d 5] [--mode frame|trajectory] [--cobyla N] [--match-fps F]
-                      [--solver trws|dp] [--window 40] [--overlap 10] [--out DIR [--force]] [--json]
+                      [--solver trws|dp] [--window 20] [--overlap 6] [--out DIR [--force]] [--json]
 
 SECOND must carry every rig joint: every joint the kimono hides is removed from it, the takes are
 matched on the visible joints, the hidden joints are reconstructed by IK (hard bound ``d`` mm on
@@ -46,8 +46,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--match-fps", type=float, default=0.0,
                    help="matching rate; 0 = the lower of the takes' rates, at most 60 fps")
     p.add_argument("--solver", choices=("trws", "dp"), default="trws", help="matching solver (default %(default)s)")
-    p.add_argument("--window", type=int, default=40, help="trajectory window in frames (default %(default)s)")
-    p.add_argument("--overlap", type=int, default=10, help="trajectory window overlap (default %(default)s)")
+    p.add_argument("--window", type=int, default=20, help="trajectory window in frames (default %(default)s)")
+    p.add_argument("--overlap", type=int, default=6, help="trajectory window overlap (default %(default)s)")
     p.add_argument("--out", help="write the reconstruction and evaluation.json into this folder")
     p.add_argument("--force", action="store_true", help="replace an existing --out folder")
     p.add_argument("--json", action="store_true", help="print the figures as one JSON object on stdout")

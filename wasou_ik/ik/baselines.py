@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-from scipy.optimize import minimize
+from scipy.optimize import Bounds, minimize
 
 from .problem import FrameModel
 
@@ -75,11 +75,9 @@ def cobyla_frames(model: FrameModel, fk: ca.Function, q_ref: np.ndarray, x_ref_m
             return np.array(dist(xv, par)).ravel()[present]
 
         cons = [{"type": "ineq", "fun": lambda xv: d_mm - e(xv)}]
-        finite = np.isfinite(lo) & np.isfinite(hi)
-        cons.append({"type": "ineq", "fun": lambda xv: np.concatenate([xv[finite] - lo[finite], hi[finite] - xv[finite]])})
         t0 = time.perf_counter()
         res = minimize(lambda xv: float(np.sum(e(xv))), x0, method="COBYLA", constraints=cons,
-                       options={"maxiter": maxiter, "rhobeg": rhobeg, "tol": tol})
+                       bounds=Bounds(lo, hi), options={"maxiter": maxiter, "rhobeg": rhobeg, "tol": tol})
         secs[k] = time.perf_counter() - t0
         xs = np.asarray(res.x, float)
         q = model.q_from_x(xs, q_ref[i])

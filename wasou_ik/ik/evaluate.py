@@ -166,7 +166,7 @@ class Evaluation:
 
 
 def run_ik(ctx: PairContext, *, d_mm: float = 5.0, mode: str = "frame", weights: PostureWeights | None = None,
-           settings: IpoptSettings | None = None, window: int = 40, overlap: int = 10,
+           settings: IpoptSettings | None = None, window: int = 20, overlap: int = 6,
            smooth: float | None = None) -> Reconstruction:
     """Step 4 on a prepared pair."""
     rig = ctx.rig
@@ -186,7 +186,7 @@ def run_ik(ctx: PairContext, *, d_mm: float = 5.0, mode: str = "frame", weights:
 
 def evaluate_pair(suit: Take, second: Take, rig: Rig, *, d_mm: float = 5.0, mode: str = "frame", cobyla: int = 0,
                   weights: PostureWeights | None = None, settings: IpoptSettings | None = None,
-                  match_fps: float | None = None, solver: str = "trws", window: int = 40, overlap: int = 10,
+                  match_fps: float | None = None, solver: str = "trws", window: int = 20, overlap: int = 6,
                   ctx: PairContext | None = None) -> tuple[Evaluation, Reconstruction, PairContext]:
     """The whole evaluation (see the module docstring)."""
     d = check_d(d_mm)

@@ -54,6 +54,15 @@ class IpoptSettings:
     mu_strategy: str = "monotone"
     linear_solver: str = "mumps"
     lm_iterations: int = 3
+    bound_push: float = 1e-8
+    constr_mult_init_max: float = 0.0
+
+    @classmethod
+    def untuned(cls) -> "IpoptSettings":
+        """IPOPT's own defaults (``mu_init`` 0.1, ``tol`` 1e-8, bound push 1 %) and no predictor:
+        the baseline that ``scripts/bench_ik.py`` measures the tuned settings against."""
+        return cls(tol=1e-8, acceptable_tol=1e-6, max_iter=3000, constr_viol_tol=1e-4, mu_init=0.1,
+                   mu_strategy="monotone", lm_iterations=0, bound_push=1e-2, constr_mult_init_max=1000.0)
 
     def options(self, mu_init: float | None = None) -> dict:
         """The ``nlpsol`` options dict."""
@@ -62,9 +71,9 @@ class IpoptSettings:
             "max_iter": self.max_iter, "constr_viol_tol": self.constr_viol_tol,
             "mu_strategy": self.mu_strategy, "hessian_approximation": "exact",
             "linear_solver": self.linear_solver, "mu_init": self.mu_init if mu_init is None else mu_init,
-            "constr_mult_init_max": 0.0,
+            "constr_mult_init_max": self.constr_mult_init_max,
             # the start point is trusted: do not push it 1 % into the interior of the bounds
-            "bound_push": 1e-8, "bound_frac": 1e-8,
+            "bound_push": self.bound_push, "bound_frac": self.bound_push,
         }
         return {"ipopt": ipopt, "print_time": False, "expand": True, "error_on_fail": False}
 

@@ -18,7 +18,9 @@ The Hessian is block-banded, which IPOPT/MUMPS exploit.
 Windows of ``W`` frames overlap by ``overlap`` frames; each window is started from the per-frame
 solutions (:mod:`.per_frame`; the previous window's solution on the overlap), and of every overlap the first half is kept from the earlier window, the second from
 the later one. A frame whose bound cannot be met is released (its upper bounds set to ``+∞``) and
-the window solved again; such frames are flagged ``infeasible``. Frames without any visible joint
+the window solved again; such frames are flagged ``infeasible``. A window whose NLP does not
+converge keeps its per-frame solutions (and their statuses), recorded as ``window_failed`` in
+the IPOPT status. Frames without any visible joint
 are carried through the smoothness term only and returned as NaN, ``no_targets``.
 """
 
@@ -31,12 +33,12 @@ import numpy as np
 
 from .kinematics import batch_positions_mm
 from .per_frame import BOUND_TOL_MM, FrameSolver, check_d
-from .result import INFEASIBLE, NO_TARGETS, OK, PARTIAL, SOLVER_FAILED, Reconstruction
+from .result import INFEASIBLE, NO_TARGETS, OK, PARTIAL, Reconstruction
 
 class TrajectorySolver:
     """Window NLPs (one per window length, built on first use) sharing one :class:`FrameSolver`."""
 
-    def __init__(self, frame_solver: FrameSolver, window: int = 40, smooth: float = 5.0) -> None:
+    def __init__(self, frame_solver: FrameSolver, window: int = 20, smooth: float = 5.0) -> None:
         if window < 3:
             raise ValueError("window must be at least 3 frames")
         self.fs = frame_solver
@@ -105,7 +107,8 @@ def solve_trajectory(ts: TrajectorySolver, q_ref: np.ndarray, x_ref_mm: np.ndarr
     # NLP then only trades the per-frame optimum against smoothness
     from .per_frame import solve_frames
 
-    start_q = solve_frames(fs, q_ref, x_ref_mm, targets_mm, frames, fps, d).q
+    start = solve_frames(fs, q_ref, x_ref_mm, targets_mm, frames, fps, d)
+    start_q, start_status = start.q, start.status
     wins = _windows(k, ts.window, overlap)
     prev_sol: dict[int, np.ndarray] = {}
     for wi, (a, b) in enumerate(wins):
@@ -125,6 +128,7 @@ def solve_trajectory(ts: TrajectorySolver, q_ref: np.ndarray, x_ref_mm: np.ndarr
         released = np.zeros(w, dtype=bool)
         tot_it = 0
         names = []
+        x_start = x0.copy()
         for _attempt in range(3):
             sol = solver(x0=x0.ravel(), p=params[a:b].ravel(), lbx=np.tile(m.lbx, w), ubx=np.tile(m.ubx, w),
                          lbg=-np.inf, ubg=ubg.ravel())
@@ -139,6 +143,11 @@ def solve_trajectory(ts: TrajectorySolver, q_ref: np.ndarray, x_ref_mm: np.ndarr
             released |= viol
             ubg[viol] = np.inf
             x0 = xw
+        window_failed = not st.get("success", False)
+        if window_failed:
+            # the window NLP did not converge: keep the per-frame solutions (their own status)
+            xw = x_start
+            names.append("window_failed:per_frame")
         dt = (time.perf_counter() - t0) / w
         keep_lo = 0 if wi == 0 else overlap // 2
         keep_hi = w if wi == len(wins) - 1 else w - (overlap - overlap // 2)
@@ -152,8 +161,10 @@ def solve_trajectory(ts: TrajectorySolver, q_ref: np.ndarray, x_ref_mm: np.ndarr
             ist[i] = ";".join(names)
             if not present[i].any():
                 status[i] = NO_TARGETS
+            elif window_failed:
+                status[i] = start_status[i]
             elif released[n]:
-                status[i] = INFEASIBLE if st.get("success", False) else SOLVER_FAILED
+                status[i] = INFEASIBLE
             else:
                 status[i] = OK if present[i].all() else PARTIAL
         prev_sol = {i: x for i, x in prev_sol.items() if i >= b - overlap}
