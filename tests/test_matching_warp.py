@@ -79,3 +79,15 @@ def test_anchor_pins_a_node(warped):
         corr = match(s, k, joints=VISIBLE, fps=RATE, anchors=[pin], solver=solver)
         assert corr.labels[0, 60] == truth + 3
         assert corr.params["anchors"] == [["head", 60, truth + 3]]
+
+
+def test_missing_samples_on_both_sides(warped):
+    """Suit nodes without a sample keep only their pairwise terms; no label points at a missing sample."""
+    suit, kimono, w = warped
+    s = np.array(suit)
+    s[np.random.default_rng(9).random(s.shape[:2]) < 0.1] = np.nan
+    corr = match(s, kimono, joints=VISIBLE, fps=RATE, solver="trws")
+    err = np.abs(corr.kimono_to_suit - w)
+    assert np.median(err) <= 0.5 and np.mean(err <= 2.0) >= 0.99
+    picked = kimono[corr.labels.T, np.arange(len(VISIBLE))[None, :], 0]  # (Nm, J) kimono x at each label
+    assert not np.isnan(picked).any()
