@@ -53,7 +53,7 @@ class IpoptSettings:
     mu_init: float = 1e-6
     mu_strategy: str = "monotone"
     linear_solver: str = "mumps"
-    lm_iterations: int = 3
+    lm_iterations: int = 2
     bound_push: float = 1e-8
     constr_mult_init_max: float = 0.0
 
@@ -109,6 +109,16 @@ class FrameSolver:
         self.solver = ca.nlpsol("ik", "ipopt", nlp, self.settings.options())
         self.dist = ca.Function("dist", [x, p], [e])
         self.res_jac = self.model.residuals.expand()
+        sp = self.res_jac.sparsity_out(1)
+        self._jac_shape = (sp.size1(), sp.size2())
+        self._jac_rc = (np.array(sp.row(), dtype=np.int64), np.array(sp.get_col(), dtype=np.int64))
+
+    def _residuals(self, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``r(x)`` and its dense Jacobian (scattered from the sparse nonzeros: much faster than a dense DM)."""
+        r, jac = self.res_jac(x, p)
+        dense = np.zeros(self._jac_shape)
+        dense[self._jac_rc] = jac.nonzeros()
+        return np.array(r.nonzeros()), dense
 
     def reference_x(self, q_ref: np.ndarray) -> np.ndarray:
         """Unknowns of the reference pose itself (``t = t_ref``, ``δ = 0``, ``θ = θ_ref``)."""
@@ -119,8 +129,7 @@ class FrameSolver:
         """Levenberg-Marquardt on ``min ‖r(x)‖²`` from ``x0``, projected on the bounds."""
         lo, hi = self.model.lbx, self.model.ubx
         x = np.clip(x0, lo, hi)
-        r, jac = self.res_jac(x, p)
-        r, jac = np.array(r).ravel(), np.array(jac)
+        r, jac = self._residuals(x, p)
         cost = r @ r
         lam = 1e-3
         for _ in range(self.settings.lm_iterations if iterations is None else iterations):
@@ -128,11 +137,10 @@ class FrameSolver:
             grad = jac.T @ r
             step = np.linalg.solve(jtj + lam * (np.diag(np.diag(jtj)) + 1e-9 * np.eye(len(x))), -grad)
             xn = np.clip(x + step, lo, hi)
-            rn, jn = self.res_jac(xn, p)
-            rn = np.array(rn).ravel()
+            rn, jn = self._residuals(xn, p)
             cn = rn @ rn
             if cn < cost:
-                x, r, jac, small = xn, rn, np.array(jn), cost - cn < 1e-10 * (1.0 + cost)
+                x, r, jac, small = xn, rn, jn, cost - cn < 1e-10 * (1.0 + cost)
                 cost = cn
                 lam = max(lam / 5.0, 1e-7)
                 if small or np.max(np.abs(step)) < 1e-8:
