@@ -20,8 +20,14 @@ reference, revolute angles) the posture cost is
   reference pose has them, which prefers the least Cartesian displacement of the body (a knee
   moves about half as far as its ankle, as in a two-link chain pulled at its end).
 
-Weights were tuned on ``cmu_131`` 01→02 and validated on ``cmu_sword`` 08→09 (see the README and
-``scripts/bench_ik.py``).
+Weights were tuned on ``cmu_131`` 01→02 and validated on ``cmu_sword`` 08→09 (occluded MPJPE as a
+fraction of the copy baseline, whole takes, default matching): the spine 50 → 20 (walk 0.456 →
+0.415 on a 120-frame crop; sword crop 0.486 → 0.469), hips and knees 1 → 0.5 (walk 0.476 → 0.472;
+sword 0.611 → 0.588). Tried and rejected on the walk: a world-frame position term on the hidden
+joints (b = 0.1: 0.46 → 0.81; it holds the body where the head-aligned suit pose has it, which is
+exactly what is wrong), a softer root rotation (a_δ = 5: 0.53), a softer neck (5: 0.65), softer
+shoulders (0.3: 0.52), and rotating the reference onto the visible joints (Kabsch about the head:
+walk 0.73, although sword 0.48).
 """
 
 from __future__ import annotations
@@ -44,10 +50,10 @@ DEFAULT_ANGLE_WEIGHTS: dict[str, float] = {
     "left_shoulder": 1.0,
     "right_elbow": 1.0,
     "left_elbow": 1.0,
-    "right_pelvis": 1.0,
-    "left_pelvis": 1.0,
-    "right_knee": 1.0,
-    "left_knee": 1.0,
+    "right_pelvis": 0.5,
+    "left_pelvis": 0.5,
+    "right_knee": 0.5,
+    "left_knee": 0.5,
     "right_ankle": 5.0,
     "left_ankle": 5.0,
 }
