@@ -1,66 +1,14 @@
-"""Test helpers for the IK tests: an actor on the paper25 rig and its CasADi FK.
+"""Test helpers for the IK tests: an actor on the paper25 rig, its CasADi FK, smooth motions.
 
-Uses the actor engineer's ``wasou_ik.actor`` API when it is there (``load_actor``/``casadi_fk``);
-otherwise builds the Pinocchio model from the shipped URDF writer and an independent CasADi FK
-written here from the model's placements (the second implementation the tests compare with).
+The actor comes from the actor package (``wasou_ik.actor``: URDF writer with the typical adult
+bone offsets, ``load_actor``, ``casadi_fk``); the motions are the hidden ground truth of the tests.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-import casadi as ca
 import numpy as np
-import pinocchio as pin
 
 from wasou_ik.rig import Rig, load_rig
-
-
-def _rot_axis(axis: np.ndarray, a: ca.SX) -> ca.SX:
-    c, s = ca.cos(a), ca.sin(a)
-    x, y, z = (float(v) for v in axis)
-    if (x, y, z) == (1.0, 0.0, 0.0):
-        return ca.vertcat(ca.horzcat(1, 0, 0), ca.horzcat(0, c, -s), ca.horzcat(0, s, c))
-    if (x, y, z) == (0.0, 1.0, 0.0):
-        return ca.vertcat(ca.horzcat(c, 0, s), ca.horzcat(0, 1, 0), ca.horzcat(-s, 0, c))
-    return ca.vertcat(ca.horzcat(c, -s, 0), ca.horzcat(s, c, 0), ca.horzcat(0, 0, 1))
-
-
-def _quat_to_rot(qv: ca.SX) -> ca.SX:
-    x, y, z, w = qv[0], qv[1], qv[2], qv[3]
-    return ca.vertcat(
-        ca.horzcat(1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
-        ca.horzcat(2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
-        ca.horzcat(2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)),
-    )
-
-
-def toy_casadi_fk(model, joint_names: tuple[str, ...]) -> ca.Function:
-    """FK ``q -> (3, J)`` metres of the frames named ``joint_names`` (body frames of the links)."""
-    q = ca.SX.sym("q", model.nq)
-    R = [None] * model.njoints
-    p = [None] * model.njoints
-    R[0], p[0] = ca.SX.eye(3), ca.SX.zeros(3)
-    for i in range(1, model.njoints):
-        par = model.parents[i]
-        M = model.jointPlacements[i]
-        Rp = R[par] @ ca.DM(M.rotation)
-        pp = p[par] + R[par] @ ca.DM(M.translation)
-        short = model.joints[i].shortname()
-        iq = model.idx_qs[i]
-        if short == "JointModelFreeFlyer":
-            pp = pp + Rp @ q[iq:iq + 3]
-            Rp = Rp @ _quat_to_rot(q[iq + 3:iq + 7])
-        else:
-            axis = {"JointModelRX": [1, 0, 0], "JointModelRY": [0, 1, 0], "JointModelRZ": [0, 0, 1]}[short]
-            Rp = Rp @ _rot_axis(np.array(axis, float), q[iq])
-        R[i], p[i] = Rp, pp
-    cols = []
-    for name in joint_names:
-        fid = model.getFrameId(name)
-        fr = model.frames[fid]
-        cols.append(p[fr.parentJoint] + R[fr.parentJoint] @ ca.DM(fr.placement.translation))
-    return ca.Function("fk", [q], [ca.horzcat(*cols)])
 
 
 def make_actor(rig: Rig | None = None, offsets_mm: dict | None = None):
