@@ -72,7 +72,7 @@ class TakeSource:
     unit: str = _f("", "Length unit of the file (`mm`, `cm`, `m`, `in`, `cmu`); empty = from the file or its map.")
     fps: float = _f(0.0, "Frame rate of the file; 0 = from the file.", minimum=0.0)
     drop_tpose: bool = _f(True, "Drop leading frames the file's reader marked as a prepended T-pose "
-                          "(`take.meta[\"tpose_frames\"]`, e.g. frame 0 of the iClone sword takes).")
+                          "(`take.meta[\"tpose_frames\"]`: both arms straight out to the side in frame 0).")
 
 
 @dataclass(frozen=True)
