@@ -154,27 +154,32 @@ def plan_nodes(labels: np.ndarray, src: np.ndarray, dst: np.ndarray, a1: np.ndar
     cw = np.full((R, W), np.inf)
     ip = np.empty((R, K), dtype=small)
     is_ = np.empty((R, K), dtype=small)
-    flat_cnt = np.concatenate([cnt.ravel(), np.zeros(1, small)])  # last entry: "below the table" -> 0
-    below = flat_cnt.size - 1
+    # cnt[s, 0] = 0 (every label is >= lo_s + pad) and cnt[s, span - 1] = K, so clipping a query
+    # into the row is exact for queries below or above the table
+    flat_cnt = cnt.ravel()
+    itype = np.int32 if N * span < 2**31 else np.int64
     step = 20000
     for a in range(0, R, step):
         sl = slice(a, min(a + step, R))
-        rowbase = (src[sl] * span)[:, None]
-        rel = (labels[dst[sl]] - lo[src[sl]][:, None]).astype(np.int64)  # y - lo_s, >= pad
+        rowbase = (src[sl] * span).astype(itype)[:, None]
+        rel = (labels[dst[sl]] - lo[src[sl]][:, None]).astype(itype)  # y - lo_s, >= pad
 
-        def count(q: np.ndarray) -> np.ndarray:  # #x <= lo_s + q  (q < 0 -> 0, q >= span -> K)
-            return flat_cnt[np.where(q >= 0, rowbase + np.minimum(q, span - 1), below)]
+        def count(q: np.ndarray, base: np.ndarray = rowbase) -> np.ndarray:  # #x <= lo_s + q
+            np.clip(q, 0, span - 1, out=q)
+            q += base
+            return flat_cnt.take(q)
 
-        p = count(rel - dP[sl][:, None]).astype(np.int32) - 1
+        p = count(rel - dP[sl].astype(itype)[:, None]).astype(np.int32) - 1
         ip[sl] = np.where(p < 0, K, p)
-        is_[sl] = count(rel + (dS[sl] - 1)[:, None])  # <= K by construction
+        is_[sl] = count(rel + (dS[sl] - 1).astype(itype)[:, None])  # <= K by construction
         for k in range(W):
-            if not (k < c[sl]).any():
+            rows = np.flatnonzero(k < c[sl])
+            if rows.size == 0:
                 continue
-            q = rel - (eps[sl] * k)[:, None]
-            first = count(q - 1)
-            hit = (count(q) > first) & (k < c[sl])[:, None]
-            iw[sl, k] = np.where(hit, first, K)
+            q = rel[rows] - (eps[sl][rows] * k).astype(itype)[:, None]
+            first = count(q - 1, rowbase[rows])
+            hit = count(q, rowbase[rows]) > first
+            iw[a + rows, k] = np.where(hit, first, K)
     for k in range(W):
         cw[:, k] = np.where(k < c, a1 * (sigma - k), np.inf)
     return Plan(ip, is_, iw, alpha_p, beta_p, alpha_s, beta_s, cw)

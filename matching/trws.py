@@ -1,19 +1,32 @@
 """Sequential tree-reweighted message passing, TRW-S (Kolmogorov 2006), on the matching MRF.
 
 Energy (eq. 15/19): ``E(x) = Σ_s θ_s(x_s) + Σ_(s,t) θ_st(x_s, x_t)``. Messages ``m_st(x_t)``
-flow along every edge in both directions. Nodes are visited in the order ``n_m * J + j`` forward,
-then backward; visiting ``s`` computes its belief ``θ̂_s = θ_s + Σ_t m_ts`` and, for every
-neighbour ``t`` later in the current direction,
+flow along every edge in both directions. Nodes are visited in a fixed order, forward then
+backward; visiting ``s`` computes its belief ``θ̂_s = θ_s + Σ_t m_ts`` and, for every neighbour
+``t`` later in the current direction,
 
     m_st(x_t) = min_{x_s} [ γ_s θ̂_s(x_s) - m_ts(x_s) + θ_st(x_s, x_t) ],     γ_s = 1 / max(n_in, n_out)
 
 (``n_in`` / ``n_out`` = neighbours before / after ``s``: the number of monotonic chains through
-``s``), normalised to ``min m_st = 0`` after every sweep. The minimisation is the O(K) min-convolution of
-:mod:`matching.distance_transform`.
+``s``), normalised to ``min m_st = 0`` after every sweep. The minimisation is the O(K)
+min-convolution of :mod:`matching.distance_transform`.
 
-Parallel waves: node ``(j, n_m)`` has wave ``n_m + j``. No edge joins two nodes of one wave and
-every edge goes from a lower to a higher wave, so processing a whole wave at once (vectorised over
-its nodes) gives exactly the sequential result; a sweep is ``N_m + J - 1`` vectorised steps.
+Order and parallel waves: node ``(j, n_m)`` has wave ``(n_m mod S) + j`` for a segment length
+``S`` (``S = N_m``, one segment, gives the plain order "suit frame, then joint"). Edges point
+from the lower to the higher wave; no edge joins two nodes of one wave (time neighbours differ
+by 1 in ``n_m mod S`` or sit at a segment boundary, cross-joint neighbours differ in ``j``), so
+"by wave, then by node number" is a total order of the nodes, and processing a whole wave at once
+(vectorised over its nodes) gives exactly the sequential result of that order. With ``S < N_m``
+the segments run side by side (a time edge across a boundary points from the later segment's
+first frame back to the earlier one's last frame), so a sweep is ``S + J - 1`` vectorised steps
+instead of ``N_m + J - 1``. TRW-S is valid for any node order (Kolmogorov 2006, §4); the order only
+changes which monotonic chains cover the graph.
+
+One step (one wave, one direction) builds, for its ``R`` messages, the source costs
+``h = γ_s θ̂_s - m_ts`` and a buffer of three blocks ``[prefix-min(h - α_P x), suffix-min(h +
+α_S x) (reversed), h]``; every piece of every message is then a single look-up into that buffer
+plus a constant (``α_P y + β_P``, ``-α_S y + β_S``, or the window constant), all precomputed
+once, and the message is the minimum over the pieces: about a dozen numpy calls per step.
 
 Lower bound (the TRW bound): the graph is cut into monotonic chains, pairing at every node its
 k-th edge from an earlier node with its k-th edge to a later one, so that exactly
@@ -21,8 +34,12 @@ k-th edge from an earlier node with its k-th edge to a later one, so that exactl
 of its nodes and ``θ̄_st = θ_st - m_ts(x_s) - m_st(x_t)`` of each of its edges; these pieces sum to
 ``E(x)`` for every labelling ``x`` whatever the messages, so ``LB = Σ_T min_x E_T(x) ≤ min E``.
 Each chain minimum is an exact dynamic programme whose steps are again min-convolutions, so the
-bound costs about one sweep. Labels are decoded as in Kolmogorov's paper: in the forward order
+bound costs about half a sweep. Labels are decoded as in Kolmogorov's paper: in the forward order
 each node takes ``argmin θ_s(x_s) + Σ_(t earlier) θ_st(x_t*, x_s) + Σ_(t later) m_ts(x_s)``.
+
+Every pairwise term is convex in the label difference, hence submodular (Monge) in the sorted
+labels of each node, so the LP relaxation that TRW-S solves is tight: the bound approaches the
+optimum, but slowly on this graph (the cross-joint cliques couple strongly); see the benchmark.
 """
 
 from __future__ import annotations
@@ -49,72 +66,96 @@ class TRWSResult:
     bounds: list[float] = field(default_factory=list)
 
 
+@dataclass
+class _Step:
+    """Precomputed arrays of one vectorised step (one wave, one direction)."""
+
+    din: np.ndarray  # (n, D + 1) rows of ``ext`` summed into the beliefs of the step's source nodes
+    lo: int  # message slots lo:hi
+    hi: int
+    pos: np.ndarray  # (R,) source node of each message, as an index into the step's nodes
+    gam: np.ndarray  # (R, 1) γ of each message's source
+    rev: np.ndarray  # (R,) slot of the reverse message m_ts
+    idx: np.ndarray  # (2, R, K) prefix / suffix look-ups into the flattened buffer
+    const: np.ndarray | None  # (2, R, K) piece constants (None: computed on the fly)
+    ax: np.ndarray | None  # (2, R, K): α_P x and α_S x reversed (None: computed on the fly)
+    widx: np.ndarray  # (W', R_t, K) window look-ups of the first R_t messages
+    wc: np.ndarray  # (W', R_t, 1) window constants a1 (σ - k), inf beyond ⌈σ⌉
+
+
 class TRWS:
     """TRW-S solver state for one graph (messages, plans, wave schedule).
 
-    Directed edge ``2e`` is ``u -> v`` and ``2e + 1`` is ``v -> u`` of edge ``e = (u, v)``.
-    Messages and plan rows are stored in *slot* order: the forward messages leaving wave 0, wave 1,
-    ..., then the backward ones, so that each vectorised step works on a contiguous block (views,
-    no gathers) and its look-up indices can be pre-offset into the step's flattened buffers.
+    Directed edge ``2e`` is ``u -> v`` and ``2e + 1`` is ``v -> u`` of edge ``e = (u, v)`` (the
+    cost orientation of :mod:`matching.graph`). Messages live in *slot* order: the forward messages
+    leaving wave 0, wave 1, ..., then the backward ones, so that each step writes a contiguous
+    block. ``ext`` holds the messages (rows ``0 .. 2E-1``), a zero row (``2E``) and the unary costs
+    (rows ``2E + 1 + s``), so that a belief is one gather and one sum.
+
+    Parameters
+    ----------
+    segment:
+        Segment length ``S`` of the node order (see the module docstring); ``None``:
+        :attr:`segment_default`; ``S >= N_m`` is the plain order "suit frame, then joint".
     """
 
-    #: Cache the per-row constants ``α y + β`` when they take at most this many bytes.
-    cache_bytes: int = 256 * 2**20
+    #: Default segment length of the node order (see the module docstring): long enough that a
+    #: pass still carries information far along time, short enough that steps are large.
+    segment_default: int = 64
 
-    def __init__(self, g: MatchGraph, table: Neighbours | None = None) -> None:
+    #: Precompute the per-message constants when they take at most this many bytes.
+    cache_bytes: int = 768 * 2**20
+
+    def __init__(self, g: MatchGraph, table: Neighbours | None = None, segment: int | None = None) -> None:
         self.g = g
         self.t = neighbour_table(g) if table is None else table
         N, K = g.labels.shape
+        self.K = K
         E = g.eu.size
         self.E = E
         J = g.n_joints
+        S = self.segment_default if segment is None else int(segment)
+        S = max(2, min(S, max(g.n_suit, 2)))
+        self.segment = S
         node = np.arange(N)
-        wave = node // J + node % J
+        wave = (node // J) % S + node % J
         self.wave = wave
         n_waves = int(wave.max()) + 1 if N else 0
-        out_later = np.bincount(g.eu, minlength=N) if E else np.zeros(N, int)
-        in_earlier = np.bincount(g.ev, minlength=N) if E else np.zeros(N, int)
-        self.gamma = 1.0 / np.maximum(np.maximum(out_later, in_earlier), 1)
+        e = np.arange(E)
+        up = wave[g.eu] < wave[g.ev]  # edge e is traversed u -> v in the forward pass
+        self.early = np.where(up, g.eu, g.ev)
+        self.late = np.where(up, g.ev, g.eu)
+        n_out = np.bincount(self.early, minlength=N) if E else np.zeros(N, int)
+        n_in = np.bincount(self.late, minlength=N) if E else np.zeros(N, int)
+        self.gamma = 1.0 / np.maximum(np.maximum(n_out, n_in), 1)
         src = np.empty(2 * E, np.int64)
         dst = np.empty(2 * E, np.int64)
         src[0::2], dst[0::2] = g.eu, g.ev
         src[1::2], dst[1::2] = g.ev, g.eu
-        order = np.argsort(wave, kind="stable")
-        bounds = np.searchsorted(wave[order], np.arange(n_waves + 1))
-        self.wave_nodes = [np.sort(order[bounds[w]:bounds[w + 1]]) for w in range(n_waves)]
-        fwd = np.arange(0, 2 * E, 2)
-        bwd = np.arange(1, 2 * E, 2)
-        out_fwd = self._group(fwd, wave[src[fwd]], n_waves)
-        out_bwd = self._group(bwd, wave[src[bwd]], n_waves)
-        # slot order: forward groups by wave, then backward groups by wave
-        seq = np.concatenate(out_fwd + out_bwd) if E else np.zeros(0, np.int64)
-        self.slot = np.empty(2 * E + 1, np.int64)
-        self.slot[seq] = np.arange(2 * E)
-        self.slot[2 * E] = 2 * E  # the empty neighbour slot -> the zero row
+        fwd = 2 * e + (~up)  # directed ids early -> late
+        bwd = fwd ^ 1
+        nowin = np.repeat(g.sigma <= 1e-9, 2)  # messages without a window piece go last in a step
+        out_fwd = self._group(fwd, 2 * wave[src[fwd]] + nowin[fwd], 2 * n_waves)
+        out_bwd = self._group(bwd, 2 * wave[src[bwd]] + nowin[bwd], 2 * n_waves)
+        out_fwd = [np.concatenate(out_fwd[2 * w:2 * w + 2]) for w in range(n_waves)]
+        out_bwd = [np.concatenate(out_bwd[2 * w:2 * w + 2]) for w in range(n_waves)]
+        seq = np.concatenate(out_fwd + out_bwd) if E else np.zeros(0, np.int64)  # slot -> directed id
+        self.seq = seq
+        slot = np.empty(2 * E + 1, np.int64)
+        slot[seq] = np.arange(2 * E)
+        slot[2 * E] = 2 * E  # the empty neighbour slot -> the zero row
+        self.slot = slot
         sizes = [d.size for d in out_fwd + out_bwd]
         starts = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
         self.src, self.dst = src[seq], dst[seq]  # by slot
-        self.din = self.slot[self.t.din]  # neighbour table -> slots
-        a1, a2, sg = np.repeat(g.a1, 2)[seq], np.repeat(g.a2, 2)[seq], np.repeat(g.sigma, 2)[seq]
-        bw = (seq % 2 == 1)
-        W = dtf.window_width(g.sigma)
-        p = dtf.plan_nodes(g.labels, self.src, self.dst, a1, a2, sg, bw, width=W)
-        # pre-offset indices by the row's position within its step (flattened (rows, K+1) buffers)
-        local = np.arange(2 * E) - np.repeat(starts[:-1], sizes)
-        top = (max(sizes) if sizes else 1) * (K + 1)
-        itype = np.int16 if top < 32000 else np.int32
-        off = (local * (K + 1))[:, None]
-        self.plan = dtf.Plan((p.ip + off).astype(itype), (p.is_ + off).astype(itype),
-                             (p.iw + off[:, :, None]).astype(itype), p.alpha_p, p.beta_p, p.alpha_s, p.beta_s, p.cw)
-        self.msg = np.zeros((2 * E + 1, K))  # by slot; last row: the empty slot's zero message
-        self.cache = None
-        if 2 * (2 * E) * K * 8 <= self.cache_bytes and E:
-            ys = g.labels[self.dst].astype(float)
-            self.cache = (p.alpha_p[:, None] * ys + p.beta_p[:, None], -p.alpha_s[:, None] * ys + p.beta_s[:, None])
-        self.rev_slot = self.slot[np.concatenate([seq ^ 1, [2 * E]])] if E else np.array([0])
-        nf = len(out_fwd)
-        self.fwd_steps = [self._step(self.wave_nodes[w], starts[w], starts[w + 1]) for w in range(n_waves)]
-        self.bwd_steps = [self._step(self.wave_nodes[w], starts[nf + w], starts[nf + w + 1]) for w in range(n_waves)]
+        self.ext = np.zeros((2 * E + 1 + N, K))
+        self.ext[2 * E + 1:] = g.unary
+        self.msg = self.ext[:2 * E]
+        din = slot[self.t.din]  # (N, D) incoming message slots
+        self.din_ext = np.concatenate([din, (2 * E + 1 + node)[:, None]], axis=1)
+        self.rev_slot = slot[seq ^ 1] if E else np.zeros(0, np.int64)
+        self.rmax = max(sizes) if sizes else 1
+        self._plan(g, seq, starts, sizes, n_waves)
 
     @staticmethod
     def _group(ids: np.ndarray, key: np.ndarray, n: int) -> list[np.ndarray]:
@@ -122,70 +163,168 @@ class TRWS:
         b = np.searchsorted(key[order], np.arange(n + 1))
         return [ids[order[b[w]:b[w + 1]]] for w in range(n)]
 
-    def _step(self, nodes: np.ndarray, lo: int, hi: int) -> tuple | None:
-        if hi <= lo:
-            return None
-        s = self.src[lo:hi]
-        return (nodes, slice(int(lo), int(hi)), np.searchsorted(nodes, s), self.gamma[s][:, None], s, self.dst[lo:hi],
-                self.din[nodes], self.rev_slot[lo:hi])
+    def _plan(self, g: MatchGraph, seq: np.ndarray, starts: np.ndarray, sizes: list[int], n_waves: int) -> None:
+        """Look-ups and constants of every message, cut into the steps.
+
+        Within a step the messages with a window piece (time edges with ``σ > 0``) come first, so
+        that the window look-ups are made for them only.
+        """
+        E, K, Rm = self.E, self.K, self.rmax
+        a1, a2, sg = g.a1[seq // 2], g.a2[seq // 2], g.sigma[seq // 2]
+        bw = (seq % 2 == 1)
+        W = dtf.window_width(g.sigma)
+        self.W = W
+        p = dtf.plan_nodes(g.labels, self.src, self.dst, a1, a2, sg, bw, width=W)
+        blk = Rm * (K + 1)
+        itype = np.int16 if 3 * blk < 32000 else np.int32
+        self.buf = np.empty((3, Rm, K + 1))
+        self.buf[:, :, K] = np.inf
+        self.flat = self.buf.reshape(-1)
+        self.vals = np.empty(2 * Rm * K)
+        self.wvals = np.empty(W * Rm * K)
+        local = (np.arange(2 * E) - np.repeat(starts[:-1], sizes)) * (K + 1) if E else np.zeros(0, np.int64)
+        self.p = p
+        self.n_win = np.isfinite(p.cw).sum(axis=1) if E else np.zeros(0, int)  # window pieces per message
+        big = 4 * 2 * E * K * 8 <= self.cache_bytes
+        if big:
+            self.const, self.ax = self._constants(slice(0, 2 * E))
+        steps: list[_Step | None] = []
+        for w_i in range(2 * n_waves):
+            lo, hi = int(starts[w_i]), int(starts[w_i + 1])
+            if hi <= lo:
+                steps.append(None)
+                continue
+            sl = slice(lo, hi)
+            off = local[sl][:, None]
+            idx = np.empty((2, hi - lo, K), itype)
+            idx[0] = off + p.ip[sl]
+            is_ = p.is_[sl].astype(np.int64)
+            idx[1] = blk + off + np.where(is_ < K, K - 1 - is_, K)
+            nw = self.n_win[sl]
+            rt = int((nw > 0).sum())  # messages with a window piece (sorted first)
+            kw = int(nw.max()) if rt else 0
+            widx = np.empty((kw, rt, K), itype)
+            for k in range(kw):
+                widx[k] = 2 * blk + off[:rt] + p.iw[lo:lo + rt, k]
+            wc = p.cw[lo:lo + rt, :kw].T[:, :, None].copy()  # (kw, rt, 1), inf where a row has fewer
+            s = self.src[sl]
+            nodes, pos = np.unique(s, return_inverse=True)
+            const = ax = None
+            if big:
+                const, ax = self.const[:, sl], self.ax[:, sl]
+            steps.append(_Step(self.din_ext[nodes], lo, hi, pos.reshape(-1), self.gamma[s][:, None],
+                               self.rev_slot[sl], idx, const, ax, widx, wc))
+        self.fwd_steps = steps[:n_waves]
+        self.bwd_steps = steps[n_waves:]
+        self.n_waves = n_waves
+        self.p = dtf.Plan(np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((0, 0, 0)), p.alpha_p, p.beta_p, p.alpha_s,
+                          p.beta_s, p.cw)  # the look-ups now live in the steps
+
+    def _constants(self, sl: slice) -> tuple[np.ndarray, np.ndarray]:
+        """``(2, R, K)`` piece constants ``α_P y + β_P``, ``-α_S y + β_S`` and source terms
+        ``α_P x``, reversed ``α_S x``."""
+        p, lab, K = self.p, self.g.labels, self.K
+        R = sl.stop - sl.start
+        ys = lab[self.dst[sl]].astype(float)
+        xs = lab[self.src[sl]].astype(float)
+        const = np.empty((2, R, K))
+        np.multiply(p.alpha_p[sl][:, None], ys, out=const[0])
+        const[0] += p.beta_p[sl][:, None]
+        np.multiply(-p.alpha_s[sl][:, None], ys, out=const[1])
+        const[1] += p.beta_s[sl][:, None]
+        ax = np.empty((2, R, K))
+        np.multiply(p.alpha_p[sl][:, None], xs, out=ax[0])
+        np.multiply(p.alpha_s[sl][:, None], xs[:, ::-1], out=ax[1])
+        return const, ax
+
+    def _minconv(self, st: _Step, out: np.ndarray) -> None:
+        """Messages of step ``st`` from the source costs already in ``buf[2, :R, :K]`` into ``out``."""
+        K = self.K
+        R = st.hi - st.lo
+        buf = self.buf
+        h = buf[2, :R, :K]
+        const, ax = st.const, st.ax
+        if const is None:
+            const, ax = self._constants(slice(st.lo, st.hi))
+        np.subtract(h, ax[0], out=buf[0, :R, :K])
+        np.add(h[:, ::-1], ax[1], out=buf[1, :R, :K])
+        pm = buf[:2, :R, :K]
+        np.fmin.accumulate(pm, axis=2, out=pm)
+        vals = self.vals[:2 * R * K].reshape(2, R, K)
+        np.take(self.flat, st.idx, out=vals, mode="clip")
+        vals += const
+        np.minimum(vals[0], vals[1], out=out)
+        kw, rt = st.widx.shape[0], st.widx.shape[1]
+        if rt:
+            wv = self.wvals[:kw * rt * K].reshape(kw, rt, K)
+            np.take(self.flat, st.widx, out=wv, mode="clip")
+            wv += st.wc
+            head = out[:rt]
+            for k in range(kw):
+                np.minimum(head, wv[k], out=head)
+
+    def _source(self, st: _Step, extra: np.ndarray | None = None) -> None:
+        """``h = γ_s θ̂_s (+ extra) - m_ts`` of the step's messages into ``buf[2, :R, :K]``."""
+        R = st.hi - st.lo
+        h = self.buf[2, :R, :self.K]
+        bel = self.ext[st.din].sum(axis=1)
+        np.multiply(bel[st.pos], st.gam, out=h)
+        if extra is not None:
+            h += extra
+        h -= self.ext[st.rev]
+
+    def sweep(self, normalise: bool = True) -> None:
+        """One forward and one backward pass; ``normalise``: shift every message to ``min m = 0``."""
+        msg = self.msg
+        for st in self.fwd_steps:
+            if st is not None:
+                self._source(st)
+                self._minconv(st, msg[st.lo:st.hi])
+        for st in reversed(self.bwd_steps):
+            if st is not None:
+                self._source(st)
+                self._minconv(st, msg[st.lo:st.hi])
+        if normalise:  # a constant per message changes no minimiser and no bound: only the range
+            msg -= msg.min(axis=1, keepdims=True)
 
     def _belief(self, nodes: np.ndarray) -> np.ndarray:
-        return self.g.unary[nodes] + self.msg[self.din[nodes]].sum(axis=1)
-
-    def _message(self, sl: slice, h: np.ndarray, s: np.ndarray, t: np.ndarray) -> np.ndarray:
-        lab = self.g.labels
-        cp = cs = None
-        if self.cache is not None:
-            cp, cs = self.cache[0][sl], self.cache[1][sl]
-        return dtf.apply_based(self.plan, h, lab[s], lab[t], sl, cp, cs)
-
-    def _send(self, step: tuple | None) -> None:
-        if step is None:
-            return
-        nodes, sl, pos, gam, s, t, din, rev = step
-        bel = self.g.unary[nodes] + self.msg[din].sum(axis=1)
-        h = gam * bel[pos] - self.msg[rev]
-        self.msg[sl] = self._message(sl, h, s, t)
-
-    def sweep(self) -> None:
-        """One forward and one backward pass."""
-        for st in self.fwd_steps:
-            self._send(st)
-        for st in reversed(self.bwd_steps):
-            self._send(st)
-        # normalise (min m = 0) once per sweep: a constant per message changes no minimiser
-        self.msg[:-1] -= self.msg[:-1].min(axis=1, keepdims=True)
+        return self.ext[self.din_ext[nodes]].sum(axis=1)
 
     def _chains(self) -> None:
-        """Pair, at every node, its k-th edge from an earlier node with its k-th edge to a later one.
+        """Pair, at every node, its k-th forward message in with its k-th forward message out.
 
         This decomposes the graph into monotonic chains with exactly ``max(n_in, n_out) = 1/γ_s``
-        chains through node ``s`` (a node without edges is a chain of its own).
+        chains through node ``s`` (a node without edges is a chain of its own). Pairs are formed
+        in edge order, so the time edges (numbered first) continue each other.
         """
-        g = self.g
-        E = self.E
-        N = g.n_nodes
+        E, N = self.E, self.g.n_nodes
+        fslots = np.arange(E)  # forward slots come first
+        e_of = self.seq[fslots] // 2
+        s_of, d_of = self.src[fslots], self.dst[fslots]
 
         def rank(key: np.ndarray) -> np.ndarray:
-            order = np.argsort(key, kind="stable")
+            order = np.lexsort((e_of, key))
             r = np.empty(key.size, np.int64)
             start = np.searchsorted(key[order], key[order], side="left")
             r[order] = np.arange(key.size) - start
             return r
 
-        in_rank = rank(g.ev)  # edge e as the in-edge of ev[e]
-        out_rank = rank(g.eu)  # edge e as the out-edge of eu[e]
-        self.pair_in = np.full(E, -1, np.int64)  # edge continuing into edge e at eu[e]
-        lookup = np.full((N, max(int(in_rank.max()) + 1 if E else 1, 1)), -1, np.int64)
+        in_rank, out_rank = rank(d_of), rank(s_of)
+        width = int(in_rank.max()) + 1 if E else 1
+        lookup = np.full((N, width), 2 * E, np.int64)  # 2E: the zero row
+        self.pair = np.full(E, 2 * E, np.int64)
         if E:
-            lookup[g.ev, in_rank] = np.arange(E)
-            cand = np.where(out_rank < lookup.shape[1], lookup[g.eu, np.minimum(out_rank, lookup.shape[1] - 1)], -1)
-            self.pair_in = cand
+            lookup[d_of, in_rank] = fslots
+            ok = out_rank < width
+            self.pair[ok] = lookup[s_of[ok], out_rank[ok]]
         continued = np.zeros(E, bool)
-        continued[self.pair_in[self.pair_in >= 0]] = True
-        self.terminal_in = ~continued  # in-edges whose chain ends at ev[e]
-        deg = (np.bincount(g.eu, minlength=N) + np.bincount(g.ev, minlength=N)) if E else np.zeros(N, int)
-        self.isolated = deg == 0
+        used = self.pair[self.pair < 2 * E]
+        continued[used] = True
+        term = np.flatnonzero(~continued)  # forward slots whose chain ends at their target
+        self._term_by_wave = self._group(term, self.wave[d_of[term]], self.n_waves)
+        deg = (np.bincount(self.g.eu, minlength=N) + np.bincount(self.g.ev, minlength=N)) if E else np.zeros(N, int)
+        iso = np.flatnonzero(deg == 0)
+        self._iso_by_wave = self._group(iso, self.wave[iso], self.n_waves)
 
     def lower_bound(self) -> float:
         """The TRW bound ``Σ_T min E_T`` over the monotonic chains of :meth:`_chains`.
@@ -193,52 +332,46 @@ class TRWS:
         Chain ``T`` gets ``γ_s θ̂_s`` of each of its nodes and ``θ̄_st = θ_st - m_ts(x_s) - m_st(x_t)``
         of each of its edges; these pieces sum to ``E(x)`` for every labelling, so the sum of the
         chains' minima (each an exact dynamic programme with min-convolutions) bounds ``min E``.
+        ``M[q]`` is the chain's DP value entering the target of forward message ``q``.
         """
-        g = self.g
-        if not hasattr(self, "pair_in"):
+        if not hasattr(self, "pair"):
             self._chains()
-        K = g.n_labels
-        M = np.zeros((self.E + 1, K))  # chain DP value entering ev[e] through e; last row zero
-        pair = np.where(self.pair_in >= 0, self.pair_in, self.E)
+        M = np.zeros((2 * self.E + 1, self.K))
         lb = 0.0
-        seq_of_slot = np.empty(2 * self.E, np.int64)
-        seq_of_slot[self.slot[:-1]] = np.arange(2 * self.E)
-        for nodes, step in zip(self.wave_nodes, self.fwd_steps):
-            # chains ending here: in-edges of these nodes not continued, and isolated nodes
-            if self.isolated[nodes].any():
-                iso = nodes[self.isolated[nodes]]
+        for w, st in enumerate(self.fwd_steps):
+            iso = self._iso_by_wave[w]
+            if iso.size:
                 lb += float(self._belief(iso).min(axis=1).sum())
-            if step is not None:
-                _, sl, pos, gam, u, v, _, rev = step
-                e = seq_of_slot[sl] // 2
-                A = gam * self._belief(nodes)[pos] + M[pair[e]]
-                m = self._message(sl, A - self.msg[rev], u, v)
-                M[e] = m - self.msg[sl]
-            # chains ending at this wave (their M entries were completed by earlier waves)
-            ends = self._terminal_edges(nodes)
+            if st is not None:
+                self._source(st, M[self.pair[st.lo:st.hi]])
+                out = M[st.lo:st.hi]
+                self._minconv(st, out)
+                out -= self.msg[st.lo:st.hi]
+            ends = self._term_by_wave[w]
             if ends.size:
-                v = g.ev[ends]
+                v = self.dst[ends]
                 lb += float((self.gamma[v][:, None] * self._belief(v) + M[ends]).min(axis=1).sum())
         return lb
 
-    def _terminal_edges(self, nodes: np.ndarray) -> np.ndarray:
-        if not hasattr(self, "_term_by_wave"):
-            ids = np.flatnonzero(self.terminal_in)
-            self._term_by_wave = self._group(ids, self.wave[self.g.ev[ids]], len(self.wave_nodes))
-        if nodes.size == 0:
-            return np.zeros(0, np.int64)
-        return self._term_by_wave[int(self.wave[nodes[0]])]
-
     def decode(self) -> np.ndarray:
-        """Labels in forward order: exact costs to decided earlier neighbours, messages from later ones."""
+        """Labels in the plain order "suit frame, then joint" (whatever the segment length):
+        exact costs to decided earlier neighbours, messages from later ones."""
         g, t = self.g, self.t
         choice = np.zeros(g.n_nodes, dtype=np.int64)
-        for nodes in self.wave_nodes:
-            earlier = ~t.later[nodes] & (t.nb[nodes] >= 0)
+        J = g.n_joints
+        node = np.arange(g.n_nodes)
+        wave = node // J + node % J
+        n_waves = int(wave.max()) + 1 if g.n_nodes else 0
+        order = np.argsort(wave, kind="stable")
+        bounds = np.searchsorted(wave[order], np.arange(n_waves + 1))
+        nbw = np.where(t.nb >= 0, wave[np.maximum(t.nb, 0)], -1)
+        for w in range(n_waves):
+            nodes = order[bounds[w]:bounds[w + 1]]
+            has = t.nb[nodes] >= 0
+            earlier = has & (nbw[nodes] < w)
             cost = conditional_costs(g, t, nodes, choice, mask=earlier)
-            later = t.later[nodes] & (t.nb[nodes] >= 0)
-            din = np.where(later, self.din[nodes], 2 * self.E)
-            cost += self.msg[din].sum(axis=1)
+            din = np.where(has & ~earlier, self.slot[t.din[nodes]], 2 * self.E)
+            cost += self.ext[din].sum(axis=1)
             choice[nodes] = cost.argmin(axis=1)
         return choice
 
@@ -248,7 +381,7 @@ class TRWS:
         history: list[float] = []
         it = 0
         for it in range(1, iterations + 1):
-            self.sweep()
+            self.sweep(normalise=it % 4 == 0)
             if it % max(bound_every, 1) == 0 or it == iterations:
                 lb = self.lower_bound()
                 history.append(lb)
@@ -261,6 +394,6 @@ class TRWS:
 
 
 def trws(g: MatchGraph, iterations: int = 10, tolerance: float = 1e-6, table: Neighbours | None = None,
-         bound_every: int = 5) -> TRWSResult:
+         bound_every: int = 5, segment: int | None = None) -> TRWSResult:
     """Run TRW-S on ``g`` (see :class:`TRWS`)."""
-    return TRWS(g, table).run(iterations, tolerance, bound_every)
+    return TRWS(g, table, segment).run(iterations, tolerance, bound_every)
