@@ -33,7 +33,7 @@ def data_costs(suit_pos: np.ndarray, kimono_pos: np.ndarray, suit_time: np.ndarr
     ``frames`` are kimono indices (``-1`` = no candidate, cost ``inf``); ``suit_time`` is the time
     coordinate of eq. 1 (``n_m`` or ``τ(n_m)``). Rows whose suit sample is missing cost 0.
     """
-    if frames.shape[0] > 2048:  # bound the (rows, K, 3) temporaries
+    if frames.shape[0] > 2048:  # bound the (rows, K, 5) temporaries
         return np.concatenate([
             data_costs(suit_pos[i:i + 2048], kimono_pos, suit_time[i:i + 2048], frames[i:i + 2048],
                        suit_speed[i:i + 2048], kimono_speed, suit_chi[i:i + 2048], kimono_chi,
@@ -41,15 +41,21 @@ def data_costs(suit_pos: np.ndarray, kimono_pos: np.ndarray, suit_time: np.ndarr
             for i in range(0, frames.shape[0], 2048)])
     ok = frames >= 0
     f = np.where(ok, frames, 0)
-    dm = w_d * np.abs(suit_pos[:, None, :] - kimono_pos[f]).sum(axis=-1) + w_f * np.abs(suit_time[:, None] - f)
-    dv = np.abs(suit_speed[:, None] - kimono_speed[f])
-    dchi = np.abs(suit_chi[:, None] - kimono_chi[f])
-    cost = dm + w_v * np.nan_to_num(dv, nan=0.0) + w_chi * np.nan_to_num(dchi, nan=0.0)
+    # one gather of (x, y, z, speed, χ) and one weighted L1 sum; an unknown feature (NaN on either
+    # side) contributes 0, a missing kimono sample is handled below
+    kf = np.column_stack([kimono_pos, kimono_speed, kimono_chi])
+    sf = np.column_stack([suit_pos, suit_speed, suit_chi])
+    d = kf[f]
+    np.subtract(sf[:, None, :], d, out=d)
+    np.abs(d, out=d)
+    np.nan_to_num(d, copy=False, nan=0.0)
+    cost = d @ np.array([w_d, w_d, w_d, w_v, w_chi])
+    cost += w_f * np.abs(suit_time[:, None] - f)
     missing = np.isnan(suit_pos[:, 0])
     cost[missing] = 0.0
-    cost = np.where(ok, cost, np.inf)
-    gone = ok & np.isnan(kimono_pos[f][..., 0]) & ~missing[:, None]
-    cost = np.where(gone, missing_candidate, cost)
+    cost[~ok] = np.inf
+    gone = ok & np.isnan(kimono_pos[:, 0])[f] & ~missing[:, None]
+    cost[gone] = missing_candidate
     return cost
 
 

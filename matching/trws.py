@@ -51,7 +51,7 @@ import numpy as np
 
 from . import distance_transform as dtf
 from .graph import MatchGraph
-from .neighbours import Neighbours, conditional_costs, neighbour_table
+from .neighbours import Neighbours, neighbour_table
 
 log = logging.getLogger(__name__)
 
@@ -74,7 +74,7 @@ class _Step:
     lo: int  # message slots lo:hi
     hi: int
     pos: np.ndarray  # (R,) source node of each message, as an index into the step's nodes
-    gam: np.ndarray  # (R, 1) γ of each message's source
+    gam: np.ndarray  # (n, 1) γ of the step's source nodes
     rev: np.ndarray  # (R,) slot of the reverse message m_ts
     idx: np.ndarray  # (2, R, K) prefix / suffix look-ups into the flattened buffer
     const: np.ndarray | None  # (2, R, K) piece constants (None: computed on the fly)
@@ -212,7 +212,7 @@ class TRWS:
             const = ax = None
             if big:
                 const, ax = self.const[:, sl], self.ax[:, sl]
-            steps.append(_Step(self.din_ext[nodes], lo, hi, pos.reshape(-1), self.gamma[s][:, None],
+            steps.append(_Step(self.din_ext[nodes], lo, hi, pos.reshape(-1), self.gamma[nodes][:, None],
                                self.rev_slot[sl], idx, const, ax, widx, wc))
         self.fwd_steps = steps[:n_waves]
         self.bwd_steps = steps[n_waves:]
@@ -268,7 +268,8 @@ class TRWS:
         R = st.hi - st.lo
         h = self.buf[2, :R, :self.K]
         bel = self.ext[st.din].sum(axis=1)
-        np.multiply(bel[st.pos], st.gam, out=h)
+        bel *= st.gam
+        np.take(bel, st.pos, axis=0, out=h)
         if extra is not None:
             h += extra
         h -= self.ext[st.rev]
@@ -355,23 +356,38 @@ class TRWS:
 
     def decode(self) -> np.ndarray:
         """Labels in the plain order "suit frame, then joint" (whatever the segment length):
-        exact costs to decided earlier neighbours, messages from later ones."""
+        ``argmin θ_s + Σ_(t earlier) θ_st(x_t*, ·) + Σ_(t later) m_ts``, one wave at a time."""
         g, t = self.g, self.t
-        choice = np.zeros(g.n_nodes, dtype=np.int64)
-        J = g.n_joints
-        node = np.arange(g.n_nodes)
+        J, N = g.n_joints, g.n_nodes
+        choice = np.zeros(N, dtype=np.int64)
+        node = np.arange(N)
         wave = node // J + node % J
-        n_waves = int(wave.max()) + 1 if g.n_nodes else 0
+        n_waves = int(wave.max()) + 1 if N else 0
         order = np.argsort(wave, kind="stable")
         bounds = np.searchsorted(wave[order], np.arange(n_waves + 1))
-        nbw = np.where(t.nb >= 0, wave[np.maximum(t.nb, 0)], -1)
+        has = t.nb >= 0
+        nb = np.maximum(t.nb, 0)
+        earlier = has & (wave[nb] < wave[:, None])
+        rows = np.where(has & ~earlier, self.slot[t.din], 2 * self.E)  # later neighbours' messages
+        rows = np.concatenate([rows, (2 * self.E + 1 + node)[:, None]], axis=1)  # and the unary
+        a1 = np.where(earlier, t.a1, 0.0)[:, :, None]
+        a2 = np.where(earlier, t.a2, 0.0)[:, :, None]
+        eps, sg = t.eps[:, :, None], t.sigma[:, :, None]
+        xs = g.labels.astype(float)
         for w in range(n_waves):
             nodes = order[bounds[w]:bounds[w + 1]]
-            has = t.nb[nodes] >= 0
-            earlier = has & (nbw[nodes] < w)
-            cost = conditional_costs(g, t, nodes, choice, mask=earlier)
-            din = np.where(has & ~earlier, self.slot[t.din[nodes]], 2 * self.E)
-            cost += self.ext[din].sum(axis=1)
+            cost = self.ext[rows[nodes]].sum(axis=1)
+            nbs = nb[nodes]
+            xn = g.labels[nbs, choice[nbs]].astype(float)
+            d = xs[nodes][:, None, :] - xn[:, :, None]
+            d *= eps[nodes]
+            pair = np.abs(d - sg[nodes])
+            pair *= a1[nodes]
+            np.negative(d, out=d)
+            np.maximum(d, 0.0, out=d)
+            d *= a2[nodes]
+            pair += d
+            cost += pair.sum(axis=1)
             choice[nodes] = cost.argmin(axis=1)
         return choice
 
