@@ -79,6 +79,7 @@ class _Step:
     idx: np.ndarray  # (2, R, K) prefix / suffix look-ups into the flattened buffer
     const: np.ndarray | None  # (2, R, K) piece constants (None: computed on the fly)
     ax: np.ndarray | None  # (2, R, K): α_P x and α_S x reversed (None: computed on the fly)
+    lin: tuple | None  # without ``const``: (src, dst, α_P, β_P, α_S, β_S) to compute them per step
     widx: np.ndarray  # (W', R_t, K) window look-ups of the first R_t messages
     wc: np.ndarray  # (W', R_t, 1) window constants a1 (σ - k), inf beyond ⌈σ⌉
 
@@ -104,7 +105,7 @@ class TRWS:
     segment_default: int = 64
 
     #: Precompute the per-message constants when they take at most this many bytes.
-    cache_bytes: int = 768 * 2**20
+    cache_bytes: int = 256 * 2**20
 
     def __init__(self, g: MatchGraph, table: Neighbours | None = None, segment: int | None = None) -> None:
         self.g = g
@@ -188,6 +189,9 @@ class TRWS:
         big = 4 * 2 * E * K * 8 <= self.cache_bytes
         if big:
             self.const, self.ax = self._constants(slice(0, 2 * E))
+        else:  # computed per step from the labels (less memory, a few more passes per step)
+            self.labf = g.labels.astype(float)
+            self.tmp = np.empty((2, Rm, K))
         steps: list[_Step | None] = []
         for w_i in range(2 * n_waves):
             lo, hi = int(starts[w_i]), int(starts[w_i + 1])
@@ -209,11 +213,14 @@ class TRWS:
             wc = p.cw[lo:lo + rt, :kw].T[:, :, None].copy()  # (kw, rt, 1), inf where a row has fewer
             s = self.src[sl]
             nodes, pos = np.unique(s, return_inverse=True)
-            const = ax = None
+            const = ax = lin = None
             if big:
                 const, ax = self.const[:, sl], self.ax[:, sl]
+            else:
+                lin = (self.src[sl], self.dst[sl], p.alpha_p[sl][:, None], p.beta_p[sl][:, None],
+                       p.alpha_s[sl][:, None], p.beta_s[sl][:, None])
             steps.append(_Step(self.din_ext[nodes], lo, hi, pos.reshape(-1), self.gamma[nodes][:, None],
-                               self.rev_slot[sl], idx, const, ax, widx, wc))
+                               self.rev_slot[sl], idx, const, ax, lin, widx, wc))
         self.fwd_steps = steps[:n_waves]
         self.bwd_steps = steps[n_waves:]
         self.n_waves = n_waves
@@ -243,16 +250,32 @@ class TRWS:
         R = st.hi - st.lo
         buf = self.buf
         h = buf[2, :R, :K]
-        const, ax = st.const, st.ax
-        if const is None:
-            const, ax = self._constants(slice(st.lo, st.hi))
-        np.subtract(h, ax[0], out=buf[0, :R, :K])
-        np.add(h[:, ::-1], ax[1], out=buf[1, :R, :K])
+        if st.lin is None:
+            np.subtract(h, st.ax[0], out=buf[0, :R, :K])
+            np.add(h[:, ::-1], st.ax[1], out=buf[1, :R, :K])
+        else:
+            src, dst, ap, bp, as_, bs = st.lin
+            xs = np.take(self.labf, src, axis=0, out=self.tmp[0, :R])
+            b0, b1 = buf[0, :R, :K], buf[1, :R, :K]
+            np.multiply(xs, ap, out=b0)
+            np.subtract(h, b0, out=b0)
+            np.multiply(xs[:, ::-1], as_, out=b1)
+            b1 += h[:, ::-1]
         pm = buf[:2, :R, :K]
         np.fmin.accumulate(pm, axis=2, out=pm)
         vals = self.vals[:2 * R * K].reshape(2, R, K)
         np.take(self.flat, st.idx, out=vals, mode="clip")
-        vals += const
+        if st.lin is None:
+            vals += st.const
+        else:
+            ys = np.take(self.labf, dst, axis=0, out=self.tmp[0, :R])
+            c = self.tmp[1, :R]
+            np.multiply(ys, ap, out=c)
+            c += bp
+            vals[0] += c
+            np.multiply(ys, as_, out=c)
+            np.subtract(bs, c, out=c)
+            vals[1] += c
         np.minimum(vals[0], vals[1], out=out)
         kw, rt = st.widx.shape[0], st.widx.shape[1]
         if rt:
