@@ -1,0 +1,183 @@
+#!/usr/bin/env python
+"""How much of the occluded error is the matching and how much the IK? (issue 5, research tool)
+
+For one take pair, the same IK (per-frame, default posture weights, d = 5 mm) and the same copy
+baseline (the head-aligned suit pose at the matched time, §7.1) are run on three correspondences
+``s(k)`` (fractional suit frame for every second-take frame ``k``):
+
+(a) **oracle**: from the hidden ground truth. The cost of pairing second frame ``k`` with suit
+    frame ``n`` is ``c(k, n) = Σ_{j ∈ J} ‖(X^2_j(k) − X^2_re(k)) − (X^s_j(n) − X^s_re(n))‖``
+    over *all* joints, head-relative (head-aligned). A DTW over ``c`` (monotone, steps
+    (1,0), (0,1), (1,1)) gives the path; ``s(k)`` is the mean suit frame of the path at ``k``,
+    smoothed by a 9-frame moving average and made monotone. This is "how good could it be"
+    with a perfect time match; it uses the truth and is NOT part of the library.
+(b) **DTW on visible joints**: the same DTW on the visible joints only (head, wrists, ankles),
+    positions relative to each take's mean visible position (the issue's "quick" reference).
+(c) **ours**: ``matching.match`` with the default preset, as ``wasou-ik evaluate`` runs it.
+
+Usage::
+
+    python scripts/diagnose_matching_ik.py --pair sword
+    python scripts/diagnose_matching_ik.py --pair walk [--weights spine=20,...]
+
+Prints, per correspondence: copy and IK occluded MPJPE (mm), their ratio, knee/elbow errors and
+the mean |s(k) − s_oracle(k)| in suit frames.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from wasou_ik.ik.evaluate import prepare_pair  # noqa: E402
+from wasou_ik.ik.metrics import figures  # noqa: E402
+from wasou_ik.ik.per_frame import FrameSolver, solve_frames  # noqa: E402
+from wasou_ik.ik.posture import PostureWeights  # noqa: E402
+from wasou_ik.ik.reference import reference_poses  # noqa: E402
+from wasou_ik.io import load_take  # noqa: E402
+from wasou_ik.rig import load_rig  # noqa: E402
+
+PAIRS = {"walk": ("cmu_131/131_01.bvh", "cmu_131/131_02.bvh", 0),
+         "sword": ("cmu_sword/002_08.bvh", "cmu_sword/002_09.bvh", 1)}
+
+
+def dtw_path(cost: np.ndarray) -> np.ndarray:
+    """Minimum-cost monotone path through ``cost`` (K, N) from (0, 0) to (K-1, N-1); rows of (k, n)."""
+    k, n = cost.shape
+    acc = np.full((k, n), np.inf)
+    acc[0] = np.cumsum(cost[0])
+    for i in range(1, k):
+        diag = np.concatenate([[np.inf], acc[i - 1, :-1]])
+        best = np.minimum(acc[i - 1], diag) + cost[i]
+        # horizontal moves (0, 1) within the row: running minimum of best[j] − Σ cost up to j
+        row = np.empty(n)
+        row[0] = best[0]
+        for j in range(1, n):
+            row[j] = min(best[j], row[j - 1] + cost[i, j])
+        acc[i] = row
+    path = [(k - 1, n - 1)]
+    i, j = k - 1, n - 1
+    while i > 0 or j > 0:
+        cands = []
+        if i > 0 and j > 0:
+            cands.append((acc[i - 1, j - 1], i - 1, j - 1))
+        if i > 0:
+            cands.append((acc[i - 1, j], i - 1, j))
+        if j > 0:
+            cands.append((acc[i, j - 1], i, j - 1))
+        _, i, j = min(cands)
+        path.append((i, j))
+    return np.array(path[::-1])
+
+
+def path_to_times(path: np.ndarray, k: int, smooth: int = 9) -> np.ndarray:
+    """Mean suit index per row ``k`` of a DTW path, moving-average smoothed, monotone."""
+    s = np.zeros(k)
+    cnt = np.zeros(k)
+    np.add.at(s, path[:, 0], path[:, 1])
+    np.add.at(cnt, path[:, 0], 1)
+    s = s / cnt
+    if smooth > 1:
+        pad = smooth // 2
+        sp = np.pad(s, pad, mode="edge")
+        s = np.convolve(sp, np.ones(smooth) / smooth, mode="valid")
+    return np.maximum.accumulate(s)
+
+
+def pairwise_cost(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``c(k, n) = Σ_j ‖a[k, j] − b[n, j]‖`` for (K, J, 3) and (N, J, 3), NaN joints skipped."""
+    out = np.zeros((len(a), len(b)))
+    for j in range(a.shape[1]):
+        d = np.linalg.norm(a[:, None, j] - b[None, :, j], axis=2)
+        out += np.nan_to_num(d, nan=0.0)
+    return out
+
+
+def evaluate_times(ctx, s_time: np.ndarray, weights: PostureWeights | None = None) -> dict:
+    """Copy and IK figures for the correspondence ``s_time`` (suit frame numbers per second frame)."""
+    rig = ctx.rig
+    ref_i = rig.joints.index(rig.reference)
+    kim_head = ctx.targets_mm[:, list(rig.visible).index(rig.reference)]
+    ref = reference_poses(ctx.fk, ctx.layout, ctx.q_suit, ctx.suit.first_frame, s_time, kim_head, ref_i,
+                          offset_mm=ctx.correspondence.offset_mm)
+    fs = FrameSolver(ctx.fk, ctx.layout, rig.joints, rig.visible, weights)
+    t0 = time.perf_counter()
+    rec = solve_frames(fs, ref.q, ref.positions_mm, ctx.targets_mm, ctx.second.frames, ctx.second.fps, 5.0)
+    secs = time.perf_counter() - t0
+    vis = [rig.joints.index(j) for j in rig.visible]
+    copy_err = np.linalg.norm(ref.positions_mm[:, vis] - ctx.targets_mm, axis=2)
+    fc = figures(ref.positions_mm, ctx.truth_mm, rig.joints, rig.hidden, rig.visible, 5.0, copy_err)
+    fi = figures(rec.positions, ctx.truth_mm, rig.joints, rig.hidden, rig.visible, 5.0, rec.visible_error_mm)
+    return {"copy": fc, "ik": fi, "ratio": fi.occluded_mpjpe_mm / fc.occluded_mpjpe_mm, "seconds": secs,
+            "flagged": int(rec.flagged.sum())}
+
+
+def parse_weights(text: str | None) -> PostureWeights | None:
+    """``"spine=20,right_elbow=1,root_rotation=50"`` → :class:`PostureWeights` (``spine`` sets all three)."""
+    if not text:
+        return None
+    kw: dict[str, float] = {}
+    for item in text.split(","):
+        k, v = item.split("=")
+        if k == "spine":
+            for s in ("lower_spine", "middle_spine", "upper_spine"):
+                kw["angle_" + s] = float(v)
+        elif k in ("root_rotation", "position", "visible", "angle_default"):
+            kw[k] = float(v)
+        else:
+            kw["angle_" + k] = float(v)
+    return PostureWeights().scaled(**kw)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--pair", choices=sorted(PAIRS), default="sword")
+    ap.add_argument("--data", default=str(ROOT.parent / "shared" / "data"))
+    ap.add_argument("--weights", help="posture weight overrides, e.g. spine=20,right_elbow=1")
+    ap.add_argument("--only", help="comma list of oracle,dtw,ours (default all)")
+    args = ap.parse_args()
+    s_path, k_path, first = PAIRS[args.pair]
+    rig = load_rig()
+    data = Path(args.data)
+    suit = load_take(data / s_path, rig=rig)
+    second = load_take(data / k_path, rig=rig)
+    suit, second = suit.crop(suit.first_frame + first, None), second.crop(second.first_frame + first, None)
+    ctx = prepare_pair(suit, second, rig)
+    weights = parse_weights(args.weights)
+    su, se = ctx.suit.positions, ctx.truth_mm
+    ref_i = rig.joints.index(rig.reference)
+    vis = [rig.joints.index(j) for j in rig.visible]
+    # (a) oracle: all joints, head-relative
+    cost = pairwise_cost(se - se[:, ref_i:ref_i + 1], su - su[:, ref_i:ref_i + 1])
+    s_oracle = path_to_times(dtw_path(cost), len(se)) + ctx.suit.first_frame
+    # (b) DTW on the visible joints, each take centred on its mean visible position
+    sv, kv = su[:, vis], ctx.targets_mm
+    cost_v = pairwise_cost(kv - np.nanmean(kv, axis=(0, 1)), sv - np.nanmean(sv, axis=(0, 1)))
+    s_dtw = path_to_times(dtw_path(cost_v), len(se)) + ctx.suit.first_frame
+    s_ours = ctx.reference.suit_time
+    cases = {"oracle": s_oracle, "dtw": s_dtw, "ours": s_ours}
+    only = args.only.split(",") if args.only else list(cases)
+    print(f"pair {args.pair}: suit {suit.n_frames} frames, second {second.n_frames} frames at {second.fps:g} fps")
+    print(f"{'match':8s} {'|s-s_or|':>8s} {'copy mm':>8s} {'IK mm':>7s} {'ratio':>6s} "
+          f"{'knees':>6s} {'elbows':>6s} {'flag':>4s} {'IK s':>5s}")
+    for name in only:
+        s = cases[name]
+        r = evaluate_times(ctx, s, weights)
+        pj = r["ik"].per_joint_mm
+        knees = 0.5 * (pj["right_knee"] + pj["left_knee"])
+        elbows = 0.5 * (pj["right_elbow"] + pj["left_elbow"])
+        print(f"{name:8s} {np.mean(np.abs(s - s_oracle)):8.1f} {r['copy'].occluded_mpjpe_mm:8.1f} "
+              f"{r['ik'].occluded_mpjpe_mm:7.1f} {r['ratio']:6.3f} {knees:6.1f} {elbows:6.1f} "
+              f"{r['flagged']:4d} {r['seconds']:5.1f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
