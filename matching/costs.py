@@ -48,7 +48,7 @@ def data_costs(suit_pos: np.ndarray, kimono_pos: np.ndarray, suit_time: np.ndarr
     d = kf[f]
     np.subtract(sf[:, None, :], d, out=d)
     np.abs(d, out=d)
-    np.nan_to_num(d, copy=False, nan=0.0)
+    np.copyto(d, 0.0, where=np.isnan(d))
     cost = d @ np.array([w_d, w_d, w_d, w_v, w_chi])
     cost += w_f * np.abs(suit_time[:, None] - f)
     missing = np.isnan(suit_pos[:, 0])

@@ -61,17 +61,45 @@ def solve_chain(labels: np.ndarray, unary: np.ndarray, *, a1: float, a2: float, 
     xs_all = labels.astype(float)
     F = np.empty((nm, L))
     F[0] = unary[0]
-    if nm > 1:
-        p = dtf.plan(xs_all[:-1], xs_all[1:], np.full(nm - 1, a1), np.full(nm - 1, a2), np.asarray(sigma, float),
-                     np.zeros(nm - 1, bool))
-        for n in range(nm - 1):
-            m = dtf.apply(p, F[n:n + 1], xs_all[n:n + 1], xs_all[n + 1:n + 2], rows=slice(n, n + 1))[0]
-            F[n + 1] = unary[n + 1] + m
+    sigma = np.asarray(sigma, float)
+    W = dtf.window_width(sigma)
+    buf = np.empty((3, L + 1))
+    buf[:, L] = np.inf
+    flat = buf.reshape(-1)
+    chunk = 1024
+    for a in range(0, nm - 1, chunk):
+        b = min(a + chunk, nm - 1)
+        # the plan of frames a..b-1 -> a+1..b: one look-up per piece into ``buf`` (see
+        # :mod:`matching.trws`): [prefix-min(F - α_P x), suffix-min(F + α_S x) reversed, F]
+        n = b - a
+        xs, ys = xs_all[a:b], xs_all[a + 1:b + 1]
+        p = dtf.plan(xs, ys, np.full(n, a1), np.full(n, a2), sigma[a:b], np.zeros(n, bool), width=W)
+        idx = np.empty((n, 2 + W, L), np.intp)
+        idx[:, 0] = p.ip
+        is_ = p.is_.astype(np.intp)
+        idx[:, 1] = (L + 1) + np.where(is_ < L, L - 1 - is_, L)
+        for k in range(W):
+            idx[:, 2 + k] = 2 * (L + 1) + p.iw[:, k]
+        const = np.empty((n, 2 + W, L))
+        const[:, 0] = p.alpha_p[:, None] * ys + p.beta_p[:, None]
+        const[:, 1] = -p.alpha_s[:, None] * ys + p.beta_s[:, None]
+        const[:, 2:] = p.cw[:, :, None]
+        ax0 = p.alpha_p[:, None] * xs
+        ax1 = (p.alpha_s[:, None] * xs)[:, ::-1]
+        for i in range(n):
+            h = F[a + i]
+            np.subtract(h, ax0[i], out=buf[0, :L])
+            np.add(h[::-1], ax1[i], out=buf[1, :L])
+            buf[2, :L] = h
+            np.fmin.accumulate(buf[:2, :L], axis=1, out=buf[:2, :L])
+            v = flat.take(idx[i])
+            v += const[i]
+            np.add(unary[a + i + 1], v.min(axis=0), out=F[a + i + 1])
     out = np.empty(nm, dtype=np.int64)
     out[-1] = int(np.argmin(F[-1]))
     energy = float(F[-1, out[-1]])
     for n in range(nm - 2, -1, -1):
-        d = labels[n + 1, out[n + 1]] - labels[n].astype(float)
+        d = labels[n + 1, out[n + 1]] - xs_all[n]
         f = a1 * np.abs(d - sigma[n]) + a2 * np.maximum(0.0, -d)
         out[n] = int(np.argmin(F[n] + f))
     return ChainResult(labels[np.arange(nm), out], energy)

@@ -48,8 +48,10 @@ class MatchParams:
     k:
         Candidates per node, the nearest kimono samples of the same joint under eq. 1. The paper
         uses 200; the default preset 64, since its first-pass time map already localises the
-        labels (the true label lies within a frame or two of ``τ``), which cuts time and memory
-        threefold.
+        labels (the true label lies within a frame or two of ``τ``): on the benchmark's paper-size
+        case and its 10,000-frame case k = 64 and k = 200 reach the same energy, while k = 200
+        on 10,000 frames needs about 36 s and 2.1 GB against 15 s and 0.75 GB
+        (``scripts/bench_matching.py``).
     max_distance:
         Candidates with ``d_m`` (eq. 1) above this are dropped (the paper's unstated threshold);
         ``inf`` keeps all ``k``. The nearest candidate is always kept.

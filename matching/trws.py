@@ -8,7 +8,8 @@ backward; visiting ``s`` computes its belief ``θ̂_s = θ_s + Σ_t m_ts`` and, 
     m_st(x_t) = min_{x_s} [ γ_s θ̂_s(x_s) - m_ts(x_s) + θ_st(x_s, x_t) ],     γ_s = 1 / max(n_in, n_out)
 
 (``n_in`` / ``n_out`` = neighbours before / after ``s``: the number of monotonic chains through
-``s``), normalised to ``min m_st = 0`` after every sweep. The minimisation is the O(K)
+``s``), normalised to ``min m_st = 0`` every few sweeps (a constant per message changes neither
+minimiser nor bound; it only keeps the numbers small). The minimisation is the O(K)
 min-convolution of :mod:`matching.distance_transform`.
 
 Order and parallel waves: node ``(j, n_m)`` has wave ``(n_m mod S) + j`` for a segment length
@@ -25,8 +26,9 @@ changes which monotonic chains cover the graph.
 One step (one wave, one direction) builds, for its ``R`` messages, the source costs
 ``h = γ_s θ̂_s - m_ts`` and a buffer of three blocks ``[prefix-min(h - α_P x), suffix-min(h +
 α_S x) (reversed), h]``; every piece of every message is then a single look-up into that buffer
-plus a constant (``α_P y + β_P``, ``-α_S y + β_S``, or the window constant), all precomputed
-once, and the message is the minimum over the pieces: about a dozen numpy calls per step.
+plus a constant (``α_P y + β_P``, ``-α_S y + β_S``, or the window constant), precomputed once
+(or, for graphs whose constants would exceed :attr:`TRWS.cache_bytes`, made per step from the
+labels), and the message is the minimum over the pieces: about a dozen numpy calls per step.
 
 Lower bound (the TRW bound): the graph is cut into monotonic chains, pairing at every node its
 k-th edge from an earlier node with its k-th edge to a later one, so that exactly
@@ -34,12 +36,18 @@ k-th edge from an earlier node with its k-th edge to a later one, so that exactl
 of its nodes and ``θ̄_st = θ_st - m_ts(x_s) - m_st(x_t)`` of each of its edges; these pieces sum to
 ``E(x)`` for every labelling ``x`` whatever the messages, so ``LB = Σ_T min_x E_T(x) ≤ min E``.
 Each chain minimum is an exact dynamic programme whose steps are again min-convolutions, so the
-bound costs about half a sweep. Labels are decoded as in Kolmogorov's paper: in the forward order
-each node takes ``argmin θ_s(x_s) + Σ_(t earlier) θ_st(x_t*, x_s) + Σ_(t later) m_ts(x_s)``.
+bound costs about half a sweep. Labels are decoded as in Kolmogorov's paper, in the plain order
+"suit frame, then joint": each node takes
+``argmin θ_s(x_s) + Σ_(t earlier) θ_st(x_t*, x_s) + Σ_(t later) m_ts(x_s)``.
 
-Every pairwise term is convex in the label difference, hence submodular (Monge) in the sorted
-labels of each node, so the LP relaxation that TRW-S solves is tight: the bound approaches the
-optimum, but slowly on this graph (the cross-joint cliques couple strongly); see the benchmark.
+Tightness: every pairwise term ``a1 |Δ - σ| + a2 max(0, -Δ)`` is convex in the label difference
+``Δ`` (a sum of convex functions), hence submodular (Monge) on the sorted labels of each node,
+so the LP relaxation that TRW-S solves is tight: its bound converges to the optimum (the tests
+check it against brute force on graphs with cycles). On the matching graph it converges slowly:
+each node's unary is split over 3-5 monotonic chains, one of them its joint's time chain and
+the others short cross-joint chains inside one suit frame, and agreement between them takes
+many sweeps (paper-size case, default preset: gap 14 % after 10 sweeps, 1 % after 100, 0.4 %
+after 200; ``scripts/bench_matching.py --curve``).
 """
 
 from __future__ import annotations
@@ -177,7 +185,8 @@ class TRWS:
         self.W = W
         p = dtf.plan_nodes(g.labels, self.src, self.dst, a1, a2, sg, bw, width=W)
         blk = Rm * (K + 1)
-        itype = np.int16 if 3 * blk < 32000 else np.int32
+        # take() converts other index types to intp on every call: keep intp when it fits the budget
+        itype = np.intp if 2 * 2 * E * K * 8 <= self.cache_bytes else np.int32
         self.buf = np.empty((3, Rm, K + 1))
         self.buf[:, :, K] = np.inf
         self.flat = self.buf.reshape(-1)
@@ -187,6 +196,7 @@ class TRWS:
         self.p = p
         self.n_win = np.isfinite(p.cw).sum(axis=1) if E else np.zeros(0, int)  # window pieces per message
         big = 4 * 2 * E * K * 8 <= self.cache_bytes
+        self.lin_free = big  # piece constants precomputed (True) or made per step (False)
         if big:
             self.const, self.ax = self._constants(slice(0, 2 * E))
         else:  # computed per step from the labels (less memory, a few more passes per step)
@@ -264,7 +274,7 @@ class TRWS:
         pm = buf[:2, :R, :K]
         np.fmin.accumulate(pm, axis=2, out=pm)
         vals = self.vals[:2 * R * K].reshape(2, R, K)
-        np.take(self.flat, st.idx, out=vals, mode="clip")
+        np.take(self.flat, st.idx, out=vals, mode="wrap")
         if st.lin is None:
             vals += st.const
         else:
@@ -280,7 +290,7 @@ class TRWS:
         kw, rt = st.widx.shape[0], st.widx.shape[1]
         if rt:
             wv = self.wvals[:kw * rt * K].reshape(kw, rt, K)
-            np.take(self.flat, st.widx, out=wv, mode="clip")
+            np.take(self.flat, st.widx, out=wv, mode="wrap")
             wv += st.wc
             head = out[:rt]
             for k in range(kw):

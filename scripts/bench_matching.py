@@ -19,6 +19,10 @@ Run::
 
     python scripts/bench_matching.py            # all cases, a table on stdout
     python scripts/bench_matching.py --case paper
+    python scripts/bench_matching.py --curve    # paper case: TRW-S sweeps vs bound vs energy
+
+The paper case also runs the default preset with the paper's k = 200 (``default k200``), since the
+default preset uses k = 64 (same labels on these cases, a third of the memory on long takes).
 """
 
 from __future__ import annotations
@@ -109,11 +113,20 @@ def dtw_reference(suit: np.ndarray, kim: np.ndarray, w: np.ndarray, window: int 
     return {"seconds": sec, "error": warp_error(k2s, w)}
 
 
+def preset_params(preset: str):
+    """``paper``, ``default`` or ``default k200`` (the default preset with the paper's k = 200)."""
+    from matching import MatchParams
+
+    if preset == "default k200":
+        return MatchParams.default().with_(k=200)
+    return MatchParams.preset(preset)
+
+
 def run_one(case: str, preset: str, solver: str) -> dict:
-    from matching import MatchParams, match
+    from matching import match
 
     suit, kim, w = paper_case() if case == "paper" else long_case()
-    params = MatchParams.preset(preset)
+    params = preset_params(preset)
     t0 = time.perf_counter()
     corr = match(suit, kim, joints=VISIBLE, fps=RATE if case == "long" else 120.0, params=params, solver=solver)
     sec = time.perf_counter() - t0
@@ -143,30 +156,55 @@ def child(args: list[str]) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--case", choices=("paper", "long", "all"), default="all")
+    ap.add_argument("--curve", action="store_true",
+                    help="paper case, TRW-S + ICM: lower bound and energy against the number of sweeps")
     ap.add_argument("--child", nargs="*", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.child is not None:
         res = run_dtw(a.child[0]) if a.child[1] == "dtw" else run_one(*a.child)
         print(json.dumps(res))
         return
+    if a.curve:
+        curve()
+        return
     cases = ("paper", "long") if a.case == "all" else (a.case,)
     rows = []
     for case in cases:
-        runs = [("paper", "trws"), ("paper", "dp"), ("default", "trws"), ("default", "dp")] if case == "paper" \
-            else [("default", "trws"), ("default", "dp")]
+        runs = [("paper", "trws"), ("paper", "dp"), ("default", "trws"), ("default k200", "trws"), ("default", "dp")] \
+            if case == "paper" else [("default", "trws"), ("default", "dp")]
         rows.append(child([case, "dtw"]))
         for preset, solver in runs:
             rows.append(child([case, preset, solver]))
     base = {r["case"]: r["seconds"] for r in rows if r["preset"] == "-"}
-    print(f"{'case':6} {'preset':8} {'solver':32} {'sec':>7} {'x DTW':>6} {'iter':>5} {'energy':>12} "
+    print(f"{'case':6} {'preset':12} {'solver':32} {'sec':>7} {'x DTW':>6} {'iter':>5} {'energy':>12} "
           f"{'bound':>12} {'gap %':>7} {'cross':>5} {'med err':>7} {'<=2f %':>7} {'max':>6} {'peak MB':>8}")
     for r in rows:
         e = r["error"]
         gap = 100 * r["gap"] / abs(r["energy"]) if "energy" in r else float("nan")
-        print(f"{r['case']:6} {r['preset']:8} {r['solver']:32} {r['seconds']:7.2f} {r['seconds'] / base[r['case']]:6.1f} "
+        print(f"{r['case']:6} {r['preset']:12} {r['solver']:32} {r['seconds']:7.2f} {r['seconds'] / base[r['case']]:6.1f} "
               f"{r.get('iterations', 0):5d} {r.get('energy', float('nan')):12.0f} {r.get('lower_bound', float('nan')):12.0f} "
               f"{gap:7.2f} {r.get('crossings', 0):5d} {e['median']:7.3f} {100 * e['within2']:7.1f} {e['max']:6.1f} "
               f"{r['peak_mb']:8.0f}")
+
+
+def curve(sweeps: tuple[int, ...] = (1, 2, 5, 10, 20, 50, 100, 200)) -> None:
+    """TRW-S convergence on the paper case: bound, energy after ICM and gap against the sweeps run.
+
+    Each row is a fresh ``match`` with ``iterations = n`` (``bound_every = 0``: no early stop).
+    """
+    from matching import match
+
+    suit, kim, w = paper_case()
+    print(f"{'preset':8} {'sweeps':>6} {'sec':>7} {'bound':>12} {'energy':>12} {'gap %':>7} {'med err':>7}")
+    for preset in ("default", "paper"):
+        for n in sweeps:
+            p = preset_params(preset).with_(k=200, iterations=n, bound_every=0)
+            t0 = time.perf_counter()
+            c = match(suit, kim, joints=VISIBLE, fps=120.0, params=p)
+            sec = time.perf_counter() - t0
+            e = c.energy["total"]
+            print(f"{preset:8} {n:6d} {sec:7.2f} {c.lower_bound:12.0f} {e:12.0f} {100 * (e - c.lower_bound) / e:7.2f} "
+                  f"{warp_error(c.kimono_to_suit, w)['median']:7.3f}", flush=True)
 
 
 if __name__ == "__main__":

@@ -112,3 +112,61 @@ def test_node_plans_match_binary_search_plans(table_bytes):
     got = dtf.plan_nodes(labels, src, dst, a1, a2, sg, bw, width=3, table_bytes=table_bytes)
     for f in ("ip", "is_", "iw", "cw", "alpha_p", "beta_p", "alpha_s", "beta_s"):
         assert np.array_equal(getattr(ref, f), getattr(got, f)), f
+
+
+def brute_all(g):
+    """Exact minimum by enumerating every labelling at once (vectorised energy)."""
+    n = g.n_nodes
+    c = np.array(list(itertools.product(range(g.n_labels), repeat=n)))  # (L^n, n)
+    lab = g.labels[np.arange(n), c].astype(float)
+    e = g.unary[np.arange(n), c].sum(axis=1)
+    d = lab[:, g.ev] - lab[:, g.eu]
+    e += (g.a1 * np.abs(d - g.sigma) + g.a2 * np.maximum(0.0, -d)).sum(axis=1)
+    return float(e.min())
+
+
+@pytest.mark.parametrize("segment", [None, 2])
+@pytest.mark.parametrize("seed", range(4))
+def test_trws_bound_converges_to_the_optimum_lp_is_tight(seed, segment):
+    # every pairwise term is convex in the label difference, hence submodular on sorted labels,
+    # so the LP relaxation is tight: the TRW bound must reach the optimum, not stall below it
+    rng = np.random.default_rng(500 + seed)
+    J, nm, K = 3, 3, 3  # cross-joint triangles: a graph with cycles
+    frames = [np.array([np.sort(rng.choice(12, K, replace=False)) for _ in range(nm)]) for _ in range(J)]
+    costs = [rng.uniform(0, 40, (nm, K)) for _ in range(J)]
+    g = build_graph(frames, costs, w_c1=8.0, w_c2=5.0, w_o=3.0, sigma=rng.uniform(0.0, 2.0, nm - 1))
+    opt = brute_all(g)
+    res = trws(g, iterations=60, bound_every=0, segment=segment)
+    assert res.lower_bound == pytest.approx(opt, abs=1e-7)
+    assert energy_terms(g, icm(g, res.choice)[0])["total"] == pytest.approx(opt, abs=1e-7)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_segmented_order_bound_below_brute_force_optimum(seed):
+    rng = np.random.default_rng(200 + seed)
+    g = random_graph(rng, J=2, nm=5, K=3)  # segments of 2 frames: boundary edges point backwards
+    opt = brute_all(g)
+    res = trws(g, iterations=15, bound_every=1, segment=2)
+    assert all(b <= opt + 1e-9 for b in res.bounds)
+    assert res.bounds[-1] >= res.bounds[0] - 1e-9
+    choice, _ = icm(g, res.choice)
+    assert energy_terms(g, choice)["total"] == pytest.approx(opt, abs=1e-9)
+
+
+def test_messages_with_constants_on_the_fly_equal_cached(monkeypatch):
+    from matching.trws import TRWS
+
+    rng = np.random.default_rng(9)
+    J, nm, K = 3, 40, 12
+    frames = [np.array([np.sort(rng.choice(90, K, replace=False)) for _ in range(nm)]) for _ in range(J)]
+    costs = [rng.uniform(0, 300, (nm, K)) for _ in range(J)]
+    g = build_graph(frames, costs, w_c1=30.0, w_c2=20.0, w_o=10.0, sigma=rng.uniform(0.0, 2.0, nm - 1))
+    cached = TRWS(g, segment=8)
+    monkeypatch.setattr(TRWS, "cache_bytes", 0)
+    fly = TRWS(g, segment=8)
+    assert cached.lin_free and not fly.lin_free
+    for _ in range(3):
+        cached.sweep()
+        fly.sweep()
+    assert np.allclose(cached.msg, fly.msg, rtol=0, atol=1e-9)
+    assert cached.lower_bound() == pytest.approx(fly.lower_bound(), abs=1e-8)
