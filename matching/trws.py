@@ -25,7 +25,7 @@ changes which monotonic chains cover the graph.
 
 One step (one wave, one direction) builds, for its ``R`` messages, the source costs
 ``h = γ_s θ̂_s - m_ts`` and a buffer of three blocks ``[prefix-min(h - α_P x), suffix-min(h +
-α_S x) (reversed), h]``; every piece of every message is then a single look-up into that buffer
+α_S x), h]``; every piece of every message is then a single look-up into that buffer
 plus a constant (``α_P y + β_P``, ``-α_S y + β_S``, or the window constant), precomputed once
 (or, for graphs whose constants would exceed :attr:`TRWS.cache_bytes`, made per step from the
 labels), and the message is the minimum over the pieces: about a dozen numpy calls per step.
@@ -212,8 +212,8 @@ class TRWS:
             off = local[sl][:, None]
             idx = np.empty((2, hi - lo, K), itype)
             idx[0] = off + p.ip[sl]
-            is_ = p.is_[sl].astype(np.int64)
-            idx[1] = blk + off + np.where(is_ < K, K - 1 - is_, K)
+            is_ = p.is_[sl]
+            idx[1] = blk + off + is_  # K: none -> the inf column
             nw = self.n_win[sl]
             rt = int((nw > 0).sum())  # messages with a window piece (sorted first)
             kw = int(nw.max()) if rt else 0
@@ -239,19 +239,20 @@ class TRWS:
 
     def _constants(self, sl: slice) -> tuple[np.ndarray, np.ndarray]:
         """``(2, R, K)`` piece constants ``α_P y + β_P``, ``-α_S y + β_S`` and source terms
-        ``α_P x``, reversed ``α_S x``."""
-        p, lab, K = self.p, self.g.labels, self.K
+        ``-α_P x``, ``α_S x``."""
+        p, K = self.p, self.K
         R = sl.stop - sl.start
-        ys = lab[self.dst[sl]].astype(float)
-        xs = lab[self.src[sl]].astype(float)
+        labf = self.g.labels.astype(float)
         const = np.empty((2, R, K))
-        np.multiply(p.alpha_p[sl][:, None], ys, out=const[0])
-        const[0] += p.beta_p[sl][:, None]
-        np.multiply(-p.alpha_s[sl][:, None], ys, out=const[1])
-        const[1] += p.beta_s[sl][:, None]
         ax = np.empty((2, R, K))
-        np.multiply(p.alpha_p[sl][:, None], xs, out=ax[0])
-        np.multiply(p.alpha_s[sl][:, None], xs[:, ::-1], out=ax[1])
+        ys = np.take(labf, self.dst[sl], axis=0, out=ax[1])
+        np.multiply(ys, p.alpha_p[sl][:, None], out=const[0])
+        const[0] += p.beta_p[sl][:, None]
+        np.multiply(ys, -p.alpha_s[sl][:, None], out=const[1])
+        const[1] += p.beta_s[sl][:, None]
+        xs = np.take(labf, self.src[sl], axis=0, out=ax[1])
+        np.multiply(xs, -p.alpha_p[sl][:, None], out=ax[0])
+        ax[1] *= p.alpha_s[sl][:, None]
         return const, ax
 
     def _minconv(self, st: _Step, out: np.ndarray) -> None:
@@ -260,19 +261,19 @@ class TRWS:
         R = st.hi - st.lo
         buf = self.buf
         h = buf[2, :R, :K]
+        b0, b1 = buf[0, :R, :K], buf[1, :R, :K]
         if st.lin is None:
-            np.subtract(h, st.ax[0], out=buf[0, :R, :K])
-            np.add(h[:, ::-1], st.ax[1], out=buf[1, :R, :K])
+            np.add(h[None], st.ax, out=buf[:2, :R, :K])  # h - α_P x, h + α_S x
         else:
             src, dst, ap, bp, as_, bs = st.lin
             xs = np.take(self.labf, src, axis=0, out=self.tmp[0, :R])
-            b0, b1 = buf[0, :R, :K], buf[1, :R, :K]
             np.multiply(xs, ap, out=b0)
             np.subtract(h, b0, out=b0)
-            np.multiply(xs[:, ::-1], as_, out=b1)
-            b1 += h[:, ::-1]
-        pm = buf[:2, :R, :K]
-        np.fmin.accumulate(pm, axis=2, out=pm)
+            np.multiply(xs, as_, out=b1)
+            b1 += h
+        np.fmin.accumulate(b0, axis=1, out=b0)  # prefix minima
+        b1 = b1[:, ::-1]
+        np.fmin.accumulate(b1, axis=1, out=b1)  # suffix minima
         vals = self.vals[:2 * R * K].reshape(2, R, K)
         np.take(self.flat, st.idx, out=vals, mode="wrap")
         if st.lin is None:

@@ -10,7 +10,8 @@ Cases (each run in a fresh subprocess so that its peak memory, ``ru_maxrss``, is
 * ``long``: a 10,000-frame pair (smooth synthetic 3-D curves, 5 joints, ±20 % warp, same noise and
   dropout), preset ``default``, both solvers. Targets: <= 30 s, <= 2 GB peak.
 
-The reference in the same run is dtaidistance's multivariate DTW (``dtw_ndim.warping_path``, C
+Times are medians of :data:`REPEATS` runs for the paper case and the DTW reference (one run for
+the long case). The reference in the same run is dtaidistance's multivariate DTW (``dtw_ndim.warping_path``, C
 library) on the same visible-joint trajectories (missing samples linearly interpolated for DTW
 only, since DTW cannot skip them); its warp error is measured the same way (the path turned into
 a kimono -> suit map by averaging the suit frames paired with each kimono frame).
@@ -41,6 +42,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 RATE = 60000 / 1001
 VISIBLE = ("head", "right_wrist", "left_wrist", "right_ankle", "left_ankle")
+#: Runs per timing on the paper case (and for DTW); the median is printed (the first run is cold).
+REPEATS = 3
 
 
 def shared_data() -> Path:
@@ -105,9 +108,12 @@ def dtw_reference(suit: np.ndarray, kim: np.ndarray, w: np.ndarray, window: int 
     kw = {"use_c": True}
     if window is not None:
         kw["window"] = window
-    t0 = time.perf_counter()
-    path = dtw_ndim.warping_path(s, k, **kw)
-    sec = time.perf_counter() - t0
+    times = []
+    for _ in range(REPEATS):
+        t0 = time.perf_counter()
+        path = dtw_ndim.warping_path(s, k, **kw)
+        times.append(time.perf_counter() - t0)
+    sec = float(np.median(times))
     p = np.asarray(path)
     k2s = np.bincount(p[:, 1], weights=p[:, 0], minlength=len(k)) / np.maximum(np.bincount(p[:, 1], minlength=len(k)), 1)
     return {"seconds": sec, "error": warp_error(k2s, w)}
@@ -127,9 +133,12 @@ def run_one(case: str, preset: str, solver: str) -> dict:
 
     suit, kim, w = paper_case() if case == "paper" else long_case()
     params = preset_params(preset)
-    t0 = time.perf_counter()
-    corr = match(suit, kim, joints=VISIBLE, fps=RATE if case == "long" else 120.0, params=params, solver=solver)
-    sec = time.perf_counter() - t0
+    times = []
+    for _ in range(REPEATS if case == "paper" else 1):
+        t0 = time.perf_counter()
+        corr = match(suit, kim, joints=VISIBLE, fps=RATE if case == "long" else 120.0, params=params, solver=solver)
+        times.append(time.perf_counter() - t0)
+    sec = float(np.median(times))
     out = {"case": case, "preset": preset, "solver": solver, "n_suit": len(suit), "n_kimono": len(kim),
            "seconds": sec, "iterations": corr.iterations, "energy": corr.energy["total"],
            "lower_bound": corr.lower_bound, "gap": corr.energy["total"] - corr.lower_bound,
@@ -181,7 +190,7 @@ def main() -> None:
     for r in rows:
         e = r["error"]
         gap = 100 * r["gap"] / abs(r["energy"]) if "energy" in r else float("nan")
-        print(f"{r['case']:6} {r['preset']:12} {r['solver']:32} {r['seconds']:7.2f} {r['seconds'] / base[r['case']]:6.1f} "
+        print(f"{r['case']:6} {r['preset']:12} {r['solver']:32} {r['seconds']:7.3f} {r['seconds'] / base[r['case']]:6.0f} "
               f"{r.get('iterations', 0):5d} {r.get('energy', float('nan')):12.0f} {r.get('lower_bound', float('nan')):12.0f} "
               f"{gap:7.2f} {r.get('crossings', 0):5d} {e['median']:7.3f} {100 * e['within2']:7.1f} {e['max']:6.1f} "
               f"{r['peak_mb']:8.0f}")
