@@ -139,6 +139,7 @@ def _reconstruct_per_frame(actor: Any, suit: Take, suit_fit: Any, kimono: Take, 
     :func:`wasou_ik.ik.evaluate.run_ik` (windows with temporal smoothness)."""
     from .actor.casadi_fk import casadi_fk
     from .ik.layout import q_layout
+    from .ik.orientation import align_to_visible
     from .ik.per_frame import FrameSolver, solve_frames
     from .ik.posture import PostureWeights
     from .ik.reference import reference_poses
@@ -156,15 +157,18 @@ def _reconstruct_per_frame(actor: Any, suit: Take, suit_fit: Any, kimono: Take, 
     if progress is not None:
         solver = _Counting(solver, progress)
     targets = kimono.select(list(rig.visible)).positions
+    copy = ref  # the copy baseline (head-aligned, §7.1); the IK starts from it re-oriented
+    ref = align_to_visible(copy, targets, tuple(rig.joints), tuple(rig.visible), kimono.fps,
+                           reference_joint=rig.reference)
     if mode == "frame":
         rec = solve_frames(solver, ref.q, ref.positions_mm, targets, kimono.frames, kimono.fps, d_mm)
-        return rec, ref
+        return rec, copy
     from .ik.evaluate import PairContext, run_ik
 
     ctx = PairContext(rig=rig, actor=actor, fk=fk, layout=layout, suit=suit, second=kim, q_suit=suit_fit.q,
                       correspondence=correspondence, reference=ref, targets_mm=targets,
-                      truth_mm=np.array(kim.positions), seconds={})
-    return run_ik(ctx, d_mm=d_mm, mode=mode, weights=weights), ref
+                      truth_mm=np.array(kim.positions), seconds={}, copy=copy)
+    return run_ik(ctx, d_mm=d_mm, mode=mode, weights=weights), copy
 
 
 class _Counting:

@@ -6,8 +6,9 @@ it; the result is the "kimono take". Then, as in production:
 1. the actor is measured on the suit take and fitted to it (θ_M(n), issue 3);
 2. the suit and kimono takes are matched on the visible joints (``matching.match``) at a common
    rate (the lower of the two, or ``match_fps``);
-3. for every frame of SECOND (at its own rate) the reference pose is the suit pose at the matched
-   fractional suit time, head-aligned (:mod:`.reference`): this is the *copy* baseline;
+3. for every frame of SECOND (at its own rate) the suit pose at the matched fractional suit time,
+   head-aligned (:mod:`.reference`), is the *copy* baseline; the IK's reference pose is that pose
+   rotated about the head onto the kimono's visible joints (:mod:`.orientation`, ``align=True``);
 4. IK (per frame or trajectory) moves the visible joints onto the kimono's within ``d``;
 5. the reconstruction, the copy baseline and (``cobyla > 0``) the paper's COBYLA on a sample of
    frames are compared with the hidden truth (:mod:`.metrics`).
@@ -28,6 +29,7 @@ from ..take import Take
 from .baselines import cobyla_frames, sample_indices
 from .layout import q_layout
 from .metrics import Figures, _clean, figures
+from .orientation import align_to_visible
 from .per_frame import FrameSolver, IpoptSettings, check_d, solve_frames
 from .posture import PostureWeights
 from .reference import ReferencePoses, reference_poses
@@ -82,6 +84,12 @@ class PairContext:
     targets_mm: np.ndarray
     truth_mm: np.ndarray
     seconds: dict[str, float] = field(default_factory=dict)
+    copy: ReferencePoses | None = None  # head-aligned only (§7.1); ``reference`` may be re-oriented
+
+    @property
+    def copy_poses(self) -> ReferencePoses:
+        """The copy baseline's poses (the head-aligned suit poses, before any re-orientation)."""
+        return self.reference if self.copy is None else self.copy
 
 
 def _suit_times(corr, second: Take, suit: Take, match_fps: float) -> np.ndarray:
@@ -92,8 +100,8 @@ def _suit_times(corr, second: Take, suit: Take, match_fps: float) -> np.ndarray:
 
 
 def prepare_pair(suit: Take, second: Take, rig: Rig, *, match_fps: float | None = None, solver: str = "trws",
-                 match_params=None) -> PairContext:
-    """Steps 1-3 of the module docstring."""
+                 match_params=None, align: bool = True) -> PairContext:
+    """Steps 1-3 of the module docstring (``align=False``: the IK starts from the copy pose)."""
     from matching import MatchingInputError, match
 
     from ..actor import generate_urdf_for_take, load_actor
@@ -132,11 +140,15 @@ def prepare_pair(suit: Take, second: Take, rig: Rig, *, match_fps: float | None 
     ref_i = rig.joints.index(rig.reference)
     ref = reference_poses(fk, layout, fit.q, suit.first_frame, s_time, kimono.positions[:, ref_i], ref_i,
                           offset_mm=corr.offset_mm)
-    secs["reference"] = time.perf_counter() - t0
     targets = kimono.positions[:, [rig.joints.index(j) for j in rig.visible]]
+    copy = ref
+    if align:
+        ref = align_to_visible(copy, targets, tuple(rig.joints), tuple(rig.visible), second.fps,
+                               reference_joint=rig.reference)
+    secs["reference"] = time.perf_counter() - t0
     return PairContext(rig=rig, actor=actor, fk=fk, layout=layout, suit=suit, second=second, q_suit=fit.q,
                        correspondence=corr, reference=ref, targets_mm=targets, truth_mm=np.array(second.positions),
-                       seconds=secs)
+                       seconds=secs, copy=copy)
 
 
 @dataclass(frozen=True)
@@ -202,7 +214,7 @@ def evaluate_pair(suit: Take, second: Take, rig: Rig, *, d_mm: float = 5.0, mode
     ik_fig = figures(rec.positions, ctx.truth_mm, joints, rig.hidden, rig.visible, d, rec.visible_error_mm,
                      infeasible_frames=rec.count(INFEASIBLE), flagged_frames=int(rec.flagged.sum()),
                      seconds_per_frame_median=float(np.median(rec.seconds)) if rec.n_frames else float("nan"))
-    ref = ctx.reference
+    ref = ctx.copy_poses
     copy_err = np.linalg.norm(ref.positions_mm[:, [joints.index(j) for j in rig.visible]] - ctx.targets_mm, axis=2)
     copy_fig = figures(ref.positions_mm, ctx.truth_mm, joints, rig.hidden, rig.visible, d, copy_err)
     baselines = {"copy": copy_fig}
@@ -211,6 +223,7 @@ def evaluate_pair(suit: Take, second: Take, rig: Rig, *, d_mm: float = 5.0, mode
         idx = sample_indices(rec.n_frames, cobyla)
         fs = FrameSolver(ctx.fk, ctx.layout, rig.joints, rig.visible, weights, settings)
         t0 = time.perf_counter()
+        # the paper's solver from the paper's start: the head-aligned suit pose (§7.1)
         cr = cobyla_frames(fs.model, ctx.fk, ref.q, ref.positions_mm, ctx.targets_mm, idx, d)
         secs["cobyla"] = time.perf_counter() - t0
         fig = figures(cr.positions_mm, ctx.truth_mm[idx], joints, rig.hidden, rig.visible, d, cr.visible_error_mm,
