@@ -196,7 +196,7 @@ class TRWS:
         self.p = p
         self.n_win = np.isfinite(p.cw).sum(axis=1) if E else np.zeros(0, int)  # window pieces per message
         big = 4 * 2 * E * K * 8 <= self.cache_bytes
-        self.lin_free = big  # piece constants precomputed (True) or made per step (False)
+        self.constants_cached = big  # piece constants precomputed (True) or made per step (False)
         if big:
             self.const, self.ax = self._constants(slice(0, 2 * E))
         else:  # computed per step from the labels (less memory, a few more passes per step)

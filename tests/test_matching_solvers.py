@@ -164,7 +164,7 @@ def test_messages_with_constants_on_the_fly_equal_cached(monkeypatch):
     cached = TRWS(g, segment=8)
     monkeypatch.setattr(TRWS, "cache_bytes", 0)
     fly = TRWS(g, segment=8)
-    assert cached.lin_free and not fly.lin_free
+    assert cached.constants_cached and not fly.constants_cached
     for _ in range(3):
         cached.sweep()
         fly.sweep()
