@@ -88,8 +88,7 @@ class _Step:
     const: np.ndarray | None  # (2, R, K) piece constants (None: computed on the fly)
     ax: np.ndarray | None  # (2, R, K): α_P x and α_S x reversed (None: computed on the fly)
     lin: tuple | None  # without ``const``: (src, dst, α_P, β_P, α_S, β_S) to compute them per step
-    widx: np.ndarray  # (W', R_t, K) window look-ups of the first R_t messages
-    wc: np.ndarray  # (W', R_t, 1) window constants a1 (σ - k), inf beyond ⌈σ⌉
+    win: list  # per window offset k: (r_k, K) look-ups and (r_k, 1) constants a1 (σ - k) of the first r_k messages
 
 
 class TRWS:
@@ -143,11 +142,13 @@ class TRWS:
         src[1::2], dst[1::2] = g.ev, g.eu
         fwd = 2 * e + (~up)  # directed ids early -> late
         bwd = fwd ^ 1
-        nowin = np.repeat(g.sigma <= 1e-9, 2)  # messages without a window piece go last in a step
-        out_fwd = self._group(fwd, 2 * wave[src[fwd]] + nowin[fwd], 2 * n_waves)
-        out_bwd = self._group(bwd, 2 * wave[src[bwd]] + nowin[bwd], 2 * n_waves)
-        out_fwd = [np.concatenate(out_fwd[2 * w:2 * w + 2]) for w in range(n_waves)]
-        out_bwd = [np.concatenate(out_bwd[2 * w:2 * w + 2]) for w in range(n_waves)]
+        # within a step, messages with more window pieces (⌈σ⌉, see distance_transform) come first
+        W = dtf.window_width(g.sigma)
+        nwin = np.repeat(np.clip(np.ceil(g.sigma - 1e-9), 0, W).astype(np.int64), 2)
+        out_fwd = self._group(fwd, (W + 1) * wave[src[fwd]] + W - nwin[fwd], (W + 1) * n_waves)
+        out_bwd = self._group(bwd, (W + 1) * wave[src[bwd]] + W - nwin[bwd], (W + 1) * n_waves)
+        out_fwd = [np.concatenate(out_fwd[(W + 1) * w:(W + 1) * (w + 1)]) for w in range(n_waves)]
+        out_bwd = [np.concatenate(out_bwd[(W + 1) * w:(W + 1) * (w + 1)]) for w in range(n_waves)]
         seq = np.concatenate(out_fwd + out_bwd) if E else np.zeros(0, np.int64)  # slot -> directed id
         self.seq = seq
         slot = np.empty(2 * E + 1, np.int64)
@@ -182,7 +183,6 @@ class TRWS:
         a1, a2, sg = g.a1[seq // 2], g.a2[seq // 2], g.sigma[seq // 2]
         bw = (seq % 2 == 1)
         W = dtf.window_width(g.sigma)
-        self.W = W
         p = dtf.plan_nodes(g.labels, self.src, self.dst, a1, a2, sg, bw, width=W)
         blk = Rm * (K + 1)
         # take() converts other index types to intp on every call: keep intp when it fits the budget
@@ -191,7 +191,7 @@ class TRWS:
         self.buf[:, :, K] = np.inf
         self.flat = self.buf.reshape(-1)
         self.vals = np.empty(2 * Rm * K)
-        self.wvals = np.empty(W * Rm * K)
+        self.wvals = np.empty(Rm * K)
         local = (np.arange(2 * E) - np.repeat(starts[:-1], sizes)) * (K + 1) if E else np.zeros(0, np.int64)
         self.p = p
         self.n_win = np.isfinite(p.cw).sum(axis=1) if E else np.zeros(0, int)  # window pieces per message
@@ -215,12 +215,11 @@ class TRWS:
             is_ = p.is_[sl]
             idx[1] = blk + off + is_  # K: none -> the inf column
             nw = self.n_win[sl]
-            rt = int((nw > 0).sum())  # messages with a window piece (sorted first)
-            kw = int(nw.max()) if rt else 0
-            widx = np.empty((kw, rt, K), itype)
-            for k in range(kw):
-                widx[k] = 2 * blk + off[:rt] + p.iw[lo:lo + rt, k]
-            wc = p.cw[lo:lo + rt, :kw].T[:, :, None].copy()  # (kw, rt, 1), inf where a row has fewer
+            win = []  # window piece k of the first r_k messages (sorted by their number of pieces)
+            for k in range(W):
+                rk = int((nw > k).sum())
+                if rk:
+                    win.append((2 * blk + off[:rk] + p.iw[lo:lo + rk, k].astype(itype), p.cw[lo:lo + rk, k][:, None].copy()))
             s = self.src[sl]
             nodes, pos = np.unique(s, return_inverse=True)
             const = ax = lin = None
@@ -230,7 +229,7 @@ class TRWS:
                 lin = (self.src[sl], self.dst[sl], p.alpha_p[sl][:, None], p.beta_p[sl][:, None],
                        p.alpha_s[sl][:, None], p.beta_s[sl][:, None])
             steps.append(_Step(self.din_ext[nodes], lo, hi, pos.reshape(-1), self.gamma[nodes][:, None],
-                               self.rev_slot[sl], idx, const, ax, lin, widx, wc))
+                               self.rev_slot[sl], idx, const, ax, lin, win))
         self.fwd_steps = steps[:n_waves]
         self.bwd_steps = steps[n_waves:]
         self.n_waves = n_waves
@@ -288,14 +287,13 @@ class TRWS:
             np.subtract(bs, c, out=c)
             vals[1] += c
         np.minimum(vals[0], vals[1], out=out)
-        kw, rt = st.widx.shape[0], st.widx.shape[1]
-        if rt:
-            wv = self.wvals[:kw * rt * K].reshape(kw, rt, K)
-            np.take(self.flat, st.widx, out=wv, mode="wrap")
-            wv += st.wc
-            head = out[:rt]
-            for k in range(kw):
-                np.minimum(head, wv[k], out=head)
+        for widx, wc in st.win:
+            rk = widx.shape[0]
+            wv = self.wvals[:rk * K].reshape(rk, K)
+            np.take(self.flat, widx, out=wv, mode="wrap")
+            wv += wc
+            head = out[:rk]
+            np.minimum(head, wv, out=head)
 
     def _source(self, st: _Step, extra: np.ndarray | None = None) -> None:
         """``h = γ_s θ̂_s (+ extra) - m_ts`` of the step's messages into ``buf[2, :R, :K]``."""
@@ -346,14 +344,14 @@ class TRWS:
 
         in_rank, out_rank = rank(d_of), rank(s_of)
         width = int(in_rank.max()) + 1 if E else 1
-        lookup = np.full((N, width), 2 * E, np.int64)  # 2E: the zero row
-        self.pair = np.full(E, 2 * E, np.int64)
+        lookup = np.full((N, width), E, np.int64)  # E: the zero row of the bound's DP table
+        self.pair = np.full(E, E, np.int64)
         if E:
             lookup[d_of, in_rank] = fslots
             ok = out_rank < width
             self.pair[ok] = lookup[s_of[ok], out_rank[ok]]
         continued = np.zeros(E, bool)
-        used = self.pair[self.pair < 2 * E]
+        used = self.pair[self.pair < E]
         continued[used] = True
         term = np.flatnonzero(~continued)  # forward slots whose chain ends at their target
         self._term_by_wave = self._group(term, self.wave[d_of[term]], self.n_waves)
@@ -371,7 +369,7 @@ class TRWS:
         """
         if not hasattr(self, "pair"):
             self._chains()
-        M = np.zeros((2 * self.E + 1, self.K))
+        M = np.zeros((self.E + 1, self.K))  # by forward slot (0 .. E-1); row E: chain start
         lb = 0.0
         for w, st in enumerate(self.fwd_steps):
             iso = self._iso_by_wave[w]
