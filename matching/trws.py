@@ -219,7 +219,8 @@ class TRWS:
             for k in range(W):
                 rk = int((nw > k).sum())
                 if rk:
-                    win.append((2 * blk + off[:rk] + p.iw[lo:lo + rk, k].astype(itype), p.cw[lo:lo + rk, k][:, None].copy()))
+                    look = 2 * blk + off[:rk] + p.iw[lo:lo + rk, k].astype(itype)
+                    win.append((look, p.cw[lo:lo + rk, k][:, None].copy()))
             s = self.src[sl]
             nodes, pos = np.unique(s, return_inverse=True)
             const = ax = lin = None
