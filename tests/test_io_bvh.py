@@ -8,6 +8,8 @@ planted (toe speed < 150 mm/s) in most walking frames; a flipped rotation sign b
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -193,7 +195,7 @@ def test_no_tpose_in_these_files(shared_data):
 
 
 # ----------------------------------------------------------------------------- bad input
-def _copy(shared_data, tmp_path, edit) -> "Path":
+def _copy(shared_data, tmp_path, edit) -> Path:
     text = (shared_data / "cmu_131/131_01.bvh").read_text()
     out = tmp_path / "bad.bvh"
     out.write_text(edit(text))

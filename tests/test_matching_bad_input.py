@@ -1,6 +1,5 @@
 """Bad input: one clear line naming source, field and problem; non-zero exit; nothing written."""
 
-import json
 import subprocess
 import sys
 

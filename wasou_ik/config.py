@@ -261,9 +261,6 @@ class TakeConfig:
 
 
 # ---------------------------------------------------------------------------------------- parsing
-_SECTION_TYPES: dict[str, type] = {}
-
-
 def _is_dataclass_type(tp: Any) -> bool:
     return isinstance(tp, type) and dataclasses.is_dataclass(tp)
 

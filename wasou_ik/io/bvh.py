@@ -30,10 +30,14 @@ import re
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import InputError
+
+if TYPE_CHECKING:
+    from .points import SourcePoints
 
 _ROT_CHANNELS = {"xrotation": 0, "yrotation": 1, "zrotation": 2}
 _POS_CHANNELS = {"xposition": 0, "yposition": 1, "zposition": 2}
@@ -331,7 +335,7 @@ def forward_kinematics(hier: BvhHierarchy, values: np.ndarray) -> np.ndarray:
     return pos
 
 
-def read_bvh_points(path: str | Path) -> "SourcePoints":
+def read_bvh_points(path: str | Path) -> SourcePoints:
     """Joint positions of a BVH file by forward kinematics, in the file's (undeclared) unit.
 
     BVH states neither its length unit nor its up axis; by convention Y is up, and the unit
