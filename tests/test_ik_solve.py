@@ -121,3 +121,17 @@ def test_trajectory_mode_is_smoother_and_keeps_the_bound(setup):
     hid = [rig.joints.index(j) for j in rig.hidden]
     err = lambda p: np.linalg.norm(p[:, hid] - truth[:, hid], axis=2).mean()  # noqa: E731
     assert err(tr.positions) < 1.05 * err(pf.positions)
+
+
+def test_x_from_q_relative_root_angles_match_scipy():
+    """The closed-form δ of ``FrameModel.x_from_q`` equals scipy's XYZ angles of R(r_ref)ᵀ R(r)."""
+    from scipy.spatial.transform import Rotation
+
+    from wasou_ik.ik.problem import _rel_euler_xyz
+
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        a = Rotation.random(random_state=rng)
+        b = a * Rotation.from_euler("XYZ", rng.uniform(-1.2, 1.2, 3))
+        np.testing.assert_allclose(_rel_euler_xyz(a.as_quat(), b.as_quat()), (a.inv() * b).as_euler("XYZ"),
+                                   atol=1e-9)

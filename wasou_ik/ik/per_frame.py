@@ -44,6 +44,11 @@ class IpoptSettings:
     ``mu_init`` is small because the start point (previous frame + Levenberg-Marquardt predictor)
     is already close to the solution: a large initial barrier would first push the iterate away.
     ``lm_iterations`` bounds the predictor (0 disables it: IPOPT then starts from the warm start).
+    ``max_soc = 0`` (no second-order corrections) cuts the slow tail (sword, 300 frames: p90
+    34 → 7 ms, median unchanged). ``acceptable_iter = 1`` (stop at the first acceptable iterate)
+    saved one iteration of four (about 8 %) but left 0.15 mm on an exact start: rejected. Measured with
+    ``scripts/bench_ik.py``; CasADi ``jit`` with the system gcc was tried and rejected: 66 s of
+    compilation per actor for 15 % per frame.
     """
 
     tol: float = 1e-5
@@ -56,13 +61,17 @@ class IpoptSettings:
     lm_iterations: int = 2
     bound_push: float = 1e-8
     constr_mult_init_max: float = 0.0
+    max_soc: int = 0
+    acceptable_iter: int = 15
+    acceptable_constr_viol_tol: float = 1e-2
 
     @classmethod
     def untuned(cls) -> "IpoptSettings":
         """IPOPT's own defaults (``mu_init`` 0.1, ``tol`` 1e-8, bound push 1 %) and no predictor:
         the baseline that ``scripts/bench_ik.py`` measures the tuned settings against."""
         return cls(tol=1e-8, acceptable_tol=1e-6, max_iter=3000, constr_viol_tol=1e-4, mu_init=0.1,
-                   mu_strategy="monotone", lm_iterations=0, bound_push=1e-2, constr_mult_init_max=1000.0)
+                   mu_strategy="monotone", lm_iterations=0, bound_push=1e-2, constr_mult_init_max=1000.0,
+                   max_soc=4, acceptable_iter=15, acceptable_constr_viol_tol=1e-2)
 
     def options(self, mu_init: float | None = None) -> dict:
         """The ``nlpsol`` options dict."""
@@ -71,7 +80,8 @@ class IpoptSettings:
             "max_iter": self.max_iter, "constr_viol_tol": self.constr_viol_tol,
             "mu_strategy": self.mu_strategy, "hessian_approximation": "exact",
             "linear_solver": self.linear_solver, "mu_init": self.mu_init if mu_init is None else mu_init,
-            "constr_mult_init_max": self.constr_mult_init_max,
+            "constr_mult_init_max": self.constr_mult_init_max, "max_soc": self.max_soc,
+            "acceptable_iter": self.acceptable_iter, "acceptable_constr_viol_tol": self.acceptable_constr_viol_tol,
             # the start point is trusted: do not push it 1 % into the interior of the bounds
             "bound_push": self.bound_push, "bound_frac": self.bound_push,
         }

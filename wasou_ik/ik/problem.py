@@ -37,11 +37,11 @@ bound" sets every upper bound to ``+∞``. ``P`` is the posture term of :mod:`.p
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from ..units import m_to_mm
 from .layout import QLayout
@@ -68,6 +68,28 @@ def quat_xyz(delta: ca.SX) -> ca.SX:
     qy = ca.vertcat(0, ca.sin(delta[1] / 2), 0, ca.cos(delta[1] / 2))
     qz = ca.vertcat(0, 0, ca.sin(delta[2] / 2), ca.cos(delta[2] / 2))
     return quat_mul(quat_mul(qx, qy), qz)
+
+
+def _rel_euler_xyz(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
+    """Intrinsic XYZ Euler angles of ``R(qa)ᵀ R(qb)`` for unit quaternions in (x, y, z, w) order."""
+    ax, ay, az, aw = (float(v) for v in qa)
+    bx, by, bz, bw = (float(v) for v in qb)
+    na = math.sqrt(ax * ax + ay * ay + az * az + aw * aw)
+    nb = math.sqrt(bx * bx + by * by + bz * bz + bw * bw)
+    ax, ay, az, aw = -ax / na, -ay / na, -az / na, aw / na  # conjugate of qa
+    bx, by, bz, bw = bx / nb, by / nb, bz / nb, bw / nb
+    # Hamilton product conj(qa) ⊗ qb
+    w = aw * bw - ax * bx - ay * by - az * bz
+    x = aw * bx + bw * ax + ay * bz - az * by
+    y = aw * by + bw * ay + az * bx - ax * bz
+    z = aw * bz + bw * az + ax * by - ay * bx
+    r00 = 1 - 2 * (y * y + z * z)
+    r01 = 2 * (x * y - z * w)
+    r02 = 2 * (x * z + y * w)
+    r12 = 2 * (y * z - x * w)
+    r22 = 1 - 2 * (x * x + y * y)
+    b = math.asin(max(-1.0, min(1.0, r02)))
+    return np.array([math.atan2(-r12, r22), b, math.atan2(-r01, r00)])
 
 
 @dataclass(frozen=True)
@@ -160,9 +182,13 @@ class FrameModel:
 
     # ------------------------------------------------------------------ numeric helpers
     def x_from_q(self, q: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
-        """Unknowns ``x`` that reproduce configuration ``q`` relative to ``q_ref`` (δ clipped to its bound)."""
-        rel = Rotation.from_quat(q_ref[3:7]).inv() * Rotation.from_quat(q[3:7])
-        delta = np.clip(rel.as_euler("XYZ"), -DELTA_BOUND, DELTA_BOUND)
+        """Unknowns ``x`` that reproduce configuration ``q`` relative to ``q_ref`` (δ clipped to its bound).
+
+        ``δ`` = intrinsic XYZ angles of ``R = R(r_ref)ᵀ R(r)``: with ``R = R_x(a) R_y(b) R_z(c)``,
+        ``b = asin(R_02)``, ``a = atan2(−R_12, R_22)``, ``c = atan2(−R_01, R_00)`` (plain floats: this
+        runs once per frame and scipy's Rotation objects cost more than the formula).
+        """
+        delta = np.clip(_rel_euler_xyz(q_ref[3:7], q[3:7]), -DELTA_BOUND, DELTA_BOUND)
         theta = np.clip(q[7:], self.lbx[6:], self.ubx[6:])
         return np.concatenate([q[0:3], delta, theta])
 
