@@ -20,7 +20,7 @@ from .errors import InputError
 from .units import mm_per_unit
 
 #: Known NTSC-style rates, stored as exact fractions (119.88 fps is 120000/1001).
-_EXACT_RATES: tuple[Fraction, ...] = tuple(
+NTSC_RATES: tuple[Fraction, ...] = tuple(
     Fraction(n * 1000, 1001) for n in (24, 30, 48, 60, 120, 240)
 )
 
@@ -33,7 +33,7 @@ def exact_rate(fps: float) -> Fraction:
     """
     if fps <= 0 or not np.isfinite(fps):
         raise InputError("fps", "fps", f"frame rate must be positive and finite, got {fps!r}")
-    for rate in _EXACT_RATES:
+    for rate in NTSC_RATES:
         if abs(float(rate) - fps) < 0.006:
             return rate
     if abs(round(fps) - fps) < 1e-9:

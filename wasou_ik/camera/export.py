@@ -37,7 +37,8 @@ from .timesync import TimeSync
 log = logging.getLogger(__name__)
 
 _NUMBER = re.compile(r"(\d+)(?!.*\d)")
-IMAGE_SUFFIXES = {".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff", ".webp"}
+#: File name endings read as images (frame folders here, chessboard folders in ``wasou-ik calibrate``).
+IMAGE_SUFFIXES = {".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff", ".webp", ".pgm", ".ppm"}
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,6 @@ from ..errors import InputError
 
 log = logging.getLogger(__name__)
 
-IMAGE_SUFFIXES = {".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff", ".webp", ".pgm", ".ppm"}
 VIDEO_SUFFIXES = {".mp4", ".avi", ".mov", ".mkv", ".m4v", ".mpg", ".mpeg", ".mts", ".m2ts", ".webm", ".wmv"}
 
 
@@ -28,6 +27,8 @@ def parse_pattern(text: str) -> tuple[int, int]:
 
 def expand_inputs(paths: list[str]) -> tuple[list[Path], list[Path]]:
     """Split the arguments into image files and video files; folders contribute their images."""
+    from ..camera.export import IMAGE_SUFFIXES
+
     images: list[Path] = []
     videos: list[Path] = []
     for arg in paths:

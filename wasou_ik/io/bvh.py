@@ -35,6 +35,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import InputError
+from ..take import NTSC_RATES
 
 if TYPE_CHECKING:
     from .points import SourcePoints
@@ -234,7 +235,7 @@ def bvh_rate(frame_time: float, text: str = "") -> float:
     decimals = len(text.split(".")[1]) if "." in text else 6
     tol = 0.5 * 10.0 ** (-decimals) + 1e-12
     raw = 1.0 / frame_time
-    candidates = [Fraction(round(raw))] + [Fraction(n * 1000, 1001) for n in (24, 30, 48, 60, 120, 240)]
+    candidates = [Fraction(round(raw)), *NTSC_RATES]
     best = [c for c in candidates if c > 0 and abs(1.0 / float(c) - frame_time) <= tol]
     if best:
         return float(min(best, key=lambda c: abs(float(c) - raw)))
