@@ -111,6 +111,7 @@ def _rig_of(cfg: TakeConfig) -> Rig:
 
 def _load_side(cfg: TakeConfig, side: str, rig: Rig) -> Take:
     from .io import load_take
+    from .io.plausibility import drop_leading_tpose
 
     sec = getattr(cfg, side)
     name_map: Any = None
@@ -120,12 +121,7 @@ def _load_side(cfg: TakeConfig, side: str, rig: Rig) -> Take:
     take = load_take(cfg.resolve(sec.path), rig=rig, name_map=name_map, unit=sec.unit or None,
                      fps=sec.fps or None)
     if sec.drop_tpose:
-        tpose = sorted(int(f) for f in take.meta.get("tpose_frames", ()))
-        lead = 0
-        while lead < len(tpose) and tpose[lead] == take.first_frame + lead:
-            lead += 1
-        if lead and lead < take.n_frames:
-            take = take.crop(take.first_frame + lead, None)
+        take = drop_leading_tpose(take)
     if sec.frames is not None:
         try:
             take = take.crop(sec.frames[0], sec.frames[1])

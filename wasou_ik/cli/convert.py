@@ -15,20 +15,10 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..io import WRITERS, save_take
+from ._common import parse_frame_range
 from .inspect import add_take_arguments, read_take
 
 log = logging.getLogger(__name__)
-
-
-def parse_frames(text: str) -> tuple[int | None, int | None]:
-    """``"a:b"`` → ``(a, b)`` with empty sides ``None``."""
-    if text.count(":") != 1:
-        raise InputError("--frames", "frames", f"expected a:b, got {text!r}")
-    lo, hi = text.split(":")
-    try:
-        return (int(lo) if lo.strip() else None, int(hi) if hi.strip() else None)
-    except ValueError:
-        raise InputError("--frames", "frames", f"expected integers a:b, got {text!r}") from None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -36,7 +26,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.suffix.lower() not in WRITERS:
         raise InputError(out, "output", f"must end in {' or '.join(sorted(WRITERS))}")
-    frames = parse_frames(args.frames) if args.frames else None
+    frames = parse_frame_range(args.frames, "--frames", "frames")
     take = read_take(args, fps=args.source_fps)
     if frames is not None:
         take = take.crop(*frames)

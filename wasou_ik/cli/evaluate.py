@@ -26,8 +26,9 @@ from pathlib import Path
 
 from ..atomic import atomic_dir
 from ..errors import InputError
-from ..rig import DEFAULT_RIG, load_rig
+from ..rig import DEFAULT_RIG, Rig, load_rig
 from ..take import Take
+from ._common import existing_file, parse_frame_range
 
 log = logging.getLogger(__name__)
 
@@ -54,34 +55,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=run)
 
 
-def _range(text: str | None, arg: str) -> tuple[int | None, int | None] | None:
-    if not text:
-        return None
-    try:
-        a, b = text.split(":")
-        return (int(a) if a.strip() else None), (int(b) if b.strip() else None)
-    except ValueError:
-        raise InputError(arg, arg, f"expected A:B with integer frame numbers, got {text!r}") from None
-
-
-def _load(path: str, rig, frames: str | None, arg: str) -> Take:
+def _load(path: str, rig: Rig, frames: str | None, arg: str) -> Take:
+    """Read a take onto ``rig`` and crop it to ``frames`` (``A:B``), or else drop its leading T-pose."""
     from ..io import load_take
+    from ..io.plausibility import drop_leading_tpose
 
-    p = Path(path)
-    if not p.is_file():
-        raise InputError(p, "path", "no such file")
+    p = existing_file(path)
     take = load_take(p, rig=rig)
-    rng = _range(frames, arg)
+    rng = parse_frame_range(frames, arg)
     if rng is not None:
         return take.crop(*rng)
-    tpose = [int(f) for f in take.meta.get("tpose_frames", [])]
-    lead = 0
-    while lead in [f - take.first_frame for f in tpose]:
-        lead += 1
-    if lead and lead < take.n_frames:
-        log.info("%s: cropping %d leading T-pose frame(s)", p, lead)
-        return take.crop(take.first_frame + lead, None)
-    return take
+    cropped = drop_leading_tpose(take)
+    if cropped.n_frames != take.n_frames:
+        log.info("%s: cropping %d leading T-pose frame(s)", p, take.n_frames - cropped.n_frames)
+    return cropped
 
 
 def run(args: argparse.Namespace) -> int:

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
 import numpy as np
 
@@ -28,6 +27,7 @@ from ..atomic import atomic_dir
 from ..errors import InputError
 from ..rig import DEFAULT_RIG, load_rig
 from ..take import Take, exact_rate
+from ._common import existing_file, parse_frame_range
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -50,24 +50,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=run)
 
 
-def _range(text: str | None, arg: str) -> tuple[int | None, int | None]:
-    if not text:
-        return None, None
-    try:
-        a, b = text.split(":")
-        return (int(a) if a.strip() else None), (int(b) if b.strip() else None)
-    except ValueError:
-        raise InputError(arg, arg, f"expected A:B with integer frame numbers, got {text!r}") from None
-
-
 def _load(path: str, rig: object) -> Take:
     """Read a take onto ``rig``; an NPZ/CSV take that carries only some rig joints is read as stored."""
     from ..errors import RigMismatchError
     from ..io import load_take
 
-    p = Path(path)
-    if not p.is_file():
-        raise InputError(p, "path", "no such file")
+    p = existing_file(path)
     try:
         return load_take(p, rig=rig)
     except RigMismatchError:
@@ -87,8 +75,8 @@ def run(args: argparse.Namespace) -> int:
     if not joints:
         raise InputError(args.kimono, "joints",
                          f"no visible joint of rig {rig.name} ({', '.join(rig.visible)}) is in both takes")
-    suit = suit.select(joints).crop(*_range(args.suit_frames, "--suit-frames"))
-    kimono = kimono.select(joints).crop(*_range(args.kimono_frames, "--kimono-frames"))
+    suit = suit.select(joints).crop(*(parse_frame_range(args.suit_frames, "--suit-frames") or ()))
+    kimono = kimono.select(joints).crop(*(parse_frame_range(args.kimono_frames, "--kimono-frames") or ()))
     if args.fps < 0:
         raise InputError("--fps", "--fps", f"must be >= 0, got {args.fps}")
     rate = float(exact_rate(args.fps)) if args.fps > 0 else min(suit.fps, kimono.fps)

@@ -84,3 +84,18 @@ def is_tpose(take: Take, row: int) -> bool:
 def tpose_frames(take: Take) -> list[int]:
     """Frame numbers (source numbering) of a leading T-pose: ``[first_frame]`` or ``[]``."""
     return [take.first_frame] if is_tpose(take, 0) else []
+
+
+def drop_leading_tpose(take: Take) -> Take:
+    """``take`` without the T-pose frames recorded in ``take.meta["tpose_frames"]`` that open it.
+
+    The leading run ``first_frame, first_frame + 1, …`` of those frames is cropped off, unless
+    it covers the whole take (then the take is returned as it is).
+    """
+    tpose = {int(f) for f in take.meta.get("tpose_frames", ())}
+    lead = 0
+    while take.first_frame + lead in tpose:
+        lead += 1
+    if lead and lead < take.n_frames:
+        return take.crop(take.first_frame + lead, None)
+    return take
