@@ -27,7 +27,12 @@ sword 0.611 → 0.588). Tried and rejected on the walk: a world-frame position t
 joints (b = 0.1: 0.46 → 0.81; it holds the body where the head-aligned suit pose has it, which is
 exactly what is wrong), a softer root rotation (a_δ = 5: 0.53), a softer neck (5: 0.65), softer
 shoulders (0.3: 0.52), and rotating the reference onto the visible joints (Kabsch about the head:
-walk 0.73, although sword 0.48).
+walk 0.73, although sword 0.48; the gated re-orientation of :mod:`.orientation` replaced it).
+
+Re-checked on the sword after the re-orientation (whole take, IK occluded MPJPE 92.7 mm): root
+rotation 20 / 100 → 94.0 / 92.2, spine 10 / 40 → 95.0 / 92.4, clavicles 20 → 92.5, neck 10 →
+92.9, shoulders 0.5 → 94.0, elbows 0.5 → 93.7, hips and knees 1 → 99.4: flat within 1 mm except
+the legs, so the weights stay.
 """
 
 from __future__ import annotations
