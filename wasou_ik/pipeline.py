@@ -245,22 +245,17 @@ def _overlay_images(cfg: TakeConfig, sec: CameraSection, cam: CameraResult, rig:
 
     out = []
     labels = cam.labels
-    vis_idx = [rig.index(j) for j in rig.visible]
+    measured_joints = np.array([j in rig.visible for j in rig.joints])  # blue layer: visible joints only
     for k in cam.overlay_frames:
         row = int(cam.rows[k])
         vf = int(labels.video_frames[k])
         img = _frame_image(cfg, sec, vf, cam.camera.image_size)
         p_rec = project_points(np.asarray(rec.positions[row]), cam.camera)
         p_suit = project_points(suit_at_kimono[row], cam.camera)
-        measured = np.asarray(kimono.positions[row])[vis_idx]
-        p_meas = project_points(measured, cam.camera)
+        p_meas = project_points(np.asarray(kimono.positions[row]), cam.camera)
         layers = [Layer(p_suit.xy, p_suit.visible, GREEN, "suit (matched, aligned)"),
                   Layer(p_rec.xy, p_rec.visible, RED, "reconstruction"),
-                  Layer(p_meas.xy, p_meas.visible, BLUE, "measured visible joints")]
-        full = np.full((len(rig.joints), 2), np.nan)
-        fvis = np.zeros(len(rig.joints), bool)
-        full[vis_idx], fvis[vis_idx] = p_meas.xy, p_meas.visible
-        layers[2] = Layer(full, fvis, BLUE, "measured visible joints")
+                  Layer(p_meas.xy, p_meas.visible & measured_joints, BLUE, "measured visible joints")]
         img = render_overlay(img, layers, rig.edges)
         out.append((vf, f"video frame {vf} (kimono frame {int(rec.frames[row])})", img))
     return out
