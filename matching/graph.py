@@ -42,10 +42,12 @@ class MatchGraph:
 
     @property
     def n_nodes(self) -> int:
+        """Nodes of the MRF: one per (visible joint, suit frame)."""
         return self.n_joints * self.n_suit
 
     @property
     def n_labels(self) -> int:
+        """Candidate labels (kimono frames) per node."""
         return int(self.labels.shape[1])
 
     def node(self, joint: int, frame: int) -> int:

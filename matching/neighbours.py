@@ -18,6 +18,8 @@ from .graph import MatchGraph
 
 @dataclass(frozen=True)
 class Neighbours:
+    """``(N, D)`` per-node slot tables ``nb, din, later, eps, a1, a2, sigma`` (see the module docstring)."""
+
     nb: np.ndarray
     din: np.ndarray
     later: np.ndarray

@@ -31,6 +31,7 @@ class Features:
 
     @classmethod
     def of(cls, suit: np.ndarray, kimono: np.ndarray) -> "Features":
+        """Features of both takes' visible-joint trajectories (see :func:`joint_features`)."""
         ss, sc = joint_features(suit)
         ks, kc = joint_features(kimono)
         return cls(ss, sc, ks, kc)

@@ -22,9 +22,14 @@ import base64
 import html
 import io
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from .ik.result import Reconstruction
 
 _PNG_META = {"Software": None}
 
@@ -36,7 +41,7 @@ def _new_figure(width: float = 9.0, height: float = 3.6):  # -> (Figure, Axes)
     return fig, fig.add_subplot(1, 1, 1)
 
 
-def figure_png(fig) -> bytes:
+def figure_png(fig: Figure) -> bytes:
     """A matplotlib figure as PNG bytes (no timestamp metadata: deterministic)."""
     buf = io.BytesIO()
     fig.tight_layout()
@@ -198,7 +203,7 @@ def summary_rows(summary: dict) -> tuple[tuple[str, str], ...]:
     return tuple(rows)
 
 
-def build_report(rec, summary: dict, figures: Sequence[ReportSection] = (),
+def build_report(rec: Reconstruction, summary: dict, figures: Sequence[ReportSection] = (),
                  overlay_pngs: Sequence[tuple[str, bytes]] = ()) -> str:
     """The run's HTML page: the summary table, the pre-drawn ``figures`` (title, text, PNG: the
     correspondence and time map sections), the IK figures drawn from ``rec`` (a

@@ -29,12 +29,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .rig import Rig, load_rig
 from .take import Take, exact_rate
 from .units import mm_to_m
+
+if TYPE_CHECKING:
+    from .actor.model import ActorModel
 
 #: Gait frequency of the walk (steps of one leg per second).
 GAIT_HZ: float = 0.9
@@ -145,7 +149,8 @@ def root_path(t: np.ndarray, duration: float) -> tuple[np.ndarray, np.ndarray]:
     return np.stack([x - 0.5 * length, y, z], axis=1), heading
 
 
-def style_offsets(rng: np.random.Generator, keys: list[tuple[str, str]], amplitude_rad: float = 0.07):
+def style_offsets(rng: np.random.Generator, keys: list[tuple[str, str]], amplitude_rad: float = 0.07
+                  ) -> dict[tuple[str, str], tuple[float, float, float]]:
     """A smooth per-angle difference between the two performances: ``δ(t) = a sin(2π f t + φ)``."""
     amp = rng.uniform(0.3, 1.0, len(keys)) * amplitude_rad
     freq = rng.uniform(0.15, 0.6, len(keys))
@@ -153,7 +158,7 @@ def style_offsets(rng: np.random.Generator, keys: list[tuple[str, str]], amplitu
     return {k: (a, f, p) for k, a, f, p in zip(keys, amp, freq, phase)}
 
 
-def _configurations(actor, times: np.ndarray, duration: float, style: dict | None, style_t: np.ndarray | None):
+def _configurations(actor: ActorModel, times: np.ndarray, duration: float, style: dict | None, style_t: np.ndarray | None) -> np.ndarray:
     """``(F, nq)`` Pinocchio configurations of the act at suit-act times ``times``."""
     model = actor.model
     q = np.tile(np.asarray(actor.neutral(), float), (len(times), 1))
@@ -176,12 +181,13 @@ def _configurations(actor, times: np.ndarray, duration: float, style: dict | Non
     return q
 
 
-def _angle_keys(actor) -> list[tuple[str, str]]:
+def _angle_keys(actor: ActorModel) -> list[tuple[str, str]]:
     """``(joint, axis)`` of every revolute joint ``<joint>_r<axis>`` of the actor, in rig order."""
     return [(j, ax) for j in actor.rig.joints for ax in "xyz" if f"{j}_r{ax}" in actor.joint_q_index]
 
 
-def _positions(actor, q: np.ndarray) -> np.ndarray:
+def _positions(actor: ActorModel, q: np.ndarray) -> np.ndarray:
+    """``(F, J, 3)`` joint positions (mm) of the configurations ``q`` (one row a frame)."""
     return np.stack([np.asarray(actor.positions_mm(qi), float) for qi in q])
 
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
@@ -52,7 +53,7 @@ class Motion:
     extra: dict[str, np.ndarray] = field(default_factory=dict)
 
 
-def _need(data, key: str, src: str) -> np.ndarray:
+def _need(data: np.lib.npyio.NpzFile, key: str, src: str) -> np.ndarray:
     if key not in data.files:
         raise InputError(src, key, f"missing (the file has: {', '.join(data.files)})")
     return data[key]
@@ -110,7 +111,7 @@ def load_motion(path: str | Path, rig: str | Path | None = None) -> Motion:
     return Motion(joints=joints, positions=pos, frames=frames, fps=fps, source=src, extra=extra)
 
 
-def save_motion_npz(path: str | Path, joints, positions_mm: np.ndarray, fps: float, frames: np.ndarray | None = None,
+def save_motion_npz(path: str | Path, joints: Sequence[str], positions_mm: np.ndarray, fps: float, frames: np.ndarray | None = None,
                     **extra: np.ndarray) -> Path:
     """Write the take/reconstruction NPZ layout atomically (used by tests and the demo)."""
     from ..atomic import atomic_file

@@ -86,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``calibrate`` to the ``wasou-ik`` command line."""
     p = subparsers.add_parser("calibrate", help="camera intrinsics + distortion from chessboard images/videos",
                               description="Detect a chessboard (sub-pixel corners) in images, folders of images "

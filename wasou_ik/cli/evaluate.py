@@ -34,6 +34,7 @@ log = logging.getLogger(__name__)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``evaluate`` subcommand."""
     p = subparsers.add_parser("evaluate", help="hide the kimono-covered joints of a full take, reconstruct, compare",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("suit", help="suit take (all rig joints)")
@@ -72,6 +73,7 @@ def _load(path: str, rig: Rig, frames: str | None, arg: str) -> Take:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Handler of ``wasou-ik evaluate`` (see the module docstring)."""
     from ..ik.evaluate import evaluate_pair
     from ..ik.per_frame import check_d
 

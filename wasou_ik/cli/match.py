@@ -31,6 +31,7 @@ from ._common import existing_file, parse_frame_range
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``match`` subcommand."""
     p = subparsers.add_parser("match", help="STEP 2: match a kimono take to a suit take (MRF, TRW-S + ICM)",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("suit", help="suit take (BVH, C3D, CSV or NPZ)")
@@ -65,6 +66,7 @@ def _load(path: str, rig: object) -> Take:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Handler of ``wasou-ik match`` (see the module docstring)."""
     import matching
     from matching.figures import plot_joint, plot_time_map
 

@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``pnp`` to the ``wasou-ik`` command line."""
     p = subparsers.add_parser("pnp", help="camera extrinsics from a take's 3D joints and clicked 2D points",
                               description="Pose a calibrated camera from 3D joint positions of a take at given "

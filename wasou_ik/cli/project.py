@@ -49,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``project`` to the ``wasou-ik`` command line."""
     p = subparsers.add_parser("project", help="project reconstructed joints: COCO keypoints, CSV, overlays",
                               description="Project every reconstructed joint of every frame that has a video frame "

@@ -31,7 +31,7 @@ from ..take import Take
 from .points import SourcePoints
 
 
-def _jsonable(obj):
+def _jsonable(obj: object) -> object:
     if isinstance(obj, dict):
         return {str(k): _jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
