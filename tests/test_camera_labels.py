@@ -124,6 +124,11 @@ def test_coco_loads_in_pycocotools(joints_3d, camera, tmp_path):
     # the margin is 10 % of the keypoint box on each side (unless clipped at the image border)
     kw = kp[:, 0].max() - kp[:, 0].min()
     assert w == pytest.approx(1.2 * kw, rel=1e-6) or x == 0 or x + w == 639
+    # exactly: each side moved out by 10 % of the keypoint box, clipped to pixels 0 .. size - 1
+    kh = kp[:, 1].max() - kp[:, 1].min()
+    x0, y0 = max(kp[:, 0].min() - 0.1 * kw, 0.0), max(kp[:, 1].min() - 0.1 * kh, 0.0)
+    x1, y1 = min(kp[:, 0].max() + 0.1 * kw, 639.0), min(kp[:, 1].max() + 0.1 * kh, 359.0)
+    assert [x, y, w, h] == pytest.approx([x0, y0, x1 - x0, y1 - y0], abs=1e-9)
 
 
 def test_frame_with_no_label_has_an_image_but_no_annotation(camera, joints_3d):
