@@ -203,7 +203,7 @@ def _match_params(cfg: TakeConfig) -> tuple[Any, tuple]:
 
 
 # ---------------------------------------------------------------------------------------- STEP 4
-def _camera(cfg: TakeConfig, index: int, sec: CameraSection, kimono: Take) -> Any:
+def _camera(cfg: TakeConfig, sec: CameraSection, kimono: Take) -> Any:
     from .camera.camera_file import load_camera
 
     if sec.file:
@@ -356,7 +356,7 @@ def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: boo
     with progress.stage("projection", total=len(cfg.camera), unit="camera") as st:
         for i, sec in enumerate(cfg.camera):
             name = cfg.camera_name(i)
-            camera = _camera(cfg, i, sec, kimono)
+            camera = _camera(cfg, sec, kimono)
             lab = project(rec, camera, rig, video_fps=sec.video_fps, offset_frames=sec.offset_frames)
             n = len(lab.rows)
             picks = tuple(sorted({int(round(x)) for x in np.linspace(0, n - 1, cfg.outputs.overlays + 2)[1:-1]})) \
@@ -372,7 +372,7 @@ def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: boo
     t0 = time.perf_counter()
     with progress.stage("outputs"):
         with atomic_dir(out_dir, force=force) as tmp:
-            write_outputs(tmp, cfg, rig, prepared, actor, urdf_text, corr, rec, copy_pos, cams, overlays, summary)
+            write_outputs(tmp, cfg, rig, prepared, actor, urdf_text, corr, rec, cams, overlays, summary)
             seconds["total"] = round(time.perf_counter() - t_all, 4)
             with atomic_file(tmp / "timings.json") as p:
                 p.write_text(json.dumps(seconds, indent=2), encoding="utf-8")
@@ -455,7 +455,7 @@ def _fit_summary(fit: Any) -> dict:
 
 
 # ---------------------------------------------------------------------------------------- outputs
-def correspondence_figures(folder: Path, rig: Rig, prepared: PreparedTakes, corr: Any) -> list:
+def correspondence_figures(folder: Path, prepared: PreparedTakes, corr: Any) -> list:
     """Fig. 6/7 per visible joint and the time map, drawn by :mod:`matching.figures` into
     ``folder`` (``correspondence_<joint>.png``, ``time_map.png``); returned as report sections."""
     from matching.figures import plot_joint, plot_time_map
@@ -489,7 +489,7 @@ def correspondence_figures(folder: Path, rig: Rig, prepared: PreparedTakes, corr
 
 
 def write_outputs(folder: Path, cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: Any, urdf_text: str,
-                  corr: Any, rec: Any, copy_pos: np.ndarray, cams: list[CameraResult],
+                  corr: Any, rec: Any, cams: list[CameraResult],
                   overlays: dict[str, list[tuple[int, str, np.ndarray]]], summary: dict) -> None:
     """Write every output of the run into ``folder`` (a temporary folder, see :func:`run_take`)."""
     import cv2
@@ -537,7 +537,7 @@ def write_outputs(folder: Path, cfg: TakeConfig, rig: Rig, prepared: PreparedTak
                 overlay_pngs.append((f"{cam.name}: {caption}", buf.tobytes()))
     from .report import build_report
 
-    figures = correspondence_figures(folder / "figures", rig, prepared, corr)
+    figures = correspondence_figures(folder / "figures", prepared, corr)
     html = build_report(rec, summary, figures, overlay_pngs)
     with atomic_file(folder / "report.html") as p:
         p.write_text(html, encoding="utf-8")

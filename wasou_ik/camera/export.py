@@ -137,7 +137,7 @@ def export_labels(motion: Motion, camera: Camera, rig: Rig, sync: TimeSync, out_
     proj = project_points(motion.positions[np.ix_(rows, cols)], camera)
     labels = keypoint_labels(proj, rig.joints, rig.visible, vid, mocap, hidden_visibility)
     files: dict[int, Path] = image_files(images) if images is not None else {}
-    for n, p in list(files.items())[:1]:
+    for p in list(files.values())[:1]:  # the first image's size must be the camera's
         img = cv2.imread(str(p), cv2.IMREAD_UNCHANGED)
         if img is None:
             raise InputError(p, "image", "not an image OpenCV can read")
