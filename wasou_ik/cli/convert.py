@@ -15,8 +15,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..io import WRITERS, save_take
-from ._common import parse_frame_range
-from .inspect import add_take_arguments, read_take
+from ._common import add_take_arguments, parse_frame_range, read_take
 
 log = logging.getLogger(__name__)
 

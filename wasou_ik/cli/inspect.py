@@ -13,24 +13,9 @@ import math
 import sys
 
 from ..bones import bone_lengths
-from ..io import load_take
 from ..rig import load_rig
 from ..take import Take
-
-
-def add_take_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options shared by ``inspect`` and ``convert`` for reading a take."""
-    parser.add_argument("--rig", default=None, help="rig name or TOML path (default paper25)")
-    parser.add_argument("--map", dest="name_map", default=None,
-                        help="name map: shipped name (cmu, iclone, plug-in-gait), TOML path, or 'none' for "
-                             "the file's own names (default: recognised from the file)")
-    parser.add_argument("--unit", default=None, help="length unit when the file does not state it (mm, cm, m, in, cmu)")
-    parser.add_argument("--up-axis", default=None, choices=("x", "y", "z"), help="the file's up axis (override)")
-
-
-def read_take(args: argparse.Namespace, fps: float | None = None) -> Take:
-    """The take named by ``args.file`` with the shared options."""
-    return load_take(args.file, rig=args.rig, name_map=args.name_map, unit=args.unit, fps=fps, up_axis=args.up_axis)
+from ._common import add_take_arguments, read_take
 
 
 def _num(x: float) -> float | None:

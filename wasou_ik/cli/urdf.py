@@ -16,7 +16,7 @@ import numpy as np
 
 from ..atomic import atomic_file
 from ..rig import load_rig
-from .inspect import add_take_arguments, read_take
+from ._common import add_take_arguments, read_take
 
 
 def register(sub: argparse._SubParsersAction) -> None:
