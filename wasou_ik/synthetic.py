@@ -82,13 +82,6 @@ class SyntheticPair:
     q_suit: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 0)))
 
 
-def default_urdf_path() -> Path:
-    """The shipped default actor ``actor25.urdf`` (see :func:`wasou_ik.actor.model.default_urdf_path`)."""
-    from .actor.model import default_urdf_path as actor_default
-
-    return Path(actor_default())
-
-
 def _smoothstep(x: np.ndarray) -> np.ndarray:
     x = np.clip(x, 0.0, 1.0)
     return x * x * (3.0 - 2.0 * x)
@@ -206,7 +199,7 @@ def make_pair(seed: int = 0, seconds: float = 4.0, mocap_fps: float = 119.88, wa
     ``seconds`` is the length of the suit act. The kimono take lasts as long as the warp needs to
     cover 97 % of the suit act: ``s(T_c) = r · T_c · (1 + 2·warp/(3π)) = 0.97 · seconds``.
     """
-    from .actor.model import load_actor
+    from .actor.model import default_urdf_path, load_actor
 
     rig = rig or load_rig()
     urdf = Path(urdf_path) if urdf_path is not None else default_urdf_path()

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
 from ..pipeline import run_take
 from ..progress import Progress
@@ -40,7 +39,3 @@ def format_result(summary: dict, report: object) -> str:
     if gt:
         parts.append(f"occluded MPJPE {gt['occluded_mpjpe_mm']} mm (copy {gt['copy_baseline']['occluded_mpjpe_mm']} mm)")
     return ", ".join(parts) + f"\nreport: {report}"
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(1)
