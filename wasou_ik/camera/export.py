@@ -194,14 +194,10 @@ def _aligned(other: Motion | None, motion: Motion, key: str, rig: Rig) -> np.nda
         if key not in motion.extra:
             return None
         return motion.extra[key][:, rig_columns(motion.joints, rig, motion.source)]
-    ocols = [other.joints.index(j) if j in other.joints else -1 for j in rig.joints]
+    cols = np.array([other.joints.index(j) if j in other.joints else -1 for j in rig.joints], np.int64)
     row = {int(f): i for i, f in enumerate(other.frames)}
+    rows = np.array([row.get(int(f), -1) for f in motion.frames], np.int64)
     out = np.full((len(motion.frames), len(rig.joints), 3), np.nan)
-    for i, f in enumerate(motion.frames):
-        r = row.get(int(f))
-        if r is None:
-            continue
-        for j, c in enumerate(ocols):
-            if c >= 0:
-                out[i, j] = other.positions[r, c]
+    hr, hc = rows >= 0, cols >= 0  # frames and joints the other motion has
+    out[np.ix_(hr, hc)] = other.positions[np.ix_(rows[hr], cols[hc])]
     return out
