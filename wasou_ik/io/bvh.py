@@ -30,7 +30,7 @@ import re
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -242,6 +242,23 @@ def bvh_rate(frame_time: float, text: str = "") -> float:
     return raw
 
 
+def _header_value(lines: list[str], idx: int, label: str, expected: str, source: str, line_no: int) -> str:
+    """The value of the MOTION header line ``lines[idx]`` = ``<label> <value>`` (``label`` a regex;
+    ``line_no`` its number after ``MOTION``, for the error)."""
+    m = re.match(rf"\s*{label}\s*(\S+)\s*$", lines[idx]) if idx < len(lines) else None
+    if m is None:
+        raise InputError(source, f"MOTION line {line_no}", f"expected {expected!r}")
+    return m.group(1)
+
+
+def _convert(text: str, kind: type, what: str, source: str, field: str) -> Any:
+    """``kind(text)``; a :class:`InputError` ``"<text> is not <what>"`` on ``field`` when it fails."""
+    try:
+        return kind(text)
+    except ValueError:
+        raise InputError(source, field, f"{text!r} is not {what}") from None
+
+
 def read_bvh(path: str | Path) -> BvhMotion:
     """Parse a BVH file; raises :class:`InputError` when frames or channels disagree with the data."""
     path = Path(path)
@@ -253,24 +270,14 @@ def read_bvh(path: str | Path) -> BvhMotion:
     idx = 0
     while idx < len(lines) and not lines[idx].strip():
         idx += 1
-    m = re.match(r"\s*Frames:\s*(\S+)\s*$", lines[idx]) if idx < len(lines) else None
-    if m is None:
-        raise InputError(source, f"MOTION line {motion_line + idx}", "expected 'Frames: N'")
-    try:
-        n_frames = int(m.group(1))
-    except ValueError:
-        raise InputError(source, "Frames", f"{m.group(1)!r} is not an integer") from None
+    raw = _header_value(lines, idx, r"Frames:", "Frames: N", source, motion_line + idx)
+    n_frames = _convert(raw, int, "an integer", source, "Frames")
     idx += 1
-    m = re.match(r"\s*Frame\s+Time:\s*(\S+)\s*$", lines[idx]) if idx < len(lines) else None
-    if m is None:
-        raise InputError(source, f"MOTION line {motion_line + idx}", "expected 'Frame Time: seconds'")
-    try:
-        frame_time = float(m.group(1))
-    except ValueError:
-        raise InputError(source, "Frame Time", f"{m.group(1)!r} is not a number") from None
+    text = _header_value(lines, idx, r"Frame\s+Time:", "Frame Time: seconds", source, motion_line + idx)
+    frame_time = _convert(text, float, "a number", source, "Frame Time")
     if not (frame_time > 0 and np.isfinite(frame_time)):
-        raise InputError(source, "Frame Time", f"must be positive, got {m.group(1)}")
-    fps = bvh_rate(frame_time, m.group(1))
+        raise InputError(source, "Frame Time", f"must be positive, got {text}")
+    fps = bvh_rate(frame_time, text)
     rows = [ln for ln in lines[idx + 1:] if ln.strip()]
     if len(rows) != n_frames:
         raise InputError(source, "Frames", f"header says {n_frames} frames, data has {len(rows)} rows")
