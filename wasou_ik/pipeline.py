@@ -32,7 +32,7 @@ import logging
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -42,6 +42,10 @@ from .errors import InputError, WasouError
 from .progress import Progress
 from .rig import Rig, load_rig
 from .take import Take
+
+if TYPE_CHECKING:
+    from .camera.camera_file import Camera
+    from .camera.coco import KeypointLabels
 
 log = logging.getLogger("wasou_ik.pipeline")
 
@@ -65,11 +69,11 @@ class PreparedTakes:
 
 @dataclass(frozen=True)
 class CameraResult:
-    """STEP 4 for one camera."""
+    """STEP 4 for one camera: its labels, and the reconstruction row of every labelled video frame."""
 
     name: str
-    camera: Any
-    labels: Any
+    camera: Camera
+    labels: KeypointLabels
     rows: np.ndarray
     video_fps: float
     overlay_frames: tuple[int, ...] = ()
@@ -203,7 +207,7 @@ def _match_params(cfg: TakeConfig) -> tuple[Any, tuple]:
 
 
 # ---------------------------------------------------------------------------------------- STEP 4
-def _camera(cfg: TakeConfig, sec: CameraSection, kimono: Take) -> Any:
+def _camera(cfg: TakeConfig, sec: CameraSection, kimono: Take) -> Camera:
     from .camera.camera_file import load_camera
 
     if sec.file:
