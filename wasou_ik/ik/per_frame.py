@@ -22,6 +22,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError
+from .buffered import BufferedFunction
 from .kinematics import batch_positions_mm
 from .layout import QLayout
 from .posture import PostureWeights
@@ -122,13 +123,18 @@ class FrameSolver:
         sp = self.res_jac.sparsity_out(1)
         self._jac_shape = (sp.size1(), sp.size2())
         self._jac_rc = (np.array(sp.row(), dtype=np.int64), np.array(sp.get_col(), dtype=np.int64))
+        # buffered calls (buffered.py): no DM conversion per call
+        self._res_jac_buf = BufferedFunction(self.res_jac)
+        self._dist_buf = BufferedFunction(self.dist)
+        self._q_buf = BufferedFunction(self.model.q_of_x)
+        self._solver_bufs: dict[int, BufferedFunction] = {}
 
     def _residuals(self, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``r(x)`` and its dense Jacobian (scattered from the sparse nonzeros: much faster than a dense DM)."""
-        r, jac = self.res_jac(x, p)
+        r, jac = self._res_jac_buf.call(x, p)
         dense = np.zeros(self._jac_shape)
-        dense[self._jac_rc] = jac.nonzeros()
-        return np.array(r.nonzeros()), dense
+        dense[self._jac_rc] = jac
+        return r.copy(), dense
 
     def reference_x(self, q_ref: np.ndarray) -> np.ndarray:
         """Unknowns of the reference pose itself (``t = t_ref``, ``δ = 0``, ``θ = θ_ref``)."""
@@ -162,9 +168,12 @@ class FrameSolver:
         return x
 
     def _run(self, solver, x0, p, ubg) -> tuple[np.ndarray, dict, np.ndarray]:
-        sol = solver(x0=x0, p=p, lbx=self.model.lbx, ubx=self.model.ubx, lbg=-np.inf, ubg=ubg)
-        x = np.array(sol["x"]).ravel()
-        return x, solver.stats(), np.array(self.dist(x, p)).ravel()
+        buf = self._solver_bufs.get(id(solver))
+        if buf is None:
+            buf = self._solver_bufs[id(solver)] = BufferedFunction(solver)
+        # inputs in nlpsol order: x0, p, lbx, ubx, lbg, ubg (lam_x0, lam_g0 stay 0, nlpsol's default)
+        x = buf.call(x0, p, self.model.lbx, self.model.ubx, -np.inf, ubg)[0].copy()
+        return x, buf.stats(), self._dist_buf.call(x, p)[0].copy()
 
     def solve(self, q_ref: np.ndarray, x_ref_mm: np.ndarray, targets_mm: np.ndarray, d_mm: float,
               x0: np.ndarray | None = None) -> dict:
@@ -197,7 +206,7 @@ class FrameSolver:
             statuses.append("unbounded:" + str(st.get("return_status", "")))
             status = INFEASIBLE if st.get("success", False) else SOLVER_FAILED
         err = np.where(present, err, np.nan)
-        return {"x": x, "q": self.model.q_from_x(x, q_ref), "status": status, "ipopt_status": ";".join(statuses),
+        return {"x": x, "q": self._q_buf.call(x, q_ref)[0].copy(), "status": status, "ipopt_status": ";".join(statuses),
                 "iterations": iters, "error_mm": err}
 
 

@@ -1,0 +1,46 @@
+"""Low-overhead numeric calls of a CasADi ``Function`` through pre-allocated numpy buffers.
+
+Calling a ``ca.Function`` from Python with numpy arguments converts every argument to a ``DM``
+and every result back (about 35 µs per call here, whatever the size of the function: as much as
+evaluating the 11 000-instruction residual Jacobian itself). ``Function.buffer()`` binds the
+inputs and outputs once to fixed memory: a call is then ``copy inputs → eval() → read outputs``
+with no conversion. Per IK frame that removes the conversions of the three predictor calls, the
+IPOPT call (8 inputs, 6 outputs) and the distance check (``scripts/bench_ik.py``).
+
+Results are the function's *nonzeros* (column-major), i.e. the same numbers as
+``np.array(f(...).nonzeros())``; dense column vectors come out as flat arrays.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+
+class BufferedFunction:
+    """A ``ca.Function`` bound to its own input and output arrays (one instance per owner, not shared).
+
+    ``call(*args)`` copies each argument into its input array (scalars are broadcast), evaluates,
+    and returns the output arrays themselves: copy them before the next call if they must survive.
+    """
+
+    def __init__(self, fn: ca.Function) -> None:
+        self.fn = fn
+        self._buf, self._eval = fn.buffer()
+        self.inputs = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
+        self.outputs = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
+        for i, a in enumerate(self.inputs):
+            self._buf.set_arg(i, memoryview(a))
+        for i, a in enumerate(self.outputs):
+            self._buf.set_res(i, memoryview(a))
+
+    def call(self, *args: np.ndarray | float) -> list[np.ndarray]:
+        """Evaluate with the first ``len(args)`` inputs set to ``args`` (the others keep their last values)."""
+        for dst, src in zip(self.inputs, args):
+            dst[...] = src
+        self._eval()
+        return self.outputs
+
+    def stats(self) -> dict:
+        """``Function.stats()`` of the last buffered call (e.g. IPOPT's ``return_status``, ``iter_count``)."""
+        return self._buf.stats()
