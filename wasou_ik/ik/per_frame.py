@@ -148,10 +148,13 @@ class FrameSolver:
         r, jac = self._residuals(x, p)
         cost = r @ r
         lam = 1e-3
+        diag = np.diag_indices(len(x))
         for _ in range(self.settings.lm_iterations if iterations is None else iterations):
             jtj = jac.T @ jac
             grad = jac.T @ r
-            step = np.linalg.solve(jtj + lam * (np.diag(np.diag(jtj)) + 1e-9 * np.eye(len(x))), -grad)
+            # J^T J + λ (diag(J^T J) + 1e-9 I), the damping added in place on the diagonal
+            jtj[diag] += lam * (jtj[diag] + 1e-9)
+            step = np.linalg.solve(jtj, -grad)
             xn = np.clip(x + step, lo, hi)
             rn, jn = self._residuals(xn, p)
             cn = rn @ rn
