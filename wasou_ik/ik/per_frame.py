@@ -49,9 +49,7 @@ class IpoptSettings:
     34 → 7 ms, median unchanged). ``acceptable_iter = 1`` (stop at the first acceptable iterate)
     saved one iteration of four (about 8 %) but left 0.15 mm on an exact start: rejected. Measured with
     ``scripts/bench_ik.py``; CasADi ``jit`` with the system gcc was tried and rejected: 66 s of
-    compilation per actor for 15 % per frame. ``fast_step_computation = yes`` (no residual check and
-    iterative refinement of the KKT solve: the 63-unknown system is well conditioned) saves about
-    0.1 ms a frame and a few iterations on the tail, same figures of ``evaluate``.
+    compilation per actor for 15 % per frame.
     """
 
     tol: float = 1e-5
@@ -67,7 +65,6 @@ class IpoptSettings:
     max_soc: int = 0
     acceptable_iter: int = 15
     acceptable_constr_viol_tol: float = 1e-2
-    fast_step_computation: str = "yes"
 
     @classmethod
     def untuned(cls) -> "IpoptSettings":
@@ -75,7 +72,7 @@ class IpoptSettings:
         the baseline that ``scripts/bench_ik.py`` measures the tuned settings against."""
         return cls(tol=1e-8, acceptable_tol=1e-6, max_iter=3000, constr_viol_tol=1e-4, mu_init=0.1,
                    mu_strategy="monotone", lm_iterations=0, bound_push=1e-2, constr_mult_init_max=1000.0,
-                   max_soc=4, acceptable_iter=15, acceptable_constr_viol_tol=1e-2, fast_step_computation="no")
+                   max_soc=4, acceptable_iter=15, acceptable_constr_viol_tol=1e-2)
 
     def options(self, mu_init: float | None = None) -> dict:
         """The ``nlpsol`` options dict."""
@@ -86,7 +83,6 @@ class IpoptSettings:
             "linear_solver": self.linear_solver, "mu_init": self.mu_init if mu_init is None else mu_init,
             "constr_mult_init_max": self.constr_mult_init_max, "max_soc": self.max_soc,
             "acceptable_iter": self.acceptable_iter, "acceptable_constr_viol_tol": self.acceptable_constr_viol_tol,
-            "fast_step_computation": self.fast_step_computation,
             # the start point is trusted: do not push it 1 % into the interior of the bounds
             "bound_push": self.bound_push, "bound_frac": self.bound_push,
         }
