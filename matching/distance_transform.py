@@ -190,27 +190,7 @@ def apply(p: Plan, h: np.ndarray, xs: np.ndarray, ys: np.ndarray,
     """Messages ``m(y)`` (``(R', K)``) for source costs ``h``, source labels ``xs`` and target
     labels ``ys`` (all ``(R', K)``) of the selected ``rows`` of the plan."""
     R, K = h.shape
-    base = (np.arange(R) * (K + 1))[:, None]
-    buf = np.empty((R, K + 1))
-    buf[:, K] = np.inf
-    ap, as_ = p.alpha_p[rows][:, None], p.alpha_s[rows][:, None]
-    np.minimum.accumulate(h - ap * xs, axis=1, out=buf[:, :K])
-    m = np.take(buf, p.ip[rows] + base)
-    m += ap * ys
-    m += p.beta_p[rows][:, None]
-    np.minimum.accumulate((h + as_ * xs)[:, ::-1], axis=1, out=buf[:, K - 1::-1])
-    s = np.take(buf, p.is_[rows] + base)
-    s -= as_ * ys
-    s += p.beta_s[rows][:, None]
-    np.minimum(m, s, out=m)
-    cw = p.cw[rows]
-    live = np.isfinite(cw).any(axis=0)
-    if live.any():
-        buf[:, :K] = h
-        iw = p.iw[rows]
-        for k in np.flatnonzero(live):
-            np.minimum(m, cw[:, k:k + 1] + np.take(buf, iw[:, k] + base), out=m)
-    return m
+    return _messages(p, h, xs, ys, rows, (np.arange(R) * (K + 1))[:, None])
 
 
 def apply_based(p: Plan, h: np.ndarray, xs: np.ndarray, ys: np.ndarray, rows: slice,
@@ -218,20 +198,29 @@ def apply_based(p: Plan, h: np.ndarray, xs: np.ndarray, ys: np.ndarray, rows: sl
     """:func:`apply` for a contiguous block of plan rows whose indices already include the row
     offset ``r (K + 1)`` of the block's flattened buffers; ``cp = α_P y + β_P`` and
     ``cs = -α_S y + β_S`` may be passed precomputed."""
+    return _messages(p, h, xs, ys, rows, None, cp, cs)
+
+
+def _messages(p: Plan, h: np.ndarray, xs: np.ndarray, ys: np.ndarray, rows: np.ndarray | slice,
+              base: np.ndarray | None, cp: np.ndarray | None = None,
+              cs: np.ndarray | None = None) -> np.ndarray:
+    """The shared body of :func:`apply` and :func:`apply_based`: prefix minima of
+    ``h − α_P x`` and suffix minima of ``h + α_S x`` looked up at the plan's indices (offset by
+    ``base`` per row when given), plus the window pieces ``c_w + h``."""
+
+    def at(idx: np.ndarray) -> np.ndarray:
+        return np.take(buf, idx if base is None else idx + base)
+
     R, K = h.shape
     buf = np.empty((R, K + 1))
     buf[:, K] = np.inf
     ap, as_ = p.alpha_p[rows][:, None], p.alpha_s[rows][:, None]
     np.minimum.accumulate(h - ap * xs, axis=1, out=buf[:, :K])
-    m = np.take(buf, p.ip[rows])
-    if cp is None:
-        cp = ap * ys + p.beta_p[rows][:, None]
-    m += cp
+    m = at(p.ip[rows])
+    m += ap * ys + p.beta_p[rows][:, None] if cp is None else cp
     np.minimum.accumulate((h + as_ * xs)[:, ::-1], axis=1, out=buf[:, K - 1::-1])
-    s = np.take(buf, p.is_[rows])
-    if cs is None:
-        cs = -as_ * ys + p.beta_s[rows][:, None]
-    s += cs
+    s = at(p.is_[rows])
+    s += -as_ * ys + p.beta_s[rows][:, None] if cs is None else cs
     np.minimum(m, s, out=m)
     cw = p.cw[rows]
     live = np.isfinite(cw).any(axis=0)
@@ -239,7 +228,7 @@ def apply_based(p: Plan, h: np.ndarray, xs: np.ndarray, ys: np.ndarray, rows: sl
         buf[:, :K] = h
         iw = p.iw[rows]
         for k in np.flatnonzero(live):
-            np.minimum(m, cw[:, k:k + 1] + np.take(buf, iw[:, k]), out=m)
+            np.minimum(m, cw[:, k:k + 1] + at(iw[:, k]), out=m)
     return m
 
 

@@ -32,11 +32,8 @@ from wasou_ik.ik.evaluate import prepare_pair  # noqa: E402
 from wasou_ik.ik.metrics import figures, jitter_mm  # noqa: E402
 from wasou_ik.ik.per_frame import FrameSolver, IpoptSettings, solve_frames  # noqa: E402
 from wasou_ik.ik.trajectory import TrajectorySolver, solve_trajectory  # noqa: E402
-from wasou_ik.io import load_take  # noqa: E402
-from wasou_ik.rig import load_rig  # noqa: E402
+from shared_pairs import PAIRS, load_pair  # noqa: E402  (scripts/shared_pairs.py)
 
-PAIRS = {"walk": ("cmu_131/131_01.bvh", "cmu_131/131_02.bvh", 0),
-         "sword": ("cmu_sword/002_08.bvh", "cmu_sword/002_09.bvh", 1)}
 
 
 def main() -> int:
@@ -47,12 +44,7 @@ def main() -> int:
     ap.add_argument("--untuned", type=int, default=150, help="frames for the tuned-vs-untuned timing")
     ap.add_argument("--cobyla", type=int, default=2, help="frames for COBYLA vs IPOPT (seconds each)")
     args = ap.parse_args()
-    s_path, k_path, first = PAIRS[args.pair]
-    rig = load_rig()
-    data = Path(args.data)
-    suit = load_take(data / s_path, rig=rig)
-    second = load_take(data / k_path, rig=rig)
-    suit, second = suit.crop(suit.first_frame + first, None), second.crop(second.first_frame + first, None)
+    rig, suit, second = load_pair(args.pair, args.data)
     t0 = time.perf_counter()
     ctx = prepare_pair(suit, second, rig)
     print(f"pair {args.pair}: suit {suit.n_frames} frames, second {second.n_frames} frames at {second.fps:g} fps; "

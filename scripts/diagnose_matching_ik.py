@@ -59,11 +59,8 @@ from wasou_ik.ik.orientation import align_to_visible  # noqa: E402
 from wasou_ik.ik.per_frame import FrameSolver, solve_frames  # noqa: E402
 from wasou_ik.ik.posture import PostureWeights  # noqa: E402
 from wasou_ik.ik.reference import reference_poses  # noqa: E402
-from wasou_ik.io import load_take  # noqa: E402
-from wasou_ik.rig import load_rig  # noqa: E402
+from shared_pairs import PAIRS, load_pair  # noqa: E402  (scripts/shared_pairs.py)
 
-PAIRS = {"walk": ("cmu_131/131_01.bvh", "cmu_131/131_02.bvh", 0),
-         "sword": ("cmu_sword/002_08.bvh", "cmu_sword/002_09.bvh", 1)}
 
 
 def dtw_path(cost: np.ndarray) -> np.ndarray:
@@ -189,12 +186,7 @@ def main() -> int:
     ap.add_argument("--only", help="comma list of oracle,dtw,ours (default all)")
     ap.add_argument("--no-align", action="store_true", help="IK from the copy pose (no re-orientation)")
     args = ap.parse_args()
-    s_path, k_path, first = PAIRS[args.pair]
-    rig = load_rig()
-    data = Path(args.data)
-    suit = load_take(data / s_path, rig=rig)
-    second = load_take(data / k_path, rig=rig)
-    suit, second = suit.crop(suit.first_frame + first, None), second.crop(second.first_frame + first, None)
+    rig, suit, second = load_pair(args.pair, args.data)
     ctx = prepare_pair(suit, second, rig)
     weights = parse_weights(args.weights)
     su, se = ctx.suit.positions, ctx.truth_mm
