@@ -1,9 +1,10 @@
 """BVH reading and forward kinematics against known answers.
 
 Known answers: frame counts/rates of the shared files (data README), an independent FK
-(per-frame recursion with scipy Rotation from the Euler strings), exact positions of a
-hand-made BVH with right-angle rotations, and a physical fact: in the walk takes a foot is
-planted (toe speed < 150 mm/s) in most walking frames; a flipped rotation sign breaks that.
+(per-frame recursion with scipy Rotation from the Euler strings), a second BVH reader from PyPI
+(bvhio) on six-channel copies, exact positions of a hand-made BVH with right-angle rotations,
+and a physical fact: in the walk takes a foot is planted (toe speed < 150 mm/s) in most walking
+frames; a flipped rotation sign breaks that.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from scipy.spatial.transform import Rotation
 
 from wasou_ik.errors import InputError, UnitError
 from wasou_ik.io import load_take
-from wasou_ik.io.bvh import bvh_rate, forward_kinematics, read_bvh, read_bvh_hierarchy
+from wasou_ik.io.bvh import bvh_rate, forward_kinematics, read_bvh, read_bvh_hierarchy, write_bvh_motion
 from wasou_ik.rig import load_rig
 
 CMU_MM = 56.444
@@ -63,7 +64,8 @@ def _independent_fk(hier, values: np.ndarray) -> np.ndarray:
         for j, name in enumerate(hier.names):
             chans = hier.channels[j]
             vals = values[f, hier.channel_start[j]: hier.channel_start[j] + len(chans)]
-            t = np.array(hier.offsets[j], dtype=float)
+            moved = hier.parents[j] >= 0 and any(c.endswith("position") for c in chans)
+            t = np.zeros(3) if moved else np.array(hier.offsets[j], dtype=float)
             axes, angles = "", []
             for c, v in zip(chans, vals):
                 if c.endswith("position"):
@@ -126,6 +128,71 @@ def test_fk_exact_on_right_angles(tmp_path):
     # frame 1: root moved +10 x, turned +90 deg about z: (0,10,0) -> (-10,0,0);
     # b turned +90 about its x: (0,0,5) -> (0,-5,0), then the root's z turn -> (5,0,0)
     np.testing.assert_allclose(pos[1], [[11, 2, 3], [1, 2, 3], [6, 2, 3]], atol=1e-12)
+
+
+def _bvhio_positions(path: Path, frames: list[int]) -> dict[str, np.ndarray]:
+    """World positions ``(len(frames), 3)`` per joint name, as the bvhio package reads the file."""
+    bvhio = pytest.importorskip("bvhio")
+    root = bvhio.readAsHierarchy(str(path))
+    out: dict[str, list] = {}
+    for f in frames:
+        root.loadPose(f)
+        for joint, _, _ in root.layout():
+            out.setdefault(joint.Name, []).append(np.array(joint.PositionWorld, dtype=float))
+    return {k: np.array(v) for k, v in out.items()}
+
+
+def test_six_channel_copy_reads_as_the_original(shared_data, tmp_path):
+    """MotionBuilder-style: every joint carries position channels equal to its OFFSET (Blender's reading)."""
+    from wasou_ik.bones import bone_lengths
+
+    original = shared_data / "cmu_131/131_01.bvh"
+    motion = read_bvh(original)
+    six = motion.with_position_channels()
+    assert all(len(c) == 6 for c, e in zip(six.hierarchy.channels, six.hierarchy.end_site) if not e)
+    path = write_bvh_motion(six, tmp_path / "six.bvh")
+    a, b = load_take(original), load_take(path)
+    femur = bone_lengths(b, load_rig())["left_knee"].median_mm
+    assert 397.0 <= femur <= 417.0  # adding OFFSET and channel again gives 818 mm
+    assert b.meta["map"] == "cmu" and b.joints == a.joints
+    np.testing.assert_allclose(b.positions, a.positions, atol=0.01, rtol=0)
+    # the second reader on the same file, every named joint, three spread frames
+    frames = [0, 400, 900]
+    ref = _bvhio_positions(path, frames)
+    mine = forward_kinematics(six.hierarchy, six.values[frames])
+    names = [n for n in six.hierarchy.names if n in ref]
+    assert len(names) == 31  # every joint but the End Sites
+    for n in names:
+        np.testing.assert_allclose(mine[:, six.hierarchy.names.index(n)] * CMU_MM, ref[n] * CMU_MM, atol=0.01)
+
+
+def test_position_channels_replace_the_offset(shared_data, tmp_path):
+    """A knee position channel 10 % longer than its OFFSET moves the knee (bvhio agrees): the
+    channel is the local position, neither ignored nor added to the OFFSET."""
+    six = read_bvh(shared_data / "cmu_131/131_01.bvh").with_position_channels()
+    h = six.hierarchy
+    k = h.names.index("LeftKnee")
+    values = six.values[:5].copy()
+    values[:, h.channel_start[k]: h.channel_start[k] + 3] *= 1.1
+    from dataclasses import replace
+
+    path = write_bvh_motion(replace(six, values=values), tmp_path / "longer.bvh")
+    pos = forward_kinematics(h, values)
+    femur = np.linalg.norm(pos[:, k] - pos[:, h.names.index("LeftHip")], axis=1)
+    np.testing.assert_allclose(femur, 1.1 * np.linalg.norm(h.offsets[k]), rtol=1e-9)
+    ref = _bvhio_positions(path, [0, 4])
+    for n in ("LeftKnee", "LeftAnkle", "LeftToe", "RightWrist", "Head"):
+        np.testing.assert_allclose(pos[[0, 4], h.names.index(n)] * CMU_MM, ref[n] * CMU_MM, atol=0.01)
+
+
+def test_written_motion_reads_back_exactly(shared_data, tmp_path):
+    motion = read_bvh(shared_data / "cmu_sword/002_08.bvh")
+    back = read_bvh(write_bvh_motion(motion, tmp_path / "copy.bvh"))
+    assert back.hierarchy.names == motion.hierarchy.names
+    assert back.hierarchy.channels == motion.hierarchy.channels
+    np.testing.assert_array_equal(back.hierarchy.offsets, motion.hierarchy.offsets)
+    np.testing.assert_array_equal(back.values, motion.values)
+    assert back.fps == motion.fps
 
 
 def _planted_share(pos_mm: np.ndarray, names, fps: float) -> float:

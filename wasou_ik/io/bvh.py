@@ -8,8 +8,18 @@ rows of numbers.
 Forward kinematics (per frame, every joint ``j`` with parent ``p``)::
 
     R_j^local = Π_k R_{a_k}(θ_k)            (rotation channels in file order, k = 1..n)
-    t_j^local = OFFSET_j + (Xposition, Yposition, Zposition)_j   (0 where a joint has none)
+    t_j^local = OFFSET_j                                  (a joint without position channels)
+    t_j^local = (Xposition, Yposition, Zposition)_j       (a non-root joint with position channels)
+    t_root^local = OFFSET_root + (Xposition, Yposition, Zposition)_root
     R_j = R_p · R_j^local,   X_j = X_p + R_p · t_j^local        (root: R_p = I, X_p = 0)
+
+Position channels on a joint other than the root (MotionBuilder-style files give every joint six
+channels, the position values repeating the OFFSET) are the joint's local position, as Blender's
+importer reads them: it keys the pose-bone location ``channels − OFFSET`` on a bone whose rest head
+is at ``OFFSET``, so the bone's head sits at the channel values; the OFFSET is not added again. A
+position channel a joint lacks counts as 0 there, as in Blender. The root is the exception: its
+channels are added to its OFFSET (the iClone files in the shared data carry the hip height,
+105.2 cm, in the root OFFSET and channels near 0; Blender would put their hips at the floor).
 
 ``R_a(θ)`` is the right-handed rotation by ``θ`` degrees about axis ``a``. The product is taken in
 the order the channels are listed, so ``Zrotation Xrotation Yrotation`` means
@@ -27,13 +37,14 @@ product.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from fractions import Fraction
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Mapping
 
 import numpy as np
 
+from ..atomic import atomic_file
 from ..errors import InputError
 from ..take import NTSC_RATES
 
@@ -86,6 +97,47 @@ class BvhMotion:
     fps: float
     values: np.ndarray  # (F, C) in file order, degrees / file length unit
     source: str
+
+    def renamed(self, names: Mapping[str, str]) -> BvhMotion:
+        """The same motion with joints renamed (``old → new``; unlisted joints keep their name).
+
+        End Sites are not renamed: they take their (new) parent's name + ``_End`` as on reading.
+        """
+        h = self.hierarchy
+        new = [names.get(n, n) if not e else "" for n, e in zip(h.names, h.end_site)]
+        for j, e in enumerate(h.end_site):
+            if e:
+                base = f"{new[h.parents[j]]}_End"
+                name, k = base, 1
+                while name in new:
+                    k += 1
+                    name = f"{base}{k}"
+                new[j] = name
+        if len(set(new)) != len(new):
+            raise InputError(self.source, "names", "renaming gives two joints the same name")
+        return replace(self, hierarchy=replace(h, names=tuple(new)))
+
+    def with_position_channels(self) -> BvhMotion:
+        """The same motion with ``X/Y/Zposition`` channels on every joint, their values the OFFSET.
+
+        This is how MotionBuilder-style exporters write every joint (six channels); read back,
+        the positions are the same (module docstring).
+        """
+        h = self.hierarchy
+        chans, cols = [], []
+        for j in range(len(h.names)):
+            own = h.channels[j]
+            block = self.values[:, h.channel_start[j]: h.channel_start[j] + len(own)]
+            if h.end_site[j] or any(c.lower() in _POS_CHANNELS for c in own):
+                chans.append(own)
+                cols.append(block)
+                continue
+            chans.append(("Xposition", "Yposition", "Zposition") + own)
+            cols.append(np.hstack([np.broadcast_to(h.offsets[j], (len(self.values), 3)), block]))
+        starts = tuple(int(x) for x in np.cumsum([0] + [len(c) for c in chans[:-1]]))
+        hier = replace(h, channels=tuple(chans), channel_start=starts)
+        values = np.hstack(cols) if cols else self.values
+        return replace(self, hierarchy=hier, values=values)
 
 
 def _tokens(text: str) -> list[tuple[str, int]]:
@@ -323,7 +375,10 @@ def forward_kinematics(hier: BvhHierarchy, values: np.ndarray) -> np.ndarray:
     rot = np.empty((n_j, n_frames, 3, 3))
     eye = np.broadcast_to(np.eye(3), (n_frames, 3, 3))
     for j in range(n_j):
-        local_t = np.broadcast_to(hier.offsets[j], (n_frames, 3)).copy()
+        p = hier.parents[j]
+        moved = p >= 0 and any(c.lower() in _POS_CHANNELS for c in hier.channels[j])
+        local_t = (np.zeros((n_frames, 3)) if moved  # channels are the local position (module docstring)
+                   else np.broadcast_to(hier.offsets[j], (n_frames, 3)).copy())
         local_r = None
         for k, ch in enumerate(hier.channels[j]):
             col = values[:, hier.channel_start[j] + k]
@@ -333,7 +388,6 @@ def forward_kinematics(hier: BvhHierarchy, values: np.ndarray) -> np.ndarray:
             else:
                 r = _axis_rotation(_ROT_CHANNELS[key], col)
                 local_r = r if local_r is None else local_r @ r
-        p = hier.parents[j]
         if p < 0:
             pos[:, j] = local_t
             rot[j] = eye if local_r is None else local_r
@@ -359,3 +413,49 @@ def read_bvh_points(path: str | Path) -> SourcePoints:
             "bvh_end_sites": [n for n, e in zip(motion.hierarchy.names, motion.hierarchy.end_site) if e]}
     return SourcePoints(names=motion.hierarchy.names, positions=pos, source=motion.source, fmt="bvh",
                         unit=None, fps=motion.fps, up_axis=None, meta=meta)
+
+
+def _number(x: float) -> str:
+    """A channel or OFFSET value with enough digits to read back to ~1e-10 of its magnitude."""
+    return f"{x:.10g}"
+
+
+def bvh_motion_text(motion: BvhMotion) -> str:
+    """The BVH text of ``motion``: its hierarchy (End Sites as ``End Site`` blocks) and its values.
+
+    ``read_bvh`` of this text gives back the same names, offsets, channels and values (numbers
+    with 10 significant digits).
+    """
+    h = motion.hierarchy
+    kids: list[list[int]] = [[] for _ in h.names]
+    for j, p in enumerate(h.parents):
+        if p >= 0:
+            kids[p].append(j)
+    lines = ["HIERARCHY"]
+
+    def emit(j: int, depth: int) -> None:
+        pad = "\t" * depth
+        if h.end_site[j]:
+            lines.append(f"{pad}End Site")
+        else:
+            lines.append(f"{pad}{'ROOT' if h.parents[j] < 0 else 'JOINT'} {h.names[j]}")
+        lines.append(pad + "{")
+        lines.append(f"{pad}\tOFFSET {' '.join(_number(v) for v in h.offsets[j])}")
+        if not h.end_site[j]:
+            lines.append(f"{pad}\tCHANNELS {len(h.channels[j])} {' '.join(h.channels[j])}".rstrip())
+        for k in kids[j]:
+            emit(k, depth + 1)
+        lines.append(pad + "}")
+
+    emit(h.parents.index(-1), 0)
+    lines += ["MOTION", f"Frames: {len(motion.values)}", f"Frame Time: {motion.frame_time:.10g}"]
+    lines += [" ".join(_number(v) for v in row) for row in motion.values]
+    return "\n".join(lines) + "\n"
+
+
+def write_bvh_motion(motion: BvhMotion, path: str | Path) -> Path:
+    """Write :func:`bvh_motion_text` to ``path`` atomically; returns the path."""
+    path = Path(path)
+    with atomic_file(path) as tmp:
+        tmp.write_text(bvh_motion_text(motion), encoding="utf-8")
+    return path
