@@ -150,3 +150,44 @@ def test_truncated_c3d_rejected(shared_data, tmp_path):
     bad.write_bytes((shared_data / PIG).read_bytes()[:5000])
     with pytest.raises(InputError, match=r"cut\.c3d: c3d: truncated: the header promises 315 frames"):
         load_take(bad)
+
+
+def test_zero_gaps_are_missing_whatever_the_residual(shared_data, tmp_path, capsys):
+    """A C3D written by the project (ezc3d) with gaps stored as (0, 0, 0) and residual 0, as
+    Qualisys writes them: they read as missing, and ``inspect`` reports them."""
+    import json
+
+    from wasou_ik.cli import main
+    from wasou_ik.ik.export import write_c3d
+    from wasou_ik.ik.result import Reconstruction
+
+    walk = load_take(shared_data / "cmu_131/131_01.bvh").crop(100, 160)
+    pos = walk.positions.copy()
+    j = walk.joints.index("left_wrist")
+    pos[10:25, j] = 0.0       # a 15-frame gap of one joint
+    pos[40] = 0.0             # one frame with every joint lost
+    n = len(pos)
+    rec = Reconstruction(joints=walk.joints, positions=pos, frames=walk.frames, fps=walk.fps, q=np.zeros((n, 0)),
+                         status=np.zeros(n, dtype=np.int64), visible_joints=(), visible_error_mm=np.zeros((n, 0)),
+                         d_mm=5.0)
+    path = write_c3d(rec, tmp_path / "zero_gaps.c3d")
+    raw = ezc3d.c3d(str(path))["data"]["meta_points"]["residuals"][0]
+    assert (raw >= 0).all()  # the residual does not mark these gaps
+    pts = read_c3d(path)
+    got = pts.positions[:, pts.names.index("left_wrist")]
+    expect = np.zeros(n, dtype=bool)
+    expect[10:25] = True
+    expect[40] = True
+    np.testing.assert_array_equal(np.isnan(got).all(axis=1), expect)
+    assert pts.meta["c3d_zero_samples"]["left_wrist"] == 16 and pts.meta["c3d_zero_samples"]["head"] == 1
+    take = load_take(path)
+    assert take.first_frame == 100 and take.n_frames == 60
+    assert take.missing_fraction()["left_wrist"] == pytest.approx(16 / 60)
+    ok = ~np.isnan(take.positions[..., 0])
+    np.testing.assert_allclose(take.positions[ok], walk.positions[ok], atol=1e-3)  # float32 storage
+    assert main(["inspect", str(path), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["c3d_zero_samples"]["left_wrist"] == 16 and len(info["c3d_zero_samples"]) == 25
+    assert info["missing_fraction"]["left_wrist"] == pytest.approx(16 / 60, abs=1e-6)
+    assert main(["inspect", str(path)]) == 0
+    assert "C3D zero gaps 40 samples at exactly (0, 0, 0) in 25 points" in capsys.readouterr().out

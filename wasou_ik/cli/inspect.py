@@ -1,7 +1,8 @@
 """``wasou-ik inspect FILE [--rig NAME_OR_PATH] [--map NAME_OR_PATH] [--unit U] [--fps F] [--json]``.
 
 Reads a take (BVH, C3D, CSV, NPZ) onto a rig and reports frames, frame rate, duration, the map
-chosen (and why), joints found and missing, the fraction of missing samples per joint, and the
+chosen (and why), joints found and missing, C3D gaps stored as (0, 0, 0) (read as missing), the
+fraction of missing samples per joint, and the
 bone lengths (median, spread = interquartile range) per bone, keyed by the bone's child joint.
 """
 
@@ -48,6 +49,7 @@ def summary(take: Take) -> dict:
         "tpose_frames": take.meta.get("tpose_frames", []),
         "joints": list(take.joints),
         "joints_missing": [j for j, m in miss.items() if m == 1.0],
+        "c3d_zero_samples": dict(take.meta.get("c3d_zero_samples", {})),
         "missing_fraction": {j: round(m, 6) for j, m in miss.items()},
         "bone_length_mm": {c: _num(b.median_mm) for c, b in bones.items()},
         "bone_spread_mm": {c: _num(b.spread_mm) for c, b in bones.items()},
@@ -66,6 +68,12 @@ def _text(info: dict) -> str:
         f"T-pose frames {info['tpose_frames'] or 'none'}",
         f"joints        {len(info['joints']) - len(info['joints_missing'])} found, "
         f"{len(info['joints_missing'])} missing{': ' + ', '.join(info['joints_missing']) if info['joints_missing'] else ''}",
+    ]
+    if info["c3d_zero_samples"]:
+        z = info["c3d_zero_samples"]
+        lines.append(f"C3D zero gaps {sum(z.values())} samples at exactly (0, 0, 0) in {len(z)} points, read as "
+                     f"missing: {', '.join(f'{k} {v}' for k, v in sorted(z.items()))}")
+    lines += [
         "",
         f"{'joint':<24}{'missing':>9}{'bone from':>18}{'median mm':>11}{'spread mm':>11}",
     ]

@@ -1,11 +1,15 @@
 """C3D files (marker trajectories) read with ezc3d.
 
 Points are the ``POINT`` group's labelled trajectories (``LABELS``, ``LABELS2``, ...). A sample
-whose residual is negative is missing (``NaN``). Points that are not positions (those listed in
+whose residual is negative is missing (``NaN``), and so is a sample at exactly ``(0, 0, 0)``
+whatever its residual: several systems (Qualisys among them) store a gap that way, and no marker
+sits exactly on the origin in all three coordinates (the counts per point are kept in
+``meta["c3d_zero_samples"]``). Points that are not positions (those listed in
 ``POINT:ANGLES``, ``FORCES``, ``MOMENTS``, ``POWERS``, ``SCALARS``) are left out. The length
 unit is ``POINT:UNITS``, the rate ``POINT:RATE`` (header rate as fallback), the up axis the
-axis named by ``POINT:Y_SCREEN`` (Vicon writes ``+Z``; default ``z``). Row 0 is frame 0 of the
-take; the header's own first frame number is kept in ``meta["c3d_first_frame"]``. Subject
+axis named by ``POINT:Y_SCREEN`` (Vicon writes ``+Z``; default ``z``). Row 0 is the header's
+first frame (ezc3d's 0-based number, also kept in ``meta["c3d_first_frame"]``), so a file cut
+from a longer trial keeps its frame numbers. Subject
 measurements in ``PROCESSING`` (Plug-in-Gait: ``LKneeWidth``, ``InterAsisDistance``, ...)
 become :attr:`SourcePoints.parameters`; the marker diameter (``PROCESSING:Marker Diameter`` or
 ``SEG:MARKER_DIAMETER``) also gives ``MarkerRadius``.
@@ -98,6 +102,8 @@ def read_c3d(path: str | Path) -> SourcePoints:
     resid = c3d["data"]["meta_points"]["residuals"]
     if resid is not None and np.size(resid):
         xyz[np.asarray(resid)[0].T < 0] = np.nan
+    zero = np.all(xyz == 0.0, axis=2)  # (F, N): a gap stored at the origin
+    xyz[zero] = np.nan
     keep, names, seen = [], [], set()
     for i, lab in enumerate(labels):
         if not lab or lab in skip:
@@ -136,6 +142,9 @@ def read_c3d(path: str | Path) -> SourcePoints:
             subject["MarkerDiameter"] = float(np.ravel(dia)[0])
     if "MarkerDiameter" in subject:
         subject["MarkerRadius"] = subject["MarkerDiameter"] / 2.0
-    meta = {"c3d_first_frame": int(c3d["header"]["points"]["first_frame"]), "c3d_units": unit}
+    first = int(c3d["header"]["points"]["first_frame"])
+    zeros = zero[:, keep].sum(axis=0)
+    meta = {"c3d_first_frame": first, "c3d_units": unit,
+            "c3d_zero_samples": {n: int(z) for n, z in zip(names, zeros) if z}}
     return SourcePoints(names=tuple(names), positions=xyz[:, keep], source=source, fmt="c3d", unit=unit,
-                        fps=fps, up_axis=up, parameters=subject, meta=meta)
+                        fps=fps, up_axis=up, first_frame=max(first, 0), parameters=subject, meta=meta)
