@@ -1,0 +1,148 @@
+"""The pose model (wasou_ik.ik.pose_model) against relations known by construction."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wasou_ik.errors import InputError
+from wasou_ik.ik.body_frame import from_body, heading_rotations, to_body
+from wasou_ik.ik.pose_model import PoseModelSettings, fit_pose_model
+
+JOINTS = ("hip", "knee_l", "head", "left_wrist", "right_wrist", "left_ankle", "right_ankle", "elbow_r")
+VISIBLE = ("head", "left_wrist", "right_wrist", "left_ankle", "right_ankle")
+HIDDEN = ("hip", "knee_l", "elbow_r")
+
+
+def _actor(n: int, rng: np.random.Generator, a: np.ndarray, b: np.ndarray, noise_mm: float = 0.0,
+           bend: float = 0.0, wrist_lift_mm: float = 0.0):
+    """A synthetic actor whose hidden joints are ``y = A φ + b`` in the body frame (+ noise).
+
+    The visible body-frame coordinates are drawn so that the left-right sum has no forward
+    component: the heading computed from the data is then exactly the yaw ``ψ`` used to place the
+    body in the world, so the relation holds in the frame the model builds.
+    """
+    lw = np.stack([rng.normal(250, 60, n), rng.normal(0, 150, n), rng.normal(-600, 120, n) + wrist_lift_mm], 1)
+    rw = np.stack([rng.normal(-250, 60, n), rng.normal(0, 150, n), rng.normal(-600, 120, n)], 1)
+    la = np.stack([rng.normal(120, 30, n), rng.normal(0, 200, n), rng.normal(-1550, 40, n)], 1)
+    ra = np.stack([rng.normal(-120, 30, n), np.zeros(n), rng.normal(-1550, 40, n)], 1)
+    ra[:, 1] = la[:, 1] + lw[:, 1] - rw[:, 1]  # Σ (left − right) has y = 0: heading along x
+    head_z = rng.normal(1650, 30, n)
+    phi = np.concatenate([lw, rw, la, ra, head_z[:, None]], axis=1)  # (n, 13)
+    y = phi @ a + b + noise_mm * rng.standard_normal((n, 9))
+    y += bend * ((lw[:, 2:3] + 600.0) / 120.0) ** 2  # a curved relation: linear only near the training poses
+    psi = rng.uniform(-np.pi, np.pi, n)
+    c, s = np.cos(psi), np.sin(psi)
+    rot = np.zeros((n, 3, 3))
+    rot[:, 0, 0], rot[:, 0, 1], rot[:, 1, 0], rot[:, 1, 1], rot[:, 2, 2] = c, -s, s, c, 1.0
+    head = np.stack([rng.uniform(-2000, 2000, n), rng.uniform(-2000, 2000, n), head_z], 1)
+    body = {"left_wrist": lw, "right_wrist": rw, "left_ankle": la, "right_ankle": ra,
+            "hip": y[:, 0:3], "knee_l": y[:, 3:6], "elbow_r": y[:, 6:9]}
+    pos = np.zeros((n, len(JOINTS), 3))
+    pos[:, JOINTS.index("head")] = head
+    for name, x in body.items():
+        pos[:, JOINTS.index(name)] = from_body(x[:, None, :], head, rot)[:, 0]
+    return pos
+
+
+def _relation(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    a = 0.3 * rng.standard_normal((13, 9))
+    b = rng.normal(0, 200, 9)
+    return a, b
+
+
+def test_body_frame_round_trip_and_heading():
+    rng = np.random.default_rng(0)
+    head = rng.normal(0, 500, (4, 3))
+    left = head[:, None, :] + np.array([[[0.0, 300, -900]]])   # left is +y: heading x̂ = +y
+    right = head[:, None, :] + np.array([[[0.0, -300, -900]]])
+    rot = heading_rotations(head, left, right)
+    np.testing.assert_allclose(rot[:, :, 0], np.tile([0.0, 1, 0], (4, 1)), atol=1e-12)
+    np.testing.assert_allclose(rot[:, :, 1], np.tile([-1.0, 0, 0], (4, 1)), atol=1e-12)  # forward = z × x
+    pts = rng.normal(0, 500, (4, 6, 3))
+    np.testing.assert_allclose(from_body(to_body(pts, head, rot), head, rot), pts, atol=1e-9)
+    left[1] = np.nan
+    assert np.isnan(heading_rotations(head, left, right)[1]).all()
+
+
+def test_recovers_a_known_linear_relation_exactly():
+    rng = np.random.default_rng(1)
+    a, b = _relation(rng)
+    train = _actor(600, rng, a, b)
+    test = _actor(300, rng, a, b)
+    model = fit_pose_model(train, 60.0, JOINTS, VISIBLE, "head", PoseModelSettings(lag_sets=((),)))
+    pred = model.predict(test, 60.0)
+    truth = test[:, [JOINTS.index(h) for h in model.hidden]]
+    err = np.linalg.norm(pred.mean_mm - truth, axis=2)
+    # noise-free relation, other headings and places: recovered up to the ridge shrinkage
+    assert model.hidden == HIDDEN
+    assert err.max() < 2.0, err.max()
+    assert model.ridge == min(PoseModelSettings().ridges)
+
+
+def test_sigma_is_the_noise_of_the_relation():
+    rng = np.random.default_rng(2)
+    a, b = _relation(rng)
+    noise = 6.0  # mm per axis: RMS 3-D error 6 √3 = 10.4 mm
+    model = fit_pose_model(_actor(1500, rng, a, b, noise), 60.0, JOINTS, VISIBLE, "head",
+                           PoseModelSettings(lag_sets=((),)))
+    np.testing.assert_allclose(model.sigma_mm, noise * np.sqrt(3), rtol=0.08)
+    test = _actor(1000, rng, a, b, noise)
+    pred = model.predict(test, 60.0)
+    err = np.linalg.norm(pred.mean_mm - test[:, [JOINTS.index(h) for h in HIDDEN]], axis=2)
+    # 3-D Gaussian error, σ = RMS: P(‖e‖ < 2σ) = P(χ₃ < 2√3) = 0.992
+    assert 0.975 < np.mean(err < 2 * pred.sigma_mm) <= 1.0
+    np.testing.assert_allclose(np.sqrt(np.mean(err**2, axis=0)), noise * np.sqrt(3), rtol=0.1)
+
+
+def test_prediction_ignores_hidden_joints_and_follows_the_body():
+    rng = np.random.default_rng(3)
+    a, b = _relation(rng)
+    model = fit_pose_model(_actor(500, rng, a, b, 3.0), 60.0, JOINTS, VISIBLE, "head")
+    test = _actor(100, rng, a, b)
+    masked = test.copy()
+    masked[:, [JOINTS.index(h) for h in HIDDEN]] = np.nan
+    p1, p2 = model.predict(test, 60.0), model.predict(masked, 60.0)
+    np.testing.assert_array_equal(p1.mean_mm, p2.mean_mm)
+    np.testing.assert_array_equal(p1.sigma_mm, p2.sigma_mm)
+    # a rigid turn and shift of the whole take about the vertical turns and shifts the prediction
+    c, s = np.cos(0.7), np.sin(0.7)
+    rz = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+    moved = test @ rz.T + np.array([300.0, -800.0, 0.0])
+    p3 = model.predict(moved, 60.0)
+    np.testing.assert_allclose(p3.mean_mm, p1.mean_mm @ rz.T + np.array([300.0, -800.0, 0.0]), atol=1e-6)
+    np.testing.assert_allclose(p3.sigma_mm, p1.sigma_mm, rtol=1e-9)
+    # a missing visible joint gives NaN for that frame, not a guess
+    masked[5, JOINTS.index("left_wrist")] = np.nan
+    p4 = model.predict(masked, 60.0)
+    assert np.isnan(p4.mean_mm[5]).all() and np.isnan(p4.sigma_mm[5]).all()
+    assert np.isfinite(p4.mean_mm[4]).all()
+
+
+def test_novel_poses_get_a_larger_sigma():
+    rng = np.random.default_rng(4)
+    a, b = _relation(rng)
+    # a curved relation: the linear model's error grows away from the training poses, and so must σ
+    train = _actor(800, rng, a, b, 3.0, bend=20.0)
+    model = fit_pose_model(train, 60.0, JOINTS, VISIBLE, "head", PoseModelSettings(lag_sets=((),)))
+    assert model.novelty_fit[1] > 0
+    near, far = _actor(200, rng, a, b, bend=20.0), _actor(200, rng, a, b, bend=20.0, wrist_lift_mm=500.0)
+    p_near, p_far = model.predict(near, 60.0), model.predict(far, 60.0)
+    e_far = np.linalg.norm(p_far.mean_mm - far[:, [JOINTS.index(h) for h in HIDDEN]], axis=2)
+    # (in 13 feature dimensions one far coordinate moves the k-NN distance less than the error: σ
+    # grows, but by less than the error does)
+    assert np.median(p_far.sigma_mm) > 1.4 * np.median(p_near.sigma_mm)
+    assert np.median(e_far) > 2.0 * np.median(model.sigma_mm)  # the far poses really are worse
+
+
+def test_bad_inputs_name_the_problem():
+    rng = np.random.default_rng(5)
+    a, b = _relation(rng)
+    pos = _actor(40, rng, a, b)
+    with pytest.raises(InputError, match="complete frames"):
+        fit_pose_model(pos[:20], 60.0, JOINTS, VISIBLE, "head")
+    with pytest.raises(InputError, match="left_"):
+        fit_pose_model(pos, 60.0, JOINTS, ("head", "left_wrist"), "head")
+    model = fit_pose_model(_actor(300, rng, a, b), 60.0, JOINTS, VISIBLE, "head")
+    with pytest.raises(InputError, match="positions"):
+        model.predict(pos[:, :3], 60.0)

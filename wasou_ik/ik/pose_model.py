@@ -1,0 +1,326 @@
+"""A pose model of the actor, learned on the suit take: visible joints → hidden joints, with σ.
+
+The suit take is a full-body recording of the same actor doing the same act, so it shows how this
+actor's hidden joints sit given where the head, wrists and ankles are. Everything happens in the
+head-relative, heading-normalised body frame of :mod:`.body_frame` (``x = Rᵀ (X − X_h)``).
+
+**Features** ``φ(n)`` (visible joints only; nothing reads a hidden joint): the body-frame
+coordinates of every visible joint but the head, the head height ``X_h,z``, and, for each lag
+``L`` in ``lags_s`` (seconds), the body-frame velocity of every visible joint,
+``Rᵀ (X(t + L) − X(t − L)) / 2L`` (mm/s; one-sided at the ends of the take).
+
+**Model**: ridge regression of the hidden joints' body-frame coordinates ``y(n)`` on the
+standardised features ``z = (φ − m) / s``,
+
+.. math::
+
+    \\hat y = \\bar y + W^T z, \\qquad
+    W = (Z^T Z + λ N I)^{-1} Z^T (Y − \\bar y),
+
+the world prediction being ``μ_h = X_h + R \\hat y_h``.
+
+**Hyper-parameters** (``λ`` and the lag set) are chosen by blocked cross-validation in time inside
+the suit take only: ``folds`` contiguous blocks, each predicted by a model fitted on the frames
+more than ``gap_s`` away from it; the choice minimises the held-out mean 3-D error over the hidden
+joints. The second take is never looked at.
+
+**Uncertainty** (mm, per hidden joint ``h`` and frame ``n``): with ``e_h`` the held-out 3-D errors
+at the chosen setting, ``σ_h = \\sqrt{mean_n e_h(n)^2}``, scaled by the frame's novelty
+``ν(n)`` (mean distance of ``z(n)`` to its ``k`` nearest training frames, in standard units):
+
+.. math::
+
+    σ_h(n) = σ_h \\sqrt{α + β ν(n)^2},
+
+where ``α, β ≥ 0`` are the least-squares fit of ``mean_h e_h(n)^2 / σ_h^2 ≈ α + β ν(n)^2`` over the
+held-out frames (ν measured against the fold's own training frames). A pose unlike anything in
+the suit take gets a larger σ.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..errors import InputError
+from .body_frame import heading_rotations, to_body, to_body_vectors
+
+
+@dataclass(frozen=True)
+class PoseModelSettings:
+    """Candidates and protocol of the blocked cross-validation (module docstring).
+
+    Attributes
+    ----------
+    ridges:
+        Candidate ``λ`` (per training frame, on standardised features).
+    lag_sets:
+        Candidate sets of velocity lags in seconds (``()``: positions only).
+    folds:
+        Number of contiguous blocks of the suit take.
+    gap_s:
+        Frames within this many seconds of a held-out block are left out of its training set.
+    neighbours:
+        ``k`` of the novelty ``ν``.
+    """
+
+    ridges: tuple[float, ...] = (1e-3, 3e-3, 1e-2, 3e-2, 1e-1)
+    lag_sets: tuple[tuple[float, ...], ...] = ((), (0.1,))
+    folds: int = 5
+    gap_s: float = 0.5
+    neighbours: int = 5
+
+
+@dataclass(frozen=True)
+class CvScore:
+    """Held-out mean 3-D error (mm) of one candidate setting."""
+
+    ridge: float
+    lags_s: tuple[float, ...]
+    mpjpe_mm: float
+
+
+@dataclass(frozen=True)
+class PosePrediction:
+    """The pose model's hidden joints for ``K`` frames.
+
+    Attributes
+    ----------
+    hidden:
+        Hidden joint names (columns).
+    mean_mm:
+        ``(K, H, 3)`` world positions ``μ_h``; NaN where a visible joint needed is missing.
+    sigma_mm:
+        ``(K, H)`` predictive σ (root-mean-square 3-D error) in mm; NaN with ``mean_mm``.
+    novelty:
+        ``(K,)`` the novelty ``ν`` of each frame.
+    """
+
+    hidden: tuple[str, ...]
+    mean_mm: np.ndarray
+    sigma_mm: np.ndarray
+    novelty: np.ndarray
+
+
+@dataclass(frozen=True)
+class PoseFeatures:
+    """How features are made from a take's visible joints (module docstring)."""
+
+    joints: tuple[str, ...]
+    visible: tuple[str, ...]
+    reference: str
+    lags_s: tuple[float, ...]
+
+    def lateral_pairs(self) -> tuple[list[int], list[int]]:
+        """Columns of the visible ``left_*`` joints and their ``right_*`` partners."""
+        left, right = [], []
+        for j in self.visible:
+            if j.startswith("left_") and "right_" + j[5:] in self.visible:
+                left.append(self.joints.index(j))
+                right.append(self.joints.index("right_" + j[5:]))
+        return left, right
+
+    def frame(self, positions_mm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Head positions ``(F, 3)`` and body rotations ``(F, 3, 3)``."""
+        pos = np.asarray(positions_mm, float)
+        left, right = self.lateral_pairs()
+        head = pos[:, self.joints.index(self.reference)]
+        return head, heading_rotations(head, pos[:, left], pos[:, right])
+
+    def compute(self, positions_mm: np.ndarray, fps: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Features ``(F, D)``, head ``(F, 3)`` and rotations ``(F, 3, 3)`` from the visible joints only."""
+        pos = np.asarray(positions_mm, float)
+        head, rot = self.frame(pos)
+        vis = [self.joints.index(j) for j in self.visible]
+        limbs = [self.joints.index(j) for j in self.visible if j != self.reference]
+        parts = [to_body(pos[:, limbs], head, rot).reshape(len(pos), -1), head[:, 2:3]]
+        n = len(pos)
+        for lag in self.lags_s:
+            step = max(1, int(round(lag * fps)))
+            ahead = np.minimum(np.arange(n) + step, n - 1)
+            behind = np.maximum(np.arange(n) - step, 0)
+            dt = np.maximum(ahead - behind, 1) / float(fps)
+            vel = (pos[ahead][:, vis] - pos[behind][:, vis]) / dt[:, None, None]
+            parts.append(to_body_vectors(vel, rot).reshape(n, -1))
+        return np.concatenate(parts, axis=1), head, rot
+
+
+def _ridge(z: np.ndarray, y: np.ndarray, lam: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(W, ȳ)`` of ridge regression on already standardised ``z``."""
+    ym = y.mean(axis=0)
+    a = z.T @ z + lam * len(z) * np.eye(z.shape[1])
+    return np.linalg.solve(a, z.T @ (y - ym)), ym
+
+
+def _standardise(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    m = phi.mean(axis=0)
+    s = phi.std(axis=0)
+    return m, np.where(s > 1e-9, s, 1.0)
+
+
+def _novelty(tree: cKDTree, z: np.ndarray, k: int, skip_self: bool = False) -> np.ndarray:
+    """Mean distance of each row of ``z`` to its ``k`` nearest training rows (NaN rows → NaN)."""
+    out = np.full(len(z), np.nan)
+    ok = np.isfinite(z).all(axis=1)
+    if ok.any():
+        kk = min(k + int(skip_self), tree.n)
+        d, _ = tree.query(z[ok], k=kk)
+        d = np.atleast_2d(d.T).T if kk == 1 else d
+        out[ok] = d[:, int(skip_self):].mean(axis=1)
+    return out
+
+
+def _blocks(n: int, folds: int, gap: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(train, test) row indices of contiguous blocked folds with a gap."""
+    edges = np.linspace(0, n, folds + 1).astype(int)
+    out = []
+    for k in range(folds):
+        a, b = edges[k], edges[k + 1]
+        test = np.arange(a, b)
+        train = np.r_[0:max(0, a - gap), min(n, b + gap):n].astype(int)
+        out.append((train, test))
+    return out
+
+
+@dataclass(frozen=True)
+class PoseModel:
+    """The fitted pose model (module docstring); :func:`fit_pose_model` makes one.
+
+    Attributes
+    ----------
+    features:
+        The feature recipe (joints, visible joints, reference joint, chosen lags).
+    hidden:
+        Hidden joints predicted (output columns).
+    ridge:
+        The chosen ``λ``.
+    feature_mean, feature_scale:
+        ``m`` and ``s`` of the standardisation.
+    weights, output_mean:
+        ``W`` ``(D, 3H)`` and ``ȳ`` ``(3H,)``.
+    sigma_mm:
+        ``(H,)`` held-out RMS 3-D error per hidden joint.
+    novelty_fit:
+        ``(α, β)`` of the novelty scaling.
+    train_z:
+        Standardised training features (for ``ν``).
+    neighbours:
+        ``k`` of ``ν``.
+    cv:
+        Held-out score of every candidate setting.
+    cv_error_mm:
+        ``(N, H)`` held-out 3-D errors at the chosen setting (NaN for frames without features).
+    """
+
+    features: PoseFeatures
+    hidden: tuple[str, ...]
+    ridge: float
+    feature_mean: np.ndarray
+    feature_scale: np.ndarray
+    weights: np.ndarray
+    output_mean: np.ndarray
+    sigma_mm: np.ndarray
+    novelty_fit: tuple[float, float]
+    train_z: np.ndarray
+    neighbours: int
+    cv: tuple[CvScore, ...]
+    cv_error_mm: np.ndarray
+
+    def predict(self, positions_mm: np.ndarray, fps: float) -> PosePrediction:
+        """Hidden joints of ``(K, J, 3)`` positions in the model's joint order (hidden columns unread)."""
+        pos = np.asarray(positions_mm, float)
+        if pos.ndim != 3 or pos.shape[1] != len(self.features.joints):
+            raise InputError("pose model", "positions",
+                             f"expected (frames, {len(self.features.joints)}, 3), got {pos.shape}")
+        masked = pos.copy()
+        masked[:, [self.features.joints.index(h) for h in self.hidden]] = np.nan
+        phi, head, rot = self.features.compute(masked, fps)
+        z = (phi - self.feature_mean) / self.feature_scale
+        y = z @ self.weights + self.output_mean
+        h = len(self.hidden)
+        body = y.reshape(len(pos), h, 3)
+        mean = head[:, None, :] + np.einsum("fik,fpk->fpi", rot, body)
+        nu = _novelty(cKDTree(self.train_z), z, self.neighbours)
+        a, b = self.novelty_fit
+        sigma = self.sigma_mm[None, :] * np.sqrt(a + b * nu**2)[:, None]
+        bad = ~np.isfinite(mean).all(axis=2) | ~np.isfinite(sigma)
+        mean[bad] = np.nan
+        sigma = np.where(bad, np.nan, sigma)
+        return PosePrediction(hidden=self.hidden, mean_mm=mean, sigma_mm=sigma, novelty=nu)
+
+
+def fit_pose_model(positions_mm: np.ndarray, fps: float, joints: tuple[str, ...], visible: tuple[str, ...],
+                   reference: str, settings: PoseModelSettings | None = None) -> PoseModel:
+    """Fit the pose model on a suit take's ``(N, J, 3)`` positions (every joint measured).
+
+    Frames where a feature or a hidden joint is missing are left out of the fit. Raises
+    :class:`InputError` when the visible joints have no left/right pair (no heading) or fewer
+    frames remain than needed for the cross-validation.
+    """
+    st = settings or PoseModelSettings()
+    joints, visible = tuple(joints), tuple(visible)
+    if reference not in visible:
+        raise InputError("pose model", "reference", f"reference joint {reference!r} is not visible")
+    hidden = tuple(j for j in joints if j not in visible)
+    pos = np.asarray(positions_mm, float)
+    y_all = None
+    cands = []
+    best = None
+    for lags in st.lag_sets:
+        feat = PoseFeatures(joints=joints, visible=visible, reference=reference, lags_s=tuple(lags))
+        if not feat.lateral_pairs()[0]:
+            raise InputError("pose model", "visible", "no left_*/right_* pair among the visible joints: no heading")
+        phi, head, rot = feat.compute(pos, fps)
+        y = to_body(pos[:, [joints.index(h) for h in hidden]], head, rot).reshape(len(pos), -1)
+        if y_all is None:
+            y_all = y
+        rows = np.flatnonzero(np.isfinite(phi).all(axis=1) & np.isfinite(y).all(axis=1))
+        if len(rows) < max(4 * phi.shape[1], 10 * st.folds):
+            raise InputError("pose model", "suit take",
+                             f"only {len(rows)} complete frames to learn the pose model from")
+        gap = int(round(st.gap_s * fps))
+        for lam in st.ridges:
+            err = np.full((len(pos), len(hidden)), np.nan)
+            for train, test in _blocks(len(rows), st.folds, gap):
+                tr, te = rows[train], rows[test]
+                m, s = _standardise(phi[tr])
+                w, ym = _ridge((phi[tr] - m) / s, y[tr], lam)
+                pred = ((phi[te] - m) / s) @ w + ym
+                err[te] = np.linalg.norm((pred - y[te]).reshape(len(te), -1, 3), axis=2)
+            score = float(np.nanmean(err))
+            cands.append(CvScore(ridge=float(lam), lags_s=tuple(lags), mpjpe_mm=score))
+            if best is None or score < best[0]:
+                best = (score, lam, feat, phi, y, rows, err)
+    _, lam, feat, phi, y, rows, err = best
+    sigma = np.sqrt(np.nanmean(err[rows] ** 2, axis=0))
+    # novelty of every held-out frame against its own fold's training frames
+    gap = int(round(st.gap_s * fps))
+    nu = np.full(len(pos), np.nan)
+    for train, test in _blocks(len(rows), st.folds, gap):
+        tr, te = rows[train], rows[test]
+        m, s = _standardise(phi[tr])
+        nu[te] = _novelty(cKDTree((phi[tr] - m) / s), (phi[te] - m) / s, st.neighbours)
+    r2 = np.mean(err[rows] ** 2 / sigma[None, :] ** 2, axis=1)
+    a, b = _nonneg_line(nu[rows] ** 2, r2)
+    m, s = _standardise(phi[rows])
+    z = (phi[rows] - m) / s
+    w, ym = _ridge(z, y[rows], lam)
+    return PoseModel(features=feat, hidden=hidden, ridge=float(lam), feature_mean=m, feature_scale=s, weights=w,
+                     output_mean=ym, sigma_mm=sigma, novelty_fit=(a, b), train_z=z, neighbours=st.neighbours,
+                     cv=tuple(cands), cv_error_mm=err)
+
+
+def _nonneg_line(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
+    """Least-squares ``y ≈ α + β x`` with ``α, β ≥ 0`` (the constrained optimum of a 2-parameter fit)."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    a_mat = np.stack([np.ones_like(x), x], axis=1)
+    coef, *_ = np.linalg.lstsq(a_mat, y, rcond=None)
+    if coef[0] >= 0 and coef[1] >= 0:
+        return float(coef[0]), float(coef[1])
+    options = [(float(max(y.mean(), 0.0)), 0.0)]
+    xx = float(x @ x)
+    if xx > 0:
+        options.append((0.0, float(max(x @ y / xx, 0.0))))
+    return min(options, key=lambda c: float(np.sum((c[0] + c[1] * x - y) ** 2)))
