@@ -31,6 +31,7 @@ from wasou_ik.ik.baselines import cobyla_frames, sample_indices  # noqa: E402
 from wasou_ik.ik.evaluate import prepare_pair  # noqa: E402
 from wasou_ik.ik.metrics import figures, jitter_mm  # noqa: E402
 from wasou_ik.ik.per_frame import FrameSolver, IpoptSettings, solve_frames  # noqa: E402
+from wasou_ik.ik.posture import PostureWeights  # noqa: E402
 from wasou_ik.ik.trajectory import TrajectorySolver, solve_trajectory  # noqa: E402
 from shared_pairs import PAIRS, load_pair  # noqa: E402  (scripts/shared_pairs.py)
 
@@ -53,7 +54,7 @@ def main() -> int:
     hid = (rig.hidden, rig.visible)
 
     def run(settings, sl):
-        fs = FrameSolver(ctx.fk, ctx.layout, rig.joints, rig.visible, settings=settings)
+        fs = FrameSolver(ctx.fk, ctx.layout, rig.joints, rig.visible, PostureWeights.for_rig(rig), settings)
         return solve_frames(fs, ref.q[sl], ref.positions_mm[sl], tg[sl], ctx.second.frames[sl], ctx.second.fps, 5.0)
 
     # 1. tuned vs untuned IPOPT, same frames, interleaved order of runs
@@ -77,7 +78,7 @@ def main() -> int:
     # 2. COBYLA vs IPOPT on sampled frames
     if args.cobyla > 0:
         idx = sample_indices(len(ref.q), args.cobyla)
-        fs = FrameSolver(ctx.fk, ctx.layout, rig.joints, rig.visible)
+        fs = FrameSolver(ctx.fk, ctx.layout, rig.joints, rig.visible, PostureWeights.for_rig(rig))
         cr = cobyla_frames(fs.model, ctx.fk, ref.q, ref.positions_mm, tg, idx, 5.0)
         fc = figures(cr.positions_mm, truth[idx], rig.joints, *hid, 5.0, cr.visible_error_mm)
         fi = figures(full.positions[idx], truth[idx], rig.joints, *hid, 5.0, full.visible_error_mm[idx])
@@ -92,7 +93,7 @@ def main() -> int:
     m = min(args.frames, len(ref.q))
     a = (len(ref.q) - m) // 2
     sl = slice(a, a + m)
-    fs = FrameSolver(ctx.fk, ctx.layout, rig.joints, rig.visible)
+    fs = FrameSolver(ctx.fk, ctx.layout, rig.joints, rig.visible, PostureWeights.for_rig(rig))
     pf = solve_frames(fs, ref.q[sl], ref.positions_mm[sl], tg[sl], ctx.second.frames[sl], ctx.second.fps, 5.0)
     t0 = time.perf_counter()
     tr = solve_trajectory(TrajectorySolver(fs, window=20), ref.q[sl], ref.positions_mm[sl], tg[sl],

@@ -59,6 +59,7 @@ from wasou_ik.ik.orientation import align_to_visible  # noqa: E402
 from wasou_ik.ik.per_frame import FrameSolver, solve_frames  # noqa: E402
 from wasou_ik.ik.posture import PostureWeights  # noqa: E402
 from wasou_ik.ik.reference import reference_poses  # noqa: E402
+from wasou_ik.rig import load_rig  # noqa: E402
 from shared_pairs import PAIRS, load_pair  # noqa: E402  (scripts/shared_pairs.py)
 
 
@@ -148,8 +149,8 @@ def evaluate_times(ctx, s_time: np.ndarray, weights: PostureWeights | None = Non
     copy = ref
     if align:
         ref = align_to_visible(copy, ctx.targets_mm, rig.joints, rig.visible, ctx.second.fps,
-                               reference_joint=rig.reference)
-    fs = FrameSolver(ctx.fk, ctx.layout, rig.joints, rig.visible, weights)
+                               reference_joint=rig.reference, feet=rig.feet)
+    fs = FrameSolver(ctx.fk, ctx.layout, rig.joints, rig.visible, weights or PostureWeights.for_rig(rig))
     t0 = time.perf_counter()
     rec = solve_frames(fs, ref.q, ref.positions_mm, ctx.targets_mm, ctx.second.frames, ctx.second.fps, 5.0)
     secs = time.perf_counter() - t0
@@ -175,7 +176,7 @@ def parse_weights(text: str | None) -> PostureWeights | None:
             kw[k] = float(v)
         else:
             kw["angle_" + k] = float(v)
-    return PostureWeights().scaled(**kw)
+    return PostureWeights.for_rig(load_rig()).scaled(**kw)
 
 
 def main() -> int:

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from wasou_ik.actor import default_actor_urdf, load_actor
-from wasou_ik.actor.template import TEMPLATE_DIRECTIONS, TYPICAL_LENGTHS_MM
 from wasou_ik.actor.urdf_writer import rotating_joints
 from wasou_ik.errors import InputError, RigMismatchError
 from wasou_ik.rig import load_rig
@@ -30,11 +29,11 @@ def test_default_actor_structure_and_rest_pose():
     idx = {j: k for k, j in enumerate(RIG.joints)}
     np.testing.assert_allclose(p[idx["hip"]], 0.0, atol=1e-12)
     # left wrist of the T-pose: clavicle + shoulder + elbow + wrist lengths along +y, spine up z
-    cl = np.array(TEMPLATE_DIRECTIONS["left_clavicle"]) * 130.0
+    cl = np.array(RIG.rest_direction("left_clavicle")) * 130.0
     expect = np.array([0.0, 150 + 290 + 260, 110 + 120 + 120]) + cl
     np.testing.assert_allclose(p[idx["left_wrist"]], expect, atol=1e-9)
     for child, length in actor.bone_lengths_mm().items():
-        assert length == pytest.approx(TYPICAL_LENGTHS_MM[child], abs=1e-9)
+        assert length == pytest.approx(RIG.typical_length_mm(child), abs=1e-9)
 
 
 def test_root_placement_moves_everything_in_mm():

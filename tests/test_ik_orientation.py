@@ -36,7 +36,7 @@ def test_known_rigid_rotation_is_recovered_for_every_joint(toy):
     rot = Rotation.from_rotvec(np.radians(40.0) * np.array([0.3, 0.2, 0.93]) / np.linalg.norm([0.3, 0.2, 0.93]))
     tg = _rotated_targets(rig, ref, rot)
     out = align_to_visible(ref, tg, rig.joints, rig.visible, fps=30.0, reference_joint=rig.reference,
-                           window_s=1 / 30.0)
+                           feet=rig.feet, window_s=1 / 30.0)
     h = ref.positions_mm[:, rig.joints.index(rig.reference)][:, None, :]
     want = h + rot.apply((ref.positions_mm - h).reshape(-1, 3)).reshape(ref.positions_mm.shape)
     np.testing.assert_allclose(out.positions_mm, want, atol=1e-6)
@@ -51,8 +51,9 @@ def test_non_rigid_limb_differences_are_mostly_left_to_the_ik(toy):
     rng = np.random.default_rng(3)
     limbs = [i for i, j in enumerate(rig.visible) if j != rig.reference and "ankle" not in j]
     tg[:, limbs, :2] += rng.normal(0.0, 200.0, size=(len(limbs), 2))
-    gated = align_to_visible(ref, tg, rig.joints, rig.visible, fps=30.0, reference_joint=rig.reference)
-    raw = align_to_visible(ref, tg, rig.joints, rig.visible, fps=30.0, reference_joint=rig.reference, power=0.0)
+    gated = align_to_visible(ref, tg, rig.joints, rig.visible, fps=30.0, reference_joint=rig.reference, feet=rig.feet)
+    raw = align_to_visible(ref, tg, rig.joints, rig.visible, fps=30.0, reference_joint=rig.reference,
+                           feet=rig.feet, power=0.0)
 
     def angle(r):
         rel = Rotation.from_quat(r.q[:, 3:7]) * Rotation.from_quat(ref.q[:, 3:7]).inv()
@@ -67,7 +68,7 @@ def test_frames_without_feet_or_head_keep_the_copy_pose(toy):
     tg = _rotated_targets(rig, ref, Rotation.from_euler("z", 30, degrees=True))
     tg[3, list(rig.visible).index("left_ankle")] = np.nan
     tg[7, list(rig.visible).index(rig.reference)] = np.nan
-    out = align_to_visible(ref, tg, rig.joints, rig.visible, fps=30.0, reference_joint=rig.reference)
+    out = align_to_visible(ref, tg, rig.joints, rig.visible, fps=30.0, reference_joint=rig.reference, feet=rig.feet)
     for i in (3, 7):
         np.testing.assert_array_equal(out.q[i], ref.q[i])
         np.testing.assert_array_equal(out.positions_mm[i], ref.positions_mm[i])

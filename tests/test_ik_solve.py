@@ -8,6 +8,7 @@ from wasou_ik.errors import InputError
 from wasou_ik.ik.kinematics import batch_positions_mm
 from wasou_ik.ik.layout import q_layout
 from wasou_ik.ik.per_frame import FrameSolver, solve_frames
+from wasou_ik.ik.posture import PostureWeights
 from wasou_ik.ik.result import INFEASIBLE, NO_TARGETS, OK, PARTIAL
 from wasou_ik.ik.trajectory import TrajectorySolver, solve_trajectory
 
@@ -19,7 +20,7 @@ def setup():
     actor, fk = make_actor()
     layout = q_layout(actor.model)
     rig = actor.rig
-    solver = FrameSolver(fk, layout, rig.joints, rig.visible)
+    solver = FrameSolver(fk, layout, rig.joints, rig.visible, PostureWeights.for_rig(rig))
     truth_q = smooth_motion(actor.model, 30, np.random.default_rng(7), fps=120.0)
     truth = batch_positions_mm(fk, truth_q)
     vis = [rig.joints.index(j) for j in rig.visible]

@@ -17,6 +17,7 @@ Every function takes and returns millimetres and frame numbers at a stated rate;
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
@@ -26,6 +27,8 @@ import numpy as np
 from .errors import InputError
 from .rig import Rig, load_rig
 from .take import Take, exact_rate
+
+log = logging.getLogger(__name__)
 
 
 def _rig(rig: Rig | str | None) -> Rig:
@@ -150,7 +153,10 @@ def _reconstruct_per_frame(actor: Any, suit: Take, suit_fit: Any, kimono: Take, 
     suit_time = correspondence.suit_time(kimono.frames)
     ref = reference_poses(fk, layout, suit_fit.q, int(suit_fit.frames[0]), suit_time, kim.joint(rig.reference),
                           rig.index(rig.reference), correspondence.offset_mm)
-    weights = PostureWeights()
+    warning = rig.ik_defaults_warning()
+    if warning:
+        log.warning("%s", warning)
+    weights = PostureWeights.for_rig(rig)
     if posture_weight is not None and posture_weight != 1.0:
         weights = weights.scaled(visible=weights.visible / float(posture_weight))
     solver: Any = FrameSolver(fk, layout, tuple(rig.joints), tuple(rig.visible), weights)
@@ -159,7 +165,7 @@ def _reconstruct_per_frame(actor: Any, suit: Take, suit_fit: Any, kimono: Take, 
     targets = kimono.select(list(rig.visible)).positions
     copy = ref  # the copy baseline (head-aligned, §7.1); the IK starts from it re-oriented
     ref = align_to_visible(copy, targets, tuple(rig.joints), tuple(rig.visible), kimono.fps,
-                           reference_joint=rig.reference)
+                           reference_joint=rig.reference, feet=rig.feet)
     if mode == "frame":
         rec = solve_frames(solver, ref.q, ref.positions_mm, targets, kimono.frames, kimono.fps, d_mm)
         return rec, copy

@@ -29,7 +29,6 @@ from ..errors import InputError, RigMismatchError
 from ..rig import Rig
 from ..take import Take
 from .rotation_fit import kabsch
-from .template import TEMPLATE_DIRECTIONS
 
 #: Below this median length (mm) a bone is treated as zero-length.
 ZERO_LENGTH_MM = 1e-6
@@ -74,11 +73,12 @@ class Measurement:
 
 
 def _template_dirs(take: Take, rig: Rig) -> dict[str, np.ndarray]:
-    """Template direction per bone; for joints outside the template, the median measured direction."""
+    """Rest direction per bone (the rig's ``[rest]``); for bones without one, the median measured direction."""
     out = {}
     for parent, child in rig.bones:
-        if child in TEMPLATE_DIRECTIONS:
-            out[child] = np.array(TEMPLATE_DIRECTIONS[child])
+        d = rig.rest_direction(child)
+        if d is not None:
+            out[child] = np.array(d)
             continue
         seg = take.joint(child) - take.joint(parent)
         n = np.linalg.norm(seg, axis=1)

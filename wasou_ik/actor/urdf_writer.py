@@ -10,7 +10,7 @@ Structure (see ``skeleton_urdf/README.md``):
   ``t_j = o_j`` (metres) — intrinsic XYZ Euler angles;
 * a leaf joint (no children: toe ends, head top, wrists of a hand-less rig) rotates nothing and hangs
   by the fixed joint ``j_fixed`` at its offset;
-* limits come from :mod:`wasou_ik.actor.template`.
+* limits come from the rig (its ``[limits]`` table, :meth:`wasou_ik.rig.Rig.joint_limit`).
 
 Lengths enter in millimetres and are written in metres through :func:`wasou_ik.units.mm_to_m`.
 """
@@ -23,17 +23,16 @@ from xml.sax.saxutils import escape, quoteattr
 import numpy as np
 
 from ..errors import InputError
-from ..rig import Rig
+from ..rig import EULER_AXES, Rig
 from ..units import mm_to_m
-from .template import joint_limits
 
-AXES: tuple[str, ...] = ("x", "y", "z")
+AXES: tuple[str, ...] = EULER_AXES
 _AXIS_VEC = {"x": "1 0 0", "y": "0 1 0", "z": "0 0 1"}
 
 
 def rotating_joints(rig: Rig) -> tuple[str, ...]:
     """Non-root rig joints with at least one child: each gets three revolute joints."""
-    return tuple(j for j in rig.joints if rig.parent(j) is not None and rig.children(j))
+    return rig.rotating
 
 
 def leaf_joints(rig: Rig) -> tuple[str, ...]:
@@ -87,7 +86,7 @@ def urdf_text(rig: Rig, offsets_mm: Mapping[str, np.ndarray], name: str = "actor
         for link in links[1:3]:
             lines.append(f"  <link name={quoteattr(link)}/>")
         for k, axis in enumerate(AXES):
-            lo, hi = joint_limits(child, axis)
+            lo, hi = rig.joint_limit(child, axis)
             lines.append(f"  <joint name={quoteattr(revolute_name(child, axis))} type=\"revolute\">")
             lines.append(f"    <parent link={quoteattr(links[k])}/><child link={quoteattr(links[k + 1])}/>")
             origin = xyz if k == 0 else "0 0 0"

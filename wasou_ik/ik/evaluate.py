@@ -101,13 +101,18 @@ def _suit_times(corr, second: Take, suit: Take, match_fps: float) -> np.ndarray:
 
 def prepare_pair(suit: Take, second: Take, rig: Rig, *, match_fps: float | None = None, solver: str = "trws",
                  match_params=None, align: bool = True) -> PairContext:
-    """Steps 1-3 of the module docstring (``align=False``: the IK starts from the copy pose)."""
+    """Steps 1-3 of the module docstring (``align=False``: the IK starts from the copy pose).
+
+    A rig without its IK tables gets one warning line naming the joints and the defaults used."""
     from matching import MatchingInputError, match
 
     from ..actor import generate_urdf_for_take, load_actor
     from ..actor.casadi_fk import casadi_fk
     from ..actor.suit_fit import fit_suit
 
+    warning = rig.ik_defaults_warning()
+    if warning:
+        log.warning("%s", warning)
     for take, name in ((suit, "SUIT"), (second, "SECOND")):
         missing = [j for j in rig.joints if j not in take.joints]
         if missing:
@@ -144,7 +149,7 @@ def prepare_pair(suit: Take, second: Take, rig: Rig, *, match_fps: float | None 
     copy = ref
     if align:
         ref = align_to_visible(copy, targets, tuple(rig.joints), tuple(rig.visible), second.fps,
-                               reference_joint=rig.reference)
+                               reference_joint=rig.reference, feet=rig.feet)
     secs["reference"] = time.perf_counter() - t0
     return PairContext(rig=rig, actor=actor, fk=fk, layout=layout, suit=suit, second=second, q_suit=fit.q,
                        correspondence=corr, reference=ref, targets_mm=targets, truth_mm=np.array(second.positions),
@@ -164,6 +169,7 @@ class Evaluation:
     ik_ms_per_frame_median: float
     status_counts: dict[str, int]
     cobyla: dict = field(default_factory=dict)
+    warnings: tuple[str, ...] = ()
 
     def to_dict(self) -> dict:
         """One JSON object: the IK figures at top level, plus ``baselines``, ``seconds`` etc."""
@@ -173,6 +179,7 @@ class Evaluation:
             "seconds": dict(self.seconds), "mode": self.mode, "d_mm": self.d_mm,
             "ratio_to_copy": self.ratio_to_copy, "ik_ms_per_frame_median": self.ik_ms_per_frame_median,
             "status_counts": dict(self.status_counts), "cobyla_vs_ipopt": dict(self.cobyla),
+            "warnings": list(self.warnings),
         })
         return _clean(d)
 
@@ -182,6 +189,8 @@ def run_ik(ctx: PairContext, *, d_mm: float = 5.0, mode: str = "frame", weights:
            smooth: float | None = None) -> Reconstruction:
     """Step 4 on a prepared pair."""
     rig = ctx.rig
+    if weights is None:
+        weights = PostureWeights.for_rig(rig)
     solver = FrameSolver(ctx.fk, ctx.layout, rig.joints, rig.visible, weights, settings)
     ref = ctx.reference
     if mode == "frame":
@@ -206,6 +215,8 @@ def evaluate_pair(suit: Take, second: Take, rig: Rig, *, d_mm: float = 5.0, mode
         raise InputError("--cobyla", "cobyla", f"number of frames must be >= 0, got {cobyla}")
     if ctx is None:
         ctx = prepare_pair(suit, second, rig, match_fps=match_fps, solver=solver)
+    if weights is None:
+        weights = PostureWeights.for_rig(ctx.rig)
     secs = dict(ctx.seconds)
     t0 = time.perf_counter()
     rec = run_ik(ctx, d_mm=d, mode=mode, weights=weights, settings=settings, window=window, overlap=overlap)
@@ -243,5 +254,6 @@ def evaluate_pair(suit: Take, second: Take, rig: Rig, *, d_mm: float = 5.0, mode
     names = rec.status_names()
     counts = {s: names.count(s) for s in sorted(set(names))}
     ev = Evaluation(ik=ik_fig, baselines=baselines, seconds=secs, mode=mode, d_mm=d, ratio_to_copy=float(ratio),
-                    ik_ms_per_frame_median=1000.0 * ik_fig.seconds_per_frame_median, status_counts=counts, cobyla=cob)
+                    ik_ms_per_frame_median=1000.0 * ik_fig.seconds_per_frame_median, status_counts=counts, cobyla=cob,
+                    warnings=tuple(w for w in (rig.ik_defaults_warning(),) if w))
     return ev, rec, ctx

@@ -8,7 +8,7 @@ legs stay where the suit had them. This module rotates the head-aligned referenc
 the kimono's head ``h = X^c_re`` first, using only visible joints:
 
 1. **Body axis** (lean): with ``u`` the unit vector from the reference's head to the midpoint of
-   its ankles and ``v`` the same on the kimono's targets, ``R_a`` is the minimal rotation taking
+   its feet (the rig's ``feet``; the ankles on ``paper25``) and ``v`` the same on the kimono's targets, ``R_a`` is the minimal rotation taking
    ``u`` to ``v`` (axis ``u × v``, angle ``atan2(‖u × v‖, u·v)``).
 2. **Facing** (yaw about ``v``): with head-relative limb vectors ``p_j = R_a (X^ref_j − X^ref_h)``
    and ``k_j = X^c_j − X^c_h`` (``j`` ∈ visible joints other than the head) projected onto the
@@ -109,15 +109,18 @@ def visible_frame_rotations(ref_mm: np.ndarray, targets_mm: np.ndarray, head: in
 
 
 def align_to_visible(ref: ReferencePoses, targets_mm: np.ndarray, joints: tuple[str, ...],
-                     visible: tuple[str, ...], fps: float, *, reference_joint: str = "head",
-                     feet: tuple[str, str] = ("left_ankle", "right_ankle"), window_s: float = YAW_WINDOW_S,
+                     visible: tuple[str, ...], fps: float, *, reference_joint: str,
+                     feet: tuple[str, str] | None, window_s: float = YAW_WINDOW_S,
                      power: float = YAW_POWER) -> ReferencePoses:
     """The reference poses rotated rigidly about the kimono's head onto its visible joints.
 
-    Returns ``ref`` unchanged when the rig lacks the reference joint or the feet among its visible
-    joints. ``targets_mm`` is ``(K, V, 3)`` in the order of ``visible`` (NaN = missing).
+    ``reference_joint`` and ``feet`` are the rig's (:attr:`wasou_ik.rig.Rig.reference`,
+    :attr:`~wasou_ik.rig.Rig.feet`, the rig file's ``feet``). Returns ``ref`` unchanged when
+    ``feet`` is ``None`` (the rig names none: :meth:`~wasou_ik.rig.Rig.ik_defaults_warning` says so)
+    or when the reference joint or a foot is not visible. ``targets_mm`` is ``(K, V, 3)`` in the
+    order of ``visible`` (NaN = missing).
     """
-    if reference_joint not in visible or any(f not in visible for f in feet):
+    if feet is None or reference_joint not in visible or any(f not in visible for f in feet):
         return ref
     vis = list(visible)
     limbs = [j for j in vis if j != reference_joint]

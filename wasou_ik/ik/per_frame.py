@@ -106,12 +106,14 @@ class FrameSolver:
     predictor's point; (3) if the returned point violates the bound: a longer predictor run from
     the reference and IPOPT again; (4) if still violated: IPOPT without the bound from the best
     point, flagged ``infeasible`` (``solver_failed`` if that fails too).
+
+    ``weights`` are the posture term's (:meth:`PostureWeights.for_rig` for the rig's own).
     """
 
     def __init__(self, fk: ca.Function, layout: QLayout, joints: tuple[str, ...], visible: tuple[str, ...],
-                 weights: PostureWeights | None = None, settings: IpoptSettings | None = None) -> None:
+                 weights: PostureWeights, settings: IpoptSettings | None = None) -> None:
         self.fk = fk
-        self.model = FrameModel(fk, layout, joints, visible, weights or PostureWeights())
+        self.model = FrameModel(fk, layout, joints, visible, weights)
         self.settings = settings or IpoptSettings()
         x = ca.SX.sym("x", self.model.nx)
         p = ca.SX.sym("p", self.model.np_)

@@ -20,6 +20,11 @@ reference, revolute angles) the posture cost is
   reference pose has them, which prefers the least Cartesian displacement of the body (a knee
   moves about half as far as its ankle, as in a two-link chain pulled at its end).
 
+The weights are rig data: the ``[posture]`` table of the rig file (``wasou_ik/data/rigs/paper25.toml``
+for the paper's rig; the root's entry is ``a_δ``), read by :meth:`PostureWeights.for_rig`. A rig
+without them gets ``a_j = 1`` and ``a_δ = 50`` and a warning (:meth:`wasou_ik.rig.Rig.ik_defaults_warning`).
+The record of how the paper25 values were chosen stays here.
+
 Weights were tuned on ``cmu_131`` 01→02 and validated on ``cmu_sword`` 08→09 (occluded MPJPE as a
 fraction of the copy baseline, whole takes, default matching): the spine 50 → 20 (walk 0.456 →
 0.415 on a 120-frame crop; sword crop 0.486 → 0.469), hips and knees 1 → 0.5 (walk 0.476 → 0.472;
@@ -42,27 +47,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-#: Default angle weights per rig joint (per rad²); joints not listed use ``PostureWeights.angle_default``.
-DEFAULT_ANGLE_WEIGHTS: dict[str, float] = {
-    "lower_spine": 20.0,
-    "middle_spine": 20.0,
-    "upper_spine": 20.0,
-    "neck": 20.0,
-    "head": 5.0,
-    "right_clavicle": 50.0,
-    "left_clavicle": 50.0,
-    "right_shoulder": 1.0,
-    "left_shoulder": 1.0,
-    "right_elbow": 1.0,
-    "left_elbow": 1.0,
-    "right_pelvis": 0.5,
-    "left_pelvis": 0.5,
-    "right_knee": 0.5,
-    "left_knee": 0.5,
-    "right_ankle": 5.0,
-    "left_ankle": 5.0,
-}
-
+from ..rig import DEFAULT_ANGLE_WEIGHT, DEFAULT_ROOT_ROTATION_WEIGHT, Rig
 
 @dataclass(frozen=True)
 class PostureWeights:
@@ -71,7 +56,8 @@ class PostureWeights:
     Attributes
     ----------
     angle:
-        Per rig joint weight ``a_j`` on its angles' deviation from the reference (per rad²).
+        Per rig joint weight ``a_j`` on its angles' deviation from the reference (per rad²); the
+        rig's values come from :meth:`for_rig`.
     angle_default:
         ``a_j`` for joints not in ``angle``.
     root_rotation:
@@ -82,11 +68,16 @@ class PostureWeights:
         Weight of the visible-joint objective ``Σ_j ‖X_j − X^c_j‖²`` per (10 mm)².
     """
 
-    angle: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_ANGLE_WEIGHTS))
-    angle_default: float = 1.0
-    root_rotation: float = 50.0
+    angle: dict[str, float] = field(default_factory=dict)
+    angle_default: float = DEFAULT_ANGLE_WEIGHT
+    root_rotation: float = DEFAULT_ROOT_ROTATION_WEIGHT
     position: float = 0.0
     visible: float = 1.0
+
+    @classmethod
+    def for_rig(cls, rig: Rig) -> "PostureWeights":
+        """The rig's own weights (its ``[posture]`` table; defaults where it has none)."""
+        return cls(angle={j: rig.posture_weight(j) for j in rig.rotating}, root_rotation=rig.root_rotation_weight)
 
     def angle_weight(self, joint: str) -> float:
         """``a_j`` of one rig joint."""

@@ -1,0 +1,158 @@
+"""Rigs carry their IK data (posture weights, joint limits, feet, rest pose) in the rig TOML.
+
+The decisive check: a rig TOML with its own joint names and its own copy of the IK tables, on a
+copy of a shared pair whose joints carry those names, gives the same evaluation figures as
+``paper25`` on the original pair. Before the data moved into the rig file, every such rig got
+weight 1, ±2π limits, measured rest directions and no re-orientation.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import re
+from importlib import resources
+
+import numpy as np
+import pytest
+
+from wasou_ik.errors import InputError
+from wasou_ik.ik.evaluate import evaluate_pair
+from wasou_ik.ik.posture import PostureWeights
+from wasou_ik.io import load_take
+from wasou_ik.io.npz_format import write_npz
+from wasou_ik.rig import load_rig, parse_rig
+
+#: paper25 joint -> the studio rig's name (Mixamo-like; note the clavicle is "Shoulder" here and
+#: paper25's shoulder is "Arm": a name-keyed table in code would silently mix them up).
+RENAME = {
+    "hip": "Hips", "right_pelvis": "RightUpLeg", "right_knee": "RightLeg", "right_ankle": "RightFoot",
+    "right_toe_base": "RightToeBase", "right_toe_end": "RightToe_End", "left_pelvis": "LeftUpLeg",
+    "left_knee": "LeftLeg", "left_ankle": "LeftFoot", "left_toe_base": "LeftToeBase",
+    "left_toe_end": "LeftToe_End", "lower_spine": "Spine", "middle_spine": "Spine1", "upper_spine": "Spine2",
+    "right_clavicle": "RightShoulder", "right_shoulder": "RightArm", "right_elbow": "RightForeArm",
+    "right_wrist": "RightHand", "left_clavicle": "LeftShoulder", "left_shoulder": "LeftArm",
+    "left_elbow": "LeftForeArm", "left_wrist": "LeftHand", "neck": "Neck", "head": "Head",
+    "head_top": "HeadTop_End",
+}
+
+
+def _paper25_text() -> str:
+    return (resources.files("wasou_ik") / "data" / "rigs" / "paper25.toml").read_text(encoding="utf-8")
+
+
+def _renamed_rig_text(keep_ik: bool = True) -> str:
+    """paper25.toml with every joint renamed (and, ``keep_ik=False``, without its IK tables)."""
+    text = _paper25_text()
+    if not keep_ik:
+        text = text[:text.index("# IK data")] + text[text.index("[parents]"):text.index("# ------")]
+    pattern = re.compile(r"\b(" + "|".join(sorted(RENAME, key=len, reverse=True)) + r")\b")
+    text = pattern.sub(lambda m: RENAME[m.group(1)], text)
+    return text.replace('name = "paper25"', 'name = "studio25"')
+
+
+def _renamed_copy(take, path, rig_name):
+    """The project's NPZ writer on ``take`` with the studio rig's joint names."""
+    copy = dataclasses.replace(take, joints=tuple(RENAME[j] for j in take.joints), rig=rig_name)
+    return write_npz(copy, path)
+
+
+def test_paper25_tables_are_complete_and_the_shipped_values():
+    rig = load_rig("paper25")
+    assert rig.ik_defaults() == () and rig.ik_defaults_warning() is None
+    assert rig.feet == ("left_ankle", "right_ankle")
+    w = PostureWeights.for_rig(rig)
+    assert w.root_rotation == 50.0
+    assert [w.angle_weight(j) for j in ("lower_spine", "right_clavicle", "neck", "head", "right_knee",
+                                        "left_elbow", "right_toe_base")] == [20.0, 50.0, 20.0, 5.0, 0.5, 1.0, 1.0]
+    lo, hi = rig.joint_limit("right_knee", "y")
+    assert (np.degrees(lo), np.degrees(hi)) == pytest.approx((-10.0, 160.0), abs=1e-12)
+    assert rig.joint_limit("left_elbow", "z") == pytest.approx((np.radians(-160.0), np.radians(10.0)), abs=1e-15)
+    assert rig.joint_limit("neck", "x") == pytest.approx((-2 * np.pi, 2 * np.pi))
+    np.testing.assert_allclose(rig.rest_direction("right_pelvis"), [0.0, -0.6, -0.8], atol=1e-15)
+    assert rig.typical_length_mm("right_knee") == 430.0
+
+
+def test_rig_without_ik_tables_names_joints_and_defaults(tmp_path):
+    p = tmp_path / "bare.toml"
+    p.write_text(_renamed_rig_text(keep_ik=False), encoding="utf-8")
+    rig = load_rig(p)
+    msg = rig.ik_defaults_warning()
+    assert msg is not None and "\n" not in msg and str(p) in msg
+    assert "posture weight 1/rad² for RightUpLeg, RightLeg, RightFoot, RightToeBase" in msg
+    assert "root rotation weight 50/rad² for Hips" in msg
+    assert "joint limits ±360° for the same joints" in msg
+    assert "no re-orientation of the reference pose (no feet)" in msg
+    assert PostureWeights.for_rig(rig).angle_weight("Spine") == 1.0
+
+
+def test_partial_tables_name_only_the_missing_joints(tmp_path):
+    text = _renamed_rig_text().replace("Neck = 20.0\n", "").replace("Hips = 50.0\n", "")
+    p = tmp_path / "partial.toml"
+    p.write_text(text, encoding="utf-8")
+    parts = load_rig(p).ik_defaults()
+    assert parts == ("posture weight 1/rad² for Neck", "root rotation weight 50/rad² for Hips")
+
+
+@pytest.mark.parametrize("edit, field, problem", [
+    (('feet = ["LeftFoot", "RightFoot"]', 'feet = ["LeftFoot", "LeftLeg"]'), "feet", "visible joint"),
+    (("Spine = 20.0", "Spine = -1.0"), "posture.Spine", "finite number >= 0"),
+    (("Neck = 20.0", "HeadTop_End = 2.0"), "posture.HeadTop_End", "leaf joint"),
+    (("y = [-10, 160]", "y = [160, -10]"), "limits.RightLeg.y", "lower <= upper"),
+    (("y = [-10, 160]", "w = [-10, 160]"), "limits.RightLeg.w", "axis must be x, y or z"),
+    (("[limits]\n", "[limits]\nRightHand = { x = [0, 1] }\n"), "limits.RightHand", "not a rotating joint"),
+    (("direction = [0.0, 0.0, -1.0], length_mm = 430.0", "direction = [0.0, 0.0, 0.0], length_mm = 430.0"),
+     "rest.RightLeg.direction", "non-zero"),
+])
+def test_bad_ik_tables_name_the_field(tmp_path, edit, field, problem):
+    text = _renamed_rig_text()
+    assert edit[0] in text
+    p = tmp_path / "bad.toml"
+    p.write_text(text.replace(edit[0], edit[1], 1), encoding="utf-8")
+    with pytest.raises(InputError) as e:
+        load_rig(p)
+    assert e.value.field == field and problem in e.value.problem and str(p) in str(e.value)
+
+
+def test_renamed_rig_reaches_paper25_figures_on_a_renamed_pair(shared_data, tmp_path, caplog):
+    """cmu_slowwalk 007_04 -> 007_05 (258 frames): the studio rig's figures equal paper25's.
+
+    The studio rig lists its joints in paper25's order, but Pinocchio orders a URDF's joints by
+    name, so the unknowns of the suit fit and the IK come in another order. The suit fit then
+    agrees to ~1e-7 mm, and the IK to that except at ill-conditioned frames, where IPOPT takes
+    another path to another point within d (here one frame of 258: 0.05 mm of occluded MPJPE;
+    on all five pairs at most 0.5 mm, dance). Without the tables the same rig is clearly worse:
+    the failure this fixes."""
+    rig_path = tmp_path / "studio25.toml"
+    rig_path.write_text(_renamed_rig_text(), encoding="utf-8")
+    studio = load_rig(rig_path)
+    assert studio.ik_defaults_warning() is None
+    paper = load_rig("paper25")
+    suit = load_take(shared_data / "cmu_slowwalk" / "007_04.bvh", rig=paper)
+    second = load_take(shared_data / "cmu_slowwalk" / "007_05.bvh", rig=paper)
+    s_copy = load_take(_renamed_copy(suit, tmp_path / "suit.npz", "studio25"), rig=rig_path)
+    k_copy = load_take(_renamed_copy(second, tmp_path / "second.npz", "studio25"), rig=rig_path)
+    assert s_copy.joints == studio.joints
+
+    ev_paper, _, _ = evaluate_pair(suit, second, paper)
+    ev_studio, _, _ = evaluate_pair(s_copy, k_copy, studio)
+    a, b = ev_paper.ik, ev_studio.ik
+    assert b.frames == a.frames and ev_studio.status_counts == ev_paper.status_counts
+    assert b.occluded_mpjpe_mm == pytest.approx(a.occluded_mpjpe_mm, abs=0.1)
+    for j, v in a.per_joint_mm.items():
+        assert b.per_joint_mm[RENAME[j]] == pytest.approx(v, abs=0.5), j
+    assert b.within_d_fraction == a.within_d_fraction == 1.0
+    assert ev_studio.baselines["copy"].occluded_mpjpe_mm == pytest.approx(
+        ev_paper.baselines["copy"].occluded_mpjpe_mm, abs=1e-3)
+    assert ev_studio.warnings == () and ev_paper.warnings == ()
+
+    bare_path = tmp_path / "bare.toml"
+    bare_path.write_text(_renamed_rig_text(keep_ik=False), encoding="utf-8")
+    bare = load_rig(bare_path)
+    s_bare = dataclasses.replace(s_copy, rig=bare.name)
+    k_bare = dataclasses.replace(k_copy, rig=bare.name)
+    with caplog.at_level(logging.WARNING, logger="wasou_ik"):
+        ev_bare, _, _ = evaluate_pair(s_bare, k_bare, bare)
+    lines = [r.getMessage() for r in caplog.records if "lacks IK data" in r.getMessage()]
+    assert len(lines) == 1 and ev_bare.warnings == (lines[0],)
+    assert ev_bare.ik.occluded_mpjpe_mm > a.occluded_mpjpe_mm + 1.0
