@@ -12,6 +12,11 @@ OpenCV's convention. Modules, one idea each:
 * :mod:`.timesync` — exact mocap ↔ video frame mapping;
 * :mod:`.projection` — ``project_points`` with visibility;
 * :mod:`.coco` — COCO keypoint export and per-frame CSV;
+* :mod:`.labels_3d` — camera-frame 3D labels with the camera (``labels_3d.json`` / ``.npz``);
+* :mod:`.joint_sets` — COCO-17, Human3.6M-17 and the rig's 25 from the rig (``data/joint_sets``);
+* :mod:`.keypoint_meta` — OKS sigmas, flip pairs, links, MMPose / Detectron2 metadata;
+* :mod:`.self_occlusion` — capsule proxy of the actor and the depth test behind the body;
+* :mod:`.dataset` — every label file of one camera (the per-camera layout);
 * :mod:`.overlay` — Fig. 9 style overlays;
 * :mod:`.synthetic` — ``synthetic_camera`` looking at a point;
 * :mod:`.motion_file` — reading takes / reconstructions as arrays;

@@ -17,7 +17,9 @@ Visibility flags (COCO: 0 not labelled, 1 labelled but not visible, 2 labelled a
   e.g. the IK failed), lies behind the camera, or projects outside the image (COCO never
   labels keypoints outside the image).
 
-No self-occlusion test is made (an arm in front of the chest does not lower the flag).
+Self-occlusion lowers a flag: a joint that would be ``v = 2`` but lies behind the actor's own
+body from the camera (``occluded``, from :func:`wasou_ik.camera.self_occlusion.self_occluded`,
+a depth test against a capsule proxy of the actor) is ``v = 1``, labelled but not visible.
 
 ``bbox = [x, y, w, h]`` is the box of the labelled keypoints enlarged by ``bbox_margin`` (10 %)
 of its width and height on every side, clipped to the image; ``area = w · h`` (there is no
@@ -62,12 +64,16 @@ class KeypointLabels:
 
 
 def keypoint_labels(projection: Projection, joints: Sequence[str], visible_joints: Sequence[str],
-                    video_frames: np.ndarray, mocap_frames: np.ndarray, hidden_visibility: int = 1) -> KeypointLabels:
-    """COCO flags from an ``(F, J)`` :class:`Projection` (see the module docstring)."""
+                    video_frames: np.ndarray, mocap_frames: np.ndarray, hidden_visibility: int = 1,
+                    occluded: np.ndarray | None = None) -> KeypointLabels:
+    """COCO flags from an ``(F, J)`` :class:`Projection` (see the module docstring);
+    ``occluded`` ``(F, J)`` marks self-occluded joints (``v = 2`` becomes ``v = 1``)."""
     if hidden_visibility not in (1, 2):
         raise ValueError("hidden_visibility must be 1 or 2")
     shown = np.array([j in set(visible_joints) for j in joints])
     v = np.where(shown[None, :], 2, hidden_visibility).astype(np.int64)
+    if occluded is not None:
+        v = np.where(np.asarray(occluded, bool), np.minimum(v, 1), v)
     v = np.where(projection.visible, v, 0)
     xy = np.where(v[..., None] > 0, projection.xy, np.nan)
     return KeypointLabels(video_frames=np.asarray(video_frames, np.int64), mocap_frames=np.asarray(mocap_frames, np.int64),

@@ -1,0 +1,246 @@
+"""Standard joint sets (COCO-17, Human3.6M-17, the paper's 25) built from the rig's joints.
+
+A joint set is data: ``wasou_ik/data/joint_sets/<name>.toml`` (or a TOML file of your own) lists
+its joints in order, each with its OKS sigma and how it is made from the rig. Joint ``k`` is an
+affine combination of rig joints, optionally moved in the head frame:
+
+.. math::
+
+    Y_k = \\sum_j w_{kj} X_j + h\\,(o_1 \\hat l + o_2 \\hat f + o_3 \\hat u),
+    \\qquad \\sum_j w_{kj} = 1,
+
+with the head length :math:`h = \\|X_{head\\_top} - X_{head}\\|`, up :math:`\\hat u` along
+``head → head_top``, left :math:`\\hat l` the direction ``right_shoulder → left_shoulder`` made
+orthogonal to :math:`\\hat u`, and forward :math:`\\hat f = \\hat l \\times \\hat u` (so the
+head's facing is the shoulders': head yaw is not measured on the rig). Every joint that is not a
+rig joint itself carries an ``approximated`` note saying how far it is from the set's definition.
+
+A joint whose rig joints are absent (another rig, or ``from`` left out) is **masked**: ``mask[k]
+= False``, never labelled (COCO ``v = 0``, 3D ``null``). Its label is NaN in every frame.
+
+Flip pairs come from the names (``left_*`` ↔ ``right_*``); skeleton links from ``links`` (names)
+or the rig's bones (``links = "rig"``).
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..rig import Rig
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+#: The joint sets every camera export writes (the rig's own first).
+STANDARD_SETS = ("coco17", "h36m17")
+_FRAME_JOINTS = ("head", "head_top", "left_shoulder", "right_shoulder")
+
+
+@dataclass(frozen=True)
+class SetJoint:
+    """One joint of a set: name, OKS sigma, rig weights, head-frame offset, notes."""
+
+    name: str
+    sigma: float
+    weights: tuple[tuple[str, float], ...]
+    offset: tuple[float, float, float] | None = None
+    approximated: str = ""
+    sigma_note: str = ""
+
+
+@dataclass(frozen=True)
+class JointSet:
+    """An ordered joint set (see the module docstring).
+
+    Attributes
+    ----------
+    name, title:
+        Short name (``coco17``) and a readable title.
+    joints:
+        The set's joints in order.
+    links:
+        Skeleton links as 0-based index pairs (empty: use the rig's bones).
+    sigma_source:
+        Where the sigmas come from.
+    source:
+        File read.
+    """
+
+    name: str
+    title: str
+    joints: tuple[SetJoint, ...]
+    links: tuple[tuple[int, int], ...]
+    sigma_source: str
+    uses_rig_links: bool = False
+    source: str = ""
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Joint names in order."""
+        return tuple(j.name for j in self.joints)
+
+    @property
+    def sigmas(self) -> np.ndarray:
+        """``(K,)`` OKS sigmas."""
+        return np.array([j.sigma for j in self.joints], float)
+
+    @property
+    def flip_pairs(self) -> tuple[tuple[int, int], ...]:
+        """``(left, right)`` index pairs: joints whose names differ only in ``left_``/``right_``."""
+        idx = {n: i for i, n in enumerate(self.names)}
+        out = []
+        for n, i in idx.items():
+            if n.startswith("left_") and "right_" + n[5:] in idx:
+                out.append((i, idx["right_" + n[5:]]))
+        return tuple(out)
+
+    def swap(self, name: str) -> str:
+        """The mirror joint's name (``""`` when the joint is on the midline)."""
+        for a, b in self.flip_pairs:
+            if self.names[a] == name:
+                return self.names[b]
+            if self.names[b] == name:
+                return self.names[a]
+        return ""
+
+    def links_for(self, rig: Rig) -> tuple[tuple[int, int], ...]:
+        """The set's links, or the rig's bones mapped to set indices (``links = "rig"``)."""
+        if not self.uses_rig_links:
+            return self.links
+        idx = {n: i for i, n in enumerate(self.names)}
+        return tuple((idx[p], idx[c]) for p, c in rig.bones if p in idx and c in idx)
+
+    def mask(self, joints: tuple[str, ...]) -> np.ndarray:
+        """``(K,)`` bool: the joint can be made from ``joints`` (rig joint names present)."""
+        have = set(joints)
+        out = []
+        for j in self.joints:
+            need = {n for n, _w in j.weights} | (set(_FRAME_JOINTS) if j.offset is not None else set())
+            out.append(bool(j.weights) and need <= have)
+        return np.array(out, bool)
+
+    def positions(self, joints: tuple[str, ...], positions_mm: np.ndarray) -> np.ndarray:
+        """``(..., K, 3)`` set positions (mm) from ``(..., J, 3)`` rig positions named ``joints``.
+
+        Masked joints and joints with a missing (NaN) input are NaN.
+        """
+        x = np.asarray(positions_mm, float)
+        col = {n: i for i, n in enumerate(joints)}
+        out = np.full(x.shape[:-2] + (len(self.joints), 3), np.nan)
+        ok = self.mask(joints)
+        frame = _head_frame(x, col) if any(j.offset is not None for j, m in zip(self.joints, ok) if m) else None
+        for k, (j, m) in enumerate(zip(self.joints, ok)):
+            if not m:
+                continue
+            y = sum(w * x[..., col[n], :] for n, w in j.weights)
+            if j.offset is not None:
+                left, fwd, up, h = frame
+                o = j.offset
+                y = y + h[..., None] * (o[0] * left + o[1] * fwd + o[2] * up)
+            out[..., k, :] = y
+        return out
+
+    def contributors(self, joints: tuple[str, ...]) -> list[list[int]]:
+        """For each set joint, the columns of ``joints`` with non-zero weight (empty when masked)."""
+        col = {n: i for i, n in enumerate(joints)}
+        ok = self.mask(joints)
+        return [[col[n] for n, w in j.weights if w != 0] if m else [] for j, m in zip(self.joints, ok)]
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def _head_frame(x: np.ndarray, col: dict[str, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Left, forward, up unit vectors and head length (see the module docstring)."""
+    head, top = x[..., col["head"], :], x[..., col["head_top"], :]
+    h = np.linalg.norm(top - head, axis=-1)
+    up = _unit(top - head)
+    lat = x[..., col["left_shoulder"], :] - x[..., col["right_shoulder"], :]
+    left = _unit(lat - np.sum(lat * up, axis=-1, keepdims=True) * up)
+    fwd = np.cross(left, up)
+    return left, fwd, up, h
+
+
+def _parse(data: dict, source: str) -> JointSet:
+    for key in ("name", "joint"):
+        if key not in data:
+            raise InputError(source, key, "missing")
+    joints = []
+    for i, t in enumerate(data["joint"]):
+        where = f"joint[{i}]"
+        if "name" not in t or "sigma" not in t:
+            raise InputError(source, where, "needs name and sigma")
+        sigma = float(t["sigma"])
+        if not sigma > 0:
+            raise InputError(source, f"{where}.sigma", f"must be positive, got {sigma}")
+        weights = tuple((str(k), float(v)) for k, v in dict(t.get("from", {})).items())
+        if weights and abs(sum(w for _n, w in weights) - 1.0) > 1e-9:
+            raise InputError(source, f"{where}.from", "weights must sum to 1 (an affine combination)")
+        off = t.get("offset")
+        if off is not None and len(off) != 3:
+            raise InputError(source, f"{where}.offset", "must be [left, forward, up] in head lengths")
+        joints.append(SetJoint(str(t["name"]), sigma, weights, tuple(float(v) for v in off) if off is not None else None,
+                               str(t.get("approximated", "")), str(t.get("sigma_note", ""))))
+    names = [j.name for j in joints]
+    if len(set(names)) != len(names):
+        raise InputError(source, "joint", "duplicate joint names")
+    raw = data.get("links", "rig")
+    links: list[tuple[int, int]] = []
+    if raw != "rig":
+        for a, b in raw:
+            if a not in names or b not in names:
+                raise InputError(source, "links", f"link {a!r}-{b!r} names a joint the set does not have")
+            links.append((names.index(a), names.index(b)))
+    return JointSet(str(data["name"]), str(data.get("title", data["name"])), tuple(joints), tuple(links),
+                    str(data.get("sigma_source", "")), uses_rig_links=raw == "rig", source=source)
+
+
+def shipped_joint_sets() -> tuple[str, ...]:
+    """Names of the joint sets shipped with wasou-ik."""
+    folder = resources.files("wasou_ik") / "data" / "joint_sets"
+    return tuple(sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml")))
+
+
+def load_joint_set(name_or_path: str | Path) -> JointSet:
+    """A shipped joint set by name (``coco17``, ``h36m17``, ``paper25``) or a TOML file by path."""
+    path = Path(name_or_path)
+    if path.suffix == ".toml":
+        if not path.is_file():
+            raise InputError(path, "joint_set", "file not found")
+        text, source = path.read_text(encoding="utf-8"), str(path)
+    else:
+        res = resources.files("wasou_ik") / "data" / "joint_sets" / f"{name_or_path}.toml"
+        if not res.is_file():
+            raise InputError("joint_set", "name", f"unknown joint set {str(name_or_path)!r}; shipped: "
+                             f"{', '.join(shipped_joint_sets())}, or give a .toml path")
+        text, source = res.read_text(encoding="utf-8"), f"joint_set:{name_or_path}"
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(source, "toml", str(exc)) from None
+    return _parse(data, source)
+
+
+def rig_joint_set(rig: Rig) -> JointSet:
+    """The rig's own joints as a set: the shipped one when its joints are the rig's (``paper25``),
+    otherwise every rig joint with COCO's hip sigma 0.107 (a conservative width; say so)."""
+    try:
+        js = load_joint_set(rig.name)
+        if js.names == rig.joints:
+            return js
+    except InputError:
+        pass
+    joints = tuple(SetJoint(j, 0.107, ((j, 1.0),), sigma_note="no published sigma: COCO's widest limb value")
+                   for j in rig.joints)
+    return JointSet(rig.name, f"rig {rig.name}", joints, (), "COCO hip value 0.107 for every joint (chosen)",
+                    uses_rig_links=True, source=rig.source)
