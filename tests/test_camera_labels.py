@@ -160,19 +160,22 @@ def test_project_cli_writes_coco_csv_and_overlays(tmp_path, recon, camera, joint
                                  "--measured", str(measured), "--out", str(out)], capsys)
     assert code == 0, err
     assert "30 video frames labelled" in stdout
-    data = json.loads((out / "labels_coco.json").read_text())
-    assert [im["video_frame"] for im in data["images"]] == list(range(105, 135))
-    assert [im["mocap_frame"] for im in data["images"]] == list(range(200, 260, 2))
-    assert data["images"][0]["file_name"] == "kimono_000105.jpg"
-    assert data["images"][1]["file_name"] == "frame_000106.png"
-    # mocap frame 210 (video 110) has the left knee missing -> v = 0
-    ann = next(a for a in data["annotations"] if a["image_id"] == 6)
+    data = json.loads((out / "keypoints.json").read_text())
+    # one COCO image per existing frame file, one annotation per image
+    assert [im["video_frame"] for im in data["images"]] == list(range(105, 135, 3))
+    assert [im["mocap_frame"] for im in data["images"]] == list(range(200, 260, 6))
+    assert [im["file_name"] for im in data["images"]] == [f"kimono_{v:06d}.jpg" for v in range(105, 135, 3)]
+    assert sorted(a["image_id"] for a in data["annotations"]) == [im["id"] for im in data["images"]]
+    ann = next(a for a in data["annotations"] if a["image_id"] == 2)  # video 108 = mocap frame 206
     kp = np.array(ann["keypoints"]).reshape(25, 3)
-    assert kp[RIG.index("left_knee")].tolist() == [0, 0, 0]
-    assert ann["num_keypoints"] == 24
-    direct = project_points(joints_3d[10], camera)
+    assert ann["num_keypoints"] == int(np.sum(kp[:, 2] > 0))
+    direct = project_points(joints_3d[6], camera)
     np.testing.assert_allclose(kp[RIG.index("head"), :2], direct.xy[RIG.index("head")], atol=1e-9)
     assert kp[RIG.index("head"), 2] == 2 and kp[RIG.index("hip"), 2] == 1
+    for sub in ("coco17", "h36m17"):
+        assert len(json.loads((out / sub / "keypoints.json").read_text())["images"]) == 10
+    assert len(json.loads((out / "labels_3d.json").read_text())["annotations"]) == 10
+    direct = project_points(joints_3d[10], camera)
     rows = list(csv.DictReader((out / "labels.csv").open()))
     assert len(rows) == 30 and rows[5]["video_frame"] == "110" and rows[5]["left_knee_v"] == "0"
     assert float(rows[5]["head_x"]) == pytest.approx(direct.xy[RIG.index("head"), 0], abs=1e-3)

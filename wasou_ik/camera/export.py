@@ -6,9 +6,15 @@ Steps, for a posed camera and a reconstruction on the rig's joints:
    pairs when every video frame coincides with a mocap frame, i.e. ``r_v / r_m = 1 / n``;
    otherwise the nearest mocap frame for every video frame);
 2. project the joints of every paired frame (:func:`~wasou_ik.camera.projection.project_points`);
-3. set COCO visibility flags (:func:`~wasou_ik.camera.coco.keypoint_labels`);
-4. write ``labels_coco.json`` and ``labels.csv`` and, when frames are given, one overlay PNG per
-   frame in ``overlays/``.
+3. set COCO visibility flags, with the self-occlusion test against a capsule proxy of the actor
+   whose bones are the reconstruction's own (median) bone lengths;
+4. write every label file of the camera (:func:`~wasou_ik.camera.dataset.write_camera_dataset`:
+   ``keypoints.json``, ``labels.csv``, ``labels_3d.json/.npz``, ``coco17/``, ``h36m17/``,
+   ``keypoint_meta.json``) and, when frames are given, one overlay PNG per frame in ``overlays/``.
+
+With ``images``, the COCO file lists only the video frames that have an image file (one image
+each, one annotation per image with a labelled joint); with a video or without frames every
+labelled video frame is listed, named by the frame rule ``frame_<video frame:06d>.png``.
 
 Video frames come from a folder of images, where the last integer in a file's name is its
 video frame number (``frame_000123.png`` → 123), or from a video file read in order.
@@ -28,10 +34,12 @@ import numpy as np
 from ..errors import InputError, RigMismatchError
 from ..rig import Rig
 from .camera_file import Camera
-from .coco import KeypointLabels, coco_dataset, keypoint_labels, save_coco, save_labels_csv
+from .coco import KeypointLabels
+from .dataset import write_camera_dataset
 from .motion_file import Motion
 from .overlay import BLUE, GREEN, RED, Layer, render_overlay, save_png
 from .projection import project_points
+from .self_occlusion import bone_lengths_from_positions, capsule_proxy
 from .timesync import TimeSync
 
 log = logging.getLogger(__name__)
@@ -50,7 +58,7 @@ class ExportResult:
     labels:
         The per-frame keypoint labels.
     coco:
-        The COCO dict written to ``labels_coco.json``.
+        The COCO dict written to ``keypoints.json``.
     overlays:
         Names of the overlay PNGs written.
     frames_without_image:
@@ -134,8 +142,7 @@ def export_labels(motion: Motion, camera: Camera, rig: Rig, sync: TimeSync, out_
     mocap = np.array([p[0] for p in pairs], np.int64)
     vid = np.array([p[1] for p in pairs], np.int64)
     rows = [row_of[int(m)] for m in mocap]
-    proj = project_points(motion.positions[np.ix_(rows, cols)], camera)
-    labels = keypoint_labels(proj, rig.joints, rig.visible, vid, mocap, hidden_visibility)
+    world = motion.positions[np.ix_(rows, cols)]
     files: dict[int, Path] = image_files(images) if images is not None else {}
     for p in list(files.values())[:1]:  # the first image's size must be the camera's
         img = cv2.imread(str(p), cv2.IMREAD_UNCHANGED)
@@ -145,9 +152,12 @@ def export_labels(motion: Motion, camera: Camera, rig: Rig, sync: TimeSync, out_
             raise InputError(p, "image_size", f"{img.shape[1]}x{img.shape[0]} but the camera is "
                              f"{camera.image_size[0]}x{camera.image_size[1]}")
     names = [files[int(v)].name if int(v) in files else f"frame_{int(v):06d}.png" for v in vid]
-    coco = coco_dataset(labels, rig.edges, camera.image_size, names, description=f"wasou-ik labels from {motion.source}")
-    save_coco(coco, out_dir / "labels_coco.json")
-    save_labels_csv(labels, out_dir / "labels.csv")
+    image_rows = np.array([i for i, v in enumerate(vid) if int(v) in files], np.int64) if images is not None else None
+    proxy = capsule_proxy(rig, bone_lengths_from_positions(rig, rig.joints, motion.positions[:, cols]))
+    ds = write_camera_dataset(out_dir, camera, rig, world, vid, mocap, file_names=names, image_rows=image_rows,
+                              proxy=proxy, hidden_visibility=hidden_visibility,
+                              description=f"wasou-ik labels from {motion.source}")
+    labels, proj, coco = ds.labels, ds.projection, ds.coco
 
     overlays: list[str] = []
     missing: list[int] = []

@@ -58,11 +58,33 @@ def render_overlay(image: np.ndarray, layers: Sequence[Layer], edges: Sequence[t
     for layer in layers:
         draw_skeleton(out, layer, edges)
     if legend:
-        for k, layer in enumerate(l for l in layers if l.label):
-            y = 20 + 18 * k
-            cv2.circle(out, (12, y - 5), 5, layer.color, -1, cv2.LINE_AA)
-            cv2.putText(out, layer.label, (22, y), cv2.FONT_HERSHEY_SIMPLEX, 0.5, layer.color, 1, cv2.LINE_AA)
+        draw_legend(out, [(l.label, l.color) for l in layers if l.label])
     return out
+
+
+def draw_legend(image: np.ndarray, entries: Sequence[tuple[str, tuple[int, int, int]]]) -> np.ndarray:
+    """A legend in the top-left corner, in place: one coloured dot and label per entry on an
+    opaque white box, text height about 2.2 % of the image height (at least 13 px) so it stays
+    legible when the report shrinks the frame."""
+    if not entries:
+        return image
+    h = image.shape[0]
+    scale = max(0.45, 0.022 * h / 22.0)
+    thick = max(1, int(round(scale * 1.6)))
+    font = cv2.FONT_HERSHEY_SIMPLEX
+    sizes = [cv2.getTextSize(t, font, scale, thick)[0] for t, _c in entries]
+    line = int(max(s[1] for s in sizes) * 1.8)
+    dot = max(4, line // 4)
+    pad = max(4, line // 4)
+    width = 2 * pad + 3 * dot + max(s[0] for s in sizes)
+    height = 2 * pad + line * len(entries)
+    cv2.rectangle(image, (4, 4), (4 + width, 4 + height), (255, 255, 255), -1)
+    cv2.rectangle(image, (4, 4), (4 + width, 4 + height), (120, 120, 120), 1)
+    for k, (text, colour) in enumerate(entries):
+        y = 4 + pad + line * k + line // 2
+        cv2.circle(image, (4 + pad + dot, y), dot, colour, -1, cv2.LINE_AA)
+        cv2.putText(image, text, (4 + pad + 3 * dot, y + sizes[k][1] // 2), font, scale, (30, 30, 30), thick, cv2.LINE_AA)
+    return image
 
 
 def save_png(image: np.ndarray, path: str | Path) -> Path:

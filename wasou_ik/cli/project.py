@@ -13,6 +13,7 @@ def run(args: argparse.Namespace) -> int:
     """Validate every input, then write the output folder atomically."""
     from ..atomic import atomic_dir
     from ..camera.camera_file import load_camera
+    from ..camera.dataset import COCO_FILE
     from ..camera.export import export_labels
     from ..camera.motion_file import load_motion
     from ..camera.timesync import TimeSync
@@ -45,7 +46,8 @@ def run(args: argparse.Namespace) -> int:
                      f"offset {sync.offset}); keypoints v=2: {int((v == 2).sum())}, v=1: {int((v == 1).sum())}, "
                      f"v=0: {int((v == 0).sum())}; {len(res.coco['annotations'])} annotations; "
                      f"{len(res.overlays)} overlays\n")
-    sys.stdout.write(f"wrote {args.out}/labels_coco.json, labels.csv" + (", overlays/" if res.overlays else "") + "\n")
+    sys.stdout.write(f"wrote {args.out}/: {COCO_FILE}, labels.csv, labels_3d.json/.npz, coco17/, h36m17/, "
+                     "keypoint_meta.json" + (", overlays/" if res.overlays else "") + "\n")
     return 0
 
 
@@ -54,7 +56,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("project", help="project reconstructed joints: COCO keypoints, CSV, overlays",
                               description="Project every reconstructed joint of every frame that has a video frame "
                                           "through a posed camera (with distortion); write COCO keypoints "
-                                          "(labels_coco.json), a per-frame CSV (labels.csv) and, given frames, "
+                                          "(keypoints.json; with --images one image per existing frame file), "
+                                          "camera-frame 3D labels (labels_3d.json/.npz), the COCO-17 and "
+                                          "Human3.6M-17 sets (coco17/, h36m17/), keypoint metadata "
+                                          "(keypoint_meta.json), a per-frame CSV (labels.csv) and, given frames, "
                                           "Fig. 9 style overlays (overlays/*.png).")
     p.add_argument("reconstruction", type=Path, metavar="RECONSTRUCTION.npz")
     p.add_argument("--camera", required=True, type=Path, help="posed camera JSON (from `wasou-ik pnp`)")
