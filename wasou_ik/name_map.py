@@ -16,11 +16,16 @@ of a source point (a BVH joint, a C3D marker) or as a formula over source points
     [helpers]                # named points that formulas reference as "@name" (optional)
 
 Shipped maps (``wasou_ik/data/maps``): ``cmu`` (CMU / cgspeed BVH), ``iclone`` (Reallusion
-iClone ``CC_Base_*`` BVH), ``plug-in-gait`` (Vicon Plug-in-Gait full-body markers, C3D).
+iClone ``CC_Base_*`` BVH), ``mixamo`` (Adobe Mixamo), ``vrm`` (VRM / VRoid ``J_Bip_*``),
+``second-life`` (Second Life / DAZ: ``hip``, ``abdomen``, ``lShldr``, ...), ``plug-in-gait``
+(Vicon Plug-in-Gait full-body markers, C3D).
 
 Recognition (:func:`recognise_map`): a map fits a file when every one of its joints is
 computable from the file's names; among fitting maps the one whose definitions use the most of
 the file's names wins. The choice and the reason are returned, so that callers can state it.
+A namespace every name shares (``mixamorig:Hips``, ``Character1:Hips``) is stripped first
+(:func:`strip_namespace`). When no shipped map fits a file with a skeleton, the caller may infer
+one (:mod:`wasou_ik.auto_map`); :func:`name_map_toml` writes any map back as TOML.
 """
 
 from __future__ import annotations
@@ -191,3 +196,54 @@ def recognise_map(names: Iterable[str], rig_joints: Iterable[str], rig_name: str
                                f"no shipped name map fits; closest is {nmap.name!r}, which needs "
                                f"{', '.join(lacking)}; the file has: {', '.join(names)} (give --map FILE.toml)")
     raise RigMismatchError(source, "joints", f"no shipped name map targets rig {rig_name!r}; give --map FILE.toml")
+
+
+def strip_namespace(names: Iterable[str]) -> tuple[str, tuple[str, ...]]:
+    """``(namespace, names without it)`` when every name starts with the same ``"prefix:"``
+    (Maya / MotionBuilder / Mixamo namespaces such as ``mixamorig:``); else ``("", names)``."""
+    names = tuple(names)
+    if not names or any(":" not in n for n in names):
+        return "", names
+    prefix = names[0].rsplit(":", 1)[0] + ":"
+    if not all(n.startswith(prefix) and len(n) > len(prefix) for n in names):
+        return "", names
+    stripped = tuple(n[len(prefix):] for n in names)
+    if len(set(stripped)) != len(stripped):
+        return "", names
+    return prefix, stripped
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(float(v)) if isinstance(v, float) else str(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + " }"
+    raise TypeError(f"cannot write {v!r} as TOML")
+
+
+def name_map_toml(nmap: NameMap, notes: dict[str, str] | None = None, header: str = "") -> str:
+    """``nmap`` as a name-map TOML file (:func:`load_name_map` reads it back to the same map);
+    ``notes`` become a comment after each joint, ``header`` comment lines at the top."""
+    notes = notes or {}
+    lines = [f"# {ln}" if ln else "#" for ln in header.splitlines()]
+    lines += [f"name = {_toml_value(nmap.name)}", f"description = {_toml_value(nmap.description)}",
+              f"rig = {_toml_value(nmap.rig)}"]
+    if nmap.unit is not None:
+        lines.append(f"unit = {_toml_value(nmap.unit)}")
+    if nmap.up_axis is not None:
+        lines.append(f"up_axis = {_toml_value(nmap.up_axis)}")
+    lines += ["", "[joints]"]
+    for joint, expr in nmap.joints.items():
+        note = f"  # {notes[joint]}" if joint in notes else ""
+        lines.append(f"{joint} = {_toml_value(expr)}{note}")
+    for table in ("parameters", "helpers"):
+        entries = getattr(nmap, table)
+        if entries:
+            lines += ["", f"[{table}]"] + [f"{k} = {_toml_value(v)}" for k, v in entries.items()]
+    return "\n".join(lines) + "\n"

@@ -1,9 +1,12 @@
-"""``wasou-ik inspect FILE [--rig NAME_OR_PATH] [--map NAME_OR_PATH] [--unit U] [--fps F] [--json]``.
+"""``wasou-ik inspect FILE [--rig NAME_OR_PATH] [--map NAME_OR_PATH] [--unit U] [--fps F] [--json] [--write-map OUT.toml]``.
 
 Reads a take (BVH, C3D, CSV, NPZ) onto a rig and reports frames, frame rate, duration, the map
 chosen (and why), joints found and missing, C3D gaps stored as (0, 0, 0) (read as missing), the
 fraction of missing samples per joint, and the
 bone lengths (median, spread = interquartile range) per bone, keyed by the bone's child joint.
+When no shipped map fits a BVH skeleton, the map is GUESSED from the skeleton's chains (each
+choice and its reason is printed); ``--write-map OUT.toml`` saves the map used, for review and
+reuse with ``--map OUT.toml``.
 """
 
 from __future__ import annotations
@@ -13,7 +16,9 @@ import json
 import math
 import sys
 
+from ..atomic import atomic_file
 from ..bones import bone_lengths
+from ..errors import InputError
 from ..rig import load_rig
 from ..take import Take
 from ._common import add_take_arguments, read_take
@@ -43,6 +48,8 @@ def summary(take: Take) -> dict:
         "rig": take.rig,
         "map": take.meta.get("map"),
         "map_reason": take.meta.get("map_reason"),
+        "map_guessed": bool(take.meta.get("map_guessed", False)),
+        "map_notes": dict(take.meta.get("map_notes", {})),
         "unit": take.meta.get("unit"),
         "up_axis": take.up_axis,
         "source_up_axis": take.meta.get("source_up_axis"),
@@ -69,6 +76,9 @@ def _text(info: dict) -> str:
         f"joints        {len(info['joints']) - len(info['joints_missing'])} found, "
         f"{len(info['joints_missing'])} missing{': ' + ', '.join(info['joints_missing']) if info['joints_missing'] else ''}",
     ]
+    if info["map_guessed"]:
+        lines.append("GUESSED map   the name map was inferred, not recognised: check it (--write-map OUT.toml)")
+        lines += [f"  {k:<20}{v}" for k, v in info["map_notes"].items()]
     if info["c3d_zero_samples"]:
         z = info["c3d_zero_samples"]
         lines.append(f"C3D zero gaps {sum(z.values())} samples at exactly (0, 0, 0) in {len(z)} points, read as "
@@ -93,6 +103,13 @@ def run(args: argparse.Namespace) -> int:
     """Handler of ``wasou-ik inspect``."""
     take = read_take(args, fps=args.fps)
     info = summary(take)
+    if args.write_map:
+        text = take.meta.get("map_toml")
+        if not text:
+            raise InputError(args.write_map, "--write-map", f"no name map was used for {args.file} "
+                             f"({take.meta.get('map')}: {take.meta.get('map_reason')})")
+        with atomic_file(args.write_map) as tmp:
+            tmp.write_text(text, encoding="utf-8")
     if args.json:
         sys.stdout.write(json.dumps(info, indent=2) + "\n")
     else:
@@ -108,4 +125,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_take_arguments(p)
     p.add_argument("--fps", type=float, default=None, help="frame rate when the file does not state it")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--write-map", metavar="OUT.toml", default=None,
+                   help="save the name map used (a guessed one with each choice's reason) as TOML")
     p.set_defaults(handler=run)

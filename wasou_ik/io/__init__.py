@@ -6,8 +6,11 @@ joints by default), in millimetres, with **Z up**:
 1. read the file's named points (:mod:`.bvh` forward kinematics, :mod:`.c3d` markers,
    :mod:`.csv_format`, :mod:`.npz_format`);
 2. choose the name map: the one given, else the shipped naming recognised from the file's names
-   (:func:`wasou_ik.name_map.recognise_map`), else none when the file already has the rig's
-   joints; ``name_map="none"`` keeps the source's own names;
+   (:func:`wasou_ik.name_map.recognise_map`, a shared namespace such as ``mixamorig:`` stripped
+   if need be), else none when the file already has the rig's joints, else (a BVH skeleton on
+   the paper25 rig) a map **guessed** from the skeleton's chains (:mod:`wasou_ik.auto_map`:
+   logged with every choice's reason, ``meta["map"] == "auto"``, ``meta["map_guessed"]``);
+   ``name_map="none"`` keeps the source's own names;
 3. length unit: the ``unit`` argument, else the file's (C3D ``POINT:UNITS``, CSV/NPZ header),
    else the map's (``cmu`` for CMU BVH, ``cm`` for iClone), else an error asking for one;
 4. evaluate the map (names or marker formulas, :mod:`wasou_ik.markers`) in rig joint order;
@@ -23,12 +26,14 @@ it was stored (exactly, NaNs included).
 from __future__ import annotations
 
 import logging
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError, RigMismatchError, UnitError
-from ..name_map import MapChoice, NameMap, load_name_map, recognise_map
+from ..auto_map import PLACED, InferredMap, infer_map
+from ..name_map import MapChoice, NameMap, load_name_map, name_map_toml, recognise_map, strip_namespace
 from ..markers import joints_from_points
 from ..rig import Rig, load_rig
 from ..take import Take
@@ -65,13 +70,37 @@ def read_points(path: str | Path) -> SourcePoints:
     return READERS[suffix](path)
 
 
-def _resolve_map(points: SourcePoints, rig: Rig, name_map: str | Path | NameMap | None) -> MapChoice:
+def _resolve_map(points: SourcePoints, rig: Rig,
+                 name_map: str | Path | NameMap | None) -> tuple[MapChoice, SourcePoints, InferredMap | None]:
+    """The map for ``points`` (given, recognised, recognised after stripping a namespace, or
+    inferred from the skeleton: :mod:`wasou_ik.auto_map`), the points it applies to, and the
+    inference when the map is a guess."""
     if isinstance(name_map, NameMap):
-        return MapChoice(name_map, f"map {name_map.name} given")
+        return MapChoice(name_map, f"map {name_map.name} given"), points, None
     if name_map is not None:
         nmap = load_name_map(name_map)
-        return MapChoice(nmap, f"map {nmap.name} given")
-    return recognise_map(points.names, rig.joints, rig.name, points.source)
+        return MapChoice(nmap, f"map {nmap.name} given"), points, None
+    try:
+        return recognise_map(points.names, rig.joints, rig.name, points.source), points, None
+    except RigMismatchError as exc:
+        first = exc
+    prefix, stripped = strip_namespace(points.names)
+    if prefix:
+        try:
+            choice = recognise_map(stripped, rig.joints, rig.name, points.source)
+            return (MapChoice(choice.map, f"{choice.reason} (namespace {prefix!r} stripped)"),
+                    replace(points, names=stripped), None)
+        except RigMismatchError:
+            pass
+    if points.skeleton is None or set(rig.joints) != set(PLACED):
+        raise first
+    inferred = infer_map(points.skeleton, rig.name)
+    sides = "; ".join(f"{k.replace('_', ' ')} {inferred.reasons[k]}" for k in ("left_leg", "left_arm"))
+    reason = (f"GUESSED: no shipped name map fits, so the map was inferred from the skeleton's chains (pelvis "
+              f"{inferred.map.joints['hip']}, chest {inferred.map.joints['upper_spine']}; {sides}); review it "
+              "with inspect --write-map OUT.toml and pass it back with --map")
+    log.warning("%s: %s\n%s", points.source, reason, inferred.describe())
+    return MapChoice(inferred.map, reason), points, inferred
 
 
 def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: str | Path | NameMap | None = None,
@@ -100,7 +129,9 @@ def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: s
     raw = isinstance(name_map, str) and name_map.lower() in ("none", "raw")
     stored = rig is None and name_map is None and points.fmt in ("npz", "csv")
     rig_obj = None if (raw or stored) else (rig if isinstance(rig, Rig) else load_rig(rig))
-    choice = None if rig_obj is None else _resolve_map(points, rig_obj, name_map)
+    choice, inferred = None, None
+    if rig_obj is not None:
+        choice, points, inferred = _resolve_map(points, rig_obj, name_map)
     nmap = choice.map if choice is not None else None
 
     if unit is not None:
@@ -151,6 +182,13 @@ def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: s
                  "map": choice.name if choice is not None else ("stored" if stored else "none"),
                  "map_reason": choice.reason if choice is not None else
                  ("the take as stored in the file" if stored else "source names kept (no map)")})
+    if nmap is not None:
+        header = (f"Name map GUESSED for {source} by wasou_ik.auto_map: review every joint, then pass this "
+                  "file with --map." if inferred is not None else f"Name map {nmap.name} as used for {source}.")
+        meta["map_toml"] = name_map_toml(nmap, inferred.reasons if inferred is not None else None, header)
+    if inferred is not None:
+        meta["map_guessed"] = True
+        meta["map_notes"] = dict(inferred.reasons)
     if points.parameters:
         meta["parameters"] = dict(points.parameters)
     if rig_obj is not None and rig_obj.source and not rig_obj.source.startswith("rig:"):

@@ -403,6 +403,7 @@ def read_bvh_points(path: str | Path) -> SourcePoints:
     BVH states neither its length unit nor its up axis; by convention Y is up, and the unit
     comes from the user or from the name map (``cmu``: 1 unit = 56.444 mm; ``iclone``: cm).
     """
+    from ..auto_map import Skeleton
     from .points import SourcePoints
 
     motion = read_bvh(path)
@@ -411,8 +412,13 @@ def read_bvh_points(path: str | Path) -> SourcePoints:
             "bvh_rotation_orders": sorted({"".join(c[0].upper() for c in ch if c.lower().endswith("rotation"))
                                            for ch in motion.hierarchy.channels if ch}),
             "bvh_end_sites": [n for n, e in zip(motion.hierarchy.names, motion.hierarchy.end_site) if e]}
-    return SourcePoints(names=motion.hierarchy.names, positions=pos, source=motion.source, fmt="bvh",
-                        unit=None, fps=motion.fps, up_axis=None, meta=meta)
+    h = motion.hierarchy
+    rest = np.zeros((len(h.names), 3))
+    for j, p in enumerate(h.parents):
+        rest[j] = h.offsets[j] + (rest[p] if p >= 0 else 0.0)
+    return SourcePoints(names=h.names, positions=pos, source=motion.source, fmt="bvh",
+                        unit=None, fps=motion.fps, up_axis=None, meta=meta,
+                        skeleton=Skeleton(h.names, h.parents, rest, pos[:: max(1, len(pos) // 100)], motion.source))
 
 
 def _number(x: float) -> str:

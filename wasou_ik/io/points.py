@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..auto_map import Skeleton
+
 
 @dataclass(frozen=True)
 class SourcePoints:
@@ -38,6 +40,9 @@ class SourcePoints:
         Subject parameters in millimetres (C3D ``PROCESSING``), for marker formulas.
     meta:
         Anything else worth keeping (format details, take metadata from NPZ/CSV).
+    skeleton:
+        The joint tree and rest pose when the format has one (BVH), for automatic mapping
+        (:mod:`wasou_ik.auto_map`); ``None`` otherwise.
     """
 
     names: tuple[str, ...]
@@ -51,6 +56,7 @@ class SourcePoints:
     rig: str = ""
     parameters: dict[str, float] = field(default_factory=dict)
     meta: dict = field(default_factory=dict)
+    skeleton: Skeleton | None = None
 
     @property
     def n_frames(self) -> int:
