@@ -27,6 +27,7 @@ relative to the folder of the take file.
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import sys
 import types
@@ -45,14 +46,17 @@ else:  # pragma: no cover
 
 def _f(default: Any = dataclasses.MISSING, doc: str = "", paper: str = "", factory: Any = None,
        choices: tuple[str, ...] = (), minimum: float | None = None, exclusive: bool = False,
-       kind: str = "") -> Any:
+       kind: str = "", maximum: float | None = None) -> Any:
     """A dataclass field carrying its documentation and validation rules in ``metadata``.
 
     ``kind`` is ``"file"``/``"dir"`` for paths that must exist (``""`` = not a path),
     ``"out"`` for the output folder, ``"urdf"`` for the actor URDF (a path or a keyword).
+    ``maximum`` bounds a number from above (inclusive); every number must also be finite and
+    at most :data:`NUMBER_LIMIT` in magnitude, and rates (``fps`` keys) 0 or within
+    :data:`wasou_ik.take.RATE_RANGE_FPS`.
     """
     meta = {"doc": doc, "paper": paper, "choices": choices, "minimum": minimum,
-            "exclusive": exclusive, "kind": kind}
+            "exclusive": exclusive, "kind": kind, "maximum": maximum}
     if factory is not None:
         return field(default_factory=factory, metadata=meta)
     return field(default=default, metadata=meta)
@@ -94,8 +98,9 @@ class SyntheticSection:
     :mod:`wasou_ik.synthetic`).
     """
 
-    seed: int = _f(0, "Random seed: the same seed gives the same takes, bit for bit.")
-    seconds: float = _f(4.0, "Length of the suit performance in seconds.", minimum=0.0, exclusive=True)
+    seed: int = _f(0, "Random seed: the same seed gives the same takes, bit for bit.", minimum=0, maximum=2**32 - 1)
+    seconds: float = _f(4.0, "Length of the suit performance in seconds.", minimum=0.0, exclusive=True,
+                        maximum=600.0)
     mocap_fps: float = _f(119.88, "Mocap rate of both generated takes.", paper="119.88 fps (§8.1)",
                           minimum=0.0, exclusive=True)
     warp: float = _f(0.15, "Peak relative speed change of the kimono performance (0.15 = ±15 %).",
@@ -148,9 +153,9 @@ class MatchingSection:
     w_c2: float = _f(200.0, "Weight of the crossing penalty C_m2 (eq. 12).", paper="200", minimum=0.0)
     w_o: float = _f(300.0, "Weight of the cross-joint term C_mo (eq. 13).", paper="300", minimum=0.0)
     k: int = _f(200, "Candidates per node (nearest kimono samples of the same joint under eq. 1).", paper="200",
-                minimum=1)
+                minimum=1, maximum=5000)
     iterations: int = _f(10, "Maximum TRW-S iterations (ICM then runs until no node changes).", paper="10",
-                         minimum=0)
+                         minimum=0, maximum=1000)
     global_alignment: bool | None = _f(None, "Estimate and remove a rigid offset between the takes (not in the "
                                        "paper); unset = the preset's choice (`default` on, `paper` off).")
     anchors: list[dict] = _f(None, "Pinned correspondences, each `{joint = \"head\", suit_frame = N, kimono_frame = M}` "
@@ -203,7 +208,8 @@ class OutputsSection:
     bvh: bool = _f(True, "`reconstruction.bvh`: the joint angles on the actor's skeleton.")
     c3d: bool = _f(True, "`reconstruction.c3d`: the joints as C3D points (mm).")
     coco: bool = _f(True, "`<camera>/keypoints.json`: COCO keypoint labels per camera.")
-    overlays: int = _f(4, "Overlay images (Fig. 9 style) per camera, evenly spread over the take.", minimum=0)
+    overlays: int = _f(4, "Overlay images (Fig. 9 style) per camera, evenly spread over the take.", minimum=0,
+                   maximum=1000)
 
 
 @dataclass(frozen=True)
@@ -252,6 +258,21 @@ class TakeConfig:
     def camera_name(self, index: int) -> str:
         """Name of camera ``index`` (``cam<index>`` when unnamed)."""
         return self.camera[index].name or f"cam{index}"
+
+    def input_paths(self) -> list[Path]:
+        """Every file and folder the run reads: the take file, the takes, a rig or map TOML, a URDF, cameras.
+
+        The output folder may contain none of them (:func:`wasou_ik.atomic.check_output`).
+        """
+        names: list[str] = []
+        if self.synthetic is None:
+            names += [self.suit.path, self.kimono.path, self.suit.name_map, self.kimono.name_map]
+        names += [self.rig.name, self.actor.urdf]
+        for cam in self.camera:
+            names += [cam.file, cam.images]
+        paths = [Path(self.source)] if self.source != "<memory>" else []
+        paths += [self.resolve(n) for n in names if n and n not in ("measure", "default")]
+        return [p for p in paths if os.path.lexists(p)]
 
     def to_dict(self) -> dict:
         """The settings as plain data (for ``summary.json``), without the internal fields."""
@@ -316,9 +337,19 @@ def _coerce(value: Any, tp: Any, src: str, key: str) -> Any:
     raise TypeError(f"unsupported annotation {tp!r}")  # pragma: no cover
 
 
+#: Largest magnitude of any number in a take file (beyond it a value is a typo or an attack).
+NUMBER_LIMIT = 1e7
+
+
 def _check_rules(value: Any, meta: dict, src: str, key: str) -> None:
     if value is None:
         return
+    if isinstance(value, list):
+        for i, v in enumerate(value):
+            if isinstance(v, (int, float)) and not isinstance(v, bool):
+                _check_number(v, {}, src, f"{key}[{i}]")
+    elif isinstance(value, (int, float)) and not isinstance(value, bool):
+        _check_number(value, meta, src, key)
     if meta.get("choices") and value not in meta["choices"]:
         raise InputError(src, key, f"must be one of {', '.join(map(repr, meta['choices']))}, got {value!r}")
     lo = meta.get("minimum")
@@ -327,6 +358,23 @@ def _check_rules(value: Any, meta: dict, src: str, key: str) -> None:
             raise InputError(src, key, f"must be > {lo:g}, got {value!r}")
         if not meta.get("exclusive") and not value >= lo:
             raise InputError(src, key, f"must be ≥ {lo:g}, got {value!r}")
+    hi = meta.get("maximum")
+    if hi is not None and isinstance(value, (int, float)) and not isinstance(value, bool) and not value <= hi:
+        raise InputError(src, key, f"must be ≤ {hi:g}, got {value!r}")
+
+
+def _check_number(value: float, meta: dict, src: str, key: str) -> None:
+    """Finite, within :data:`NUMBER_LIMIT`, and a rate (``*fps``) 0 or within the plausible range."""
+    from .take import RATE_RANGE_FPS
+
+    if not math.isfinite(value):
+        raise InputError(src, key, f"must be a finite number, got {value!r}")
+    if abs(value) > NUMBER_LIMIT and meta.get("maximum") is None:
+        raise InputError(src, key, f"must be within ±{NUMBER_LIMIT:g}, got {value!r}")
+    if key.rsplit(".", 1)[-1].endswith("fps") and value != 0:
+        lo, hi = RATE_RANGE_FPS
+        if not lo <= value <= hi:
+            raise InputError(src, key, f"must be 0 or a rate within {lo:g}-{hi:g} fps, got {value!r}")
 
 
 def _parse_section(cls: type, data: dict, src: str, prefix: str) -> Any:

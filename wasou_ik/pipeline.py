@@ -36,7 +36,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .atomic import atomic_dir, atomic_file
+from .atomic import atomic_dir, atomic_file, claim_output
 from .config import CameraSection, TakeConfig, load_config
 from .errors import InputError, WasouError
 from .progress import Progress
@@ -308,8 +308,7 @@ def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: boo
     """
     cfg = config if isinstance(config, TakeConfig) else load_config(config)
     out_dir = Path(output) if output is not None else cfg.output_dir
-    if out_dir.exists() and not force:
-        raise InputError(out_dir, "output", "already exists; pass --force to replace it")
+    claim = claim_output(out_dir, inputs=cfg.input_paths(), force=force)  # before any work; held to the end
     progress = progress or Progress(quiet=quiet)
     seconds: dict[str, float] = {}
     t_all = time.perf_counter()
@@ -375,7 +374,7 @@ def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: boo
 
     t0 = time.perf_counter()
     with progress.stage("outputs"):
-        with atomic_dir(out_dir, force=force) as tmp:
+        with atomic_dir(out_dir, force=force, inputs=cfg.input_paths(), claim=claim) as tmp:
             write_outputs(tmp, cfg, rig, prepared, actor, urdf_text, corr, rec, cams, overlays, summary)
             seconds["total"] = round(time.perf_counter() - t_all, 4)
             with atomic_file(tmp / "timings.json") as p:

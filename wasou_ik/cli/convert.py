@@ -13,6 +13,7 @@ import argparse
 import logging
 from pathlib import Path
 
+from ..atomic import check_output
 from ..errors import InputError
 from ..io import WRITERS, save_take
 from ._common import add_take_arguments, parse_frame_range, read_take
@@ -25,6 +26,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.suffix.lower() not in WRITERS:
         raise InputError(out, "output", f"must end in {' or '.join(sorted(WRITERS))}")
+    check_output(out, inputs=[args.file, args.rig, args.name_map], force=True, folder=False)
     frames = parse_frame_range(args.frames, "--frames", "frames")
     take = read_take(args, fps=args.source_fps)
     if frames is not None:

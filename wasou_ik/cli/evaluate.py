@@ -24,7 +24,7 @@ import json
 import logging
 from pathlib import Path
 
-from ..atomic import atomic_dir
+from ..atomic import atomic_dir, claim_output
 from ..errors import InputError
 from ..rig import DEFAULT_RIG, Rig, load_rig
 from ..take import Take
@@ -82,8 +82,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--cobyla", "cobyla", f"must be >= 0, got {args.cobyla}")
     if args.window < 3:
         raise InputError("--window", "window", f"must be at least 3 frames, got {args.window}")
-    if args.out and Path(args.out).exists() and not args.force:
-        raise InputError(args.out, "output", "already exists; pass --force to replace it")
+    inputs = [args.suit, args.second, args.rig]
+    claim = claim_output(args.out, inputs=inputs, force=args.force) if args.out else None  # before any work
     rig = load_rig(args.rig)
     suit = _load(args.suit, rig, args.suit_frames, "--suit-frames")
     second = _load(args.second, rig, args.second_frames, "--second-frames")
@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
     if args.out:
         from ..ik.export import write_bvh, write_c3d, write_csv, write_npz
 
-        with atomic_dir(args.out, force=args.force) as tmp:
+        with atomic_dir(args.out, force=args.force, inputs=inputs, claim=claim) as tmp:
             write_npz(rec, tmp / "reconstruction.npz")
             write_csv(rec, tmp / "reconstruction.csv")
             write_c3d(rec, tmp / "reconstruction.c3d")

@@ -23,7 +23,7 @@ import json
 
 import numpy as np
 
-from ..atomic import atomic_dir
+from ..atomic import atomic_dir, claim_output
 from ..errors import InputError
 from ..rig import DEFAULT_RIG, load_rig
 from ..take import Take, exact_rate
@@ -70,6 +70,7 @@ def run(args: argparse.Namespace) -> int:
     import matching
     from matching.figures import plot_joint, plot_time_map
 
+    inputs = [args.suit, args.kimono, args.rig]
     rig = load_rig(args.rig)
     suit = _load(args.suit, rig)
     kimono = _load(args.kimono, rig)
@@ -94,6 +95,7 @@ def run(args: argparse.Namespace) -> int:
             anchors.append(matching.Anchor(jn, int(sf), int(kf)))
         except ValueError:
             raise InputError("--anchor", "--anchor", f"expected JOINT:SUIT:KIMONO, got {text!r}") from None
+    claim = claim_output(args.out, inputs=inputs, force=args.force)  # before the matching; held to the end
     try:
         corr = matching.match(suit.positions, kimono.positions, joints=tuple(joints), fps=rate,
                               suit_first_frame=suit.first_frame, kimono_first_frame=kimono.first_frame,
@@ -109,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
         "suit_frames": [int(corr.suit_frames[0]), int(corr.suit_frames[-1]) + 1],
         "kimono_frames": [int(corr.kimono_frames[0]), int(corr.kimono_frames[-1]) + 1],
     }
-    with atomic_dir(args.out, force=args.force) as tmp:
+    with atomic_dir(args.out, force=args.force, inputs=inputs, claim=claim) as tmp:
         corr.save(tmp / "correspondence.npz")
         for j, name in enumerate(joints):
             pins = [a.suit_frame for a in anchors if a.joint == name]

@@ -11,7 +11,7 @@ from ..errors import InputError
 
 def run(args: argparse.Namespace) -> int:
     """Validate every input, then write the output folder atomically."""
-    from ..atomic import atomic_dir
+    from ..atomic import atomic_dir, claim_output
     from ..camera.camera_file import load_camera
     from ..camera.dataset import COCO_FILE
     from ..camera.export import export_labels
@@ -19,6 +19,8 @@ def run(args: argparse.Namespace) -> int:
     from ..camera.timesync import TimeSync
     from ..rig import load_rig
 
+    inputs = [args.reconstruction, args.camera, args.rig, args.images, args.video, args.suit, args.measured]
+    claim = claim_output(args.out, inputs=inputs, force=args.force)  # before any work
     camera = load_camera(args.camera)
     if not camera.is_posed:
         raise InputError(args.camera, "rvec", "camera has no extrinsics; run `wasou-ik pnp` first")
@@ -37,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(args.video, "video", "file not found")
     suit = load_motion(args.suit) if args.suit else None
     measured = load_motion(args.measured) if args.measured else None
-    with atomic_dir(args.out, force=args.force) as tmp:
+    with atomic_dir(args.out, force=args.force, inputs=inputs, claim=claim) as tmp:
         res = export_labels(motion, camera, rig, sync, tmp, images=args.images, video=args.video,
                             suit=suit, measured=measured, hidden_visibility=args.hidden_visibility)
     v = res.labels.v

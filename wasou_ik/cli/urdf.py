@@ -15,6 +15,7 @@ import sys
 import numpy as np
 
 from ..atomic import atomic_file
+from ..errors import InputError
 from ..rig import load_rig
 from ._common import add_take_arguments, read_take
 
@@ -42,6 +43,14 @@ def run(args: argparse.Namespace) -> int:
     from ..actor.bvh_export import bvh_text
     from ..actor.urdf_writer import urdf_text
 
+    from ..atomic import check_output
+
+    inputs = [args.file, args.rig, args.name_map]
+    for target in (args.out, args.bvh):
+        if target:
+            check_output(target, inputs=inputs, force=True, folder=False)
+    if args.bvh and Path(args.bvh).resolve() == Path(args.out).resolve():
+        raise InputError(args.bvh, "--bvh", "same file as --out")
     rig = load_rig(args.rig)
     take = read_take(args)
     m = measure_offsets(take, rig, min_frames=args.min_frames, abs_spread_mm=args.max_spread)
