@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import signal
 import sys
 
 from ..errors import InputError, WasouError
@@ -52,17 +53,68 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "handler", None):
         parser.print_help(sys.stderr)
         return 2
+    previous = signal.signal(signal.SIGTERM, _terminate) if _main_thread() else None
     try:
         return int(args.handler(args))
     except InputError as exc:
-        print(f"wasou-ik: error: {exc}", file=sys.stderr)
+        print(f"wasou-ik: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except WasouError as exc:
-        print(f"wasou-ik: error: {exc}", file=sys.stderr)
+        print(f"wasou-ik: error: {_one_line(exc)}", file=sys.stderr)
         return 1
+    except Terminated:
+        print("wasou-ik: terminated; no output was written", file=sys.stderr)
+        return 128 + signal.SIGTERM
     except KeyboardInterrupt:
         print("wasou-ik: interrupted; no output was written", file=sys.stderr)
         return 130
+    except SystemError as exc:
+        if _interrupted(exc):  # Ctrl-C inside a CasADi callback surfaces as SystemError
+            print("wasou-ik: interrupted; no output was written", file=sys.stderr)
+            return 130
+        raise
+    except MemoryError:
+        print("wasou-ik: error: out of memory (an input is too large or corrupt); no output was written",
+              file=sys.stderr)
+        return 2
+    except OSError as exc:  # a write that failed outside the checked paths (disk full, permissions)
+        where = exc.filename or "output"
+        print(f"wasou-ik: error: {where}: {(exc.strerror or str(exc)).lower()}; no output was written",
+              file=sys.stderr)
+        return 2
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C so that every ``finally`` (temporary outputs) runs."""
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise Terminated()
+
+
+def _main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
+def _interrupted(exc: BaseException) -> bool:
+    """Whether ``exc`` (or an exception it wraps) is a KeyboardInterrupt."""
+    seen = set()
+    e: BaseException | None = exc
+    while e is not None and id(e) not in seen:
+        if isinstance(e, KeyboardInterrupt):
+            return True
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return "KeyboardInterrupt" in str(exc)
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())
 
 
 if __name__ == "__main__":  # pragma: no cover

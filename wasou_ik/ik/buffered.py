@@ -38,9 +38,45 @@ class BufferedFunction:
         """Evaluate with the first ``len(args)`` inputs set to ``args`` (the others keep their last values)."""
         for dst, src in zip(self.inputs, args):
             dst[...] = src
-        self._eval()
+        try:
+            self._eval()
+        except SystemError as exc:  # Ctrl-C seen by CasADi's interrupt check comes back wrapped
+            if _wraps_interrupt(exc):
+                raise KeyboardInterrupt() from None
+            raise
         return self.outputs
 
     def stats(self) -> dict:
-        """``Function.stats()`` of the last buffered call (e.g. IPOPT's ``return_status``, ``iter_count``)."""
-        return self._buf.stats()
+        """``Function.stats()`` of the last buffered call (e.g. IPOPT's ``return_status``, ``iter_count``).
+
+        Raises :class:`KeyboardInterrupt` when the call was stopped by Ctrl-C (:func:`raise_if_interrupted`).
+        """
+        return raise_if_interrupted(self._buf.stats())
+
+
+def _wraps_interrupt(exc: BaseException) -> bool:
+    """Whether ``exc`` was caused by a :class:`KeyboardInterrupt` (CasADi's ``_function_buffer_eval``)."""
+    e: BaseException | None = exc
+    for _ in range(8):
+        if e is None:
+            return False
+        if isinstance(e, KeyboardInterrupt):
+            return True
+        e = e.__cause__ or e.__context__
+    return False
+
+
+def raise_if_interrupted(stats: dict) -> dict:
+    """``stats`` of an IPOPT call, or :class:`KeyboardInterrupt` if Ctrl-C stopped it.
+
+    CasADi checks for Ctrl-C between IPOPT iterations and inside its callbacks; it then stops
+    IPOPT with ``User_Requested_Stop`` (between iterations) or ``NonIpopt_Exception_Thrown``
+    (its ``KeyboardInterruptException`` in a callback) and returns as if the solve had merely
+    failed. Nothing here asks IPOPT to stop and the NLPs have no Python callbacks, so either
+    status means an interrupt. Without this check the run would go on and mark the frame
+    infeasible (measured: Ctrl-C during ``evaluate --mode trajectory`` gave exit 0 with 7
+    infeasible frames).
+    """
+    if stats.get("return_status") in ("User_Requested_Stop", "NonIpopt_Exception_Thrown"):
+        raise KeyboardInterrupt()
+    return stats

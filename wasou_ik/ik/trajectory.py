@@ -34,6 +34,7 @@ import numpy as np
 from .kinematics import batch_positions_mm
 from .per_frame import BOUND_TOL_MM, FrameSolver, check_d
 from .result import INFEASIBLE, NO_TARGETS, OK, PARTIAL, Reconstruction
+from .buffered import raise_if_interrupted
 
 class TrajectorySolver:
     """Window NLPs (one per window length, built on first use) sharing one :class:`FrameSolver`."""
@@ -132,7 +133,7 @@ def solve_trajectory(ts: TrajectorySolver, q_ref: np.ndarray, x_ref_mm: np.ndarr
         for _attempt in range(3):
             sol = solver(x0=x0.ravel(), p=params[a:b].ravel(), lbx=np.tile(m.lbx, w), ubx=np.tile(m.ubx, w),
                          lbg=-np.inf, ubg=ubg.ravel())
-            st = solver.stats()
+            st = raise_if_interrupted(solver.stats())
             tot_it += int(st.get("iter_count", 0))
             names.append(str(st.get("return_status", "")))
             xw = np.array(sol["x"]).reshape(w, m.nx)
