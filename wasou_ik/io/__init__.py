@@ -39,10 +39,10 @@ from ..rig import Rig, load_rig
 from ..take import Take
 from ..units import mm_per_unit
 from .bvh import read_bvh_hierarchy, read_bvh_points
-from .c3d import read_c3d
+from .sandbox import read_c3d_sandboxed
 from .csv_format import read_csv, write_csv
 from .npz_format import read_npz, write_npz
-from .plausibility import check_unit, tpose_frames
+from .plausibility import check_bones, check_unit, tpose_frames
 from .points import SourcePoints
 
 __all__ = ["load_take", "save_take", "read_points", "read_bvh_hierarchy", "SourcePoints", "READERS"]
@@ -50,7 +50,8 @@ __all__ = ["load_take", "save_take", "read_points", "read_bvh_hierarchy", "Sourc
 log = logging.getLogger(__name__)
 
 #: File suffix → reader returning :class:`SourcePoints`.
-READERS = {".bvh": read_bvh_points, ".c3d": read_c3d, ".csv": read_csv, ".npz": read_npz}
+#: C3D goes through ezc3d (C++) in a sandboxed child process (:mod:`.sandbox`).
+READERS = {".bvh": read_bvh_points, ".c3d": read_c3d_sandboxed, ".csv": read_csv, ".npz": read_npz}
 WRITERS = {".npz": write_npz, ".csv": write_csv}
 #: Up axis by format convention when neither the file, the map nor the user says.
 _DEFAULT_UP = {"bvh": "y", "c3d": "z", "csv": "z", "npz": "z"}
@@ -197,12 +198,16 @@ def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: s
     meta.pop("csv_source", None)
     if recorded:
         meta["recorded_source"] = recorded
-    take = Take(joints=tuple(joints), positions=pos, fps=rate, source=(recorded if stored and recorded else source),
-                first_frame=points.first_frame, up_axis=src_up, rig=rig_name, meta=meta)
+    try:
+        take = Take(joints=tuple(joints), positions=pos, fps=rate, source=(recorded if stored and recorded else source),
+                    first_frame=points.first_frame, up_axis=src_up, rig=rig_name, meta=meta)
+    except InputError as exc:  # name the file read, not a source recorded inside it
+        raise InputError(source, exc.field, exc.problem) from None
     if src_up != "z" and not stored:
         take = take.with_up_axis("z")
     if rig_obj is not None:
         check_unit(take, unit_name)
+        check_bones(take, rig_obj)
         take.meta["tpose_frames"] = tpose_frames(take)
     return take
 
