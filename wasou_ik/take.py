@@ -25,14 +25,33 @@ NTSC_RATES: tuple[Fraction, ...] = tuple(
 )
 
 
+#: Plausible frame rates (fps) of a take, a video or a processing rate, inclusive.
+RATE_RANGE_FPS: tuple[float, float] = (1.0, 2000.0)
+
+#: Largest plausible coordinate magnitude (mm): 100 km. Beyond it a sample is corrupt, and its
+#: square (or a sum of squares) would overflow or swamp every distance downstream.
+POSITION_LIMIT_MM = 1e8
+
+
+def check_rate(fps: float, source: str = "fps", field: str = "fps") -> float:
+    """``fps`` as a float, or :class:`InputError` unless it is finite and within :data:`RATE_RANGE_FPS`."""
+    try:
+        value = float(fps)
+    except (TypeError, ValueError):
+        raise InputError(source, field, f"frame rate must be a number, got {fps!r}") from None
+    lo, hi = RATE_RANGE_FPS
+    if not (np.isfinite(value) and lo <= value <= hi):
+        raise InputError(source, field, f"frame rate must be positive and within {lo:g}-{hi:g} fps, got {fps!r}")
+    return value
+
+
 def exact_rate(fps: float) -> Fraction:
     """The exact rational frame rate meant by ``fps``.
 
     ``119.88`` and ``59.94`` (as printed by studio software) are ``120000/1001`` and
     ``60000/1001``; integer rates stay integers; anything else is taken as given.
     """
-    if fps <= 0 or not np.isfinite(fps):
-        raise InputError("fps", "fps", f"frame rate must be positive and finite, got {fps!r}")
+    fps = check_rate(fps)
     for rate in NTSC_RATES:
         if abs(float(rate) - fps) < 0.006:
             return rate
@@ -104,11 +123,17 @@ class Take:
         if len(set(self.joints)) != len(self.joints):
             dup = sorted({j for j in self.joints if list(self.joints).count(j) > 1})
             raise InputError(self.source or "take", "joints", f"duplicate joint names: {', '.join(dup)}")
-        if not (self.fps > 0 and np.isfinite(self.fps)):
-            raise InputError(self.source or "take", "fps", f"frame rate must be positive, got {self.fps!r}")
+        check_rate(self.fps, self.source or "take", "fps")
         if self.up_axis not in ("x", "y", "z"):
             raise InputError(self.source or "take", "up_axis", f"must be x, y or z, got {self.up_axis!r}")
         pos = pos.copy()
+        bad = np.isinf(pos) | (np.abs(np.nan_to_num(pos)) > POSITION_LIMIT_MM)
+        if bad.any():
+            f, j, _ = np.argwhere(bad)[0]
+            n = int(bad.any(axis=2).sum())
+            raise InputError(self.source or "take", "positions",
+                             f"{n} sample(s) infinite or beyond ±{POSITION_LIMIT_MM:g} mm (first: row {f}, joint "
+                             f"{self.joints[j]!r}, value {pos[f, j].tolist()}); fix or remove them")
         # A sample is all-or-nothing: any NaN coordinate makes the whole point missing.
         pos[np.isnan(pos).any(axis=2)] = np.nan
         pos.setflags(write=False)

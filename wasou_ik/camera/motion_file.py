@@ -74,6 +74,9 @@ def load_motion(path: str | Path, rig: str | Path | None = None) -> Motion:
         take = load_take(p, rig=rig)
         return Motion(joints=tuple(take.joints), positions=np.asarray(take.positions, float),
                       frames=np.asarray(take.frames, np.int64), fps=float(take.fps), source=src)
+    from ..io.npz_limits import check_npz_limits
+
+    check_npz_limits(p)
     try:
         data = np.load(p, allow_pickle=False)
     except (OSError, ValueError, zipfile.BadZipFile) as exc:

@@ -42,6 +42,9 @@ def write_npz(rec: Reconstruction, path: str | Path) -> Path:
 def read_npz(path: str | Path) -> Reconstruction:
     """Reload what :func:`write_npz` wrote."""
     path = Path(path)
+    from ..io.npz_limits import check_npz_limits
+
+    check_npz_limits(path)
     try:
         z = np.load(path, allow_pickle=False)
     except (OSError, ValueError) as exc:

@@ -334,13 +334,12 @@ def read_bvh(path: str | Path) -> BvhMotion:
     if len(rows) != n_frames:
         raise InputError(source, "Frames", f"header says {n_frames} frames, data has {len(rows)} rows")
     n_ch = hier.n_channels
-    flat = " ".join(rows).split()
-    if len(flat) != n_frames * n_ch:
-        for k, row in enumerate(rows):
-            cnt = len(row.split())
-            if cnt != n_ch:
-                raise InputError(source, f"MOTION frame {k}",
-                                 f"row has {cnt} values, the hierarchy declares {n_ch} channels")
+    split = [row.split() for row in rows]
+    for k, vals in enumerate(split):  # row by row: rows of 95 and 97 values would sum right and shift frames
+        if len(vals) != n_ch:
+            raise InputError(source, f"MOTION frame {k}",
+                             f"row has {len(vals)} values, the hierarchy declares {n_ch} channels")
+    flat = [v for vals in split for v in vals]
     try:
         values = np.array(flat, dtype=np.float64).reshape(n_frames, n_ch)
     except ValueError:

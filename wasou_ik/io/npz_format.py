@@ -28,6 +28,7 @@ import numpy as np
 from ..atomic import atomic_file
 from ..errors import InputError
 from ..take import Take
+from .npz_limits import check_npz_limits
 from .points import SourcePoints
 
 
@@ -71,6 +72,7 @@ def read_npz(path: str | Path) -> SourcePoints:
     source = str(path)
     if not path.is_file():
         raise InputError(source, "file", "not found" if not path.exists() else "is not a file")
+    check_npz_limits(path)
     try:
         with np.load(path, allow_pickle=False) as data:
             files = set(data.files)

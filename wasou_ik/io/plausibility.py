@@ -5,6 +5,13 @@ Unit: the femur (``*_pelvis`` → ``*_knee``) of an adult is 250–650 mm
 unit means the unit is wrong; :func:`check_unit` raises :class:`UnitError` naming the unit under
 which the femur would be plausible (:func:`wasou_ik.units.suggest_unit`).
 
+Bones: after the unit, every bone of the rig (keyed by its child joint, sides folded) must have a
+median length within :data:`BONE_RANGES_MM` (the long bones of an adult, with wide margins:
+the shared takes measure femur 390-477, tibia 375-498, upper arm 240-275, forearm 185-257 mm)
+and every other bone at most :data:`MAX_BONE_MM` (the shared takes: 274 mm at most).
+:func:`check_bones` raises :class:`InputError` naming the bone. A corrupt OFFSET or marker
+(a forearm of 1e6) is refused here rather than bent into an absurd skeleton.
+
 T-pose: a frame is a T-pose when both arms are straight out to the side: the upper arm
 (shoulder → elbow) and the forearm (elbow → wrist) make less than 20° with the horizontal plane,
 the two arms point in opposite directions (cosine < −0.8) and the wrists are farther apart than
@@ -16,11 +23,22 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import UnitError
+from ..errors import InputError, UnitError
+from ..rig import Rig
 from ..take import Take
 from ..units import FEMUR_RANGE_MM, mm_per_unit, suggest_unit
 
 _FEMURS = (("left_pelvis", "left_knee"), ("right_pelvis", "right_knee"))
+
+#: Plausible median lengths (mm) of the long bones, keyed by the child joint without its side.
+BONE_RANGES_MM: dict[str, tuple[float, float]] = {
+    "knee": FEMUR_RANGE_MM,  # femur: pelvis -> knee
+    "ankle": (250.0, 600.0),  # tibia: knee -> ankle
+    "elbow": (150.0, 450.0),  # upper arm: shoulder -> elbow
+    "wrist": (120.0, 400.0),  # forearm: elbow -> wrist
+}
+#: Longest plausible median of any other bone (mm).
+MAX_BONE_MM = 600.0
 
 
 def femur_median_mm(take: Take) -> float | None:
@@ -51,6 +69,21 @@ def check_unit(take: Take, unit: str) -> None:
                     f"femur (pelvis->knee) median is {value:.4g} {unit}"
                     f"{'' if mm_per_unit(unit) == 1.0 else f' = {femur:.4g} mm'}, outside the plausible "
                     f"{lo:.0f}-{hi:.0f} mm{advice}")
+
+
+def check_bones(take: Take, rig: Rig) -> None:
+    """Raise :class:`InputError` when a bone's median length is implausible (module docstring)."""
+    from ..bones import bone_lengths
+
+    for child, b in bone_lengths(take, rig).items():
+        if not b.valid_frames or not np.isfinite(b.median_mm):
+            continue
+        key = child.removeprefix("left_").removeprefix("right_")
+        lo, hi = BONE_RANGES_MM.get(key, (0.0, MAX_BONE_MM))
+        if not lo <= b.median_mm <= hi:
+            raise InputError(take.source, f"bone {b.parent}->{child}",
+                             f"median length {b.median_mm:.4g} mm over {b.valid_frames} frames is outside the "
+                             f"plausible {lo:.0f}-{hi:.0f} mm (a corrupt offset or marker?)")
 
 
 def _horizontal_deg(v: np.ndarray, up: np.ndarray) -> float:
