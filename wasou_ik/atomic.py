@@ -68,9 +68,18 @@ def _is_within(inner: Path, outer: Path) -> bool:
     return inner == outer or outer in inner.parents
 
 
+def _exists(path: Path) -> bool:
+    """``os.path.exists`` that says ``False`` for a name too long to look up (instead of raising)."""
+    try:
+        os.stat(path)
+    except (OSError, ValueError):
+        return False
+    return True
+
+
 def _existing_ancestor(path: Path) -> Path:
     p = path
-    while not p.exists() and p != p.parent:
+    while not _exists(p) and p != p.parent:
         p = p.parent
     return p
 
@@ -107,6 +116,7 @@ def check_output(path: str | Path, *, inputs: Iterable[str | Path] = (), force: 
     """
     shown = Path(path)
     out = _real(path)
+    _check_lengths(shown, out)
     what = "output folder" if folder else "output file"
     protected = [(_real(p), str(p)) for p in inputs if p is not None and str(p) != "" and os.path.lexists(p)]
     protected.append((_real(os.getcwd()), "the current folder"))
@@ -133,11 +143,9 @@ def check_output(path: str | Path, *, inputs: Iterable[str | Path] = (), force: 
     return out
 
 
-def _check_writable(shown: Path, out: Path) -> None:
-    """Read-only target, too-long names and a full disk, checked before any work."""
+def _check_lengths(shown: Path, out: Path) -> None:
+    """File names and the path within what the file system allows (with room for the temporary name)."""
     base = _existing_ancestor(out.parent)
-    if not base.is_dir():
-        raise InputError(shown, "output", f"{base} is not a folder")
     try:
         name_max = os.pathconf(base, "PC_NAME_MAX")
         path_max = os.pathconf(base, "PC_PATH_MAX")
@@ -150,6 +158,13 @@ def _check_writable(shown: Path, out: Path) -> None:
                                               f"the file system allows (with room for the temporary name)")
     if len(os.fsencode(str(out))) + 64 > path_max:
         raise InputError(shown, "output", f"path is longer than the {path_max} bytes the file system allows")
+
+
+def _check_writable(shown: Path, out: Path) -> None:
+    """Read-only target and a full disk, checked before any work."""
+    base = _existing_ancestor(out.parent)
+    if not base.is_dir():
+        raise InputError(shown, "output", f"{base} is not a folder")
     if not os.access(base, os.W_OK | os.X_OK):
         raise InputError(shown, "output", f"cannot write into {base} (read-only or no permission)")
     try:

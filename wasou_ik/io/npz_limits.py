@@ -56,5 +56,7 @@ def check_npz_limits(path: str | Path) -> int:
                 raise InputError(path, "npz", f"arrays unpack to {total / 2**30:.3g} GiB; at most "
                                               f"{MAX_TOTAL_BYTES / 2**30:g} GiB is read")
             return total
+    except InputError:
+        raise
     except (zipfile.BadZipFile, zipfile.LargeZipFile, OSError, ValueError, EOFError):
         return 0  # not a readable archive: the loader that follows says so in its own words
