@@ -39,7 +39,7 @@ def test_urdf_with_bvh_fit(shared_data, tmp_path, capsys):
     assert main(["urdf", str(src), "--out", str(out), "--bvh", str(bvh)]) == 0
     text = capsys.readouterr().out
     assert "fitted 60 of 60 frames" in text
-    back = load_take(bvh, rig=RIG, unit="mm")
+    back = load_take(bvh, rig=RIG)  # the unit is stated in the file
     assert np.abs(back.positions - load_take(src).positions).max() < 0.1
 
 

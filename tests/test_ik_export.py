@@ -61,7 +61,7 @@ def test_bvh_reloads_through_the_project_reader(tmp_path, rec_actor):
 
     rec, actor = rec_actor
     path = write_bvh(rec, actor, tmp_path / "r.bvh")
-    take = load_take(path, rig=actor.rig, unit="mm")
+    take = load_take(path, rig=actor.rig)  # the unit is stated in the file
     assert take.n_frames == 8 and abs(take.fps - 60.0) < 1e-6
     got = take.select(list(rec.joints)).positions
     ok = [0, 1, 2, 4, 5, 6, 7]

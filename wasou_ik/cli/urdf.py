@@ -1,4 +1,4 @@
-"""``wasou-ik urdf SUIT_TAKE [--rig R] [--map M] [--unit U] --out actor.urdf [--bvh fit.bvh]``.
+"""``wasou-ik urdf SUIT_TAKE [--rig R] [--map M] [--unit U] --out actor.urdf [--bvh fit.bvh [--bvh-unit m|cm|mm]]``.
 
 Measures every bone of the rig on the suit take (median length over the valid frames, spread =
 interquartile range), writes the actor's URDF in the ``skeleton_urdf/`` conventions and prints
@@ -32,6 +32,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="reject a bone whose length spread (IQR, mm) exceeds max(this, 10%% of its length) (default 20)")
     p.add_argument("--min-frames", type=int, default=10, help="frames that must see a bone (default 10)")
     p.add_argument("--bvh", default=None, help="also fit the take and write the fitted motion as BVH here")
+    p.add_argument("--bvh-unit", default="m", choices=("m", "cm", "mm"),
+                   help="length unit of the BVH (default m: real size in Blender at import scale 1.0; cm for MotionBuilder)")
     p.set_defaults(handler=run)
 
 
@@ -60,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
     bvh = None
     if args.bvh:
         fit = fit_suit(actor, take)
-        bvh = bvh_text(actor, fit, hold_missing=True)
+        bvh = bvh_text(actor, fit, hold_missing=True, unit=args.bvh_unit)
     with atomic_file(out) as tmp:
         tmp.write_text(text, encoding="utf-8")
     if bvh is not None:

@@ -5,8 +5,9 @@ Every writer goes through :mod:`wasou_ik.atomic`, so a file appears whole or not
 * **NPZ** keys: ``joints`` (J,) str, ``positions`` (F, J, 3) mm (NaN = not reconstructed), ``frames``
   (F,) int, ``fps`` float, ``status`` (F,) int, ``status_legend`` (JSON ``{code: name}``),
   ``visible_joints``, ``visible_error_mm`` (F, |J'|), ``q`` (F, nq), ``d_mm``, ``mode``.
-* **CSV**: one row per frame: ``frame, status, <joint>_x, <joint>_y, <joint>_z, …`` in mm; missing
-  values are empty cells.
+* **CSV**: the take layout of :mod:`wasou_ik.io.csv_format` (``# fps:``, ``# unit: mm``,
+  ``# up_axis: z`` comment lines) with a ``status`` column: one row per frame,
+  ``frame, status, <joint>_x, <joint>_y, <joint>_z, …`` in mm; missing values are empty cells.
 * **C3D** (ezc3d): one point per joint, labels = joint names, ``POINT:RATE`` = fps,
   ``POINT:UNITS`` = ``mm``, first frame = the first reconstructed frame number; NaN points are
   stored as invalid (residual −1), which ezc3d reads back as NaN. C3D stores float32: reloaded
@@ -61,11 +62,13 @@ def read_npz(path: str | Path) -> Reconstruction:
 
 
 def write_csv(rec: Reconstruction, path: str | Path) -> Path:
-    """Write positions as CSV: ``frame, status, <joint>_x, _y, _z …`` (mm; empty = missing)."""
+    """Write positions as CSV: ``# fps/unit/up_axis`` lines, then ``frame, status, <joint>_x, _y, _z …``
+    (mm; empty = missing); ``load_take`` and ``inspect`` read it with no options."""
     header = ["frame", "status"] + [f"{j}_{a}" for j in rec.joints for a in "xyz"]
     with atomic_file(path) as tmp:
         with open(tmp, "w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh)
+            fh.write(f"# wasou-ik reconstruction\n# fps: {float(rec.fps)!r}\n# unit: mm\n# up_axis: z\n")
+            w = csv.writer(fh, lineterminator="\n")
             w.writerow(header)
             for i in range(rec.n_frames):
                 vals = rec.positions[i].ravel()
@@ -75,18 +78,15 @@ def write_csv(rec: Reconstruction, path: str | Path) -> Path:
 
 
 def read_csv(path: str | Path) -> tuple[tuple[str, ...], np.ndarray, np.ndarray, list[str]]:
-    """``(joints, frames, positions (F, J, 3) mm, status names)`` from :func:`write_csv`'s file."""
-    path = Path(path)
-    with open(path, newline="", encoding="utf-8") as fh:
-        rows = list(csv.reader(fh))
-    if not rows or rows[0][:2] != ["frame", "status"] or (len(rows[0]) - 2) % 3:
+    """``(joints, frames, positions (F, J, 3) mm, status names)`` from :func:`write_csv`'s file
+    (parsed by :func:`wasou_ik.io.csv_format.read_csv`, the one CSV reader)."""
+    from ..io.csv_format import read_csv as read_take_csv
+
+    pts = read_take_csv(path)
+    if "csv_status" not in pts.meta:
         raise InputError(path, "header", "expected 'frame,status,<joint>_x,<joint>_y,<joint>_z,...'")
-    cols = rows[0][2:]
-    joints = tuple(c[:-2] for c in cols[::3])
-    frames = np.array([int(r[0]) for r in rows[1:]], dtype=np.int64)
-    status = [r[1] for r in rows[1:]]
-    pos = np.array([[float(v) if v != "" else np.nan for v in r[2:]] for r in rows[1:]], dtype=float)
-    return joints, frames, pos.reshape(len(frames), len(joints), 3), status
+    frames = np.arange(pts.first_frame, pts.first_frame + pts.n_frames, dtype=np.int64)
+    return pts.names, frames, pts.positions, list(pts.meta["csv_status"])
 
 
 def write_c3d(rec: Reconstruction, path: str | Path) -> Path:
@@ -119,8 +119,9 @@ def read_c3d(path: str | Path) -> tuple[tuple[str, ...], float, np.ndarray, str]
     return labels, rate, pts, units
 
 
-def write_bvh(rec: Reconstruction, actor, path: str | Path, up_axis: str = "y") -> Path:
-    """The reconstruction's joint angles as BVH on ``actor``'s skeleton.
+def write_bvh(rec: Reconstruction, actor, path: str | Path, up_axis: str = "y", unit: str | None = None) -> Path:
+    """The reconstruction's joint angles as BVH on ``actor``'s skeleton, lengths in ``unit``
+    (default :data:`wasou_ik.actor.bvh_export.DEFAULT_BVH_UNIT`, metres; stated in the file).
 
     Frames that were not reconstructed (``no_targets``) hold the previous pose (BVH cannot store
     missing frames); the NPZ/CSV/C3D outputs keep them NaN.
@@ -133,4 +134,6 @@ def write_bvh(rec: Reconstruction, actor, path: str | Path, up_axis: str = "y") 
                   status=np.array(["ok" if np.isfinite(r).all() else "no_joints" for r in rec.q], dtype=object),
                   iterations=np.zeros(rec.n_frames, dtype=np.int64), frames=rec.frames, fps=rec.fps,
                   source="ik reconstruction")
-    return _write(path, actor, fit, up_axis=up_axis, hold_missing=True)
+    from ..actor.bvh_export import DEFAULT_BVH_UNIT
+
+    return _write(path, actor, fit, up_axis=up_axis, hold_missing=True, unit=unit or DEFAULT_BVH_UNIT)

@@ -26,6 +26,11 @@ the order the channels are listed, so ``Zrotation Xrotation Yrotation`` means
 ``R = R_z · R_x · R_y`` (intrinsic Z, then X, then Y), read per joint: CMU files use ``Z Y X``
 for most joints and ``Z X Y`` for the arms.
 
+BVH states no length unit and no frame numbers. Files written by wasou-ik state them as a comment
+on the first line, ``HIERARCHY # unit: m; first_frame: 100`` (Blender's importer and bvhio read
+only the first word of that line); the reader takes them from it (:attr:`BvhMotion.unit`,
+:attr:`BvhMotion.first_frame`) and ignores anything else there.
+
 ``End Site`` blocks become extra joints named ``<Parent>_End`` (with ``_End2``, ... should a name
 be taken), positioned at ``X_p + R_p · OFFSET`` and carrying no channels. Zero-length bones
 (``OFFSET 0 0 0``, as CMU's ``LHipJoint``) are kept: the joint coincides with its parent.
@@ -47,6 +52,7 @@ import numpy as np
 from ..atomic import atomic_file
 from ..errors import InputError
 from ..take import NTSC_RATES
+from ..units import mm_per_unit
 
 if TYPE_CHECKING:
     from .points import SourcePoints
@@ -97,6 +103,8 @@ class BvhMotion:
     fps: float
     values: np.ndarray  # (F, C) in file order, degrees / file length unit
     source: str
+    unit: str | None = None  # stated on the first line (``HIERARCHY # unit: m``), else None
+    first_frame: int = 0  # stated on the first line (``first_frame: 100``), else 0
 
     def renamed(self, names: Mapping[str, str]) -> BvhMotion:
         """The same motion with joints renamed (``old → new``; unlisted joints keep their name).
@@ -165,7 +173,26 @@ def _split(path: Path) -> tuple[str, str, int]:
         raise InputError(path, "HIERARCHY", "file does not start with HIERARCHY; not a BVH file")
     if m is None:
         raise InputError(path, "MOTION", "no MOTION section")
-    return text[: m.start()], text[m.end():], text.count("\n", 0, m.start()) + 1
+    head = re.sub(r"^(\s*HIERARCHY)[ \t]*#[^\n]*", r"\1", text[: m.start()], count=1)  # the comment: _stated_unit
+    return head, text[m.end():], text.count("\n", 0, m.start()) + 1
+
+
+_COMMENT = re.compile(r"^\s*HIERARCHY[ \t]*#([^\n]*)")
+
+
+def _stated(path: Path) -> tuple[str | None, int]:
+    """``(unit, first frame)`` that a ``HIERARCHY # unit: U; first_frame: N`` first line states
+    (``None`` / 0 where it says nothing; an unknown unit is an error naming the file)."""
+    with open(path, "rb") as fh:
+        first = fh.readline(4096).decode("latin-1")
+    m = _COMMENT.match(first)
+    if m is None:
+        return None, 0
+    unit = re.search(r"\bunit:[ \t]*([A-Za-z]+)", m.group(1))
+    frame = re.search(r"\bfirst_frame:[ \t]*(\d+)", m.group(1))
+    if unit is not None:
+        mm_per_unit(unit.group(1), str(path))
+    return (unit.group(1) if unit else None), (int(frame.group(1)) if frame else 0)
 
 
 def _parse_hierarchy(text: str, source: str) -> BvhHierarchy:
@@ -344,7 +371,8 @@ def read_bvh(path: str | Path) -> BvhMotion:
         values = np.array(flat, dtype=np.float64).reshape(n_frames, n_ch)
     except ValueError:
         raise InputError(source, "MOTION", "data rows contain a value that is not a number") from None
-    return BvhMotion(hier, frame_time, fps, values, source)
+    unit, first = _stated(path)
+    return BvhMotion(hier, frame_time, fps, values, source, unit=unit, first_frame=first)
 
 
 def _axis_rotation(axis: int, deg: np.ndarray) -> np.ndarray:
@@ -400,7 +428,8 @@ def read_bvh_points(path: str | Path) -> SourcePoints:
     """Joint positions of a BVH file by forward kinematics, in the file's (undeclared) unit.
 
     BVH states neither its length unit nor its up axis; by convention Y is up, and the unit
-    comes from the user or from the name map (``cmu``: 1 unit = 56.444 mm; ``iclone``: cm).
+    comes from the first-line comment wasou-ik writes (``HIERARCHY # unit: m``), the user or the
+    name map (``cmu``: 1 unit = 56.444 mm; ``iclone``: cm).
     """
     from ..auto_map import Skeleton
     from .points import SourcePoints
@@ -416,7 +445,7 @@ def read_bvh_points(path: str | Path) -> SourcePoints:
     for j, p in enumerate(h.parents):
         rest[j] = h.offsets[j] + (rest[p] if p >= 0 else 0.0)
     return SourcePoints(names=h.names, positions=pos, source=motion.source, fmt="bvh",
-                        unit=None, fps=motion.fps, up_axis=None, meta=meta,
+                        unit=motion.unit, fps=motion.fps, up_axis=None, meta=meta, first_frame=motion.first_frame,
                         skeleton=Skeleton(h.names, h.parents, rest, pos[:: max(1, len(pos) // 100)], motion.source))
 
 
@@ -428,15 +457,17 @@ def _number(x: float) -> str:
 def bvh_motion_text(motion: BvhMotion) -> str:
     """The BVH text of ``motion``: its hierarchy (End Sites as ``End Site`` blocks) and its values.
 
-    ``read_bvh`` of this text gives back the same names, offsets, channels and values (numbers
-    with 10 significant digits).
+    ``read_bvh`` of this text gives back the same names, offsets, channels, values (numbers with
+    10 significant digits) and unit (``HIERARCHY # unit: U`` when ``motion.unit`` is set).
     """
     h = motion.hierarchy
     kids: list[list[int]] = [[] for _ in h.names]
     for j, p in enumerate(h.parents):
         if p >= 0:
             kids[p].append(j)
-    lines = ["HIERARCHY"]
+    said = ([f"unit: {motion.unit}"] if motion.unit else []) + ([f"first_frame: {motion.first_frame}"]
+                                                                if motion.first_frame else [])
+    lines = ["HIERARCHY" + (f" # {'; '.join(said)}" if said else "")]
 
     def emit(j: int, depth: int) -> None:
         pad = "\t" * depth

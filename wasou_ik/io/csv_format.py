@@ -13,8 +13,9 @@ Layout::
 
 Lines starting with ``#`` before the header are ``key: value`` comments (all optional when
 reading: ``fps`` may come from the user instead, ``unit`` defaults to the user's or is asked
-for). The ``frame`` column holds the source frame numbers (consecutive, 0-based); joint columns
-come in ``<joint>_x, <joint>_y, <joint>_z`` triples. Missing samples are empty fields (``nan``
+for). The ``frame`` column holds the source frame numbers (consecutive, 0-based); an optional
+``status`` column after it (the IK's frame status in ``reconstruction.csv``) is kept in
+``meta["csv_status"]``; joint columns come in ``<joint>_x, <joint>_y, <joint>_z`` triples. Missing samples are empty fields (``nan``
 is accepted too). Numbers are written with 17 significant digits, so a file round-trips exactly.
 """
 
@@ -79,7 +80,9 @@ def read_csv(path: str | Path) -> SourcePoints:
     header = [h.strip() for h in rows[0]]
     if not header or header[0] != "frame":
         raise InputError(source, "header", f"first column must be 'frame', got {header[0] if header else ''!r}")
-    cols = header[1:]
+    has_status = len(header) > 1 and header[1] == "status"
+    skip = 2 if has_status else 1
+    cols = header[skip:]
     if len(cols) % 3:
         raise InputError(source, "header", f"{len(cols)} coordinate columns is not a multiple of 3")
     names = []
@@ -92,13 +95,16 @@ def read_csv(path: str | Path) -> SourcePoints:
     data = rows[1:]
     frames = np.empty(len(data), dtype=np.int64)
     values = np.full((len(data), len(cols)), np.nan)
+    status: list[str] = []
     for r, row in enumerate(data):
         line = k + 2 + r
         if len(row) != len(header):
             raise InputError(source, f"line {line}", f"{len(row)} fields, the header has {len(header)}")
         try:
             frames[r] = int(row[0])
-            values[r] = [float(v) if v.strip() else np.nan for v in row[1:]]
+            if has_status:
+                status.append(row[1].strip())
+            values[r] = [float(v) if v.strip() else np.nan for v in row[skip:]]
         except ValueError as exc:
             raise InputError(source, f"line {line}", f"not a number ({exc})") from None
     if len(frames) and np.any(np.diff(frames) != 1):
@@ -116,4 +122,4 @@ def read_csv(path: str | Path) -> SourcePoints:
     return SourcePoints(names=tuple(names), positions=values.reshape(len(data), len(names), 3), source=source,
                         fmt="csv", unit=info.get("unit"), fps=fps, up_axis=None if up is None else up.lower(),
                         first_frame=int(frames[0]) if len(frames) else 0, rig=info.get("rig", ""),
-                        meta={"csv_source": info.get("source", "")})
+                        meta={"csv_source": info.get("source", ""), **({"csv_status": status} if has_status else {})})

@@ -89,7 +89,8 @@ def read_npz(path: str | Path) -> SourcePoints:
                 if valid.shape != pos.shape[:2]:
                     raise InputError(source, "valid", f"shape {valid.shape}, expected {pos.shape[:2]}")
                 pos[~valid] = np.nan
-            first = int(data["first_frame"]) if "first_frame" in files else 0
+            first = int(data["first_frame"]) if "first_frame" in files else (
+                int(data["frames"][0]) if "frames" in files and data["frames"].size else 0)  # reconstruction.npz
             up = str(data["up_axis"]) if "up_axis" in files else None
             rig = str(data["rig"]) if "rig" in files else ""
             src = str(data["source"]) if "source" in files else ""
