@@ -24,7 +24,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .alignment import centroid_offset, paired_offset
+from .alignment import Rigid, rigid_fit
 from .anchors import Anchor
 from .correspondence import Correspondence
 from .costs import energy_terms
@@ -32,12 +32,16 @@ from .dense import dense_maps
 from .dp import solve_chain
 from .errors import MatchingInputError
 from .graph import build_graph
+from .invariant import invariant_map
 from .icm import icm
 from .neighbours import neighbour_table
 from .params import MatchParams
 from .problem import Features, chain_problem, node_costs
+from .rate import convert, resample
 from .timemap import first_pass
 from .trws import trws
+from .diagnostics import diagnose
+from .decode import monotone_chains
 
 log = logging.getLogger(__name__)
 
@@ -63,32 +67,37 @@ def _check(suit: np.ndarray, kimono: np.ndarray, joints: Sequence[str], fps: flo
         raise MatchingInputError("solver", "solver", f"unknown solver {solver!r}; use one of {', '.join(SOLVERS)}")
 
 
-def _pins(anchors: Sequence[Anchor], joints: Sequence[str], nm: int, nc: int, s0: int, k0: int) -> dict:
+def _pins(at_rate: Sequence[Anchor], given: Sequence[Anchor], joints: Sequence[str], nm: int, nc: int, s0: int,
+          k0: int, s_in0: int, k_in0: int, ns_in: int, nk_in: int) -> dict:
+    """``{(joint index, suit row): kimono row}`` at the matching rate; ``given`` are checked in the caller's frames."""
     pins: dict[tuple[int, int], int] = {}
-    for i, a in enumerate(anchors):
+    for i, (a, g) in enumerate(zip(at_rate, given)):
         if a.joint not in joints:
             raise MatchingInputError("anchors", f"anchors[{i}].joint", f"{a.joint!r} is not one of {list(joints)}")
-        n, c = int(a.suit_frame) - s0, int(a.kimono_frame) - k0
-        if not 0 <= n < nm:
+        if not 0 <= int(g.suit_frame) - s_in0 < ns_in:
             raise MatchingInputError("anchors", f"anchors[{i}].suit_frame",
-                                     f"{a.suit_frame} is outside the suit frames {s0}:{s0 + nm}")
-        if not 0 <= c < nc:
+                                     f"{g.suit_frame} is outside the suit frames {s_in0}:{s_in0 + ns_in}")
+        if not 0 <= int(g.kimono_frame) - k_in0 < nk_in:
             raise MatchingInputError("anchors", f"anchors[{i}].kimono_frame",
-                                     f"{a.kimono_frame} is outside the kimono frames {k0}:{k0 + nc}")
+                                     f"{g.kimono_frame} is outside the kimono frames {k_in0}:{k_in0 + nk_in}")
+        n = min(max(int(a.suit_frame) - s0, 0), nm - 1)
+        c = min(max(int(a.kimono_frame) - k0, 0), nc - 1)
         pins[(list(joints).index(a.joint), n)] = c
     return pins
 
 
 def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: float, suit_first_frame: int = 0,
           kimono_first_frame: int = 0, params: MatchParams | None = None, anchors: Sequence[Anchor] = (),
-          solver: str = "trws") -> Correspondence:
+          solver: str = "trws", kimono_fps: float | None = None, up_axis: str = "z") -> Correspondence:
     """Match two performances of the same act on their visible joints (the paper's STEP 2).
 
     Parameters
     ----------
     suit, kimono:
         ``(Nm, J, 3)`` and ``(Nc, J, 3)`` mm, NaN for missing samples, same joints in the same
-        order, both at ``fps`` and already cropped.
+        order, already cropped; the suit at ``fps``, the kimono at ``kimono_fps`` (default
+        ``fps``). Both are resampled to the matching rate :attr:`MatchParams.rate`
+        (:mod:`matching.rate`); the result speaks each take's own frames.
     joints:
         Names of the ``J`` joint columns.
     suit_first_frame, kimono_first_frame:
@@ -96,9 +105,13 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
     params:
         :class:`MatchParams` (default :meth:`MatchParams.default`).
     anchors:
-        Known pairs (file frame numbers); a pinned node has exactly one candidate.
+        Known pairs (file frame numbers at each take's own rate); a pinned node has exactly one
+        candidate.
     solver:
         ``"trws"`` (TRW-S then ICM, the paper) or ``"dp"`` (exact for one shared time warp).
+    up_axis:
+        The vertical axis of both takes (``"x"``, ``"y"`` or ``"z"``): the turn of the rigid
+        alignment (:mod:`matching.alignment`) is about it.
 
     Raises
     ------
@@ -108,26 +121,44 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
     t0 = time.perf_counter()
     suit = np.asarray(suit, dtype=float)
     kimono = np.asarray(kimono, dtype=float)
+    kfps = float(fps if kimono_fps is None else kimono_fps)
     _check(suit, kimono, joints, fps, solver)
+    if not (kfps > 0 and math.isfinite(kfps)):
+        raise MatchingInputError("kimono_fps", "kimono_fps", f"must be positive, got {kimono_fps!r}")
+    if up_axis not in ("x", "y", "z"):
+        raise MatchingInputError("up_axis", "up_axis", f"must be x, y or z, got {up_axis!r}")
+    up = "xyz".index(up_axis)
     P = MatchParams.default() if params is None else params
     P.validate()
+    rate = float(P.rate)
+    s_in0, k_in0 = int(suit_first_frame), int(kimono_first_frame)
+    suit_in = np.where(np.isnan(suit).any(axis=2, keepdims=True), np.nan, suit)
+    kimono_in = np.where(np.isnan(kimono).any(axis=2, keepdims=True), np.nan, kimono)
+    suit, s0 = resample(suit_in, float(fps), s_in0, rate)
+    kimono, k0 = resample(kimono_in, kfps, k_in0, rate)
+    for name, a in (("suit", suit), ("kimono", kimono)):
+        if a.shape[0] < 2:
+            raise MatchingInputError(name, "frames", f"fewer than 2 frames at the matching rate {rate:g} fps")
     nm, nc, J = suit.shape[0], kimono.shape[0], suit.shape[1]
-    suit = np.where(np.isnan(suit).any(axis=2, keepdims=True), np.nan, suit)
-    kimono = np.where(np.isnan(kimono).any(axis=2, keepdims=True), np.nan, kimono)
-    pins = _pins(anchors, joints, nm, nc, int(suit_first_frame), int(kimono_first_frame))
+    at_rate = [Anchor(a.joint, int(round(float(convert(a.suit_frame, fps, rate)))),
+                      int(round(float(convert(a.kimono_frame, kfps, rate))))) for a in anchors]
+    pins = _pins(at_rate, anchors, joints, nm, nc, s0, k0, s_in0, k_in0, suit_in.shape[0], kimono_in.shape[0])
     feats = Features.of(suit, kimono)
 
-    offset = np.zeros(3)
+    rigid = Rigid.identity(up)
     if P.global_alignment:
-        offset = centroid_offset(suit, kimono)
-    kim = kimono - offset
+        tau0 = invariant_map(suit, kimono, feats.suit_speed, feats.kimono_speed, up=up, w_d=P.w_d, w_v=P.w_v,
+                             step_cost=J * P.first_pass_w_c1)
+        rigid = rigid_fit(suit, kimono, tau0, up)
+    kim = rigid.to_suit(kimono)
     if P.time_map == "dp":
         tau = first_pass(suit, kim, feats, P, pins)
         if P.global_alignment:
-            step = paired_offset(suit, kim, tau)
-            offset = offset + step
-            kim = kimono - offset
-            if float(np.linalg.norm(step)) > P.realign_mm:  # the time map saw a different offset: redo it
+            new = rigid_fit(suit, kimono, tau, up)
+            moved = new.moved_mm(rigid, suit)
+            rigid = new
+            kim = rigid.to_suit(kimono)
+            if moved > P.realign_mm:  # the time map saw a different alignment: redo it
                 tau = first_pass(suit, kim, feats, P, pins)
         sigma = np.diff(tau)
     else:
@@ -144,17 +175,24 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
         start = res.choice
         decoded = energy_terms(g, start)["total"]
         if P.time_map == "dp":
-            # ICM starts from the better of the TRW-S labelling and the first-pass map τ
-            near = np.abs(g.labels - np.repeat(tau, J)[:, None]) + np.where(g.real, 0.0, np.inf)
-            alt = near.argmin(axis=1)
-            if energy_terms(g, alt)["total"] < decoded:
-                start = alt
+            # ICM starts from the best, by the MRF energy, of the TRW-S labelling, the first-pass
+            # map τ and the exact shared-warp chain (the dp solver's labels); each is nearest-candidate
+            lab, unary = chain_problem(suit, kim, feats, tau, frames, costs, pins=pins, **w)
+            shared = solve_chain(lab, unary, a1=J * P.w_c1, a2=J * P.w_c2, sigma=sigma).labels.astype(float)
+            best = decoded
+            for guess in (tau, shared):
+                near = np.abs(g.labels - np.repeat(guess, J)[:, None]) + np.where(g.real, 0.0, np.inf)
+                alt = near.argmin(axis=1)
+                e_alt = energy_terms(g, alt)["total"]
+                if e_alt < best:
+                    start, best = alt, e_alt
         choice, sweeps = icm(g, start, table=table)
+        choice, rounds = monotone_chains(g, choice)
         energy = energy_terms(g, choice)
         energy["trws_decoded"] = decoded
         labels = g.labels[np.arange(g.n_nodes), choice].reshape(nm, J).T.copy()
         lower_bound = float(res.lower_bound)
-        iterations = int(res.iterations + sweeps)
+        iterations = int(res.iterations + sweeps + rounds)
     else:
         lab, unary = chain_problem(suit, kim, feats, tau, frames, costs, pins=pins, **w)
         ch = solve_chain(lab, unary, a1=J * P.w_c1, a2=J * P.w_c2, sigma=sigma)
@@ -170,12 +208,27 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
     energy["gap"] = float(energy["total"] - lower_bound)
     crossings = int((np.diff(labels, axis=1) < 0).sum())
     k2s, s2k = dense_maps(labels, nc, int(P.smooth_frames) if P.time_map == "dp" else 1)
-    s0, k0 = int(suit_first_frame), int(kimono_first_frame)
+    diag = diagnose(suit, kim, k2s, rate)
+
+    # back to each take's own frames: suit frames at fps, kimono frames at kimono_fps
+    S = np.arange(s_in0, s_in0 + suit_in.shape[0])
+    K = np.arange(k_in0, k_in0 + kimono_in.shape[0])
+    u = convert(S, fps, rate) - s0  # matching-rate suit row of every suit frame
+    v = convert(K, kfps, rate) - k0
+    s2k_out = convert(np.interp(u, np.arange(nm), s2k) + k0, rate, kfps)
+    k2s_out = convert(np.interp(v, np.arange(nc), k2s) + s0, rate, fps)
+    nearest_u = np.clip(np.rint(u), 0, nm - 1).astype(np.int64)
+    nearest_v = np.clip(np.rint(v), 0, nc - 1).astype(np.int64)
+    lab = labels[:, nearest_u]
+    lab_out = np.where(lab >= 0, np.rint(convert(lab + k0, rate, kfps)), -1).astype(np.int64)
+    for a in anchors:  # a pin is exact in the caller's frames
+        lab_out[list(joints).index(a.joint), int(a.suit_frame) - s_in0] = int(a.kimono_frame)
     rec = P.as_dict()
     rec["anchors"] = [[a.joint, int(a.suit_frame), int(a.kimono_frame)] for a in anchors]
     rec["time_map"] = P.time_map
     return Correspondence(
-        joints=tuple(joints), suit_frames=np.arange(s0, s0 + nm), kimono_frames=np.arange(k0, k0 + nc),
-        labels=labels + k0, kimono_to_suit=k2s + s0, suit_to_kimono=s2k + k0, fps=float(fps), offset_mm=offset,
-        energy=energy, lower_bound=lower_bound, crossings=crossings, iterations=iterations,
-        seconds=time.perf_counter() - t0, solver=solver, params=rec)
+        joints=tuple(joints), suit_frames=S, kimono_frames=K, labels=lab_out, kimono_to_suit=k2s_out,
+        suit_to_kimono=s2k_out, fps=float(fps), kimono_fps=kfps, match_fps=rate, offset_mm=rigid.offset_mm,
+        yaw_deg=float(rigid.yaw_deg), up_axis=up_axis, confidence=diag.confidence[nearest_v],
+        flags=diag.flags[nearest_v], energy=energy, lower_bound=lower_bound, crossings=crossings,
+        iterations=iterations, seconds=time.perf_counter() - t0, solver=solver, params=rec)

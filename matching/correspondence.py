@@ -1,7 +1,9 @@
 """The correspondence object that the matching stage hands to the IK stage.
 
 Frame numbers are always the source files' own 0-based frame numbers (after any resampling the
-pipeline did, at the rate :attr:`Correspondence.fps`), never indices into a crop.
+caller did), the suit's at :attr:`Correspondence.fps` and the kimono's at
+:attr:`Correspondence.kimono_fps`, never indices into a crop. The matching itself ran at
+:attr:`Correspondence.match_fps` (:mod:`matching.rate`).
 """
 
 from __future__ import annotations
@@ -11,10 +13,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .diagnostics import FLAG_NAMES, flag_ranges
+
 
 @dataclass(frozen=True)
 class Correspondence:
-    """Which moment of the suit take each moment of the kimono take is.
+    """Which moment of the suit take each moment of the kimono take is, and how sure the match is.
 
     Attributes
     ----------
@@ -33,10 +37,25 @@ class Correspondence:
     suit_to_kimono:
         ``(Nm,)`` float, its inverse: fractional kimono frame for every suit frame.
     fps:
-        The rate both takes were matched at (frames per second).
-    offset_mm:
-        ``(3,)`` rigid translation such that ``kimono ≈ suit + offset_mm`` (zeros when global
-        alignment was off).
+        The suit take's rate (frames per second) of ``suit_frames`` and ``kimono_to_suit``.
+    kimono_fps:
+        The kimono take's rate of ``kimono_frames``, ``labels`` and ``suit_to_kimono``
+        (``None``: same as ``fps``).
+    match_fps:
+        The rate the matching ran at (``None``: ``fps``).
+    offset_mm, yaw_deg:
+        The rigid alignment in the floor plane, ``kimono ≈ R_up(yaw_deg) suit + offset_mm``
+        (:mod:`matching.alignment`; zeros when global alignment was off).
+    up_axis:
+        The vertical axis the turn is about.
+    confidence:
+        ``(Nc,)`` per kimono frame, in ``(-∞, 1]``: ``1 - D(c, s(c)) / D_else(c)`` with ``D`` the
+        pose distance of the kimono frame to the matched suit moment and ``D_else`` its best
+        distance to any suit moment more than 0.5 s away (:mod:`matching.diagnostics`).
+        ``None`` for results saved before it existed.
+    flags:
+        ``(Nc,)`` uint8 bit set per kimono frame (:data:`matching.diagnostics.FLAGS`): plateau,
+        jump, low confidence. A flagged frame's reference is doubtful.
     energy:
         Energy of the returned labelling split by term (``data``, ``continuity``, ``crossing``,
         ``cross_joint``) plus ``total``.
@@ -45,7 +64,7 @@ class Correspondence:
     crossings:
         Number of (joint, n_m) with ``labels[j, n_m + 1] < labels[j, n_m]``.
     iterations:
-        Solver iterations (TRW-S sweeps + ICM sweeps, or 1 for dp).
+        Solver iterations (TRW-S sweeps + ICM sweeps + chain rounds, or 1 for dp).
     seconds:
         Wall time of the match.
     solver:
@@ -69,21 +88,74 @@ class Correspondence:
     seconds: float = 0.0
     solver: str = ""
     params: dict = field(default_factory=dict)
+    kimono_fps: float | None = None
+    match_fps: float | None = None
+    yaw_deg: float = 0.0
+    up_axis: str = "z"
+    confidence: np.ndarray | None = None
+    flags: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.kimono_fps is None:
+            object.__setattr__(self, "kimono_fps", float(self.fps))
+        if self.match_fps is None:
+            object.__setattr__(self, "match_fps", float(self.fps))
+        if self.flags is None:
+            object.__setattr__(self, "flags", np.zeros(len(self.kimono_frames), np.uint8))
 
     def suit_time(self, kimono_frame: int | np.ndarray) -> np.ndarray:
         """Fractional suit frame for kimono frame number(s), by the dense map (clamped at the ends)."""
         return np.interp(np.asarray(kimono_frame, dtype=float), self.kimono_frames.astype(float),
                          self.kimono_to_suit)
 
+    def flagged(self, kimono_frame: int | np.ndarray) -> np.ndarray:
+        """Whether the map at kimono frame number(s) is doubtful (nearest kimono frame; any flag)."""
+        i = np.clip(np.rint(np.asarray(kimono_frame, float) - self.kimono_frames[0]), 0, len(self.kimono_frames) - 1)
+        return np.asarray(self.flags)[i.astype(np.int64)] != 0
+
+    def flag_summary(self) -> dict[str, object]:
+        """``{"count", "ranges", "by_kind"}``: flagged kimono frames, their ``[start, stop)`` ranges
+        in kimono frame numbers, and the count of each kind (:data:`~matching.diagnostics.FLAGS`)."""
+        f = np.asarray(self.flags)
+        k0 = int(self.kimono_frames[0]) if len(self.kimono_frames) else 0
+        return {"count": int(np.count_nonzero(f)),
+                "ranges": [[a + k0, b + k0] for a, b in flag_ranges(f != 0)],
+                "by_kind": {name: int(np.count_nonzero(f & bit)) for bit, name in FLAG_NAMES.items()}}
+
+    def to_suit_space(self, kimono_points: np.ndarray) -> np.ndarray:
+        """Kimono-frame points ``(..., 3)`` mm in the suit's frame: ``R^T (x - offset)``."""
+        from .alignment import Rigid
+
+        return Rigid(float(self.yaw_deg), np.asarray(self.offset_mm, float), "xyz".index(self.up_axis)).to_suit(kimono_points)
+
+    def to_kimono_space(self, suit_points: np.ndarray) -> np.ndarray:
+        """Suit-frame points ``(..., 3)`` mm in the kimono's frame: ``R x + offset``."""
+        from .alignment import Rigid
+
+        return Rigid(float(self.yaw_deg), np.asarray(self.offset_mm, float), "xyz".index(self.up_axis)).to_kimono(suit_points)
+
+    def summary_line(self) -> str:
+        """One line for a human: frames, energy, yaw, offset, flags."""
+        f = self.flag_summary()
+        off = ", ".join(f"{v:.0f}" for v in np.asarray(self.offset_mm, float))
+        ranges = " ".join(f"{a}:{b}" for a, b in f["ranges"][:4]) + (" ..." if len(f["ranges"]) > 4 else "")
+        return (f"matched {len(self.kimono_frames)} kimono frames to {len(self.suit_frames)} suit frames "
+                f"at {self.match_fps:g} fps: energy {self.energy.get('total', float('nan')):.0f}, "
+                f"crossings {self.crossings}, yaw {self.yaw_deg:.1f} deg, offset ({off}) mm, "
+                f"flagged {f['count']} frames" + (f" ({ranges})" if f["count"] else ""))
+
     def save(self, path: str | Path) -> None:
         """Write as ``.npz`` (arrays as arrays, dicts as JSON strings)."""
         import json
 
+        conf = np.full(len(self.kimono_frames), np.nan) if self.confidence is None else np.asarray(self.confidence, float)
         np.savez(
             path,
             joints=np.array(self.joints), suit_frames=self.suit_frames, kimono_frames=self.kimono_frames,
             labels=self.labels, kimono_to_suit=self.kimono_to_suit, suit_to_kimono=self.suit_to_kimono,
-            fps=np.float64(self.fps), offset_mm=np.asarray(self.offset_mm, dtype=float),
+            fps=np.float64(self.fps), kimono_fps=np.float64(self.kimono_fps), match_fps=np.float64(self.match_fps),
+            offset_mm=np.asarray(self.offset_mm, dtype=float), yaw_deg=np.float64(self.yaw_deg),
+            up_axis=self.up_axis, confidence=conf, flags=np.asarray(self.flags, np.uint8),
             energy=json.dumps(self.energy), lower_bound=np.float64(self.lower_bound),
             crossings=np.int64(self.crossings), iterations=np.int64(self.iterations),
             seconds=np.float64(self.seconds), solver=self.solver, params=json.dumps(self.params, default=str),
@@ -91,15 +163,23 @@ class Correspondence:
 
     @classmethod
     def load(cls, path: str | Path) -> "Correspondence":
-        """Read what :meth:`save` wrote."""
+        """Read what :meth:`save` wrote (files from before the diagnostics load with no turn and no flags)."""
         import json
 
         with np.load(path, allow_pickle=False) as z:
+            has = set(z.files)
+            fps = float(z["fps"])
             return cls(
                 joints=tuple(str(j) for j in z["joints"]), suit_frames=z["suit_frames"],
                 kimono_frames=z["kimono_frames"], labels=z["labels"], kimono_to_suit=z["kimono_to_suit"],
-                suit_to_kimono=z["suit_to_kimono"], fps=float(z["fps"]), offset_mm=z["offset_mm"],
+                suit_to_kimono=z["suit_to_kimono"], fps=fps, offset_mm=z["offset_mm"],
                 energy=json.loads(str(z["energy"])), lower_bound=float(z["lower_bound"]),
                 crossings=int(z["crossings"]), iterations=int(z["iterations"]), seconds=float(z["seconds"]),
                 solver=str(z["solver"]), params=json.loads(str(z["params"])),
+                kimono_fps=float(z["kimono_fps"]) if "kimono_fps" in has else fps,
+                match_fps=float(z["match_fps"]) if "match_fps" in has else fps,
+                yaw_deg=float(z["yaw_deg"]) if "yaw_deg" in has else 0.0,
+                up_axis=str(z["up_axis"]) if "up_axis" in has else "z",
+                confidence=z["confidence"] if "confidence" in has else None,
+                flags=z["flags"] if "flags" in has else None,
             )

@@ -16,8 +16,9 @@ Two presets:
   ``first_pass_w_c2`` (a DTW-like monotone warp), then smoothed. It also estimates the global
   rigid offset (:mod:`matching.alignment`). This preset passes the ±20 % time-warp test.
 
-Positions are millimetres and frames integers at the matching rate; the weights are the paper's
-numbers in those units (the paper's rate was 59.94 fps).
+Positions are millimetres and frames integers at the matching rate :attr:`MatchParams.rate`
+(59.94 fps, the paper's rate; :mod:`matching.rate`); the weights are the paper's numbers in those
+units.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from dataclasses import asdict, dataclass, replace
 import math
 
 from .errors import MatchingInputError
+from .rate import PAPER_RATE
 
 _WEIGHTS = ("w_d", "w_f", "w_v", "w_chi", "w_c1", "w_c2", "w_o")
 
@@ -75,8 +77,11 @@ class MatchParams:
     global_alignment:
         Estimate and remove a rigid offset ``kimono ≈ suit + offset`` (not in the paper).
     realign_mm:
-        The first-pass time map is recomputed after the paired offset estimate only when that
-        estimate moved the offset by more than this (mm).
+        The first-pass time map is recomputed after the refined rigid fit only when that fit
+        moves the suit's points by more than this (median, mm).
+    rate:
+        The matching rate (fps) at which the weights are defined; both takes are resampled to it
+        (:mod:`matching.rate`). The paper's 59.94 fps.
     """
 
     w_d: float = 1.0
@@ -98,6 +103,7 @@ class MatchParams:
     smooth_frames: int = 9
     global_alignment: bool = True
     realign_mm: float = 10.0
+    rate: float = PAPER_RATE
 
     @classmethod
     def paper(cls) -> "MatchParams":
@@ -143,6 +149,8 @@ class MatchParams:
             raise MatchingInputError("params", "max_distance", f"must be > 0, got {self.max_distance!r}")
         if self.time_map not in ("none", "dp"):
             raise MatchingInputError("params", "time_map", f"must be 'none' or 'dp', got {self.time_map!r}")
+        if not (self.rate > 0 and math.isfinite(self.rate)):
+            raise MatchingInputError("params", "rate", f"must be a positive frame rate, got {self.rate!r}")
         if int(self.smooth_frames) != self.smooth_frames or self.smooth_frames < 1:
             raise MatchingInputError("params", "smooth_frames", f"must be an integer >= 1, got {self.smooth_frames!r}")
 

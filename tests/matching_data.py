@@ -20,3 +20,14 @@ def real_visible(path: str, start: int = 0, stop: int | None = None) -> np.ndarr
     pos = np.array(take.positions[start:stop])
     pos.setflags(write=False)
     return pos
+
+
+@lru_cache(maxsize=4)
+def real_visible_native(path: str, start: int = 0, stop: int | None = None) -> tuple[np.ndarray, float]:
+    """Visible joints of a shared BVH take on rig paper25 at the file's own rate, rows ``start:stop`` (mm)."""
+    from wasou_ik.io import load_take
+
+    take = load_take(Path(path), rig="paper25").select(list(VISIBLE))
+    pos = np.array(take.positions[start:stop])
+    pos.setflags(write=False)
+    return pos, float(take.fps)

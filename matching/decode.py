@@ -1,0 +1,80 @@
+"""Chain moves: the decoding step after ICM that makes whole per-joint label sequences optimal.
+
+ICM (:mod:`matching.icm`) changes one node at a time, so it stops in labellings that only a
+change of several consecutive nodes could improve. The typical case is a crossing: joint ``j``
+takes labels ``…, 41, 40, …`` where the data cost of one frame favoured a label one frame early;
+undoing it means moving a run of nodes at once, and every single-node move first raises the
+continuity term (eq. 11) by more than it saves on the crossing term (eq. 12).
+
+Block coordinate descent with one joint's chain as the block removes such local minima
+exactly: with the labels of every other joint fixed, the energy restricted to joint ``j`` is a
+chain,
+
+    E_j(x) = Σ_n [D_j(n, x_n) + Σ_{o≠j} w_o |x_n - x_o(n)|] + Σ_n [w_c1 |(x_{n+1} - x_n) - σ_n|
+             + w_c2 max(0, x_n - x_{n+1})],
+
+whose exact minimum the dynamic programme of :mod:`matching.dp` finds over the node's
+candidates. Sweeping the joints until none changes never raises the energy (each step is an
+exact minimisation of a block that contains the current labelling) and ends in a labelling that
+no change of one joint's whole sequence improves; it is also an ICM fixed point, since a
+single-node move is a chain move.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .dp import solve_chain
+from .graph import MatchGraph
+
+
+def _chain_of(g: MatchGraph, j: int, choice: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float]:
+    """Labels, unary (with the cross-joint terms to the other joints' current labels), σ, a1, a2 of joint ``j``."""
+    J, nm = g.n_joints, g.n_suit
+    nodes = np.arange(nm) * J + j
+    lab = g.labels[nodes]
+    un = g.unary[nodes].copy()
+    cur = g.labels[np.arange(g.n_nodes), choice].astype(float)
+    other = g.kind == 1
+    for side, mine, theirs in ((0, g.eu, g.ev), (1, g.ev, g.eu)):
+        sel = other & (mine % J == j)
+        if sel.any():
+            n = mine[sel] // J
+            x = cur[theirs[sel]]
+            un[n] += g.a1[sel][:, None] * np.abs(lab[n].astype(float) - x[:, None])
+    time = (g.kind == 0) & (g.eu % J == j)
+    sigma = np.ones(max(nm - 1, 0))
+    a1 = a2 = 0.0
+    if time.any():
+        order = np.argsort(g.eu[time] // J)
+        sigma = g.sigma[time][order]
+        a1, a2 = float(g.a1[time][0]), float(g.a2[time][0])
+    return lab, un, sigma, a1, a2
+
+
+def monotone_chains(g: MatchGraph, choice: np.ndarray, max_rounds: int = 50) -> tuple[np.ndarray, int]:
+    """Improve ``choice`` by exact per-joint chain moves until no joint changes; returns it and the rounds."""
+    from .costs import energy_terms
+
+    choice = np.asarray(choice).copy()
+    J, nm = g.n_joints, g.n_suit
+    if nm < 2:
+        return choice, 0
+    rounds = 0
+    energy = energy_terms(g, choice)["total"]
+    for rounds in range(1, max_rounds + 1):
+        changed = False
+        for j in range(J):
+            lab, un, sigma, a1, a2 = _chain_of(g, j, choice)
+            res = solve_chain(lab, un, a1=a1, a2=a2, sigma=sigma)
+            nodes = np.arange(nm) * J + j
+            # candidate index of the chosen label (the first real copy of that frame)
+            idx = np.argmax((lab == res.labels[:, None]) & g.real[nodes], axis=1)
+            trial = choice.copy()
+            trial[nodes] = idx
+            e = energy_terms(g, trial)["total"]
+            if e < energy - 1e-9 * max(1.0, abs(energy)):
+                choice, energy, changed = trial, e, True
+        if not changed:
+            break
+    return choice, rounds

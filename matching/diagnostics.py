@@ -1,0 +1,142 @@
+"""Time-map diagnostics: a confidence for every kimono frame and flags where the map is doubtful.
+
+All on the matching rate's frames, after the rigid alignment, with the pose distance
+``d(a, b) = mean_j ‖a_j - b_j‖`` (mm, over the visible joints; missing samples interpolated in
+time for this purpose). ``s(c)`` is the dense map's suit time of kimono frame ``c``;
+``W = 0.5 s`` at the matching rate (the issue's time scale, the only constant here).
+
+* **confidence**: ``1 - d(c, s(c)) / d_else(c)``, where ``d_else(c) = min_{|n - s(c)| > W}
+  d(kimono c, suit n)`` is the best fit of the kimono frame to any suit moment more than
+  0.5 s away. 1: the matched moment fits and nothing far away does; 0 or below: some other
+  moment fits as well or better.
+* the **residual scale** ``ρ = median_c d(c, s(c))``: how well the two performances agree where
+  the map holds. Movements smaller than ``ρ`` are ones the map could not follow anyway.
+* **drift** over a window of ``W`` frames from ``c``: ``Δk(c) = d(k̄₁, k̄₂)`` with ``k̄₁``, ``k̄₂`` the
+  mean kimono poses of its first and second half (the averages keep noise out), and ``Δs(c)``
+  the same for the matched suit poses ``suit(s(c)) … suit(s(c + W))``.
+* **plateau** (:data:`PLATEAU`): ``Δk - ρ > 2 Δs``: over 0.5 s the kimono's visible joints move,
+  beyond the residual scale, more than twice as far as the matched suit moments do: the suit
+  time is (nearly) frozen while the kimono moves. The factor 2 is the jump's speed ratio below
+  (0.5 s skipped in 0.5 s). Every frame of such a window is flagged.
+* **jump** (:data:`JUMP`): over a window of ``W`` kimono frames the suit time advances by more
+  than ``2W`` (more than 0.5 s of suit time skipped) and the skipped suit moments move, beyond
+  ``ρ``, more than twice as far as the kimono does (``Δs - ρ > 2 Δk``; skipping a longer pause
+  of the suit is right, not a jump).
+* **low confidence** (:data:`LOW_CONFIDENCE`): ``confidence < 0`` and the better-fitting suit
+  moment is a different pose (``d(suit s(c), suit n_else) > ρ``): not a still stretch where any
+  moment will do.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.distance import cdist
+
+PLATEAU = 1
+JUMP = 2
+LOW_CONFIDENCE = 4
+FLAG_NAMES = {PLATEAU: "plateau", JUMP: "jump", LOW_CONFIDENCE: "low_confidence"}
+#: The time scale of the flags (s): a stall or skip shorter than this is not flagged.
+WINDOW_S = 0.5
+
+
+@dataclass(frozen=True)
+class Diagnostics:
+    """Per kimono frame (matching rate): ``confidence``, ``flags`` (bit set) and the scale ``rho_mm``."""
+
+    confidence: np.ndarray
+    flags: np.ndarray
+    rho_mm: float
+
+
+def flag_ranges(mask: np.ndarray) -> list[tuple[int, int]]:
+    """``[start, stop)`` index ranges of the runs of ``True`` in ``mask``."""
+    m = np.concatenate([[False], np.asarray(mask, bool), [False]])
+    d = np.flatnonzero(np.diff(m.astype(np.int8)))
+    return [(int(a), int(b)) for a, b in zip(d[::2], d[1::2])]
+
+
+def _filled(x: np.ndarray) -> np.ndarray:
+    from .invariant import _filled as filled
+
+    return filled(x)
+
+
+def _at(x: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``x`` ``(N, J, 3)`` linearly interpolated at fractional rows ``t`` (clamped)."""
+    t = np.clip(np.asarray(t, float), 0, x.shape[0] - 1)
+    lo = np.floor(t).astype(np.int64).clip(0, x.shape[0] - 1)
+    hi = np.minimum(lo + 1, x.shape[0] - 1)
+    f = (t - lo)[..., None, None]
+    return x[lo] * (1 - f) + x[hi] * f
+
+
+def pose_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``d(a, b) = mean_j ‖a_j - b_j‖`` over the last two axes (``(..., J, 3)``)."""
+    return np.linalg.norm(a - b, axis=-1).mean(axis=-1)
+
+
+def _drift(x: np.ndarray, W: int) -> np.ndarray:
+    """How far the pose moves over the window ``i … i + W``: ``d(mean of the first half, mean of the second half)``.
+
+    Averaging each half keeps measurement noise out (a still pose drifts by about noise/√(W/2)).
+    """
+    n = x.shape[0]
+    h = max(1, W // 2)
+    cs = np.concatenate([np.zeros((1,) + x.shape[1:]), np.cumsum(x, axis=0)])
+    i = np.arange(n)
+    m = np.minimum(i + h, n)
+    e = np.minimum(i + 2 * h, n)
+    first = (cs[m] - cs[i]) / np.maximum(m - i, 1)[:, None, None]
+    second = np.where((e > m)[:, None, None], (cs[e] - cs[m]) / np.maximum(e - m, 1)[:, None, None], first)
+    return pose_distance(first, second)
+
+
+def _else_distance(suit: np.ndarray, kim: np.ndarray, s: np.ndarray, W: int) -> tuple[np.ndarray, np.ndarray]:
+    """``d_else(c)`` and its suit row for every kimono frame (suit rows within ``W`` of ``s(c)`` excluded)."""
+    nm, J = suit.shape[0], suit.shape[1]
+    best = np.full(kim.shape[0], np.inf)
+    arg = np.zeros(kim.shape[0], np.int64)
+    n = np.arange(nm)
+    chunk = max(1, 4_000_000 // max(nm, 1))
+    for a in range(0, kim.shape[0], chunk):
+        b = min(a + chunk, kim.shape[0])
+        d = np.zeros((b - a, nm))
+        for j in range(J):
+            d += cdist(kim[a:b, j], suit[:, j])
+        d /= J
+        d[np.abs(n[None, :] - s[a:b, None]) <= W] = np.inf
+        arg[a:b] = d.argmin(axis=1)
+        best[a:b] = d[np.arange(b - a), arg[a:b]]
+    return best, arg
+
+
+def diagnose(suit: np.ndarray, kimono_aligned: np.ndarray, kimono_to_suit: np.ndarray, rate: float) -> Diagnostics:
+    """Confidence and flags of the dense map ``kimono_to_suit`` (crop rows at ``rate``; see the module)."""
+    suit = _filled(suit)
+    kim = _filled(kimono_aligned)
+    s = np.asarray(kimono_to_suit, float)
+    nc = kim.shape[0]
+    W = max(1, int(round(WINDOW_S * rate)))
+    matched = _at(suit, s)
+    d_map = pose_distance(kim, matched)
+    rho = float(np.median(d_map))
+    d_else, n_else = _else_distance(suit, kim, s, W)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        conf = np.where(np.isfinite(d_else), 1.0 - d_map / np.maximum(d_else, 1e-9), 1.0)
+    flags = np.zeros(nc, np.uint8)
+
+    dk = _drift(kim, W)
+    ds = _drift(matched, W)  # the matched suit moments s(c) ... s(c + W), sampled at the kimono frames
+    last = np.minimum(np.arange(nc) + W, nc - 1)
+    advance = s[last] - s
+    plateau = dk - rho > 2 * ds
+    jump = (advance > 2 * W) & (ds - rho > 2 * dk)
+    for mask, bit in ((plateau, PLATEAU), (jump, JUMP)):
+        for c in np.flatnonzero(mask):
+            flags[c:last[c] + 1] |= bit
+    other = pose_distance(matched, suit[np.clip(n_else, 0, suit.shape[0] - 1)])
+    flags[(conf < 0) & (other > rho)] |= LOW_CONFIDENCE
+    return Diagnostics(conf, flags, rho)
