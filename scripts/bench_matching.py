@@ -2,8 +2,10 @@
 
 Cases (each run in a fresh subprocess so that its peak memory, ``ru_maxrss``, is its own):
 
-* ``paper``: the paper's size, 390 suit x 440 kimono frames, 5 visible joints, k = 200. Suit =
-  ``cmu_131/131_01`` (file frames 300:690 at 120 fps, walking throughout); kimono = the same take played 13 % slower with a
+* ``paper``: the paper's size, 390 suit x 440 kimono frames at the matching rate (59.94 fps), 5
+  visible joints, k = 200. Suit = ``cmu_131/131_01`` file frames 300:690 (120 fps, walking
+  throughout) given as a 59.94 fps take (the walk at half speed, so that the matching sees 390
+  frames); kimono = the same take played 13 % slower with a
   ±10 % speed wobble, 2 mm noise, 10 % dropped samples, moved 0.73 m. Presets ``paper``
   (§8.2.1 exactly) and ``default`` (first-pass time map), solvers ``trws`` (TRW-S + ICM) and
   ``dp`` (exact shared warp).
@@ -16,10 +18,24 @@ library) on the same visible-joint trajectories (missing samples linearly interp
 only, since DTW cannot skip them); its warp error is measured the same way (the path turned into
 a kimono -> suit map by averaging the suit frames paired with each kimono frame).
 
+Two accuracy tables follow (issue 11):
+
+* ``hard``: generated hard pairs from ``131_01`` (:func:`matching.warp.hard_pair`: file frames
+  260:800 at 120 fps, ±20 % warp, 2 s standing prefix, turned 0/30/90/180°, moved 0.7 m, kimono
+  at 120 and at 60 fps), both solvers: median error and share within 2 frames (frames at the
+  matching rate, non-prefix frames), crossings, yaw error; and the rate policy (the 90° pair at
+  120 fps and decimated to 60 fps: median map difference in 60-fps frames).
+* ``pairs``: the five shared pairs against the whole-body oracle
+  (:mod:`wasou_ik.evaluation.match_oracle`): median and p95 ``|τ − τ_oracle|`` (frames at the
+  matching rate), the share of frames more than 0.5 s off, the share of those flagged, the share
+  of the others flagged. Nothing in the matching is tuned on these pairs (the flags' only
+  constant is the 0.5 s of the issue), so there is no leave-one-pair-out split to report.
+
 Run::
 
     python scripts/bench_matching.py            # all cases, a table on stdout
     python scripts/bench_matching.py --case paper
+    python scripts/bench_matching.py --case hard     # or pairs
     python scripts/bench_matching.py --curve    # paper case: TRW-S sweeps vs bound vs energy
 
 The paper case also runs the default preset with the paper's k = 200 (``default k200``), since the
@@ -64,7 +80,7 @@ def paper_case() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     w = ratio * (c + 0.1 / om * np.sin(om * c))
     w = w * (389.0 / w[-1])
     kim = warp_take(suit, w, 2.0, 0.1, np.random.default_rng(3)) + np.array([731.0, -254.0, 0.0])
-    return suit, kim, w
+    return suit, kim, w  # given to the matcher as 59.94 fps takes: 390 x 440 frames at the matching rate
 
 
 def long_case(n: int = 10_000) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -136,7 +152,7 @@ def run_one(case: str, preset: str, solver: str) -> dict:
     times = []
     for _ in range(REPEATS if case == "paper" else 1):
         t0 = time.perf_counter()
-        corr = match(suit, kim, joints=VISIBLE, fps=RATE if case == "long" else 120.0, params=params, solver=solver)
+        corr = match(suit, kim, joints=VISIBLE, fps=RATE, params=params, solver=solver)
         times.append(time.perf_counter() - t0)
     sec = float(np.median(times))
     out = {"case": case, "preset": preset, "solver": solver, "n_suit": len(suit), "n_kimono": len(kim),
@@ -164,7 +180,7 @@ def child(args: list[str]) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--case", choices=("paper", "long", "all"), default="all")
+    ap.add_argument("--case", choices=("paper", "long", "hard", "pairs", "all"), default="all")
     ap.add_argument("--curve", action="store_true",
                     help="paper case, TRW-S + ICM: lower bound and energy against the number of sweeps")
     ap.add_argument("--child", nargs="*", help=argparse.SUPPRESS)
@@ -176,7 +192,17 @@ def main() -> None:
     if a.curve:
         curve()
         return
-    cases = ("paper", "long") if a.case == "all" else (a.case,)
+    cases = ("paper", "long") if a.case == "all" else tuple(c for c in (a.case,) if c in ("paper", "long"))
+    if cases:
+        speed_table(cases)
+    if a.case in ("hard", "all"):
+        hard_table()
+    if a.case in ("pairs", "all"):
+        pairs_table()
+
+
+def speed_table(cases: tuple[str, ...]) -> None:
+    """Time, energy, bound and warp error of the paper-size and 10,000-frame cases, with the DTW baseline."""
     rows = []
     for case in cases:
         runs = [("paper", "trws"), ("paper", "dp"), ("default", "trws"), ("default k200", "trws"), ("default", "dp")] \
@@ -196,6 +222,90 @@ def main() -> None:
               f"{r['peak_mb']:8.0f}")
 
 
+def hard_table(seed_base: int = 0) -> None:
+    """Generated hard pairs from 131_01 (see the module docstring); the same cases as tests/test_matching_hard.py."""
+    from matching import match
+    from matching.warp import hard_pair
+    from wasou_ik.io import load_take
+
+    take = load_take(shared_data() / "cmu_131" / "131_01.bvh", rig="paper25").select(list(VISIBLE))
+    suit, fps = np.array(take.positions[260:800]), float(take.fps)
+    print()
+    print("hard pairs from cmu_131/131_01 (file frames 260:800, ±20 % warp, 2 s standing prefix, 0.7 m shift); "
+          "errors in frames at the matching rate over the non-prefix frames")
+    print(f"{'solver':6} {'yaw':>5} {'kim fps':>7} {'med err':>7} {'<=2f %':>7} {'max':>6} {'cross':>5} {'yaw err':>7} "
+          f"{'flagged':>7} {'sec':>6}  pass")
+    shift = np.array([700.0, 0.0, 0.0])
+    for solver in ("trws", "dp"):
+        for yaw in (0, 30, 90, 180):
+            for kfps in (120.0, 60.0):
+                kim, truth, npre = hard_pair(suit, fps, kfps, yaw_deg=yaw, shift_mm=shift, prefix_s=2.0,
+                                             rng=np.random.default_rng(seed_base + yaw + int(kfps)))
+                c = match(suit, kim, joints=VISIBLE, fps=fps, kimono_fps=kfps, solver=solver)
+                e = np.abs(c.kimono_to_suit - truth)[npre:] * c.match_fps / fps
+                dy = (c.yaw_deg - yaw + 180) % 360 - 180
+                ok = np.median(e) <= 0.5 and np.mean(e <= 2) >= 0.99 and c.crossings == 0 and abs(dy) <= 3
+                print(f"{solver:6} {yaw:5d} {kfps:7.0f} {np.median(e):7.3f} {100 * np.mean(e <= 2):7.1f} {e.max():6.1f} "
+                      f"{c.crossings:5d} {dy:7.2f} {c.flag_summary()['count']:7d} {c.seconds:6.2f}  {'yes' if ok else 'NO'}",
+                      flush=True)
+    kim, truth, npre = hard_pair(suit, fps, 120.0, yaw_deg=90, shift_mm=shift, prefix_s=2.0,
+                                 rng=np.random.default_rng(seed_base + 90 + 120))
+    a = match(suit, kim, joints=VISIBLE, fps=120.0)
+    b = match(suit[::2], kim[::2], joints=VISIBLE, fps=60.0)
+    n = min(len(b.kimono_to_suit), len(a.kimono_to_suit[::2]))
+    d = np.abs(a.kimono_to_suit[::2][:n] / 2.0 - b.kimono_to_suit[:n])
+    print(f"rate policy: the 90° pair at 120 fps and decimated to 60 fps: map difference median {np.median(d):.3f}, "
+          f"max {d.max():.2f} frames at 60 fps; energies {a.energy['total']:.0f} / {b.energy['total']:.0f}")
+
+
+#: The five shared pairs (first = suit take), ``../shared/data``.
+PAIRS = {"cmu_131 01->02": ("cmu_131/131_01.bvh", "cmu_131/131_02.bvh"),
+         "cmu_sword 08->09": ("cmu_sword/002_08.bvh", "cmu_sword/002_09.bvh"),
+         "cmu_dance 19->20": ("cmu_dance/005_19.bvh", "cmu_dance/005_20.bvh"),
+         "cmu_dribble 02->03": ("cmu_dribble/006_02.bvh", "cmu_dribble/006_03.bvh"),
+         "cmu_slowwalk 04->05": ("cmu_slowwalk/007_04.bvh", "cmu_slowwalk/007_05.bvh")}
+
+
+def pairs_table() -> None:
+    """The five shared pairs against the whole-body oracle (hidden truth of the second take)."""
+    from matching import match
+    from matching.alignment import Rigid
+    from wasou_ik.evaluation.match_oracle import oracle_agreement, oracle_map
+    from wasou_ik.io import load_take
+    from wasou_ik.rig import load_rig
+
+    rig = load_rig()
+    vis = list(rig.visible)
+    print()
+    print("five shared pairs vs the whole-body oracle (all joints of the second take); frames at the matching rate")
+    print(f"{'pair':20} {'frames':>6} {'yaw':>6} {'med':>6} {'p95':>6} {'>0.5s %':>7} {'of which flagged %':>18} "
+          f"{'others flagged %':>16}  flags (plateau/jump/low conf.)")
+    tot = {"far": 0, "far_flagged": 0, "near": 0, "near_flagged": 0}
+    for name, (sp, kp) in PAIRS.items():
+        suit = load_take(shared_data() / sp, rig=rig)
+        second = load_take(shared_data() / kp, rig=rig)
+        rate = RATE
+        s_m, k_m = suit.resample(rate), second.resample(rate)
+        c = match(suit.select(vis).positions, second.select(vis).positions, joints=tuple(vis), fps=suit.fps,
+                  kimono_fps=second.fps)
+        tau = np.interp(k_m.frames * (second.fps / rate), c.kimono_frames, c.kimono_to_suit) * (rate / suit.fps)
+        flagged = c.flagged(k_m.frames * (second.fps / rate))
+        tor = oracle_map(s_m.positions, k_m.positions, start=Rigid(c.yaw_deg, np.asarray(c.offset_mm))) + s_m.first_frame
+        a = oracle_agreement(tau, tor, flagged, rate)
+        far = np.abs(tau - tor) > 0.5 * rate
+        tot["far"] += int(far.sum())
+        tot["far_flagged"] += int((far & flagged).sum())
+        tot["near"] += int((~far).sum())
+        tot["near_flagged"] += int((~far & flagged).sum())
+        k = c.flag_summary()["by_kind"]
+        print(f"{name:20} {len(tau):6d} {c.yaw_deg:6.1f} {a.median_frames:6.1f} {a.p95_frames:6.1f} "
+              f"{100 * a.far_fraction:7.1f} {100 * a.far_flagged:18.1f} {100 * a.near_flagged:16.1f}  "
+              f"{k['plateau']}/{k['jump']}/{k['low_confidence']}", flush=True)
+    n = tot["far"] + tot["near"]
+    print(f"{'all five':20} {n:6d} {'':6} {'':6} {'':6} {100 * tot['far'] / n:7.1f} "
+          f"{100 * tot['far_flagged'] / max(tot['far'], 1):18.1f} {100 * tot['near_flagged'] / max(tot['near'], 1):16.1f}")
+
+
 def curve(sweeps: tuple[int, ...] = (1, 2, 5, 10, 20, 50, 100, 200)) -> None:
     """TRW-S convergence on the paper case: bound, energy after ICM and gap against the sweeps run.
 
@@ -209,7 +319,7 @@ def curve(sweeps: tuple[int, ...] = (1, 2, 5, 10, 20, 50, 100, 200)) -> None:
         for n in sweeps:
             p = preset_params(preset).with_(k=200, iterations=n, bound_every=0)
             t0 = time.perf_counter()
-            c = match(suit, kim, joints=VISIBLE, fps=120.0, params=p)
+            c = match(suit, kim, joints=VISIBLE, fps=RATE, params=p)
             sec = time.perf_counter() - t0
             e = c.energy["total"]
             print(f"{preset:8} {n:6d} {sec:7.2f} {c.lower_bound:12.0f} {e:12.0f} {100 * (e - c.lower_bound) / e:7.2f} "
