@@ -146,3 +146,38 @@ def test_bad_inputs_name_the_problem():
     model = fit_pose_model(_actor(300, rng, a, b), 60.0, JOINTS, VISIBLE, "head")
     with pytest.raises(InputError, match="positions"):
         model.predict(pos[:, :3], 60.0)
+
+
+def test_heading_stage_learns_the_pelvis_yaw():
+    """Hidden joints fixed in a pelvis frame that turns against the visible-joint frame with the feet."""
+    rng = np.random.default_rng(6)
+    joints = ("left_pelvis", "right_pelvis", "knee_l", "head", "left_wrist", "right_wrist", "left_ankle", "right_ankle")
+
+    def take(n):
+        pos = _actor(n, rng, np.zeros((13, 9)), np.zeros(9))
+        head = pos[:, JOINTS.index("head")]
+        left = pos[:, [JOINTS.index("left_wrist"), JOINTS.index("left_ankle")]]
+        right = pos[:, [JOINTS.index("right_wrist"), JOINTS.index("right_ankle")]]
+        rot0 = heading_rotations(head, left, right)
+        foot = to_body(pos[:, [JOINTS.index("left_ankle")]], head, rot0)[:, 0]
+        delta = foot[:, 1] / 400.0  # the pelvis turns with the left foot's stride (±0.5 rad)
+        c, s = np.cos(delta), np.sin(delta)
+        rz = np.zeros((n, 3, 3))
+        rz[:, 0, 0], rz[:, 0, 1], rz[:, 1, 0], rz[:, 1, 1], rz[:, 2, 2] = c, -s, s, c, 1.0
+        rot = rot0 @ rz
+        body = np.array([[110.0, 0, -700], [-110.0, 0, -700], [100.0, 80, -1150]])
+        out = np.zeros((n, len(joints), 3))
+        for name in ("head", "left_wrist", "right_wrist", "left_ankle", "right_ankle"):
+            out[:, joints.index(name)] = pos[:, JOINTS.index(name)]
+        out[:, :3] = from_body(np.broadcast_to(body, (n, 3, 3)), head, rot)
+        return out
+
+    train, test = take(800), take(300)
+    st = PoseModelSettings(lag_sets=((),))
+    plain = fit_pose_model(train, 60.0, joints, VISIBLE, "head", st)
+    turned = fit_pose_model(train, 60.0, joints, VISIBLE, "head", st, heading_joints=("left_pelvis", "right_pelvis"))
+    truth = test[:, :3]
+    e_plain = np.linalg.norm(plain.predict(test, 60.0).mean_mm - truth, axis=2).mean()
+    e_turned = np.linalg.norm(turned.predict(test, 60.0).mean_mm - truth, axis=2).mean()
+    assert e_turned < 0.3 * e_plain, (e_turned, e_plain)
+    assert e_turned < 10.0
