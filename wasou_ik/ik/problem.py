@@ -10,7 +10,9 @@ Unknowns ``x = (t, δ, θ)``:
 
 Parameters ``p`` (so the NLP is built and compiled once and every frame only changes numbers):
 the reference configuration ``q_ref``, its joint positions ``X^ref`` (mm), the visible targets
-``X^c_j`` (mm) and a mask ``m_j ∈ {0, 1}`` (0 for a target missing in that frame).
+``X^c_j`` (mm), a mask ``m_j ∈ {0, 1}`` (0 for a target missing in that frame), and the pose
+model's prior on the hidden joints: means ``μ_h`` (mm) and inverse scales ``1/s_h`` (per mm; 0
+switches the term off, the default).
 
 The objective is a sum of squares ``f = ‖r(x)‖²`` (visible residuals and the posture residuals of
 :mod:`.posture`), which :mod:`.per_frame` exploits for a cheap Levenberg-Marquardt predictor that
@@ -24,6 +26,7 @@ well defined):
 .. math::
 
     \\min_x \\; w_v \\sum_{j ∈ J'} m_j ‖X_j(x) − X^c_j‖^2 / σ^2 + P(x)
+        + \\sum_{h ∈ J∖J'} ‖X_h(x) − μ_h‖^2 / s_h^2
 
 subject to the hard bound of §7.2 for every visible joint present in the frame,
 
@@ -32,7 +35,9 @@ subject to the hard bound of §7.2 for every visible joint present in the frame,
     g_j(x) = m_j ‖X_j(x) − X^c_j‖^2 ≤ d^2 \\quad (mm^2)
 
 where a missing joint gets the upper bound ``+∞`` (and ``m_j = 0``), and a re-solve "without the
-bound" sets every upper bound to ``+∞``. ``P`` is the posture term of :mod:`.posture`.
+bound" sets every upper bound to ``+∞``. ``P`` is the posture term of :mod:`.posture` (the
+matched suit pose's prior), the last sum the pose-model prior of :mod:`.prior_term` (weights from
+the two priors' uncertainties).
 """
 
 from __future__ import annotations
@@ -46,6 +51,7 @@ import numpy as np
 from ..units import m_to_mm
 from .layout import QLayout
 from .posture import SIGMA_MM, PostureWeights, posture_residuals
+from .prior_term import prior_residuals
 
 #: Bound on the relative root rotation angles δ (rad).
 DELTA_BOUND = 1.2
@@ -99,6 +105,7 @@ class ParamLayout:
     nq: int
     n_joints: int
     n_visible: int
+    n_hidden: int = 0
 
     @property
     def q_ref(self) -> slice:
@@ -119,8 +126,18 @@ class ParamLayout:
         return slice(s, s + self.n_visible)
 
     @property
+    def prior(self) -> slice:
+        s = self.nq + 3 * self.n_joints + 4 * self.n_visible
+        return slice(s, s + 3 * self.n_hidden)
+
+    @property
+    def prior_scale(self) -> slice:
+        s = self.nq + 3 * self.n_joints + 4 * self.n_visible + 3 * self.n_hidden
+        return slice(s, s + self.n_hidden)
+
+    @property
     def size(self) -> int:
-        return self.nq + 3 * self.n_joints + 4 * self.n_visible
+        return self.nq + 3 * self.n_joints + 4 * self.n_visible + 4 * self.n_hidden
 
 
 class FrameModel:
@@ -147,7 +164,8 @@ class FrameModel:
         self.hidden_cols = [i for i, j in enumerate(self.joints) if j not in self.visible]
         nq, nr = layout.nq, layout.n_rev
         self.nx = 6 + nr
-        self.params = ParamLayout(nq=nq, n_joints=len(self.joints), n_visible=len(self.visible))
+        self.params = ParamLayout(nq=nq, n_joints=len(self.joints), n_visible=len(self.visible),
+                                  n_hidden=len(self.hidden_cols))
         self.np_ = self.params.size
         x = ca.SX.sym("x", self.nx)
         p = ca.SX.sym("p", self.np_)
@@ -163,7 +181,10 @@ class FrameModel:
         r_vis = np.sqrt(weights.visible) / SIGMA_MM * mrow * ca.vec(ev)
         r_post = posture_residuals(x[6:], q_ref[7:], x[3:6], pos, x_ref, layout.rev_joint_names(),
                                    self.hidden_cols, weights)
-        r = ca.vertcat(r_vis, r_post)
+        mu = ca.reshape(p[self.params.prior], 3, len(self.hidden_cols))
+        inv_s = p[self.params.prior_scale]
+        r_prior = prior_residuals(pos[:, self.hidden_cols], mu, inv_s)
+        r = ca.vertcat(r_vis, r_post, r_prior)
         g = mask * e2
         self.terms = ca.Function("terms", [x, p], [ca.sumsqr(r), g, ca.sqrt(e2 + 1e-300)])
         # residuals and their Jacobian for the Levenberg-Marquardt predictor (f = ‖r‖²)
@@ -196,7 +217,8 @@ class FrameModel:
         """Configuration ``q`` of unknowns ``x`` (numeric)."""
         return np.array(self.q_of_x(x, q_ref)).ravel()
 
-    def pack(self, q_ref: np.ndarray, x_ref_mm: np.ndarray, targets_mm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def pack(self, q_ref: np.ndarray, x_ref_mm: np.ndarray, targets_mm: np.ndarray, prior_mm: np.ndarray | None = None,
+             prior_inv_s: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Parameter vector and presence mask for one frame; NaN targets become masked zeros.
 
         ``x_ref_mm`` is ``(J, 3)``, ``targets_mm`` ``(V, 3)`` in the order of ``visible``.
@@ -204,6 +226,11 @@ class FrameModel:
         present = np.isfinite(targets_mm).all(axis=1)
         tg = np.where(present[:, None], targets_mm, 0.0)
         # ca.reshape(.., 3, J) is column-major: row-major (J, 3) ravel puts joint k at 3k:3k+3
+        nh = len(self.hidden_cols)
+        mu = np.zeros((nh, 3)) if prior_mm is None else np.asarray(prior_mm, float)
+        inv_s = np.zeros(nh) if prior_inv_s is None else np.asarray(prior_inv_s, float)
+        usable = np.isfinite(mu).all(axis=1) & np.isfinite(inv_s)
         p = np.concatenate([np.asarray(q_ref, float), np.asarray(x_ref_mm, float).ravel(), tg.ravel(),
-                            present.astype(float)])
+                            present.astype(float), np.where(usable[:, None], mu, 0.0).ravel(),
+                            np.where(usable, inv_s, 0.0)])
         return p, present

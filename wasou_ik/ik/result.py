@@ -65,6 +65,10 @@ class Reconstruction:
         the window time divided by its frames).
     mode:
         ``"frame"`` or ``"trajectory"``.
+    sigma_mm:
+        ``(F, J)`` uncertainty of every joint in mm (:mod:`.prior_term`: the fused σ of the
+        pose model and the matched pose for hidden joints, 0 for measured visible joints, NaN
+        where unknown), or ``None`` when the IK ran without the pose model.
     """
 
     joints: tuple[str, ...]
@@ -80,6 +84,7 @@ class Reconstruction:
     iterations: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     seconds: np.ndarray = field(default_factory=lambda: np.zeros(0))
     mode: str = "frame"
+    sigma_mm: np.ndarray | None = None
 
     @property
     def n_frames(self) -> int:
