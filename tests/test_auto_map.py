@@ -114,7 +114,19 @@ def test_unknown_naming_is_guessed_and_says_so(walk, tmp_path, capsys):
     assert written.startswith("# Name map GUESSED for") and 'left_knee = "shin.L"  # ' in written
     again = load_take(path, name_map=out, unit="cmu")  # the saved map reads back and gives the same take
     np.testing.assert_array_equal(again.positions, take.positions)
-    assert again.meta["map"] == "auto" and not again.meta.get("map_guessed")
+    assert again.meta["map"] == "auto" and not again.meta.get("map_guessed") and again.map_warning() == ""
+    assert "name map GUESSED" in take.map_warning() and take.crop(10, 20).resample(60).map_warning()
+
+
+def test_guessed_map_is_a_warning_of_the_evaluation(walk, tmp_path, shared_data):
+    from wasou_ik.ik.evaluate import evaluate_pair
+    from wasou_ik.rig import load_rig
+
+    motion, _ = walk
+    suit = load_take(_copy(tmp_path, motion, RIGIFY, "rigify"), unit="cmu").crop(0, 200)
+    second = load_take(shared_data / "cmu_131/131_02.bvh").crop(200, 260)
+    ev, _, _ = evaluate_pair(suit, second, load_rig())
+    assert any("name map GUESSED" in w for w in ev.warnings) and "warnings" in ev.to_dict()
 
 
 def test_sides_from_geometry_when_names_say_nothing(walk, tmp_path):

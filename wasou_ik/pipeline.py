@@ -408,7 +408,7 @@ def build_summary(cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: Any
         "kimono": {"source": kimono.source,
                    "frames": [int(kimono.first_frame), int(kimono.first_frame + kimono.n_frames)]},
         "visible_joints": list(rig.visible),
-        "warnings": [w for w in (rig.ik_defaults_warning(),) if w],
+        "warnings": [w for w in (rig.ik_defaults_warning(), suit.map_warning(), kimono.map_warning()) if w],
         "actor": {"urdf": actor_source, "bone_length_mm": actor.bone_lengths_mm()},
         "suit_fit": _fit_summary(suit_fit),
         "matching": {

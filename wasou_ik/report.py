@@ -192,6 +192,8 @@ def summary_rows(summary: dict) -> tuple[tuple[str, str], ...]:
         t = m["time_map_error_frames"]
         rows.append(("time map vs truth", f"median {_fmt(t['median'])} frames, max {_fmt(t['max'])}, "
                                           f"{_fmt(100 * t['within_2'])} % within 2 frames"))
+    for w in summary.get("warnings", []):
+        rows.append(("WARNING", str(w)))
     gt = summary.get("ground_truth")
     if gt:
         rows.append(("occluded MPJPE", f"{_fmt(gt['occluded_mpjpe_mm'])} mm (copy baseline "
@@ -222,6 +224,8 @@ def build_report(rec: Reconstruction, summary: dict, figures: Sequence[ReportSec
     sections.append(ReportSection("Flagged frames", "Frames the IK flagged, by reason (infeasible: the bound "
                                   "could not be met and the frame was re-solved without it).",
                                   status_figure(frames, flags)))
+    for w in summary.get("warnings", []):
+        rows.append(("WARNING", str(w)))
     gt = summary.get("ground_truth")
     if gt:
         sections.append(ReportSection(

@@ -257,6 +257,14 @@ class Take:
         off = np.asarray(offset_mm, dtype=np.float64).reshape(1, 1, 3)
         return replace(self, positions=self.positions + off)
 
+    def map_warning(self) -> str:
+        """One line when the name map of this take was guessed from its skeleton
+        (:mod:`wasou_ik.auto_map`, ``meta["map_guessed"]``), else ``""``."""
+        if not self.meta.get("map_guessed"):
+            return ""
+        return (f"{self.source}: name map GUESSED from the skeleton (map auto), not recognised: check it with "
+                "inspect --write-map OUT.toml")
+
     def masked(self, hide: list[str] | tuple[str, ...]) -> "Take":
         """The take with every sample of the joints in ``hide`` set missing (NaN)."""
         pos = np.array(self.positions)

@@ -107,4 +107,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"occluded MPJPE {ev.ik.occluded_mpjpe_mm:.1f} mm (copy {b.occluded_mpjpe_mm:.1f} mm, "
               f"ratio {ev.ratio_to_copy:.3f}); visible within d in {100 * ev.ik.within_d_fraction:.2f} % of "
               f"{ev.ik.frames} frames; infeasible {ev.ik.infeasible_frames}; IK {ev.ik_ms_per_frame_median:.2f} ms/frame")
+        for w in ev.warnings:
+            print(f"WARNING: {w}")
     return 0

@@ -255,5 +255,5 @@ def evaluate_pair(suit: Take, second: Take, rig: Rig, *, d_mm: float = 5.0, mode
     counts = {s: names.count(s) for s in sorted(set(names))}
     ev = Evaluation(ik=ik_fig, baselines=baselines, seconds=secs, mode=mode, d_mm=d, ratio_to_copy=float(ratio),
                     ik_ms_per_frame_median=1000.0 * ik_fig.seconds_per_frame_median, status_counts=counts, cobyla=cob,
-                    warnings=tuple(w for w in (rig.ik_defaults_warning(),) if w))
+                    warnings=tuple(w for w in (rig.ik_defaults_warning(), suit.map_warning(), second.map_warning()) if w))
     return ev, rec, ctx
