@@ -168,3 +168,23 @@ def test_two_concurrent_runs_one_succeeds_the_other_exits_2(tmp_path):
     assert "another wasou-ik run" in err or "already exists" in err or "appeared while this run" in err
     assert (out / "summary.json").is_file() and (out / "report.html").is_file()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def _small_files() -> None:  # runs in the child before exec: writes beyond 64 KiB fail with EFBIG
+    import resource
+    import signal
+
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (64 * 1024, 64 * 1024))
+
+
+def test_write_error_mid_output_is_one_line_and_leaves_nothing(tmp_path):
+    """A disk that fills up while the output is written (simulated: a 64 KiB file-size limit)."""
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-m", "wasou_ik", "demo", "-q", str(out)], cwd=tmp_path,
+                       env={**os.environ, "PYTHONPATH": str(REPO)}, capture_output=True, text=True, timeout=300,
+                       preexec_fn=_small_files)
+    ours = [ln for ln in r.stderr.splitlines() if ln.startswith("wasou-ik:")]
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert len(ours) == 1 and "file too large" in ours[0] and "nothing was written" in ours[0]
+    assert list(tmp_path.iterdir()) == []

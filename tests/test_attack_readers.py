@@ -156,7 +156,7 @@ def test_bvh_rows_of_wrong_length_that_sum_right_refused(shared_data, tmp_path):
 
 @pytest.mark.parametrize("line, factor, field, text", [
     (109, 1e4, "bone left_elbow->left_wrist", "outside the plausible 120-400 mm"),  # LeftWrist OFFSET: the forearm
-    (105, 1e300, "positions", "infinite or beyond ±1e+08 mm"),  # LeftElbow OFFSET: the upper arm
+    (105, 1e300, "point LeftElbow", "not finite or beyond ±1e+08 mm"),  # LeftElbow OFFSET: the upper arm
 ])
 def test_bvh_absurd_offsets_refused(shared_data, tmp_path, line, factor, field, text):
     lines = _bvh_lines(shared_data)
@@ -195,8 +195,8 @@ def test_csv_absurd_sample_and_rate_refused(csv_take, tmp_path):
     bad.write_text("\n".join(lines[:row] + [",".join(cells)] + lines[row + 1:]) + "\n")
     with pytest.raises(InputError) as exc:
         load_take(bad)
-    assert "1 sample(s) infinite or beyond ±1e+08 mm (first: row 2, joint 'right_pelvis'" in _one_line(
-        exc, bad, "positions")
+    assert "1 sample(s) infinite or beyond ±1e+08 mm (first: row 2, value [1e+308, " in _one_line(
+        exc, bad, "point right_pelvis")
     slow = tmp_path / "slow.csv"
     slow.write_text(csv_take.read_text().replace("# fps: 120.0", "# fps: 1e-300"))
     with pytest.raises(InputError, match=r"slow\.csv: fps: frame rate must be positive and within 1-2000 fps"):
@@ -213,7 +213,7 @@ def test_evaluate_on_the_1e308_csv_exits_2_within_seconds(shared_data, csv_take,
     t0 = time.perf_counter()
     r = subprocess.run([sys.executable, "-m", "wasou_ik", "evaluate", str(bad), str(shared_data / "cmu_131/131_02.bvh")],
                        capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(REPO)}, timeout=120)
-    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "huge.csv: positions:" in r.stderr, r.stderr
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "huge.csv: point hip: 1 sample(s) infinite" in r.stderr, r.stderr
     assert time.perf_counter() - t0 < 30
 
 
@@ -258,3 +258,41 @@ def test_take_file_number_limits(tmp_path, text, field):
     with pytest.raises(InputError) as exc:
         load_config(f)
     assert f"{f}: {field}" in str(exc.value)
+
+
+# ---------------------------------------------------------------------------------------- URDF
+def _deep_urdf(n: int) -> str:
+    links = "".join(f'<link name="l{i}"/>' for i in reversed(range(n)))
+    joints = "".join(f'<joint name="j{i}" type="fixed"><parent link="l{i}"/><child link="l{i + 1}"/>'
+                     f'<origin xyz="0 0 0.01"/></joint>' for i in reversed(range(n - 1)))
+    return f'<robot name="deep">{links}{joints}</robot>'
+
+
+def test_urdf_3000_links_deepest_first_and_huge_origin_refused(tmp_path):
+    from wasou_ik.actor import load_actor
+    from wasou_ik.actor.urdf_loader import link_rest_positions
+
+    deep = tmp_path / "deep.urdf"
+    deep.write_text(_deep_urdf(3000))
+    with pytest.raises(InputError, match=r"deep\.urdf: link: 3000 links; at most 500 are accepted"):
+        load_actor(deep)
+    # the tree walk itself is iterative: a 3000-deep chain places its last link at 29.99 m, no RecursionError
+    pos = link_rest_positions(_tree_without_limit())
+    assert pos["l2999"][2] == pytest.approx(29.99)
+    text = (REPO / "skeleton_urdf" / "actor25.urdf").read_text()
+    first = text.index('xyz="') + 5
+    huge = tmp_path / "huge.urdf"
+    huge.write_text(text[:first] + "1e300 0 0" + text[text.index('"', first):])
+    with pytest.raises(InputError, match=r"huge\.urdf: joint \w+: origin xyz: '1e300 0 0' is beyond ±10 m"):
+        load_actor(huge)
+
+
+def _tree_without_limit():
+    from wasou_ik.actor import urdf_loader
+
+    old = urdf_loader.MAX_LINKS
+    urdf_loader.MAX_LINKS = 10_000
+    try:
+        return urdf_loader.parse_urdf(_deep_urdf(3000), "deep")
+    finally:
+        urdf_loader.MAX_LINKS = old

@@ -124,6 +124,8 @@ class Take:
             dup = sorted({j for j in self.joints if list(self.joints).count(j) > 1})
             raise InputError(self.source or "take", "joints", f"duplicate joint names: {', '.join(dup)}")
         check_rate(self.fps, self.source or "take", "fps")
+        if int(self.first_frame) < 0:
+            raise InputError(self.source or "take", "first_frame", f"frame numbers are 0-based, got {self.first_frame}")
         if self.up_axis not in ("x", "y", "z"):
             raise InputError(self.source or "take", "up_axis", f"must be x, y or z, got {self.up_axis!r}")
         pos = pos.copy()

@@ -36,6 +36,12 @@ import pinocchio as pin
 from ..errors import InputError, RigMismatchError
 from ..rig import Rig
 
+#: Most links a URDF may have (a human skeleton has 25-100); beyond it the file is refused, so that
+#: a 3000-link chain cannot exhaust the stack of the tree walks or of Pinocchio's builder.
+MAX_LINKS = 500
+#: Largest magnitude of an origin coordinate (metres): no bone of a person is longer.
+MAX_ORIGIN_M = 10.0
+
 _FORBIDDEN = re.compile(r"<!\s*(DOCTYPE|ENTITY)|xi:include|XInclude", re.IGNORECASE)
 
 
@@ -116,6 +122,9 @@ def parse_urdf(text: str, source: str = "urdf") -> UrdfTree:
                                          f"non-positive length {shape.get(attr)!r}")
     if not links:
         raise InputError(source, "link", "the URDF has no links")
+    if len(links) > MAX_LINKS:
+        raise InputError(source, "link", f"{len(links)} links; at most {MAX_LINKS} are accepted (a skeleton has "
+                                         f"25-100)")
     link_set = set(links)
     joints: list[UrdfJoint] = []
     names: set[str] = set()
@@ -140,6 +149,9 @@ def parse_urdf(text: str, source: str = "urdf") -> UrdfTree:
         o_el = el.find("origin")
         xyz = _floats(o_el.get("xyz") if o_el is not None else None, 3, source, f"{field}: origin xyz", (0.0, 0.0, 0.0))
         rpy = _floats(o_el.get("rpy") if o_el is not None else None, 3, source, f"{field}: origin rpy", (0.0, 0.0, 0.0))
+        if max(abs(v) for v in xyz) > MAX_ORIGIN_M:
+            raise InputError(source, f"{field}: origin xyz", f"{o_el.get('xyz')!r} is beyond ±{MAX_ORIGIN_M:g} m "
+                                                              f"(a URDF is in metres)")
         a_el = el.find("axis")
         axis = _floats(a_el.get("xyz") if a_el is not None else None, 3, source, f"{field}: axis", (1.0, 0.0, 0.0))
         lower, upper = -math.inf, math.inf
@@ -187,13 +199,14 @@ def link_rest_positions(tree: UrdfTree) -> dict[str, np.ndarray]:
     by_child = {j.child: j for j in tree.joints}
     out: dict[str, pin.SE3] = {tree.root: pin.SE3.Identity()}
 
-    def place(link: str) -> pin.SE3:
-        if link in out:
-            return out[link]
-        j = by_child[link]
-        m = place(j.parent) * pin.SE3(pin.rpy.rpyToMatrix(*j.rpy), np.array(j.xyz))
-        out[link] = m
-        return m
+    def place(link: str) -> None:  # iterative: a deep chain must not exhaust Python's stack
+        chain = []
+        while link not in out:
+            chain.append(link)
+            link = by_child[link].parent
+        for child in reversed(chain):
+            j = by_child[child]
+            out[child] = out[j.parent] * pin.SE3(pin.rpy.rpyToMatrix(*j.rpy), np.array(j.xyz))
 
     for link in tree.links:
         place(link)

@@ -101,6 +101,8 @@ def calibrate_views(views: Sequence[BoardView], pattern: tuple[int, int] = (9, 6
     """Calibrate from detected :class:`BoardView` s (see the module docstring for the maths)."""
     if square_mm <= 0:
         raise InputError(source, "square_mm", f"must be positive, got {square_mm}")
+    if min_views < MIN_VIEWS:  # one view gave fx 939 against 533 from 13 views: too few to constrain K
+        raise InputError(source, "min_views", f"must be at least {MIN_VIEWS}, got {min_views}")
     if not views:
         raise InputError(source, "images", "no images given")
     found = [v for v in views if v.corners is not None]

@@ -79,7 +79,7 @@ def load_motion(path: str | Path, rig: str | Path | None = None) -> Motion:
     check_npz_limits(p)
     try:
         data = np.load(p, allow_pickle=False)
-    except (OSError, ValueError, zipfile.BadZipFile) as exc:
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise InputError(p, "npz", f"does not parse: {exc}") from None
     with data:
         joints = tuple(str(j) for j in _need(data, "joints", src).tolist())

@@ -45,16 +45,26 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``wasou-ik`` console script."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
-                        format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
-    if not getattr(args, "handler", None):
-        parser.print_help(sys.stderr)
-        return 2
+    """Entry point of the ``wasou-ik`` console script.
+
+    Ctrl-C and SIGTERM are handled from the first line on (also while the subcommands are
+    imported); only the interpreter's own start-up, before this function runs, is Python's.
+    """
+    terms: list[int] = []  # SIGTERMs seen: a native solver may turn the Terminated into a plain interrupt
+
+    def _terminate(signum: int, frame: object) -> None:
+        terms.append(signum)
+        raise Terminated()
+
     previous = signal.signal(signal.SIGTERM, _terminate) if _main_thread() else None
     try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
+                            format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
+        if not getattr(args, "handler", None):
+            parser.print_help(sys.stderr)
+            return 2
         return int(args.handler(args))
     except InputError as exc:
         print(f"wasou-ik: error: {_one_line(exc)}", file=sys.stderr)
@@ -62,16 +72,11 @@ def main(argv: list[str] | None = None) -> int:
     except WasouError as exc:
         print(f"wasou-ik: error: {_one_line(exc)}", file=sys.stderr)
         return 1
-    except Terminated:
-        print("wasou-ik: terminated; no output was written", file=sys.stderr)
-        return 128 + signal.SIGTERM
     except KeyboardInterrupt:
-        print("wasou-ik: interrupted; no output was written", file=sys.stderr)
-        return 130
+        return _interrupted_exit(bool(terms))
     except SystemError as exc:
         if _interrupted(exc):  # Ctrl-C inside a CasADi callback surfaces as SystemError
-            print("wasou-ik: interrupted; no output was written", file=sys.stderr)
-            return 130
+            return _interrupted_exit(bool(terms))
         raise
     except MemoryError:
         print("wasou-ik: error: out of memory (an input is too large or corrupt); no output was written",
@@ -91,8 +96,13 @@ class Terminated(KeyboardInterrupt):
     """SIGTERM, raised like Ctrl-C so that every ``finally`` (temporary outputs) runs."""
 
 
-def _terminate(signum: int, frame: object) -> None:
-    raise Terminated()
+def _interrupted_exit(terminated: bool) -> int:
+    """The one line and the exit status of an interrupted run: 143 after SIGTERM, else 130 (Ctrl-C)."""
+    if terminated:
+        print("wasou-ik: terminated; no output was written", file=sys.stderr)
+        return 128 + signal.SIGTERM
+    print("wasou-ik: interrupted; no output was written", file=sys.stderr)
+    return 130
 
 
 def _main_thread() -> bool:

@@ -48,7 +48,7 @@ def read_npz(path: str | Path) -> Reconstruction:
     check_npz_limits(path)
     try:
         z = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, EOFError) as exc:
         raise InputError(path, "npz", f"cannot read: {exc}") from None
     with z:
         for key in ("joints", "positions", "frames", "fps", "status", "visible_error_mm"):

@@ -42,7 +42,7 @@ from .bvh import read_bvh_hierarchy, read_bvh_points
 from .sandbox import read_c3d_sandboxed
 from .csv_format import read_csv, write_csv
 from .npz_format import read_npz, write_npz
-from .plausibility import check_bones, check_unit, tpose_frames
+from .plausibility import check_bones, check_points, check_unit, tpose_frames
 from .points import SourcePoints
 
 __all__ = ["load_take", "save_take", "read_points", "read_bvh_hierarchy", "SourcePoints", "READERS"]
@@ -146,6 +146,7 @@ def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: s
         raise UnitError(source, "unit", f"the file does not state its length unit and {how}; pass --unit "
                         "(mm, cm, m, in, cmu)")
     scale = mm_per_unit(unit_name, source)
+    check_points(points, scale)
 
     if fps is not None:
         if points.fps is not None and abs(points.fps - fps) > 1e-9:

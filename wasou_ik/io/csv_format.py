@@ -105,7 +105,7 @@ def read_csv(path: str | Path) -> SourcePoints:
             if has_status:
                 status.append(row[1].strip())
             values[r] = [float(v) if v.strip() else np.nan for v in row[skip:]]
-        except ValueError as exc:
+        except (ValueError, OverflowError) as exc:
             raise InputError(source, f"line {line}", f"not a number ({exc})") from None
     if len(frames) and np.any(np.diff(frames) != 1):
         bad = int(np.argmax(np.diff(frames) != 1))

@@ -95,7 +95,7 @@ def read_npz(path: str | Path) -> SourcePoints:
             rig = str(data["rig"]) if "rig" in files else ""
             src = str(data["source"]) if "source" in files else ""
             meta = json.loads(str(data["meta_json"])) if "meta_json" in files else {}
-    except (zipfile.BadZipFile, OSError, ValueError) as exc:
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError) as exc:
         raise InputError(source, "npz", f"cannot be read as an NPZ archive ({exc})") from None
     meta = dict(meta)
     meta["npz_source"] = src

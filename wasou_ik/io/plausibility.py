@@ -25,7 +25,8 @@ import numpy as np
 
 from ..errors import InputError, UnitError
 from ..rig import Rig
-from ..take import Take
+from .points import SourcePoints
+from ..take import POSITION_LIMIT_MM, Take
 from ..units import FEMUR_RANGE_MM, mm_per_unit, suggest_unit
 
 _FEMURS = (("left_pelvis", "left_knee"), ("right_pelvis", "right_knee"))
@@ -69,6 +70,30 @@ def check_unit(take: Take, unit: str) -> None:
                     f"femur (pelvis->knee) median is {value:.4g} {unit}"
                     f"{'' if mm_per_unit(unit) == 1.0 else f' = {femur:.4g} mm'}, outside the plausible "
                     f"{lo:.0f}-{hi:.0f} mm{advice}")
+
+
+def check_points(points: SourcePoints, scale: float) -> None:
+    """Refuse a file whose own points (mapped or not) hold infinities or absurd values.
+
+    ``scale`` is mm per file unit. Every coordinate must be NaN (missing) or finite with
+    ``|x · scale| ≤`` :data:`wasou_ik.take.POSITION_LIMIT_MM`; a BVH cannot express a missing
+    sample, so a NaN there (a ``nan`` OFFSET or channel) is refused too. Checked before the
+    values are scaled, so nothing overflows.
+    """
+    pos = np.asarray(points.positions, dtype=np.float64)
+    if not pos.size:
+        return
+    with np.errstate(invalid="ignore", over="ignore"):
+        bad = np.isinf(pos) | (np.abs(np.nan_to_num(pos, nan=0.0, posinf=0.0, neginf=0.0)) > POSITION_LIMIT_MM / scale)
+    if points.fmt == "bvh":
+        bad |= np.isnan(pos)
+    if bad.any():
+        f, j, _ = np.argwhere(bad)[0]
+        n = int(bad.any(axis=2).sum())
+        kind = "not finite or" if points.fmt == "bvh" else "infinite or"
+        raise InputError(points.source, f"point {points.names[j]}",
+                         f"{n} sample(s) {kind} beyond ±{POSITION_LIMIT_MM:g} mm (first: row {f}, value "
+                         f"{pos[f, j].tolist()}); the file is corrupt")
 
 
 def check_bones(take: Take, rig: Rig) -> None:
