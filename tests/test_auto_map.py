@@ -209,3 +209,28 @@ def test_skeleton_without_branches_is_not_a_humanoid():
     sk = Skeleton(("a", "b", "c"), (-1, 0, 1), np.array([[0, 0, 0], [0, 1, 0], [0, 2, 0]], float), source="line.bvh")
     with pytest.raises(RigMismatchError, match=r"line\.bvh: joints: .*found no pelvis"):
         infer_map(sk)
+
+
+def test_biped_names_on_the_actors_own_export(shared_data, tmp_path):
+    """The project's BVH export of a fitted actor (non-zero clavicles, hands without fingers, leaf
+    joints with End Sites), renamed to 3ds Max Biped names: the guess is the rig, joint for joint."""
+    from wasou_ik.actor import fit_suit, generate_urdf_for_take, load_actor
+    from wasou_ik.actor.bvh_export import write_bvh
+    from wasou_ik.rig import load_rig
+
+    rig = load_rig()
+    take = load_take(shared_data / WALK, rig=rig).crop(300, 340)
+    actor = load_actor(text=generate_urdf_for_take(take, rig), rig=rig)
+    own = write_bvh(tmp_path / "fit.bvh", actor, fit_suit(actor, take))
+    biped = {"hip": "Bip01_Pelvis", "lower_spine": "Bip01_Spine", "middle_spine": "Bip01_Spine1",
+             "upper_spine": "Bip01_Spine2", "neck": "Bip01_Neck", "head": "Bip01_Head", "head_top": "Bip01_HeadNub"}
+    for side, s in (("left", "L"), ("right", "R")):
+        biped.update({f"{side}_{j}": f"Bip01_{s}_{b}" for j, b in (
+            ("pelvis", "Thigh"), ("knee", "Calf"), ("ankle", "Foot"), ("toe_base", "Toe0"), ("toe_end", "Toe0Nub"),
+            ("clavicle", "Clavicle"), ("shoulder", "UpperArm"), ("elbow", "Forearm"), ("wrist", "Hand"))})
+    path = write_bvh_motion(read_bvh(own).renamed(biped), tmp_path / "biped.bvh")
+    guess = infer_map(read_points(path).skeleton)
+    assert guess.map.joints == {j: biped[j] for j in PLACED}
+    got = load_take(path)  # no options: the unit is stated, the map is guessed
+    assert got.meta["map"] == "auto" and got.meta["unit"] == "m"
+    np.testing.assert_allclose(got.positions, load_take(own).positions, atol=1e-9)

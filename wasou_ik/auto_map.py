@@ -31,7 +31,8 @@ Joints along the chains (a chain's coincident joints count as one point, named b
 * **leg** (from the femur head ``pelvis``): the ankle is the first point after which the chain
   turns more than 50° away from straight down (the foot); the knee the point nearest half the
   path length femur head → ankle; the toe base the first point after the ankle, the toe end the
-  last (with one point after the ankle, the toe base is placed at 2/3 of ankle → toe tip).
+  last (with one point after the ankle, the toe base is placed at 2/3 of ankle → toe tip; a toe-end
+  joint followed by its End Site ends the chain at the joint, as for the head top).
 * **arm** (from the chest): shoulder ``s``, elbow ``e`` and wrist ``w`` minimise, with the path
   lengths clavicle ``L_c``, upper arm ``L_u``, forearm ``L_f`` and hand ``L_h``,
 
@@ -99,6 +100,9 @@ class Skeleton:
         T-pose (iClone's OFFSETs point every bone along its own axis). ``None``: the rest pose.
     source:
         The file, for messages.
+    end_site:
+        True for BVH ``End Site`` tips (empty: none known). A chain that ends in a joint and then
+        its End Site (``LeftToe_End`` → End Site, as Mixamo writes) is taken to end at the joint.
     """
 
     names: tuple[str, ...]
@@ -106,6 +110,11 @@ class Skeleton:
     rest: np.ndarray
     poses: np.ndarray | None = None
     source: str = ""
+    end_site: tuple[bool, ...] = ()
+
+    def is_end_site(self, j: int) -> bool:
+        """True for a BVH ``End Site`` (a tip without channels), as far as the reader said."""
+        return bool(self.end_site) and self.end_site[j]
 
 
 @dataclass(frozen=True)
@@ -191,9 +200,13 @@ class _Tree:
         return [k for k, L in zip(kids, lengths) if L >= _SIGNIFICANT * top and L > self.eps]
 
     def branches(self, c: int) -> list[int]:
-        """Significant branches at ``c``, a short joint that splits again expanded."""
+        """Significant branches at ``c``; where ``c`` splits, a short joint that splits again is
+        expanded (a separate ``Pelvis`` bone carrying both thighs)."""
+        sig = self.significant(c)
+        if len(sig) < 2:
+            return sig
         out = []
-        for k in self.significant(c):
+        for k in sig:
             sub = self.significant(k)
             if self.dist(k, c) <= _EXPAND * self.size and len(sub) >= 2:
                 out.extend(sub)
@@ -338,6 +351,8 @@ def _leg(t: _Tree, start: int, down: np.ndarray, side: str, reasons: dict[str, s
     reasons[f"{side}_pelvis"] = f"first joint of the {side} leg chain (femur head)"
     reasons[f"{side}_knee"] = f"the leg's point nearest half of femur head → ankle ({pts[knee][1]:.3g} of {pts[ankle][1]:.3g})"
     reasons[f"{side}_ankle"] = f"after it the chain turns > {_FOOT_ANGLE_DEG:.0f}° from down (the foot)"
+    if len(pts) - 1 - ankle >= 3 and t.sk.is_end_site(pts[-1][0][0]):
+        pts = pts[:-1]  # toe base, toe end joint, its End Site: the toe end is the joint
     after = len(pts) - 1 - ankle
     out[f"{side}_toe_end"] = name(len(pts) - 1)
     reasons[f"{side}_toe_end"] = "the foot chain's tip"
@@ -478,6 +493,8 @@ def infer_map(skeleton: Skeleton, rig_name: str = "paper25") -> InferredMap:
     height = lambda j: float(np.median(np.sum((t.poses[:, j] - t.poses[:, chest]) * ups, axis=1)))  # noqa: E731
     top = max(sub, key=height)
     pts = t.groups(chest, t.chain(chest, top))
+    if len(pts) >= 5 and sk.is_end_site(pts[-1][0][0]):
+        pts = pts[:-1]  # neck, head, a head-top joint and its End Site: the head top is the joint
     if len(pts) < 3:
         raise _fail(sk, f"the head branch ({_names(t, t.chain(chest, top))}) has fewer than a neck and a head")
     neck = pts[1]

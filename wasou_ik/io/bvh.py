@@ -446,7 +446,8 @@ def read_bvh_points(path: str | Path) -> SourcePoints:
         rest[j] = h.offsets[j] + (rest[p] if p >= 0 else 0.0)
     return SourcePoints(names=h.names, positions=pos, source=motion.source, fmt="bvh",
                         unit=motion.unit, fps=motion.fps, up_axis=None, meta=meta, first_frame=motion.first_frame,
-                        skeleton=Skeleton(h.names, h.parents, rest, pos[:: max(1, len(pos) // 100)], motion.source))
+                        skeleton=Skeleton(h.names, h.parents, rest, pos[:: max(1, len(pos) // 100)], motion.source,
+                                          h.end_site))
 
 
 def _number(x: float) -> str:
