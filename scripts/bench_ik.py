@@ -27,11 +27,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from wasou_ik.ik.baselines import cobyla_frames, sample_indices  # noqa: E402
-from wasou_ik.ik.evaluate import prepare_pair  # noqa: E402
-from wasou_ik.ik.metrics import figures, jitter_mm  # noqa: E402
+from wasou_ik.evaluation import figures, jitter_mm, prepare_pair  # noqa: E402
+from wasou_ik.evaluation.baselines import sample_indices  # noqa: E402
 from wasou_ik.ik.per_frame import FrameSolver, IpoptSettings, solve_frames  # noqa: E402
 from wasou_ik.ik.posture import PostureWeights  # noqa: E402
+from wasou_ik.ik.solver import IKProblem, make_solver  # noqa: E402
 from wasou_ik.ik.trajectory import TrajectorySolver, solve_trajectory  # noqa: E402
 from shared_pairs import PAIRS, load_pair  # noqa: E402  (scripts/shared_pairs.py)
 
@@ -78,9 +78,9 @@ def main() -> int:
     # 2. COBYLA vs IPOPT on sampled frames
     if args.cobyla > 0:
         idx = sample_indices(len(ref.q), args.cobyla)
-        fs = FrameSolver(ctx.fk, ctx.layout, rig.joints, rig.visible, PostureWeights.for_rig(rig))
-        cr = cobyla_frames(fs.model, ctx.fk, ref.q, ref.positions_mm, tg, idx, 5.0)
-        fc = figures(cr.positions_mm, truth[idx], rig.joints, *hid, 5.0, cr.visible_error_mm)
+        cobyla = make_solver("cobyla", ctx.fk, ctx.layout, rig.joints, rig.visible, PostureWeights.for_rig(rig))
+        cr = cobyla.reconstruct(IKProblem(ref.q, ref.positions_mm, tg, ctx.second.frames, ctx.second.fps, 5.0).subset(idx))
+        fc = figures(cr.positions, truth[idx], rig.joints, *hid, 5.0, cr.visible_error_mm)
         fi = figures(full.positions[idx], truth[idx], rig.joints, *hid, 5.0, full.visible_error_mm[idx])
         print(f"\n2. COBYLA vs IPOPT on frames {ctx.second.frames[idx].tolist()}      IPOPT     COBYLA")
         print(f"   time per frame (median, s)               {np.median(full.seconds[idx]):8.4f}  {np.median(cr.seconds):9.2f}"

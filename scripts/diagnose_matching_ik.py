@@ -53,8 +53,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from wasou_ik.ik.evaluate import prepare_pair  # noqa: E402
-from wasou_ik.ik.metrics import figures  # noqa: E402
+from wasou_ik.evaluation import figures, prepare_pair  # noqa: E402
 from wasou_ik.ik.orientation import align_to_visible  # noqa: E402
 from wasou_ik.ik.per_frame import FrameSolver, solve_frames  # noqa: E402
 from wasou_ik.ik.posture import PostureWeights  # noqa: E402

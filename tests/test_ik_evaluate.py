@@ -7,7 +7,7 @@ import pytest
 
 from wasou_ik.cli import main
 from wasou_ik.errors import InputError
-from wasou_ik.ik.evaluate import check_bones, evaluate_pair
+from wasou_ik.evaluation import check_bones, evaluate_pair
 from wasou_ik.rig import load_rig
 
 WALK = ("cmu_131/131_01.bvh", "cmu_131/131_02.bvh")

@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from wasou_ik.ik.baselines import sample_indices
-from wasou_ik.ik.metrics import figures, jitter_mm
+from wasou_ik.evaluation.baselines import sample_indices
+from wasou_ik.evaluation.metrics import figures, jitter_mm
 
 JOINTS = ("a", "b", "c")
 

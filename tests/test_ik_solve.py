@@ -136,3 +136,32 @@ def test_x_from_q_relative_root_angles_match_scipy():
         b = a * Rotation.from_euler("XYZ", rng.uniform(-1.2, 1.2, 3))
         np.testing.assert_allclose(_rel_euler_xyz(a.as_quat(), b.as_quat()), (a.inv() * b).as_euler("XYZ"),
                                    atol=1e-9)
+
+
+def test_the_solver_seam_chooses_by_name_and_returns_typed_frames(setup):
+    """Every solver of the seam answers the same IKProblem with one FrameSolution per frame; the
+    exact reference pose is a solution, so each lands on the truth (COBYLA within its tolerance)."""
+    from wasou_ik.ik.solver import SOLVERS, FrameSolution, IKProblem, make_solver
+
+    actor, fk, layout, rig, _solver, truth_q, truth, vis = setup
+    problem = IKProblem(truth_q[:4], truth[:4], truth[:4, vis], np.arange(10, 14), 120.0, D)
+    assert SOLVERS == ("frame", "trajectory", "cobyla")
+    for name, tol in (("frame", 0.1), ("trajectory", 0.1), ("cobyla", D)):
+        s = make_solver(name, fk, layout, rig.joints, rig.visible, PostureWeights.for_rig(rig), window=4, overlap=1)
+        sols = s.solve(problem)
+        assert len(sols) == 4 and all(isinstance(r, FrameSolution) for r in sols)
+        rec = s.reconstruct(problem)
+        assert rec.mode == name and rec.frames.tolist() == [10, 11, 12, 13]
+        assert (rec.status == OK).all(), name
+        assert np.nanmax(rec.visible_error_mm) <= D + 1e-3, name
+        assert np.max(np.linalg.norm(rec.positions[:, vis] - truth[:4, vis], axis=2)) < tol, name
+    with pytest.raises(InputError, match="solver"):
+        make_solver("lbfgs", fk, layout, rig.joints, rig.visible, PostureWeights.for_rig(rig))
+
+
+def test_within_d_is_one_rule():
+    from wasou_ik.ik.result import BOUND_TOL_MM, within_d
+
+    err = np.array([[1.0, 5.0], [1.0, 5.0 + BOUND_TOL_MM / 2], [1.0, 5.0 + 2 * BOUND_TOL_MM], [np.nan, 4.0],
+                    [np.nan, np.nan]])
+    assert within_d(err, 5.0).tolist() == [True, True, False, True, False]

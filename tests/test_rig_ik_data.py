@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from wasou_ik.errors import InputError
-from wasou_ik.ik.evaluate import evaluate_pair
+from wasou_ik.evaluation import evaluate_pair
 from wasou_ik.ik.posture import PostureWeights
 from wasou_ik.io import load_take
 from wasou_ik.io.npz_format import write_npz

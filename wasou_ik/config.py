@@ -74,9 +74,11 @@ class TakeSource:
     name_map: str = _f("", "Name map (shipped name or TOML path) from the file's joint/marker names to the rig; "
                        "empty = recognise a shipped naming from the file.")
     unit: str = _f("", "Length unit of the file (`mm`, `cm`, `m`, `in`, `cmu`); empty = from the file or its map.")
+    up_axis: str = _f("", "Up axis of the file; empty = from the file (BVH: Y).", choices=("", "x", "y", "z"))
     fps: float = _f(0.0, "Frame rate of the file; 0 = from the file.", minimum=0.0)
-    drop_tpose: bool = _f(True, "Drop leading frames the file's reader marked as a prepended T-pose "
-                          "(`take.meta[\"tpose_frames\"]`: both arms straight out to the side in frame 0).")
+    drop_tpose: bool = _f(True, "When no `frames` crop is given, drop leading frames the file's reader marked as a "
+                          "prepended T-pose (`take.meta[\"tpose_frames\"]`: both arms straight out to the side in "
+                          "frame 0); an explicit crop is used as given.")
 
 
 @dataclass(frozen=True)

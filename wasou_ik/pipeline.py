@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from . import steps
 from .atomic import atomic_dir, atomic_file, claim_output
 from .config import CameraSection, TakeConfig, load_config
 from .errors import InputError, WasouError
@@ -44,8 +45,13 @@ from .rig import Rig, load_rig
 from .take import Take
 
 if TYPE_CHECKING:
+    from matching import Anchor, Correspondence, MatchParams
+
+    from .actor.model import ActorModel
+    from .actor.suit_fit import SuitFit
     from .camera.camera_file import Camera
     from .camera.coco import KeypointLabels
+    from .ik.result import Reconstruction
 
 log = logging.getLogger("wasou_ik.pipeline")
 
@@ -114,35 +120,20 @@ def _rig_of(cfg: TakeConfig) -> Rig:
 
 
 def _load_side(cfg: TakeConfig, side: str, rig: Rig) -> Take:
-    from .io import load_take
-    from .io.plausibility import drop_leading_tpose
-
     sec = getattr(cfg, side)
-    name_map: Any = None
+    name_map: str | Path | None = None
     if sec.name_map:
         p = cfg.resolve(sec.name_map)
         name_map = p if (sec.name_map.endswith(".toml") or p.exists()) else sec.name_map
-    take = load_take(cfg.resolve(sec.path), rig=rig, name_map=name_map, unit=sec.unit or None,
-                     fps=sec.fps or None)
-    if sec.drop_tpose:
-        take = drop_leading_tpose(take)
-    if sec.frames is not None:
-        try:
-            take = take.crop(sec.frames[0], sec.frames[1])
-        except InputError as exc:
-            raise InputError(cfg.source, f"{side}.frames", exc.problem) from None
-    return take
+    frames = (sec.frames[0], sec.frames[1]) if sec.frames is not None else None
+    options = steps.TakeOptions(name_map=name_map, unit=sec.unit or None, up_axis=sec.up_axis or None,
+                                fps=sec.fps or None, frames=frames, drop_tpose=sec.drop_tpose)
+    return steps.load_side(cfg.resolve(sec.path), rig, options, source=cfg.source, field=f"{side}.frames")
 
 
 def common_rate(cfg: TakeConfig, suit: Take, kimono: Take) -> float:
-    """The rate matching and IK run at: ``[timing] fps``, or the lower of the takes' rates."""
+    """The rate IK and labels run at: ``[timing] fps``, or the lower of the takes' rates."""
     return float(cfg.timing.fps) if cfg.timing.fps > 0 else float(min(suit.fps, kimono.fps))
-
-
-def _at_rate(take: Take, fps: float) -> Take:
-    from .take import exact_rate
-
-    return take if exact_rate(take.fps) == exact_rate(fps) else take.resample(fps)
 
 
 def prepare_takes(cfg: TakeConfig, rig: Rig) -> PreparedTakes:
@@ -156,7 +147,7 @@ def prepare_takes(cfg: TakeConfig, rig: Rig) -> PreparedTakes:
         suit, kimono, truth = pair.suit, pair.kimono, pair.kimono_truth
         fps = common_rate(cfg, suit, kimono)
         ratio = fps / suit.fps
-        suit_r, kim_r, truth_r = _at_rate(suit, fps), _at_rate(kimono, fps), _at_rate(truth, fps)
+        suit_r, kim_r, truth_r = steps.at_rate(suit, fps), steps.at_rate(kimono, fps), steps.at_rate(truth, fps)
         # true suit frame (at the common rate) of each resampled kimono frame
         src_rows = truth_r.frames / ratio - truth.first_frame
         true_map = np.interp(src_rows, np.arange(truth.n_frames), pair.true_suit_frame) * ratio
@@ -164,32 +155,28 @@ def prepare_takes(cfg: TakeConfig, rig: Rig) -> PreparedTakes:
     suit = _load_side(cfg, "suit", rig)
     kimono = _load_side(cfg, "kimono", rig)
     fps = common_rate(cfg, suit, kimono)
-    suit, kimono = _at_rate(suit, fps), _at_rate(kimono, fps)
+    suit, kimono = steps.at_rate(suit, fps), steps.at_rate(kimono, fps)
     truth = None
     if cfg.kimono.hide == "occluded":
-        present = [j for j in rig.hidden if j in kimono.joints]
-        if present and kimono.select(present).valid.any():
-            truth = kimono
-        kimono = kimono.masked(present)
+        kimono, truth = steps.hide_occluded(kimono, rig)
     return PreparedTakes(suit, kimono, truth)
 
 
 # ---------------------------------------------------------------------------------------- STEP 2-3
-def _actor(cfg: TakeConfig, prepared: PreparedTakes, rig: Rig) -> tuple[Any, str, str]:
+def _actor(cfg: TakeConfig, prepared: PreparedTakes, rig: Rig) -> tuple[ActorModel, str, str]:
     """The actor model, its URDF text, and where it came from."""
-    from .actor.generate import generate_urdf_for_take
     from .actor.model import default_urdf_path, load_actor
 
     choice = cfg.actor.urdf
     if choice == "measure":
-        text = generate_urdf_for_take(prepared.suit, rig)
-        return load_actor(None, rig, text=text), text, "measured from the suit take"
+        actor = steps.measure_actor(prepared.suit, rig)
+        return actor, actor.urdf_text, "measured from the suit take"
     path = default_urdf_path() if choice == "default" else cfg.resolve(choice)
     actor = load_actor(path, rig)
     return actor, actor.urdf_text, str(choice if choice != "default" else "default (actor25)")
 
 
-def _match_params(cfg: TakeConfig) -> tuple[Any, tuple]:
+def _match_params(cfg: TakeConfig) -> tuple[MatchParams, tuple[Anchor, ...]]:
     from matching import Anchor, MatchParams
 
     m = cfg.matching
@@ -241,7 +228,7 @@ def _frame_image(cfg: TakeConfig, sec: CameraSection, video_frame: int, size: tu
     return img
 
 
-def _overlay_images(cfg: TakeConfig, sec: CameraSection, cam: CameraResult, rig: Rig, rec: Any,
+def _overlay_images(cfg: TakeConfig, sec: CameraSection, cam: CameraResult, rig: Rig, rec: Reconstruction,
                     suit_at_kimono: np.ndarray, kimono: Take) -> list[tuple[int, str, np.ndarray]]:
     """Fig. 9 style overlays for ``cam.overlay_frames`` (indices into the camera's labels)."""
     from .camera.overlay import BLUE, GREEN, RED, Layer, render_overlay
@@ -265,23 +252,7 @@ def _overlay_images(cfg: TakeConfig, sec: CameraSection, cam: CameraResult, rig:
     return out
 
 
-# ---------------------------------------------------------------------------------------- metrics
-def _nanmean(x: np.ndarray) -> float:
-    x = np.asarray(x, float)
-    x = x[np.isfinite(x)]
-    return float(x.mean()) if x.size else float("nan")
-
-
-def joint_errors(positions: np.ndarray, truth: Take, joints: tuple[str, ...], names: tuple[str, ...]) -> dict[str, float]:
-    """Mean 3D error (mm) per joint in ``names`` over the frames where both are present."""
-    idx = {j: i for i, j in enumerate(joints)}
-    out = {}
-    for j in names:
-        d = np.linalg.norm(np.asarray(positions)[:, idx[j]] - truth.joint(j), axis=1)
-        out[j] = _nanmean(d)
-    return out
-
-
+# ---------------------------------------------------------------------------------------- summary values
 def _r(x: Any, nd: int = 3) -> Any:
     """Round floats for ``summary.json`` (NaN/inf as null)."""
     if isinstance(x, dict):
@@ -328,30 +299,25 @@ def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: boo
     t0 = time.perf_counter()
     with progress.stage("actor + suit fit", total=suit.n_frames, unit="frame"):
         actor, urdf_text, actor_source = _actor(cfg, prepared, rig)
-        from .actor.suit_fit import fit_suit
-
-        suit_fit = fit_suit(actor, suit)
+        suit_fit = steps.fit_suit(actor, suit)
     timed("suit_fit", t0)
-
-    from .api import match_takes, project, reconstruct_full
 
     params, anchors = _match_params(cfg)
     t0 = time.perf_counter()
     with progress.stage("matching", total=params.iterations, unit="iter") as st:
-        corr = match_takes(suit, kimono, rig, params=params, anchors=anchors, solver=cfg.matching.solver,
-                           progress=st.callback)
+        corr = steps.match_takes(suit, kimono, rig, params=params, anchors=anchors, solver=cfg.matching.solver)
         st.set(int(corr.iterations), int(corr.iterations))  # the matcher reports no progress of its own
     timed("matching", t0)
 
     t0 = time.perf_counter()
     with progress.stage("IK", total=kimono.n_frames, unit="frame") as st:
-        run = reconstruct_full(suit, kimono, corr, rig, actor=actor, suit_fit=suit_fit, d_mm=cfg.ik.d_mm,
-                               posture_weight=cfg.ik.posture_weight, mode=cfg.ik.mode, progress=st.callback)
-    rec = run.reconstruction
+        ik = steps.prepare_ik(actor, suit, suit_fit, steps.require_joints(kimono, rig.joints, "kimono"), corr, rig)
+        rec = steps.solve_ik(ik, d_mm=cfg.ik.d_mm, mode=cfg.ik.mode,
+                             weights=steps.posture_weights(rig, cfg.ik.posture_weight), progress=st.callback)
     timed("ik", t0)
 
     # the suit pose at each kimono frame's matched time (copy baseline, green overlay layer)
-    copy_pos = run.copy_positions_mm
+    copy_pos = ik.copy.positions_mm
 
     t0 = time.perf_counter()
     cams: list[CameraResult] = []
@@ -360,7 +326,7 @@ def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: boo
         for i, sec in enumerate(cfg.camera):
             name = cfg.camera_name(i)
             camera = _camera(cfg, sec, kimono)
-            lab = project(rec, camera, rig, video_fps=sec.video_fps, offset_frames=sec.offset_frames)
+            lab = steps.project(rec, camera, rig, video_fps=sec.video_fps, offset_frames=sec.offset_frames)
             n = len(lab.rows)
             picks = tuple(sorted({int(round(x)) for x in np.linspace(0, n - 1, cfg.outputs.overlays + 2)[1:-1]})) \
                 if n and cfg.outputs.overlays else ()
@@ -386,8 +352,8 @@ def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: boo
 
 
 # ---------------------------------------------------------------------------------------- summary
-def build_summary(cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: Any, actor_source: str, suit_fit: Any,
-                  corr: Any, rec: Any, copy_pos: np.ndarray, cams: list[CameraResult]) -> dict:
+def build_summary(cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: ActorModel, actor_source: str,
+                  suit_fit: SuitFit, corr: Correspondence, rec: Reconstruction, copy_pos: np.ndarray, cams: list[CameraResult]) -> dict:
     """The numbers of the run (the content of ``summary.json``; no wall times: deterministic)."""
     from .ik.result import STATUS_LEGEND
 
@@ -397,7 +363,7 @@ def build_summary(cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: Any
     with np.errstate(all="ignore"):
         worst = np.where(present.any(axis=1), np.nanmax(np.where(present, err, -np.inf), axis=1), np.nan)
     solved = np.isfinite(worst)
-    within = solved & (worst <= rec.d_mm + 1e-6)
+    within = rec.within_bound()
     status = np.asarray(rec.status)
     s: dict[str, Any] = {
         "name": cfg.title,
@@ -439,17 +405,20 @@ def build_summary(cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: Any
     if prepared.true_offset_mm is not None:
         s["matching"]["true_offset_mm"] = np.asarray(prepared.true_offset_mm, float).tolist()
     if prepared.truth is not None:
+        from .evaluation.metrics import occluded_mpjpe, per_joint_mm
+
         hidden = tuple(j for j in rig.hidden if j in prepared.truth.joints)
-        per = joint_errors(rec.positions, prepared.truth, rec.joints, hidden)
-        base = joint_errors(copy_pos, prepared.truth, rec.joints, hidden)
-        mp, bp = _nanmean(list(per.values())), _nanmean(list(base.values()))
+        truth = prepared.truth.select(list(rec.joints)).positions
+        per = per_joint_mm(rec.positions, truth, rec.joints, hidden)
+        base = per_joint_mm(copy_pos, truth, rec.joints, hidden)
+        mp, bp = float(np.nanmean(list(per.values()))), float(np.nanmean(list(base.values())))  # OLDMPJPE
         s["ground_truth"] = {"occluded_mpjpe_mm": mp, "per_joint_mm": per,
                              "copy_baseline": {"occluded_mpjpe_mm": bp, "per_joint_mm": base},
                              "ratio_to_copy": mp / bp if bp > 0 else float("nan")}
     return _r(s)
 
 
-def _fit_summary(fit: Any) -> dict:
+def _fit_summary(fit: SuitFit) -> dict:
     """Suit-fit residuals: the worst joint's median and the overall maximum (mm), frames fitted."""
     med = [v for v in fit.residual_median_mm.values() if np.isfinite(v)]
     mx = [v for v in fit.residual_max_mm.values() if np.isfinite(v)]
@@ -459,7 +428,7 @@ def _fit_summary(fit: Any) -> dict:
 
 
 # ---------------------------------------------------------------------------------------- outputs
-def correspondence_figures(folder: Path, prepared: PreparedTakes, corr: Any) -> list:
+def correspondence_figures(folder: Path, prepared: PreparedTakes, corr: Correspondence) -> list:
     """Fig. 6/7 per visible joint and the time map, drawn by :mod:`matching.figures` into
     ``folder`` (``correspondence_<joint>.png``, ``time_map.png``); returned as report sections."""
     from matching.figures import plot_joint, plot_time_map
@@ -492,8 +461,8 @@ def correspondence_figures(folder: Path, prepared: PreparedTakes, corr: Any) -> 
     ]
 
 
-def write_outputs(folder: Path, cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: Any, urdf_text: str,
-                  corr: Any, rec: Any, cams: list[CameraResult],
+def write_outputs(folder: Path, cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: ActorModel, urdf_text: str,
+                  corr: Correspondence, rec: Reconstruction, cams: list[CameraResult],
                   overlays: dict[str, list[tuple[int, str, np.ndarray]]], summary: dict) -> None:
     """Write every output of the run into ``folder`` (a temporary folder, see :func:`run_take`)."""
     import cv2

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 from ..errors import InputError
 
 if TYPE_CHECKING:
+    from ..steps import TakeOptions
     from ..take import Take
 
 
@@ -36,18 +37,39 @@ def existing_file(path: str | Path) -> Path:
     return p
 
 
-def add_take_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options shared by ``inspect``, ``convert`` and ``urdf`` for reading a take (see :func:`read_take`)."""
+def add_take_arguments(parser: argparse.ArgumentParser, fps: bool = True) -> None:
+    """The one set of take options, on every command that reads a take (see :func:`take_options`).
+
+    For commands reading two takes (``match``, ``evaluate``) they apply to both; a take file
+    (``wasou-ik run``) sets them per take (``[suit]`` / ``[kimono]``).
+    """
     parser.add_argument("--rig", default=None, help="rig name or TOML path (default paper25)")
     parser.add_argument("--map", dest="name_map", default=None,
                         help="name map: shipped name (cmu, iclone, plug-in-gait), TOML path, or 'none' for "
                              "the file's own names (default: recognised from the file)")
     parser.add_argument("--unit", default=None, help="length unit when the file does not state it (mm, cm, m, in, cmu)")
     parser.add_argument("--up-axis", default=None, choices=("x", "y", "z"), help="the file's up axis (override)")
+    if fps:
+        parser.add_argument("--fps", type=float, default=None, help="frame rate of the file when it does not state it")
 
 
-def read_take(args: argparse.Namespace, fps: float | None = None) -> Take:
-    """The take named by ``args.file`` with the options of :func:`add_take_arguments`."""
-    from ..io import load_take
+def take_options(args: argparse.Namespace, frames: str | None = None, option: str = "--frames",
+                 drop_tpose: bool = True) -> TakeOptions:
+    """The :class:`~wasou_ik.steps.TakeOptions` of :func:`add_take_arguments` (+ a crop ``A:B``)."""
+    from ..steps import TakeOptions
 
-    return load_take(args.file, rig=args.rig, name_map=args.name_map, unit=args.unit, fps=fps, up_axis=args.up_axis)
+    fps = getattr(args, "fps", None)
+    if fps is not None and not fps > 0:
+        raise InputError("--fps", "fps", f"must be > 0, got {fps}")
+    return TakeOptions(name_map=args.name_map, unit=args.unit, up_axis=args.up_axis, fps=fps,
+                       frames=parse_frame_range(frames, option), drop_tpose=drop_tpose)
+
+
+def read_take(args: argparse.Namespace, path: str | Path | None = None, frames: str | None = None,
+              option: str = "--frames", drop_tpose: bool = False) -> Take:
+    """The take at ``path`` (default ``args.file``) on ``args.rig`` with the take options: the one
+    loading step (:func:`wasou_ik.steps.load_side`; ``drop_tpose`` drops a detected leading
+    T-pose when no crop ``frames`` is given)."""
+    from ..steps import load_side
+
+    return load_side(path if path is not None else args.file, args.rig, take_options(args, frames, option, drop_tpose))

@@ -1,9 +1,9 @@
-"""``wasou-ik convert FILE OUT.npz|OUT.csv [--rig ...] [--map ...] [--frames a:b] [--fps F]``.
+"""``wasou-ik convert FILE OUT.npz|OUT.csv [take options] [--frames a:b] [--resample F]``.
 
 Writes the take on its rig (millimetres, Z up) as NPZ (keys ``joints``, ``positions``, ``fps``,
 ``valid`` + extras, see :mod:`wasou_ik.io.npz_format`) or CSV (:mod:`wasou_ik.io.csv_format`).
 ``--frames a:b`` keeps source frames ``a <= frame < b`` (either side may be empty);
-``--fps F`` resamples to ``F`` frames per second (:meth:`wasou_ik.take.Take.resample`). The
+``--resample F`` resamples to ``F`` frames per second (:meth:`wasou_ik.take.Take.resample`). The
 output appears whole or not at all.
 """
 
@@ -16,7 +16,7 @@ from pathlib import Path
 from ..atomic import check_output
 from ..errors import InputError
 from ..io import WRITERS, save_take
-from ._common import add_take_arguments, parse_frame_range, read_take
+from ._common import add_take_arguments, read_take
 
 log = logging.getLogger(__name__)
 
@@ -27,12 +27,11 @@ def run(args: argparse.Namespace) -> int:
     if out.suffix.lower() not in WRITERS:
         raise InputError(out, "output", f"must end in {' or '.join(sorted(WRITERS))}")
     check_output(out, inputs=[args.file, args.rig, args.name_map], force=True, folder=False)
-    frames = parse_frame_range(args.frames, "--frames", "frames")
-    take = read_take(args, fps=args.source_fps)
-    if frames is not None:
-        take = take.crop(*frames)
-    if args.fps is not None:
-        take = take.resample(args.fps)
+    take = read_take(args, frames=args.frames, option="--frames")
+    if args.resample is not None:
+        if not args.resample > 0:
+            raise InputError("--resample", "fps", f"must be > 0, got {args.resample}")
+        take = take.resample(args.resample)
     save_take(take, out)
     log.info("wrote %s: %d frames x %d joints at %g fps (rig %s)", out, take.n_frames, take.n_joints, take.fps,
              take.rig or "none")
@@ -47,6 +46,5 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("out", help="output .npz or .csv")
     add_take_arguments(p)
     p.add_argument("--frames", default=None, help="source frame range a:b to keep (b exclusive)")
-    p.add_argument("--fps", type=float, default=None, help="resample the output to this frame rate")
-    p.add_argument("--source-fps", type=float, default=None, help="frame rate of the file when it does not state it")
+    p.add_argument("--resample", type=float, default=None, metavar="FPS", help="resample the output to this frame rate")
     p.set_defaults(handler=run)

@@ -2,7 +2,8 @@
 
 ::
 
-    wasou-ik evaluate SUIT SECOND [--rig paper25] [--suit-frames a:b] [--second-frames a:b]
+    wasou-ik evaluate SUIT SECOND [--rig R] [--map M] [--unit U] [--up-axis A] [--fps F]
+                      [--suit-frames a:b] [--second-frames a:b]
                       [--d 5] [--mode frame|trajectory] [--cobyla N] [--match-fps F]
                       [--solver trws|dp] [--window 20] [--overlap 6] [--out DIR [--force]] [--json]
 
@@ -21,16 +22,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import logging
 from pathlib import Path
 
 from ..atomic import atomic_dir, claim_output
 from ..errors import InputError
-from ..rig import DEFAULT_RIG, Rig, load_rig
-from ..take import Take
-from ._common import existing_file, parse_frame_range
+from ._common import add_take_arguments, read_take
 
-log = logging.getLogger(__name__)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -39,14 +36,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("suit", help="suit take (all rig joints)")
     p.add_argument("second", help="second take of the same act, all rig joints (the hidden truth)")
-    p.add_argument("--rig", default=DEFAULT_RIG, help="rig name or TOML file (default %(default)s)")
+    add_take_arguments(p)
     p.add_argument("--suit-frames", metavar="A:B", help="crop of the suit take, file frame numbers")
     p.add_argument("--second-frames", metavar="A:B", help="crop of the second take, file frame numbers")
     p.add_argument("--d", type=float, default=5.0, help="visible-joint bound in mm (default %(default)s)")
     p.add_argument("--mode", choices=("frame", "trajectory"), default="frame", help="default %(default)s")
     p.add_argument("--cobyla", type=int, default=0, metavar="N", help="also run the paper's COBYLA on N frames")
     p.add_argument("--match-fps", type=float, default=0.0,
-                   help="matching rate; 0 = the lower of the takes' rates, at most 60 fps")
+                   help="matching rate; 0 = the lower of the takes' rates, brought to at most 60 fps by an integer ratio")
     p.add_argument("--solver", choices=("trws", "dp"), default="trws", help="matching solver (default %(default)s)")
     p.add_argument("--window", type=int, default=20, help="trajectory window in frames (default %(default)s)")
     p.add_argument("--overlap", type=int, default=6, help="trajectory window overlap (default %(default)s)")
@@ -56,37 +53,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=run)
 
 
-def _load(path: str, rig: Rig, frames: str | None, arg: str) -> Take:
-    """Read a take onto ``rig`` and crop it to ``frames`` (``A:B``), or else drop its leading T-pose."""
-    from ..io import load_take
-    from ..io.plausibility import drop_leading_tpose
-
-    p = existing_file(path)
-    take = load_take(p, rig=rig)
-    rng = parse_frame_range(frames, arg)
-    if rng is not None:
-        return take.crop(*rng)
-    cropped = drop_leading_tpose(take)
-    if cropped.n_frames != take.n_frames:
-        log.info("%s: cropping %d leading T-pose frame(s)", p, take.n_frames - cropped.n_frames)
-    return cropped
-
-
 def run(args: argparse.Namespace) -> int:
     """Handler of ``wasou-ik evaluate`` (see the module docstring)."""
-    from ..ik.evaluate import evaluate_pair
-    from ..ik.per_frame import check_d
+    from ..evaluation import evaluate_pair
+    from ..steps import rig_of
 
-    check_d(args.d)
+    if not args.d > 0:
+        raise InputError("--d", "d", f"the visible-joint bound must be a positive number of mm, got {args.d}")
     if args.cobyla < 0:
         raise InputError("--cobyla", "cobyla", f"must be >= 0, got {args.cobyla}")
     if args.window < 3:
         raise InputError("--window", "window", f"must be at least 3 frames, got {args.window}")
-    inputs = [args.suit, args.second, args.rig]
+    if args.match_fps < 0:
+        raise InputError("--match-fps", "fps", f"must be >= 0, got {args.match_fps}")
+    inputs = [args.suit, args.second, args.rig, args.name_map]
     claim = claim_output(args.out, inputs=inputs, force=args.force) if args.out else None  # before any work
-    rig = load_rig(args.rig)
-    suit = _load(args.suit, rig, args.suit_frames, "--suit-frames")
-    second = _load(args.second, rig, args.second_frames, "--second-frames")
+    rig = rig_of(args.rig)
+    suit = read_take(args, args.suit, args.suit_frames, "--suit-frames", drop_tpose=True)
+    second = read_take(args, args.second, args.second_frames, "--second-frames", drop_tpose=True)
     ev, rec, ctx = evaluate_pair(suit, second, rig, d_mm=args.d, mode=args.mode, cobyla=args.cobyla,
                                  match_fps=args.match_fps or None, solver=args.solver, window=args.window,
                                  overlap=args.overlap)

@@ -1,4 +1,4 @@
-"""``wasou-ik inspect FILE [--rig NAME_OR_PATH] [--map NAME_OR_PATH] [--unit U] [--fps F] [--json] [--write-map OUT.toml]``.
+"""``wasou-ik inspect FILE [--rig R] [--map M] [--unit U] [--up-axis A] [--fps F] [--json] [--write-map OUT.toml]``.
 
 Reads a take (BVH, C3D, CSV, NPZ) onto a rig and reports frames, frame rate, duration, the map
 chosen (and why), joints found and missing, C3D gaps stored as (0, 0, 0) (read as missing), the
@@ -101,7 +101,7 @@ def _text(info: dict) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Handler of ``wasou-ik inspect``."""
-    take = read_take(args, fps=args.fps)
+    take = read_take(args)
     info = summary(take)
     if args.write_map:
         text = take.meta.get("map_toml")
@@ -123,7 +123,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("file", help="a .bvh, .c3d, .csv or .npz take")
     add_take_arguments(p)
-    p.add_argument("--fps", type=float, default=None, help="frame rate when the file does not state it")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--write-map", metavar="OUT.toml", default=None,
                    help="save the name map used (a guessed one with each choice's reason) as TOML")

@@ -1,4 +1,5 @@
-"""``wasou-ik urdf SUIT_TAKE [--rig R] [--map M] [--unit U] --out actor.urdf [--bvh fit.bvh [--bvh-unit m|cm|mm]]``.
+"""``wasou-ik urdf SUIT_TAKE [--rig R] [--map M] [--unit U] [--up-axis A] [--fps F] --out actor.urdf
+[--bvh fit.bvh [--bvh-unit m|cm|mm]]``.
 
 Measures every bone of the rig on the suit take (median length over the valid frames, spread =
 interquartile range), writes the actor's URDF in the ``skeleton_urdf/`` conventions and prints

@@ -14,28 +14,26 @@ solved on the others and flagged ``partial``; frames with none get NaN and ``no_
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import time
 from dataclasses import dataclass
+from typing import Callable
 
 import casadi as ca
 import numpy as np
 
-from ..errors import InputError
 from .buffered import BufferedFunction
-from .kinematics import batch_positions_mm
 from .layout import QLayout
 from .posture import PostureWeights
 from .problem import FrameModel
-from .result import INFEASIBLE, NO_TARGETS, OK, PARTIAL, SOLVER_FAILED, Reconstruction
+from .result import INFEASIBLE, NO_TARGETS, OK, PARTIAL, SOLVER_FAILED, Reconstruction, within_d
+from .solver import FrameSolution, IKProblem, assemble, check_d
 
 log = logging.getLogger(__name__)
 
 #: Levenberg-Marquardt iterations of the retry from the reference.
 RETRY_LM_ITERATIONS = 40
-
-#: Slack (mm) on the bound when checking a returned point: IPOPT's constraint tolerance.
-BOUND_TOL_MM = 1e-3
 
 
 @dataclass(frozen=True)
@@ -89,16 +87,8 @@ class IpoptSettings:
         return {"ipopt": ipopt, "print_time": False, "expand": True, "error_on_fail": False}
 
 
-def check_d(d_mm: float) -> float:
-    """``d`` as float; :class:`InputError` unless ``d > 0`` and finite."""
-    d = float(d_mm)
-    if not (d > 0 and np.isfinite(d)):
-        raise InputError("--d", "d", f"the visible-joint bound must be a positive number of mm, got {d_mm!r}")
-    return d
-
-
 class FrameSolver:
-    """The per-frame NLP compiled once, solved for many frames.
+    """The per-frame NLP compiled once, solved for many frames (solver ``"frame"`` of :mod:`.solver`).
 
     Each solve: (1) a Levenberg-Marquardt predictor on ``f = ‖r‖²`` (projected on the variable
     bounds) from the warm start, a handful of Gauss-Newton steps costing a few tens of µs each;
@@ -108,11 +98,19 @@ class FrameSolver:
     point, flagged ``infeasible`` (``solver_failed`` if that fails too).
 
     ``weights`` are the posture term's (:meth:`PostureWeights.for_rig` for the rig's own).
+
+    :meth:`solve` runs the frames in order, each warm-started from the previous solution;
+    ``progress(done)`` is called after every frame.
     """
 
+    name = "frame"
+
     def __init__(self, fk: ca.Function, layout: QLayout, joints: tuple[str, ...], visible: tuple[str, ...],
-                 weights: PostureWeights, settings: IpoptSettings | None = None) -> None:
+                 weights: PostureWeights, settings: IpoptSettings | None = None,
+                 progress: Callable[[int], None] | None = None, warm_start: bool = True) -> None:
         self.fk = fk
+        self.joints, self.visible = tuple(joints), tuple(visible)
+        self.progress, self.warm_start = progress, warm_start
         self.model = FrameModel(fk, layout, joints, visible, weights)
         self.settings = settings or IpoptSettings()
         x = ca.SX.sym("x", self.model.nx)
@@ -180,12 +178,13 @@ class FrameSolver:
         x = buf.call(x0, p, self.model.lbx, self.model.ubx, -np.inf, ubg)[0].copy()
         return x, buf.stats(), self._dist_buf.call(x, p)[0].copy()
 
-    def solve(self, q_ref: np.ndarray, x_ref_mm: np.ndarray, targets_mm: np.ndarray, d_mm: float,
-              x0: np.ndarray | None = None) -> dict:
-        """Solve one frame. Returns a dict with ``x, q, status, ipopt_status, iterations, error_mm``."""
+    def solve_frame(self, q_ref: np.ndarray, x_ref_mm: np.ndarray, targets_mm: np.ndarray, d_mm: float,
+                    x0: np.ndarray | None = None) -> FrameSolution:
+        """Solve one frame (``seconds`` is left 0: :meth:`solve` times the call)."""
         p, present = self.model.pack(q_ref, x_ref_mm, targets_mm)
         if not present.any():
-            return {"status": NO_TARGETS, "ipopt_status": "", "iterations": 0}
+            return FrameSolution(q=np.full(self.model.layout.nq, np.nan), status=NO_TARGETS,
+                                 error_mm=np.full(len(self.visible), np.nan))
         ubg = np.where(present, d_mm**2, np.inf)
         start = self.reference_x(q_ref) if x0 is None else x0
         if self.settings.lm_iterations > 0:
@@ -195,7 +194,7 @@ class FrameSolver:
         statuses = [str(st.get("return_status", ""))]
 
         def within(e: np.ndarray) -> bool:
-            return bool(np.all(e[present] <= d_mm + BOUND_TOL_MM))
+            return bool(within_d(e[present], d_mm))
 
         status = OK if present.all() else PARTIAL
         if not within(err):
@@ -211,49 +210,40 @@ class FrameSolver:
             statuses.append("unbounded:" + str(st.get("return_status", "")))
             status = INFEASIBLE if st.get("success", False) else SOLVER_FAILED
         err = np.where(present, err, np.nan)
-        return {"x": x, "q": self._q_buf.call(x, q_ref)[0].copy(), "status": status, "ipopt_status": ";".join(statuses),
-                "iterations": iters, "error_mm": err}
+        return FrameSolution(q=self._q_buf.call(x, q_ref)[0].copy(), status=status, error_mm=err,
+                             ipopt_status=";".join(statuses), iterations=iters, x=x)
+
+    def solve(self, problem: IKProblem) -> list[FrameSolution]:
+        """Every frame of ``problem`` in order, warm-started from the previous frame's solution."""
+        out: list[FrameSolution] = []
+        prev_q = None
+        for i in range(problem.n_frames):
+            x0 = None
+            if self.warm_start and prev_q is not None:
+                x0 = self.model.x_from_q(prev_q, problem.q_ref[i])
+            t0 = time.perf_counter()
+            r = self.solve_frame(problem.q_ref[i], problem.x_ref_mm[i], problem.targets_mm[i], problem.d_mm, x0=x0)
+            out.append(dataclasses.replace(r, seconds=time.perf_counter() - t0))
+            prev_q = r.q if r.status in (OK, PARTIAL) else None
+            if self.progress is not None:
+                self.progress(i + 1)
+        n_inf = sum(r.status == INFEASIBLE for r in out)
+        if n_inf:
+            log.info("%d of %d frames infeasible at d = %g mm (re-solved without the bound, flagged)", n_inf,
+                     problem.n_frames, problem.d_mm)
+        return out
+
+    def reconstruct(self, problem: IKProblem) -> Reconstruction:
+        """:meth:`solve` assembled into a :class:`Reconstruction`."""
+        return assemble(self, problem, self.solve(problem), self.model.layout.nq)
 
 
 def solve_frames(solver: FrameSolver, q_ref: np.ndarray, x_ref_mm: np.ndarray, targets_mm: np.ndarray,
-                 frames: np.ndarray, fps: float, d_mm: float = 5.0, warm_start: bool = True) -> Reconstruction:
-    """Per-frame IK over ``K`` frames.
+                 frames: np.ndarray, fps: float, d_mm: float = 5.0) -> Reconstruction:
+    """Per-frame IK over ``K`` frames: :meth:`FrameSolver.reconstruct` of an :class:`IKProblem`.
 
     ``q_ref`` ``(K, nq)`` reference configurations, ``x_ref_mm`` ``(K, J, 3)`` their positions,
     ``targets_mm`` ``(K, V, 3)`` visible targets (NaN = missing) in the order of
     ``solver.model.visible``.
     """
-    d = check_d(d_mm)
-    k = len(q_ref)
-    nq = solver.model.layout.nq
-    q_out = np.full((k, nq), np.nan)
-    status = np.zeros(k, dtype=np.int64)
-    err = np.full((k, len(solver.model.visible)), np.nan)
-    iters = np.zeros(k, dtype=np.int64)
-    secs = np.zeros(k)
-    ist: list[str] = []
-    prev_q = None
-    for i in range(k):
-        x0 = None
-        if warm_start and prev_q is not None:
-            x0 = solver.model.x_from_q(prev_q, q_ref[i])
-        t0 = time.perf_counter()
-        r = solver.solve(q_ref[i], x_ref_mm[i], targets_mm[i], d, x0=x0)
-        secs[i] = time.perf_counter() - t0
-        status[i] = r["status"]
-        ist.append(r["ipopt_status"])
-        iters[i] = r["iterations"]
-        if r["status"] == NO_TARGETS:
-            prev_q = None
-            continue
-        q_out[i] = r["q"]
-        err[i] = r["error_mm"]
-        prev_q = r["q"] if r["status"] in (OK, PARTIAL) else None
-    pos = batch_positions_mm(solver.fk, q_out)
-    n_inf = int(np.sum(status == INFEASIBLE))
-    if n_inf:
-        log.info("%d of %d frames infeasible at d = %g mm (re-solved without the bound, flagged)", n_inf, k, d)
-    return Reconstruction(joints=solver.model.joints, positions=pos, frames=np.asarray(frames, dtype=np.int64),
-                          fps=float(fps), q=q_out, status=status, visible_joints=solver.model.visible,
-                          visible_error_mm=err, d_mm=d, ipopt_status=tuple(ist), iterations=iters,
-                          seconds=secs, mode="frame")
+    return solver.reconstruct(IKProblem(q_ref, x_ref_mm, targets_mm, np.asarray(frames), fps, d_mm))

@@ -21,6 +21,18 @@ import numpy as np
 
 OK, PARTIAL, INFEASIBLE, NO_TARGETS, SOLVER_FAILED = 0, 1, 2, 3, 4
 
+#: Slack (mm) on the bound ``d`` when checking a point: IPOPT's constraint tolerance.
+BOUND_TOL_MM = 1e-3
+
+
+def within_d(error_mm: np.ndarray, d_mm: float) -> np.ndarray:
+    """The one "within d" test: ``(..., |J'|)`` distances → ``(...)`` bool, True where every
+    present (finite) visible joint is within ``d_mm +`` :data:`BOUND_TOL_MM` and at least one is
+    present."""
+    err = np.asarray(error_mm, float)
+    present = np.isfinite(err)
+    return np.where(present, err <= d_mm + BOUND_TOL_MM, True).all(axis=-1) & present.any(axis=-1)
+
 #: Frame status code -> name.
 STATUS_LEGEND: dict[int, str] = {
     OK: "ok",
@@ -104,9 +116,6 @@ class Reconstruction:
         """Status name of every frame."""
         return [STATUS_LEGEND[int(s)] for s in self.status]
 
-    def within_bound(self, tol_mm: float = 1e-6) -> np.ndarray:
-        """``(F,)`` bool: every present visible joint within ``d_mm + tol_mm`` (False when none)."""
-        err = self.visible_error_mm
-        present = np.isfinite(err)
-        ok = np.where(present, err <= self.d_mm + tol_mm, True).all(axis=1)
-        return ok & present.any(axis=1)
+    def within_bound(self) -> np.ndarray:
+        """``(F,)`` bool: :func:`within_d` of every frame (False when no visible joint is present)."""
+        return within_d(self.visible_error_mm, self.d_mm)

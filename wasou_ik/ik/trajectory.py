@@ -31,21 +31,36 @@ import time
 import casadi as ca
 import numpy as np
 
-from .kinematics import batch_positions_mm
-from .per_frame import BOUND_TOL_MM, FrameSolver, check_d
-from .result import INFEASIBLE, NO_TARGETS, OK, PARTIAL, Reconstruction
+from .per_frame import FrameSolver
+from .result import INFEASIBLE, NO_TARGETS, OK, PARTIAL, Reconstruction, within_d
+from .solver import FrameSolution, IKProblem, assemble
+
 from .buffered import raise_if_interrupted
 
 class TrajectorySolver:
-    """Window NLPs (one per window length, built on first use) sharing one :class:`FrameSolver`."""
+    """Window NLPs (one per window length, built on first use) sharing one :class:`FrameSolver`
+    (solver ``"trajectory"`` of :mod:`.solver`): windows of ``window`` frames overlapping by
+    ``overlap``, smoothness weight ``smooth``."""
 
-    def __init__(self, frame_solver: FrameSolver, window: int = 20, smooth: float = 5.0) -> None:
+    name = "trajectory"
+
+    def __init__(self, frame_solver: FrameSolver, window: int = 20, smooth: float = 5.0, overlap: int = 10) -> None:
         if window < 3:
             raise ValueError("window must be at least 3 frames")
         self.fs = frame_solver
+        self.fk, self.joints, self.visible = frame_solver.fk, frame_solver.joints, frame_solver.visible
         self.window = int(window)
         self.smooth = float(smooth)
+        self.overlap = int(overlap)
         self._solvers: dict[int, ca.Function] = {}
+
+    def solve(self, problem: IKProblem) -> list[FrameSolution]:
+        """Every frame of ``problem`` (see the module docstring)."""
+        return _solve_windows(self, problem)
+
+    def reconstruct(self, problem: IKProblem) -> Reconstruction:
+        """:meth:`solve` assembled into a :class:`Reconstruction`."""
+        return assemble(self, problem, self.solve(problem), self.fs.model.layout.nq)
 
     def nlp_solver(self, w: int) -> ca.Function:
         """The IPOPT solver of a window of ``w`` frames."""
@@ -86,7 +101,13 @@ def _windows(k: int, w: int, overlap: int) -> list[tuple[int, int]]:
 def solve_trajectory(ts: TrajectorySolver, q_ref: np.ndarray, x_ref_mm: np.ndarray, targets_mm: np.ndarray,
                      frames: np.ndarray, fps: float, d_mm: float = 5.0, overlap: int = 10) -> Reconstruction:
     """Trajectory-mode IK over ``K`` frames (same inputs as :func:`.per_frame.solve_frames`)."""
-    d = check_d(d_mm)
+    ts.overlap = int(overlap)
+    return ts.reconstruct(IKProblem(q_ref, x_ref_mm, targets_mm, np.asarray(frames), fps, d_mm))
+
+
+def _solve_windows(ts: TrajectorySolver, problem: IKProblem) -> list[FrameSolution]:
+    q_ref, x_ref_mm, targets_mm, d = problem.q_ref, problem.x_ref_mm, problem.targets_mm, problem.d_mm
+    overlap = ts.overlap
     fs = ts.fs
     m = fs.model
     k = len(q_ref)
@@ -106,10 +127,9 @@ def solve_trajectory(ts: TrajectorySolver, q_ref: np.ndarray, x_ref_mm: np.ndarr
     params = np.array(params)
     # start every window from the per-frame solutions (feasible, near the optimum): the window
     # NLP then only trades the per-frame optimum against smoothness
-    from .per_frame import solve_frames
-
-    start = solve_frames(fs, q_ref, x_ref_mm, targets_mm, frames, fps, d)
-    start_q, start_status = start.q, start.status
+    start = fs.solve(problem)
+    start_q = np.array([r.q for r in start]) if k else np.zeros((0, m.layout.nq))
+    start_status = np.array([r.status for r in start], dtype=np.int64)
     wins = _windows(k, ts.window, overlap)
     prev_sol: dict[int, np.ndarray] = {}
     for wi, (a, b) in enumerate(wins):
@@ -138,7 +158,7 @@ def solve_trajectory(ts: TrajectorySolver, q_ref: np.ndarray, x_ref_mm: np.ndarr
             names.append(str(st.get("return_status", "")))
             xw = np.array(sol["x"]).reshape(w, m.nx)
             err = np.array([np.array(fs.dist(xw[n], params[a + n])).ravel() for n in range(w)])
-            viol = (np.where(present[a:b], err > d + BOUND_TOL_MM, False)).any(axis=1) & ~released
+            viol = present[a:b].any(axis=1) & ~within_d(np.where(present[a:b], err, np.nan), d) & ~released
             if not viol.any():
                 break
             released |= viol
@@ -169,15 +189,13 @@ def solve_trajectory(ts: TrajectorySolver, q_ref: np.ndarray, x_ref_mm: np.ndarr
             else:
                 status[i] = OK if present[i].all() else PARTIAL
         prev_sol = {i: x for i, x in prev_sol.items() if i >= b - overlap}
-    q_out = np.full((k, m.layout.nq), np.nan)
-    err_out = np.full((k, v), np.nan)
+    out = []
     for i in range(k):
-        if status[i] == NO_TARGETS or not np.isfinite(x_all[i]).all():
-            continue
-        q_out[i] = m.q_from_x(x_all[i], q_ref[i])
-        e = np.array(fs.dist(x_all[i], params[i])).ravel()
-        err_out[i] = np.where(present[i], e, np.nan)
-    pos = batch_positions_mm(fs.fk, q_out)
-    return Reconstruction(joints=m.joints, positions=pos, frames=np.asarray(frames, dtype=np.int64), fps=float(fps),
-                          q=q_out, status=status, visible_joints=m.visible, visible_error_mm=err_out, d_mm=d,
-                          ipopt_status=tuple(ist), iterations=iters, seconds=secs, mode="trajectory")
+        q_i = np.full(m.layout.nq, np.nan)
+        e_i = np.full(v, np.nan)
+        if status[i] != NO_TARGETS and np.isfinite(x_all[i]).all():
+            q_i = m.q_from_x(x_all[i], q_ref[i])
+            e_i = np.where(present[i], np.array(fs.dist(x_all[i], params[i])).ravel(), np.nan)
+        out.append(FrameSolution(q=q_i, status=int(status[i]), error_mm=e_i, ipopt_status=ist[i],
+                                 iterations=int(iters[i]), seconds=float(secs[i]), x=x_all[i]))
+    return out

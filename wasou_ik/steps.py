@@ -1,0 +1,347 @@
+"""The four STEPs as functions: the one path that ``run``, ``evaluate``, the CLI and the API share.
+
+Layering (``tests/test_layering.py``): ``cli`` → ``pipeline`` / ``evaluation`` → **steps** →
+(``io``, ``actor``, ``ik``, ``camera``, ``matching``) → ground (``take``, ``rig``, ``units``,
+``errors``). This module owns every rule that the orchestrators used to apply each their own
+way:
+
+* **take loading** (STEP 1, :func:`load_side`): read onto the rig, then an explicit crop wins;
+  without one, a leading T-pose that the reader detected is dropped (the one T-pose rule);
+* **the rate policy** (:func:`match_rate`): matching runs at the requested rate, or else at the
+  lower of the two takes' rates divided by the smallest integer that brings it to at most
+  :data:`MAX_MATCH_FPS` (the paper matched at the video's 59.94 fps; an integer ratio makes the
+  resampling exact: 120 → 60, 119.88 → 59.94, 60 → 60);
+* **the matching adapter** (:func:`match_takes`): the rig's visible joints present in both takes,
+  at the matching rate, with :class:`matching.MatchingInputError` translated into
+  :class:`~wasou_ik.errors.InputError` naming the take file;
+* **the IK preparation** (:func:`prepare_ik`): the copy baseline (suit pose at the matched suit
+  time, head-aligned, §7.1), re-oriented onto the kimono's visible joints, and the targets;
+* **the IK** (:func:`solve_ik`): a solver chosen by name behind one seam
+  (:mod:`wasou_ik.ik.solver`);
+* **projection** (STEP 4, :func:`project`).
+
+Nothing here knows about ground truth: :mod:`wasou_ik.evaluation` measures what these steps
+produce.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+
+from .errors import InputError, RigMismatchError
+from .rig import Rig, load_rig
+from .take import Take, exact_rate
+
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the step packages are imported lazily (fast CLI start)
+    from matching import Anchor, Correspondence, MatchParams
+
+    from .actor.model import ActorModel
+    from .actor.suit_fit import SuitFit
+    from .camera.camera_file import Camera
+    from .camera.coco import KeypointLabels
+    from .camera.projection import Projection
+    from .ik.posture import PostureWeights
+    from .ik.per_frame import IpoptSettings
+    from .ik.reference import ReferencePoses
+    from .ik.result import Reconstruction
+
+log = logging.getLogger(__name__)
+
+#: Highest rate the matching runs at unless a rate is requested (the paper's 59.94 fps video rate).
+MAX_MATCH_FPS = 60.0
+
+#: Progress callback: called with the number of items done so far.
+ProgressFn = Callable[[int], None]
+
+
+# ---------------------------------------------------------------------------------------- ground
+def rig_of(rig: Rig | str | Path | None) -> Rig:
+    """A :class:`Rig` from a rig, a shipped name, a TOML path, or ``None`` (paper25)."""
+    return rig if isinstance(rig, Rig) else load_rig(rig)
+
+
+# ---------------------------------------------------------------------------------------- STEP 1
+@dataclass(frozen=True)
+class TakeOptions:
+    """How to read one take file: the one set of take options of every command and take file.
+
+    ``name_map`` is a shipped map name, a TOML path or ``"none"``; ``unit`` the length unit when
+    the file does not state it; ``up_axis`` overrides the file's up axis; ``fps`` the file's rate
+    when it does not state it; ``frames`` a crop ``[start, stop)`` in the file's own frame numbers
+    (either side ``None``: open); ``drop_tpose`` drops a detected leading T-pose when no crop is
+    given.
+    """
+
+    name_map: str | Path | None = None
+    unit: str | None = None
+    up_axis: str | None = None
+    fps: float | None = None
+    frames: tuple[int | None, int | None] | None = None
+    drop_tpose: bool = True
+
+
+def load_side(path: str | Path, rig: Rig | str | Path | None, options: TakeOptions = TakeOptions(), *,
+              source: str | Path | None = None, field: str = "frames") -> Take:
+    """STEP 1 for one take: read ``path`` onto ``rig`` (mm, Z up, NaN = missing), then crop.
+
+    ``rig`` is a :class:`Rig`, a rig name or TOML path, or ``None`` (paper25; a stored NPZ/CSV
+    take on its own joints stays as stored).
+
+    The one T-pose rule: an explicit crop (``options.frames``) wins; without one, the leading
+    frames the reader marked as a prepended T-pose are dropped (``options.drop_tpose``). A crop
+    outside the take is an :class:`InputError` on the take (or, given ``source``, on that take
+    file's ``field``).
+    """
+    from .io import load_take
+    from .io.plausibility import drop_leading_tpose
+
+    take = load_take(path, rig=rig, name_map=options.name_map, unit=options.unit or None,
+                     fps=options.fps or None, up_axis=options.up_axis or None)
+    if options.frames is not None:
+        try:
+            return take.crop(*options.frames)
+        except InputError as exc:
+            if source is None:
+                raise
+            raise InputError(source, field, exc.problem) from None
+    if not options.drop_tpose:
+        return take
+    cropped = drop_leading_tpose(take)
+    if cropped.n_frames != take.n_frames:
+        log.info("%s: cropping %d leading T-pose frame(s)", path, take.n_frames - cropped.n_frames)
+    return cropped
+
+
+def require_joints(take: Take, joints: Sequence[str], name: str) -> Take:
+    """``take`` restricted to ``joints`` (Z up); :class:`RigMismatchError` naming the missing ones."""
+    missing = [j for j in joints if j not in take.joints]
+    if missing:
+        raise RigMismatchError(take.source or name, "joints", f"lacks rig joints {missing}")
+    return take.select(list(joints)).with_up_axis("z")
+
+
+def hide_occluded(kimono: Take, rig: Rig) -> tuple[Take, Take | None]:
+    """The kimono take with the rig's hidden joints J ∖ J' set missing, and the take before
+    (kept as ground truth; ``None`` when it measured none of them)."""
+    present = [j for j in rig.hidden if j in kimono.joints]
+    truth = kimono if present and kimono.select(present).valid.any() else None
+    return kimono.masked(present), truth
+
+
+def match_rate(suit_fps: float, kimono_fps: float, fps: float | None = None) -> float:
+    """The rate the matching runs at (the one rate policy; see the module docstring).
+
+    ``fps`` (> 0) is used as given. Otherwise ``r / n`` for the lower rate ``r`` of the two takes
+    and the smallest integer ``n ≥ 1`` with ``r / n ≤`` :data:`MAX_MATCH_FPS`.
+    """
+    if fps is not None and fps > 0:
+        return float(exact_rate(fps))
+    if fps is not None and (fps < 0 or not math.isfinite(fps)):
+        raise InputError("matching rate", "fps", f"must be > 0 (or 0 = automatic), got {fps!r}")
+    low = exact_rate(min(suit_fps, kimono_fps))
+    n = max(1, math.ceil(float(low) / MAX_MATCH_FPS - 1e-9))
+    return float(low / n)
+
+
+def at_rate(take: Take, fps: float) -> Take:
+    """``take`` resampled to ``fps`` (unchanged when it is already at that exact rate)."""
+    return take if exact_rate(take.fps) == exact_rate(fps) else take.resample(fps)
+
+
+# ---------------------------------------------------------------------------------------- STEP 2
+def match_takes(suit: Take, kimono: Take, rig: Rig | str | None = None, params: MatchParams | None = None,
+                anchors: Sequence[Anchor] = (), solver: str = "trws", *, fps: float | None = None) -> Correspondence:
+    """STEP 2: which suit moment every kimono frame shows (the paper's MRF, §5-6).
+
+    Matches the visible joints J' of ``rig`` present in both takes, at :func:`match_rate` (the
+    takes are resampled for the matching only). ``params`` is a :class:`matching.MatchParams`
+    (default :meth:`MatchParams.default`); ``anchors`` pin pairs in the takes' frame numbers at
+    the matching rate. The :class:`matching.Correspondence` is in frame numbers at its ``fps``;
+    :func:`suit_times` converts to the takes' own rates.
+    """
+    import matching
+
+    r = rig_of(rig)
+    joints = [j for j in r.visible if j in suit.joints and j in kimono.joints]
+    if not joints:
+        raise InputError(kimono.source or "kimono", "joints",
+                         f"no visible joint of rig {r.name} ({', '.join(r.visible)}) is in both takes")
+    rate = match_rate(suit.fps, kimono.fps, fps)
+    s_m, k_m = at_rate(suit.select(joints), rate), at_rate(kimono.select(joints), rate)
+    try:
+        return matching.match(s_m.positions, k_m.positions, joints=tuple(joints), fps=rate,
+                              suit_first_frame=s_m.first_frame, kimono_first_frame=k_m.first_frame,
+                              params=params, anchors=tuple(anchors), solver=solver)
+    except matching.MatchingInputError as exc:
+        src = {"suit": suit.source or "suit", "kimono": kimono.source or "kimono"}.get(exc.source, exc.source)
+        raise InputError(src, exc.field, exc.problem) from None
+
+
+def suit_times(corr: Correspondence, kimono: Take, suit: Take) -> np.ndarray:
+    """Fractional suit frame (at the suit's rate) of every kimono frame (at the kimono's rate)."""
+    k_match = kimono.frames * (corr.fps / kimono.fps)
+    return corr.suit_time(k_match) * (suit.fps / corr.fps)
+
+
+# ---------------------------------------------------------------------------------------- STEP 3
+def measure_actor(suit: Take, rig: Rig) -> ActorModel:
+    """The actor measured on the suit take (median bone lengths; :mod:`wasou_ik.actor.generate`)."""
+    from .actor.generate import generate_urdf_for_take
+    from .actor.model import load_actor
+
+    return load_actor(None, rig, text=generate_urdf_for_take(suit, rig))
+
+
+def fit_suit(actor: ActorModel, suit: Take) -> SuitFit:
+    """The suit take's joint angles θ_M(n) on ``actor`` (:func:`wasou_ik.actor.suit_fit.fit_suit`)."""
+    from .actor.suit_fit import fit_suit as _fit
+
+    return _fit(actor, suit)
+
+
+@dataclass(frozen=True)
+class IKInput:
+    """Everything the IK needs for one kimono take, prepared once (benchmarks rerun the IK on it).
+
+    ``reference`` is the start and posture pose of every kimono frame (the copy pose re-oriented
+    onto the visible joints, or the copy pose itself with ``align=False``); ``copy`` the copy
+    baseline of §7.1 (suit pose at the matched time, head-aligned); ``targets_mm``
+    ``(F, |J'|, 3)`` the kimono's visible joints (NaN = missing); ``frames``/``fps`` the kimono
+    frames the IK solves.
+    """
+
+    rig: Rig
+    actor: ActorModel
+    fk: object
+    layout: object
+    reference: ReferencePoses
+    copy: ReferencePoses
+    targets_mm: np.ndarray
+    frames: np.ndarray
+    fps: float
+
+
+def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, corr: Correspondence, rig: Rig,
+               *, align: bool = True) -> IKInput:
+    """The one IK preparation: copy poses at the matched suit times, re-oriented (``align``).
+
+    A rig without its IK tables gets one warning line naming the joints and the defaults used."""
+    from .actor.casadi_fk import casadi_fk
+    from .ik.layout import q_layout
+    from .ik.orientation import align_to_visible
+    from .ik.reference import reference_poses
+
+    warning = rig.ik_defaults_warning()
+    if warning:
+        log.warning("%s", warning)
+    fk = casadi_fk(actor)
+    layout = q_layout(actor.model)
+    ref_i = rig.index(rig.reference)
+    copy = reference_poses(fk, layout, suit_fit.q, int(suit_fit.frames[0]), suit_times(corr, kimono, suit),
+                           kimono.joint(rig.reference), ref_i, offset_mm=corr.offset_mm)
+    targets = kimono.select(list(rig.visible)).positions
+    ref = copy
+    if align:
+        ref = align_to_visible(copy, targets, tuple(rig.joints), tuple(rig.visible), kimono.fps,
+                               reference_joint=rig.reference, feet=rig.feet)
+    return IKInput(rig=rig, actor=actor, fk=fk, layout=layout, reference=ref, copy=copy, targets_mm=targets,
+                   frames=np.asarray(kimono.frames, dtype=np.int64), fps=float(kimono.fps))
+
+
+def posture_weights(rig: Rig, posture_weight: float | None = None) -> PostureWeights:
+    """The rig's posture weights (its ``[posture]`` table), the visible term scaled by ``1 / posture_weight``."""
+    from .ik.posture import PostureWeights
+
+    weights = PostureWeights.for_rig(rig)
+    if posture_weight is not None and posture_weight != 1.0:
+        weights = weights.scaled(visible=weights.visible / float(posture_weight))
+    return weights
+
+
+def solve_ik(ik: IKInput, *, d_mm: float = 5.0, mode: str = "frame", weights: PostureWeights | None = None,
+             settings: IpoptSettings | None = None, window: int = 20, overlap: int = 6,
+             progress: ProgressFn | None = None) -> Reconstruction:
+    """STEP 3 on a prepared take: every rig joint of every kimono frame, visible joints within ``d``.
+
+    ``mode`` names the solver of :mod:`wasou_ik.ik.solver` (``"frame"``: IPOPT per frame;
+    ``"trajectory"``: IPOPT over windows of ``window`` frames overlapping by ``overlap``);
+    ``weights`` default to the rig's (:func:`posture_weights`).
+    """
+    from .ik.solver import IKProblem, make_solver
+
+    rig = ik.rig
+    weights = weights if weights is not None else posture_weights(rig)
+    solver = make_solver(mode, ik.fk, ik.layout, tuple(rig.joints), tuple(rig.visible), weights,
+                         settings=settings, window=window, overlap=overlap, progress=progress)
+    problem = IKProblem(ik.reference.q, ik.reference.positions_mm, ik.targets_mm, ik.frames, ik.fps, d_mm)
+    return solver.reconstruct(problem)
+
+
+def reconstruct(suit: Take, kimono: Take, correspondence: Correspondence, rig: Rig | str | None = None, *,
+                actor: ActorModel | None = None, suit_fit: SuitFit | None = None, d_mm: float = 5.0,
+                posture_weight: float | None = None, mode: str = "frame",
+                progress: ProgressFn | None = None) -> Reconstruction:
+    """STEP 3: every rig joint of every kimono frame by constrained IK (§7.2).
+
+    For each kimono frame the suit pose at the matched time is translated so the reference
+    joints coincide and rotated onto the visible joints; then joint angles and root change (bone
+    lengths fixed) to bring the visible joints onto the kimono measurement subject to
+    ``‖X_j − X_j^c‖ ≤ d_mm`` for every visible joint (IPOPT, hard bound; frames where it cannot
+    be met are re-solved without it and flagged). ``actor`` defaults to one measured on
+    ``suit``; ``suit_fit`` (θ_M) is computed when not given.
+    """
+    r = rig_of(rig)
+    actor = actor if actor is not None else measure_actor(suit, r)
+    suit_fit = suit_fit if suit_fit is not None else fit_suit(actor, suit)
+    kim = require_joints(kimono, r.joints, "kimono")
+    ik = prepare_ik(actor, suit, suit_fit, kim, correspondence, r)
+    return solve_ik(ik, d_mm=d_mm, mode=mode, weights=posture_weights(r, posture_weight), progress=progress)
+
+
+# ---------------------------------------------------------------------------------------- STEP 4
+@dataclass(frozen=True)
+class Labels2D:
+    """STEP 4 for one camera: pixels and COCO flags of every reconstructed joint per video frame.
+
+    ``labels`` (video frame, mocap frame, ``xy``, ``v``), ``projection`` of the reconstruction
+    rows used, ``rows``: the reconstruction row of every labelled video frame.
+    """
+
+    labels: KeypointLabels
+    projection: Projection
+    rows: np.ndarray
+
+
+def project(reconstruction: Reconstruction, camera: Camera, rig: Rig | str | None = None, *,
+            video_fps: float = 59.94, offset_frames: int = 0) -> Labels2D:
+    """STEP 4: project every reconstructed joint into the camera's video frames (§8.4).
+
+    Mocap frame ``m`` at ``reconstruction.fps`` is shown on video frame
+    ``m · video_fps / fps + offset_frames`` (exact rational arithmetic,
+    :class:`wasou_ik.camera.timesync.TimeSync`); each video frame gets the mocap frame nearest in
+    time. Points behind the camera or outside the image are not visible (COCO ``v = 0``); hidden
+    joints inside the image are ``v = 1``, the kimono's visible joints ``v = 2``.
+    """
+    from .camera.coco import keypoint_labels
+    from .camera.projection import project_points
+    from .camera.timesync import TimeSync
+
+    r = rig_of(rig)
+    sync = TimeSync.from_fps(reconstruction.fps, video_fps, offset_frames)
+    frames = np.asarray(reconstruction.frames, dtype=np.int64)
+    pairs = sync.pairs(frames, nearest=True)
+    row_of = {int(f): i for i, f in enumerate(frames)}
+    rows = np.array([row_of[m] for m, _v in pairs], dtype=np.int64)
+    video = np.array([v for _m, v in pairs], dtype=np.int64)
+    points = np.asarray(reconstruction.positions)[rows] if len(rows) else np.zeros((0, len(r.joints), 3))
+    proj = project_points(points, camera)
+    labels = keypoint_labels(proj, reconstruction.joints, r.visible, video, frames[rows] if len(rows) else rows)
+    return Labels2D(labels=labels, projection=proj, rows=rows)
