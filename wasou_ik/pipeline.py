@@ -411,7 +411,7 @@ def build_summary(cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: Act
         truth = prepared.truth.select(list(rec.joints)).positions
         per = per_joint_mm(rec.positions, truth, rec.joints, hidden)
         base = per_joint_mm(copy_pos, truth, rec.joints, hidden)
-        mp, bp = float(np.nanmean(list(per.values()))), float(np.nanmean(list(base.values())))  # OLDMPJPE
+        mp, bp = occluded_mpjpe(rec.positions, truth, rec.joints, hidden), occluded_mpjpe(copy_pos, truth, rec.joints, hidden)
         s["ground_truth"] = {"occluded_mpjpe_mm": mp, "per_joint_mm": per,
                              "copy_baseline": {"occluded_mpjpe_mm": bp, "per_joint_mm": base},
                              "ratio_to_copy": mp / bp if bp > 0 else float("nan")}
