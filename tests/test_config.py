@@ -50,9 +50,11 @@ def test_defaults_are_the_papers_values(takes: Path):
     assert cfg.ik.d_mm == 5.0  # §8.3
     assert cfg.ik.mode == "frame"
     assert cfg.timing.fps == 59.94  # §8.1: joint data brought to the video rate
-    m = cfg.matching
+    from wasou_ik.pipeline import _match_params
+
+    m, _ = _match_params(cfg)  # the take file holds overrides of a preset: here none
     assert (m.w_d, m.w_f, m.w_v, m.w_chi, m.w_c1, m.w_c2, m.w_o) == (1, 15, 3, 500, 600, 200, 300)  # §8.2.1
-    assert (m.k, m.iterations, m.solver) == (200, 10, "trws")
+    assert (m.k, m.iterations, cfg.matching.solver) == (64, 10, "trws")  # k: the default preset's
     assert cfg.rig.name == "paper25"
     assert cfg.actor.urdf == "measure"
     assert cfg.kimono.hide == "occluded"
@@ -117,3 +119,22 @@ def test_in_memory_config_validates_too():
     assert cfg.synthetic.seed == 3 and cfg.camera_name(0) == "cam0"
     with pytest.raises(InputError, match="synthetic.seconds: must be > 0"):
         parse_config({"synthetic": {"seconds": 0}}, source="demo")
+
+
+def test_take_files_and_the_cli_match_with_the_same_k():
+    """k is the preset's (default 64) in every example take file, the demo, and `wasou-ik match`."""
+    from pathlib import Path
+
+    from matching import MatchParams
+    from wasou_ik.cli.demo import demo_config
+    from wasou_ik.pipeline import _match_params
+
+    assert MatchParams.default().k == 64 and MatchParams.paper().k == 200
+    examples = sorted((Path(__file__).resolve().parents[1] / "examples").glob("*.toml"))
+    assert examples
+    for cfg in [load_config(p, check_files=False) for p in examples] + [demo_config("unused")]:
+        params, _anchors = _match_params(cfg)
+        assert params == MatchParams.default(), cfg.source
+    paper = parse_config({"synthetic": {}, "matching": {"preset": "paper", "w_f": 20.0}}, check_files=False)
+    params, _ = _match_params(paper)
+    assert params.k == 200 and params.w_f == 20.0 and params == MatchParams.paper().with_(w_f=20.0)

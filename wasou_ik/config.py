@@ -139,7 +139,8 @@ class TimingSection:
 
 @dataclass(frozen=True)
 class MatchingSection:
-    """``[matching]``: the MRF correspondence of STEP 2 (§5-6, §8.2); weights are the paper's (§8.2.1)."""
+    """``[matching]``: the MRF correspondence of STEP 2 (§5-6, §8.2): a preset of :class:`matching.MatchParams`
+    and overrides of its values (unset = the preset's value; both presets keep the paper's weights, §8.2.1)."""
 
     preset: str = _f("default", "`default`: the paper's weights with a first-pass time map in eq. 1 and eq. 11 and global "
                      "alignment (passes a ±20 % time-warp test); `paper`: raw frame numbers, no alignment: §8.2.1 "
@@ -147,17 +148,19 @@ class MatchingSection:
                      choices=("default", "paper"))
     solver: str = _f("trws", "`trws`: TRW-S then ICM (§8.2.1); `dp`: exact dynamic programming for one shared time warp.",
                      paper="TRW-S ≤ 10 iterations, then ICM (§8.2.1)", choices=("trws", "dp"))
-    w_d: float = _f(1.0, "Weight of the position distance in eq. 1 (per mm).", paper="1", minimum=0.0)
-    w_f: float = _f(15.0, "Weight of the frame distance in eq. 1 (per frame).", paper="15", minimum=0.0)
-    w_v: float = _f(3.0, "Weight of the speed difference d_v in eq. 10.", paper="3", minimum=0.0)
-    w_chi: float = _f(500.0, "Weight of the curvature difference d_χ (eq. 9) in eq. 10.", paper="500", minimum=0.0)
-    w_c1: float = _f(600.0, "Weight of the continuity term C_m1 (eq. 11).", paper="600", minimum=0.0)
-    w_c2: float = _f(200.0, "Weight of the crossing penalty C_m2 (eq. 12).", paper="200", minimum=0.0)
-    w_o: float = _f(300.0, "Weight of the cross-joint term C_mo (eq. 13).", paper="300", minimum=0.0)
-    k: int = _f(200, "Candidates per node (nearest kimono samples of the same joint under eq. 1).", paper="200",
-                minimum=1, maximum=5000)
-    iterations: int = _f(10, "Maximum TRW-S iterations (ICM then runs until no node changes).", paper="10",
-                         minimum=0, maximum=1000)
+    w_d: float | None = _f(None, "Weight of the position distance in eq. 1 (per mm).", paper="1", minimum=0.0)
+    w_f: float | None = _f(None, "Weight of the frame distance in eq. 1 (per frame).", paper="15", minimum=0.0)
+    w_v: float | None = _f(None, "Weight of the speed difference d_v in eq. 10.", paper="3", minimum=0.0)
+    w_chi: float | None = _f(None, "Weight of the curvature difference d_χ (eq. 9) in eq. 10.", paper="500", minimum=0.0)
+    w_c1: float | None = _f(None, "Weight of the continuity term C_m1 (eq. 11).", paper="600", minimum=0.0)
+    w_c2: float | None = _f(None, "Weight of the crossing penalty C_m2 (eq. 12).", paper="200", minimum=0.0)
+    w_o: float | None = _f(None, "Weight of the cross-joint term C_mo (eq. 13).", paper="300", minimum=0.0)
+    k: int | None = _f(None, "Candidates per node (nearest kimono samples of the same joint under eq. 1); unset = the "
+                       "preset's: `default` 64 (its first-pass time map already localises the labels; the same energy "
+                       "as 200 on `scripts/bench_matching.py`), `paper` 200.", paper="200", minimum=1,
+                       maximum=5000)
+    iterations: int | None = _f(None, "Maximum TRW-S iterations (ICM then runs until no node changes).", paper="10",
+                                minimum=0, maximum=1000)
     global_alignment: bool | None = _f(None, "Estimate and remove a rigid offset between the takes (not in the "
                                        "paper); unset = the preset's choice (`default` on, `paper` off).")
     anchors: list[dict] = _f(None, "Pinned correspondences, each `{joint = \"head\", suit_frame = N, kimono_frame = M}` "
