@@ -36,9 +36,11 @@ def test_cli_writes_correspondence_and_figures(case):
     for key in ("energy", "lower_bound", "crossings", "iterations", "seconds"):
         assert key in summary
     assert summary["fps"] == pytest.approx(RATE)
-    assert summary["suit_frames"] == [130, 400] and summary["kimono_frames"] == [7, 7 + len(w)]
+    # the correspondence speaks each take's own frames: the suit's at 120 fps, the kimono's at RATE
+    assert summary["suit_frames"] == [260, 800] and summary["kimono_frames"] == [7, 7 + len(w)]
     corr = Correspondence.load(out / "correspondence.npz")
-    err = np.abs(corr.kimono_to_suit - (w + 130))
+    to_file = 120.0 / RATE  # suit frames at RATE -> the file's 120 fps frames
+    err = np.abs(corr.kimono_to_suit - (w + 130) * to_file) / to_file  # in frames at RATE
     assert np.median(err) <= 0.5 and np.mean(err <= 2) >= 0.99
     assert np.allclose(corr.offset_mm, [500.0, 300.0, 0.0], atol=3.0)
     for name in VISIBLE:
@@ -53,12 +55,13 @@ def test_cli_writes_correspondence_and_figures(case):
 def test_cli_anchor_pins_and_bad_anchor(case):
     bvh, kfile, w, d = case
     out = d / "pinned"
-    truth = int(np.argmin(np.abs(w + 130 - 200)))  # kimono index showing suit frame 200
+    truth = int(np.argmin(np.abs(w + 130 - 200)))  # kimono index showing suit frame 200 at RATE
+    # anchors are in each take's own frame numbers: suit frame 200 at RATE is file frame 400 at 120 fps
     args = [sys.executable, "-m", "wasou_ik", "match", str(bvh), str(kfile), "--suit-frames", "260:800",
-            "--solver", "dp", "--out", str(out), "--anchor", f"head:200:{truth + 7 + 2}"]
+            "--solver", "dp", "--out", str(out), "--anchor", f"head:400:{truth + 7 + 2}"]
     r = subprocess.run(args, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     corr = Correspondence.load(out / "correspondence.npz")
-    assert corr.labels[0, 200 - 130] == truth + 7 + 2
+    assert corr.labels[0, 400 - 260] == truth + 7 + 2
     bad = subprocess.run(args[:-1] + ["head:two:3"], capture_output=True, text=True)
     assert bad.returncode == 2 and "--anchor: expected JOINT:SUIT:KIMONO" in bad.stderr

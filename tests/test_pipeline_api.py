@@ -41,23 +41,17 @@ def test_match_reconstruct_project(pair):
     assert np.all(np.diff(half.mocap_frames) == 2) and half.video_frames[0] - 3 == half.mocap_frames[0] // 2
 
 
-def test_match_runs_at_the_one_rate_policy(pair):
-    """Takes at 119.88 and 59.94 fps are matched at 59.94 (the lower rate, already <= 60 fps)."""
-    corr = wasou_ik.match_takes(pair.suit, pair.kimono.resample(59.94))
-    assert corr.fps == pytest.approx(60000 / 1001)
-    assert corr.kimono_frames[0] == pair.kimono.resample(59.94).first_frame
-
-
-@pytest.mark.parametrize("rates, want", [((120.0, 120.0), 60.0), ((119.88, 119.88), 60000 / 1001),
-                                         ((60.0, 120.0), 60.0), ((100.0, 250.0), 50.0), ((240.0, 240.0), 60.0),
-                                         ((30.0, 120.0), 30.0), ((50.0, 50.0), 50.0)])
-def test_match_rate_is_an_integer_fraction_at_most_60(rates, want):
-    from wasou_ik.steps import match_rate
-
-    assert match_rate(*rates) == pytest.approx(want, abs=1e-12)
-    assert match_rate(*rates, fps=90.0) == 90.0
-    with pytest.raises(InputError, match="fps"):
-        match_rate(*rates, fps=-1.0)
+def test_match_takes_at_their_own_rates(pair):
+    """Takes at 119.88 and 59.94 fps go to the matcher as they are: it matches at its one rate
+    (MatchParams.rate, 59.94) and the correspondence speaks each take's own frames."""
+    kimono = pair.kimono.resample(59.94)
+    corr = wasou_ik.match_takes(pair.suit, kimono)
+    assert corr.match_fps == pytest.approx(60000 / 1001) and corr.kimono_fps == pytest.approx(60000 / 1001)
+    assert corr.fps == pytest.approx(120000 / 1001)
+    true_map = np.interp(kimono.frames * 2.0, np.arange(pair.kimono.n_frames), pair.true_suit_frame)
+    assert np.median(np.abs(corr.suit_time(kimono.frames) - true_map)) < 2.0  # suit frames at 119.88
+    with pytest.raises(InputError, match="rate"):
+        wasou_ik.match_takes(pair.suit, kimono, fps=-1.0)
 
 
 def test_evaluate_against_the_hidden_truth(pair):

@@ -130,10 +130,11 @@ class ActorSection:
 
 @dataclass(frozen=True)
 class TimingSection:
-    """``[timing]``: the common rate both takes are resampled to before matching and IK."""
+    """``[timing]``: the common rate both takes are resampled to before the IK."""
 
-    fps: float = _f(59.94, "Rate (fps) at which matching and IK run and labels are made; 0 = the lower of the two "
-                    "takes' rates. Takes are resampled with `Take.resample` (exact at 2:1).",
+    fps: float = _f(59.94, "Rate (fps) at which the IK runs and labels are made; 0 = the lower of the two takes' "
+                    "rates. Takes are resampled with `Take.resample` (exact at 2:1). The matching runs at the "
+                    "matcher's own rate (`MatchParams.rate`, 59.94 fps) and speaks these frames.",
                     paper="59.94 fps: joint data brought to the video rate (§8.1)", minimum=0.0)
 
 

@@ -7,13 +7,11 @@ way:
 
 * **take loading** (STEP 1, :func:`load_side`): read onto the rig, then an explicit crop wins;
   without one, a leading T-pose that the reader detected is dropped (the one T-pose rule);
-* **the rate policy** (:func:`match_rate`): matching runs at the requested rate, or else at the
-  lower of the two takes' rates divided by the smallest integer that brings it to at most
-  :data:`MAX_MATCH_FPS` (the paper matched at the video's 59.94 fps; an integer ratio makes the
-  resampling exact: 120 → 60, 119.88 → 59.94, 60 → 60);
 * **the matching adapter** (:func:`match_takes`): the rig's visible joints present in both takes,
-  at the matching rate, with :class:`matching.MatchingInputError` translated into
-  :class:`~wasou_ik.errors.InputError` naming the take file;
+  each at its own rate (the one matching-rate policy is the matcher's own,
+  :attr:`matching.MatchParams.rate`, 59.94 fps; :mod:`matching.rate`), with
+  :class:`matching.MatchingInputError` translated into :class:`~wasou_ik.errors.InputError`
+  naming the take;
 * **the IK preparation** (:func:`prepare_ik`): the copy baseline (suit pose at the matched suit
   time, head-aligned, §7.1), re-oriented onto the kimono's visible joints, and the targets;
 * **the IK** (:func:`solve_ik`): a solver chosen by name behind one seam
@@ -54,9 +52,6 @@ if TYPE_CHECKING:  # the step packages are imported lazily (fast CLI start)
     from .ik.result import Reconstruction
 
 log = logging.getLogger(__name__)
-
-#: Highest rate the matching runs at unless a rate is requested (the paper's 59.94 fps video rate).
-MAX_MATCH_FPS = 60.0
 
 #: Progress callback: called with the number of items done so far.
 ProgressFn = Callable[[int], None]
@@ -136,21 +131,6 @@ def hide_occluded(kimono: Take, rig: Rig) -> tuple[Take, Take | None]:
     return kimono.masked(present), truth
 
 
-def match_rate(suit_fps: float, kimono_fps: float, fps: float | None = None) -> float:
-    """The rate the matching runs at (the one rate policy; see the module docstring).
-
-    ``fps`` (> 0) is used as given. Otherwise ``r / n`` for the lower rate ``r`` of the two takes
-    and the smallest integer ``n ≥ 1`` with ``r / n ≤`` :data:`MAX_MATCH_FPS`.
-    """
-    if fps is not None and fps > 0:
-        return float(exact_rate(fps))
-    if fps is not None and (fps < 0 or not math.isfinite(fps)):
-        raise InputError("matching rate", "fps", f"must be > 0 (or 0 = automatic), got {fps!r}")
-    low = exact_rate(min(suit_fps, kimono_fps))
-    n = max(1, math.ceil(float(low) / MAX_MATCH_FPS - 1e-9))
-    return float(low / n)
-
-
 def at_rate(take: Take, fps: float) -> Take:
     """``take`` resampled to ``fps`` (unchanged when it is already at that exact rate)."""
     return take if exact_rate(take.fps) == exact_rate(fps) else take.resample(fps)
@@ -161,11 +141,12 @@ def match_takes(suit: Take, kimono: Take, rig: Rig | str | None = None, params: 
                 anchors: Sequence[Anchor] = (), solver: str = "trws", *, fps: float | None = None) -> Correspondence:
     """STEP 2: which suit moment every kimono frame shows (the paper's MRF, §5-6).
 
-    Matches the visible joints J' of ``rig`` present in both takes, at :func:`match_rate` (the
-    takes are resampled for the matching only). ``params`` is a :class:`matching.MatchParams`
-    (default :meth:`MatchParams.default`); ``anchors`` pin pairs in the takes' frame numbers at
-    the matching rate. The :class:`matching.Correspondence` is in frame numbers at its ``fps``;
-    :func:`suit_times` converts to the takes' own rates.
+    Matches the visible joints J' of ``rig`` present in both takes, each given at its own rate;
+    the matcher resamples both to its matching rate (``params.rate``, 59.94 fps; ``fps``
+    overrides it). ``params`` is a :class:`matching.MatchParams` (default
+    :meth:`MatchParams.default`); ``anchors`` pin pairs in each take's own frame numbers. The
+    :class:`matching.Correspondence` speaks each take's own frames
+    (``corr.suit_time(kimono.frames)``: fractional suit frames at the suit's rate).
     """
     import matching
 
@@ -174,21 +155,19 @@ def match_takes(suit: Take, kimono: Take, rig: Rig | str | None = None, params: 
     if not joints:
         raise InputError(kimono.source or "kimono", "joints",
                          f"no visible joint of rig {r.name} ({', '.join(r.visible)}) is in both takes")
-    rate = match_rate(suit.fps, kimono.fps, fps)
-    s_m, k_m = at_rate(suit.select(joints), rate), at_rate(kimono.select(joints), rate)
+    if fps is not None:
+        if not (fps > 0 and math.isfinite(fps)):
+            raise InputError("matching", "rate", f"must be a positive frame rate, got {fps!r}")
+        params = (params or matching.MatchParams.default()).with_(rate=float(exact_rate(fps)))
+    s_m, k_m = suit.select(joints), kimono.select(joints)
     try:
-        return matching.match(s_m.positions, k_m.positions, joints=tuple(joints), fps=rate,
-                              suit_first_frame=s_m.first_frame, kimono_first_frame=k_m.first_frame,
-                              params=params, anchors=tuple(anchors), solver=solver)
+        return matching.match(s_m.positions, k_m.positions, joints=tuple(joints), fps=float(suit.fps),
+                              kimono_fps=float(kimono.fps), suit_first_frame=s_m.first_frame,
+                              kimono_first_frame=k_m.first_frame, params=params, anchors=tuple(anchors),
+                              solver=solver, up_axis=suit.up_axis)
     except matching.MatchingInputError as exc:
         src = {"suit": suit.source or "suit", "kimono": kimono.source or "kimono"}.get(exc.source, exc.source)
         raise InputError(src, exc.field, exc.problem) from None
-
-
-def suit_times(corr: Correspondence, kimono: Take, suit: Take) -> np.ndarray:
-    """Fractional suit frame (at the suit's rate) of every kimono frame (at the kimono's rate)."""
-    k_match = kimono.frames * (corr.fps / kimono.fps)
-    return corr.suit_time(k_match) * (suit.fps / corr.fps)
 
 
 # ---------------------------------------------------------------------------------------- STEP 3
@@ -245,7 +224,7 @@ def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, c
     fk = casadi_fk(actor)
     layout = q_layout(actor.model)
     ref_i = rig.index(rig.reference)
-    copy = reference_poses(fk, layout, suit_fit.q, int(suit_fit.frames[0]), suit_times(corr, kimono, suit),
+    copy = reference_poses(fk, layout, suit_fit.q, int(suit_fit.frames[0]), corr.suit_time(kimono.frames),
                            kimono.joint(rig.reference), ref_i, offset_mm=corr.offset_mm)
     targets = kimono.select(list(rig.visible)).positions
     ref = copy

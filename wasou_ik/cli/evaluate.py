@@ -43,7 +43,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--mode", choices=("frame", "trajectory"), default="frame", help="default %(default)s")
     p.add_argument("--cobyla", type=int, default=0, metavar="N", help="also run the paper's COBYLA on N frames")
     p.add_argument("--match-fps", type=float, default=0.0,
-                   help="matching rate; 0 = the lower of the takes' rates, brought to at most 60 fps by an integer ratio")
+                   help="matching rate; 0 = the matcher's own (59.94 fps, the rate of the paper's weights)")
     p.add_argument("--solver", choices=("trws", "dp"), default="trws", help="matching solver (default %(default)s)")
     p.add_argument("--window", type=int, default=20, help="trajectory window in frames (default %(default)s)")
     p.add_argument("--overlap", type=int, default=6, help="trajectory window overlap (default %(default)s)")

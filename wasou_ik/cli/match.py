@@ -8,12 +8,11 @@
                    --out DIR [--force] [--json]
 
 Both takes are read onto the rig, cropped (ranges in each file's own frame numbers, ``a``
-inclusive, ``b`` exclusive; without a range a leading T-pose the reader detected is dropped),
-brought to the matching rate (the lower of the takes' rates brought to at most 60 fps by an
-integer ratio; ``--match-fps`` picks another) and matched on the rig's visible joints present in
-both. ``DIR`` receives ``correspondence.npz`` (:meth:`matching.Correspondence.save`;
-``kimono_to_suit`` is the fractional suit frame of every kimono frame, frame numbers at the
-matching rate), ``summary.json`` and the figures ``match_<joint>.png`` and ``time_map.png``,
+inclusive, ``b`` exclusive; without a range a leading T-pose the reader detected is dropped) and
+matched on the rig's visible joints present in both, at the matcher's one rate (59.94 fps;
+``--match-fps`` picks another). DIR receives ``correspondence.npz``
+(``kimono_to_suit`` is the fractional suit frame of every kimono frame, in each take's own frame
+numbers and rate), ``summary.json`` and the figures ``match_<joint>.png`` and ``time_map.png``,
 all written atomically. ``--json`` prints one JSON object (energy, lower_bound, gap, crossings,
 iterations, seconds, ...).
 """
@@ -43,9 +42,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--preset", choices=("default", "paper"), default="default",
                    help="matching weights: default (first-pass time map) or paper (§8.2.1 exactly)")
     p.add_argument("--anchor", action="append", default=[], metavar="JOINT:SUIT:KIMONO",
-                   help="pin a known pair (file frame numbers at the matching rate); repeatable")
+                   help="pin a known pair (each take's own file frame numbers); repeatable")
     p.add_argument("--match-fps", type=float, default=0.0,
-                   help="matching rate; 0 = the lower of the takes' rates, brought to at most 60 fps by an integer ratio")
+                   help="matching rate; 0 = the matcher's own (59.94 fps, the rate of the paper's weights)")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--force", action="store_true", help="replace an existing output folder")
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
@@ -57,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     import matching
     from matching.figures import plot_joint, plot_time_map
 
-    from ..steps import at_rate, match_takes, rig_of
+    from ..steps import match_takes, rig_of
 
     if args.match_fps < 0:
         raise InputError("--match-fps", "fps", f"must be >= 0, got {args.match_fps}")
@@ -76,10 +75,10 @@ def run(args: argparse.Namespace) -> int:
     claim = claim_output(args.out, inputs=inputs, force=args.force)  # before the matching; held to the end
     corr = match_takes(suit, kimono, rig, params=params, anchors=anchors, solver=args.solver,
                        fps=args.match_fps or None)
-    joints, rate = list(corr.joints), corr.fps
-    suit, kimono = at_rate(suit.select(joints), rate), at_rate(kimono.select(joints), rate)
+    joints = list(corr.joints)
+    suit, kimono = suit.select(joints), kimono.select(joints)
     summary = {
-        "suit": str(args.suit), "kimono": str(args.kimono), "joints": list(joints), "fps": rate,
+        "suit": str(args.suit), "kimono": str(args.kimono), "joints": list(joints), "fps": corr.match_fps,
         "solver": corr.solver, "preset": args.preset, "energy": corr.energy, "lower_bound": corr.lower_bound,
         "gap": corr.energy.get("gap"), "crossings": corr.crossings, "iterations": corr.iterations,
         "seconds": corr.seconds, "offset_mm": np.asarray(corr.offset_mm).tolist(),

@@ -5,9 +5,8 @@ it; the result is the "kimono take". Then, through the same steps as production
 (:mod:`wasou_ik.steps`):
 
 1. the actor is measured on the suit take and fitted to it (θ_M(n));
-2. the suit and kimono takes are matched on the visible joints at the one matching rate
-   (:func:`wasou_ik.steps.match_rate`: the lower of the two rates brought to at most 60 fps by
-   an integer ratio, or ``match_fps``);
+2. the suit and kimono takes are matched on the visible joints (:func:`wasou_ik.steps.match_takes`)
+   at the matcher's one rate (:attr:`matching.MatchParams.rate`, 59.94 fps, or ``match_fps``);
 3. for every frame of SECOND (at its own rate) the suit pose at the matched fractional suit time,
    head-aligned, is the *copy* baseline; the IK's reference pose is that pose rotated about the
    head onto the kimono's visible joints (:func:`wasou_ik.steps.prepare_ik`);
