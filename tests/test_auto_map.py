@@ -119,7 +119,7 @@ def test_unknown_naming_is_guessed_and_says_so(walk, tmp_path, capsys):
 
 
 def test_guessed_map_is_a_warning_of_the_evaluation(walk, tmp_path, shared_data):
-    from wasou_ik.ik.evaluate import evaluate_pair
+    from wasou_ik.evaluation import evaluate_pair
     from wasou_ik.rig import load_rig
 
     motion, _ = walk
