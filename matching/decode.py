@@ -52,29 +52,30 @@ def _chain_of(g: MatchGraph, j: int, choice: np.ndarray) -> tuple[np.ndarray, np
     return lab, un, sigma, a1, a2
 
 
+def _chain_energy(lab: np.ndarray, un: np.ndarray, idx: np.ndarray, sigma: np.ndarray, a1: float, a2: float) -> float:
+    x = lab[np.arange(lab.shape[0]), idx].astype(float)
+    d = np.diff(x)
+    return float(un[np.arange(lab.shape[0]), idx].sum() + (a1 * np.abs(d - sigma)).sum() + (a2 * np.maximum(0.0, -d)).sum())
+
+
 def monotone_chains(g: MatchGraph, choice: np.ndarray, max_rounds: int = 50) -> tuple[np.ndarray, int]:
     """Improve ``choice`` by exact per-joint chain moves until no joint changes; returns it and the rounds."""
-    from .costs import energy_terms
-
     choice = np.asarray(choice).copy()
     J, nm = g.n_joints, g.n_suit
     if nm < 2:
         return choice, 0
     rounds = 0
-    energy = energy_terms(g, choice)["total"]
     for rounds in range(1, max_rounds + 1):
         changed = False
         for j in range(J):
             lab, un, sigma, a1, a2 = _chain_of(g, j, choice)
-            res = solve_chain(lab, un, a1=a1, a2=a2, sigma=sigma)
             nodes = np.arange(nm) * J + j
-            # candidate index of the chosen label (the first real copy of that frame)
-            idx = np.argmax((lab == res.labels[:, None]) & g.real[nodes], axis=1)
-            trial = choice.copy()
-            trial[nodes] = idx
-            e = energy_terms(g, trial)["total"]
-            if e < energy - 1e-9 * max(1.0, abs(energy)):
-                choice, energy, changed = trial, e, True
+            current = _chain_energy(lab, un, choice[nodes], sigma, a1, a2)
+            res = solve_chain(lab, un, a1=a1, a2=a2, sigma=sigma)
+            if res.energy < current - 1e-9 * max(1.0, abs(current)):
+                # candidate index of the chosen label (the first real copy of that frame)
+                choice[nodes] = np.argmax((lab == res.labels[:, None]) & g.real[nodes], axis=1)
+                changed = True
         if not changed:
             break
     return choice, rounds

@@ -24,7 +24,9 @@ time for this purpose). ``s(c)`` is the dense map's suit time of kimono frame ``
   of the suit is right, not a jump).
 * **low confidence** (:data:`LOW_CONFIDENCE`): ``confidence < 0`` and the better-fitting suit
   moment is a different pose (``d(suit s(c), suit n_else) > ρ``): not a still stretch where any
-  moment will do.
+  moment will do; or the matched moment fits no better than a typical one,
+  ``d(c, s(c)) ≥ median_n d(kimono c, suit n)``: the takes do not show the same thing there
+  (two different acts, or an alignment that failed).
 """
 
 from __future__ import annotations
@@ -94,11 +96,12 @@ def _drift(x: np.ndarray, W: int) -> np.ndarray:
     return pose_distance(first, second)
 
 
-def _else_distance(suit: np.ndarray, kim: np.ndarray, s: np.ndarray, W: int) -> tuple[np.ndarray, np.ndarray]:
-    """``d_else(c)`` and its suit row for every kimono frame (suit rows within ``W`` of ``s(c)`` excluded)."""
+def _else_distance(suit: np.ndarray, kim: np.ndarray, s: np.ndarray, W: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``d_else(c)``, its suit row (suit rows within ``W`` of ``s(c)`` excluded) and ``median_n d(c, n)``."""
     nm, J = suit.shape[0], suit.shape[1]
     best = np.full(kim.shape[0], np.inf)
     arg = np.zeros(kim.shape[0], np.int64)
+    typical = np.zeros(kim.shape[0])
     n = np.arange(nm)
     chunk = max(1, 4_000_000 // max(nm, 1))
     for a in range(0, kim.shape[0], chunk):
@@ -107,10 +110,11 @@ def _else_distance(suit: np.ndarray, kim: np.ndarray, s: np.ndarray, W: int) -> 
         for j in range(J):
             d += cdist(kim[a:b, j], suit[:, j])
         d /= J
+        typical[a:b] = np.median(d, axis=1)
         d[np.abs(n[None, :] - s[a:b, None]) <= W] = np.inf
         arg[a:b] = d.argmin(axis=1)
         best[a:b] = d[np.arange(b - a), arg[a:b]]
-    return best, arg
+    return best, arg, typical
 
 
 def diagnose(suit: np.ndarray, kimono_aligned: np.ndarray, kimono_to_suit: np.ndarray, rate: float) -> Diagnostics:
@@ -123,7 +127,7 @@ def diagnose(suit: np.ndarray, kimono_aligned: np.ndarray, kimono_to_suit: np.nd
     matched = _at(suit, s)
     d_map = pose_distance(kim, matched)
     rho = float(np.median(d_map))
-    d_else, n_else = _else_distance(suit, kim, s, W)
+    d_else, n_else, typical = _else_distance(suit, kim, s, W)
     with np.errstate(divide="ignore", invalid="ignore"):
         conf = np.where(np.isfinite(d_else), 1.0 - d_map / np.maximum(d_else, 1e-9), 1.0)
     flags = np.zeros(nc, np.uint8)
@@ -138,5 +142,5 @@ def diagnose(suit: np.ndarray, kimono_aligned: np.ndarray, kimono_to_suit: np.nd
         for c in np.flatnonzero(mask):
             flags[c:last[c] + 1] |= bit
     other = pose_distance(matched, suit[np.clip(n_else, 0, suit.shape[0] - 1)])
-    flags[(conf < 0) & (other > rho)] |= LOW_CONFIDENCE
+    flags[((conf < 0) & (other > rho)) | (d_map >= typical)] |= LOW_CONFIDENCE
     return Diagnostics(conf, flags, rho)
