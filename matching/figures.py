@@ -19,8 +19,9 @@ def plot_joint(suit: np.ndarray, kimono: np.ndarray, corr: Correspondence, joint
                pinned: Sequence[int] = (), offset_mm: np.ndarray | None = None) -> Path:
     """Write one PNG for ``joint``; ``suit`` ``(Nm, 3)`` and ``kimono`` ``(Nc, 3)`` mm (crop rows).
 
-    ``pinned`` are suit frame numbers of anchors of this joint. The kimono trajectory is drawn
-    shifted by ``-offset_mm`` (default: the result's offset) so aligned takes overlap.
+    ``pinned`` are suit frame numbers of anchors of this joint. The kimono trajectory is drawn in
+    the suit's frame (the result's turn and offset undone, :meth:`Correspondence.to_suit_space`;
+    or shifted by ``-offset_mm`` when that is given) so aligned takes overlap.
     """
     import matplotlib
 
@@ -29,8 +30,7 @@ def plot_joint(suit: np.ndarray, kimono: np.ndarray, corr: Correspondence, joint
     from matplotlib.collections import LineCollection
 
     j = corr.joints.index(joint)
-    off = corr.offset_mm if offset_mm is None else offset_mm
-    kim = kimono - np.asarray(off)[None, :]
+    kim = corr.to_suit_space(kimono) if offset_mm is None else kimono - np.asarray(offset_mm)[None, :]
     both = np.concatenate([suit, kim])
     ext = np.nanmax(both, axis=0) - np.nanmin(both, axis=0)
     ax_i = np.argsort(np.nan_to_num(ext, nan=0.0))[::-1][:2]
@@ -66,19 +66,30 @@ def plot_joint(suit: np.ndarray, kimono: np.ndarray, corr: Correspondence, joint
 
 
 def plot_time_map(corr: Correspondence, path: str | Path, truth: np.ndarray | None = None) -> Path:
-    """Kimono frame -> suit frame: the dense map, every joint's labels, and the true map if given."""
+    """Kimono frame -> suit frame: the dense map, every joint's labels, and the true map if given.
+
+    Kimono frames whose map is flagged (:mod:`matching.diagnostics`: plateau, jump, low
+    confidence) are shaded: their reference pose is doubtful.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 4.5), dpi=110)
+    first = True
+    for a, b in corr.flag_summary()["ranges"]:
+        ax.axvspan(a - 0.5, b - 0.5, color="tab:red", alpha=0.15, lw=0,
+                   label="flagged (doubtful map)" if first else None)
+        first = False
     for j, name in enumerate(corr.joints):
         ax.plot(corr.labels[j], corr.suit_frames, ".", ms=1.5, alpha=0.5, label=f"labels {name}")
     ax.plot(corr.kimono_frames, corr.kimono_to_suit, "-", color="black", lw=1.2, label="dense map")
     if truth is not None:
         ax.plot(corr.kimono_frames, truth, "--", color="red", lw=1.0, label="truth")
     ax.set_xlabel("kimono frame")
+    ax.set_title(f"yaw {corr.yaw_deg:.1f} deg, flagged {corr.flag_summary()['count']} of {len(corr.kimono_frames)} frames",
+                 fontsize=9)
     ax.set_ylabel("suit frame")
     ax.legend(fontsize=7, markerscale=4)
     fig.tight_layout()

@@ -12,10 +12,13 @@ configurations of frames ``n_m`` and ``n_m + 1`` properly on rotations:
   ``(a, b, c)`` and ``(a + π, π − b, c + π)``, each angle shifted by ``2πk``), so that the angles
   stay continuous and within the joint limits where the suit's were.
 
-The pose is then translated rigidly so that the reference joint ``j_re`` (the head) lands on the
-kimono's measured head: ``t ← t + (X^c_re − X^m_re(θ_M(s)))``. When the kimono's head is
-missing in a frame, the matching's global offset (``kimono ≈ suit + offset``) is used instead
-and the frame is marked ``aligned_by_offset``.
+When the matching found the kimono take turned by ``ψ`` about the vertical (``kimono ≈ R_z(ψ)
+suit + offset``, :mod:`matching.alignment`), the pose is first turned the same way: root
+translation ``t ← R_z(ψ) t`` and root orientation ``r ← R_z(ψ) r`` (so every joint moves by
+``R_z(ψ)``). The pose is then translated rigidly so that the reference joint ``j_re`` (the head)
+lands on the kimono's measured head: ``t ← t + (X^c_re − X^m_re(θ_M(s)))``. When the kimono's
+head is missing in a frame, the matching's global offset is used instead and the frame is
+marked ``aligned_by_offset``.
 """
 
 from __future__ import annotations
@@ -121,13 +124,19 @@ def interpolate_q(q_suit: np.ndarray, suit_first_frame: int, suit_time: np.ndarr
 
 def reference_poses(fk: ca.Function, layout: QLayout, q_suit: np.ndarray, suit_first_frame: int,
                     suit_time: np.ndarray, kimono_ref_mm: np.ndarray, ref_index: int,
-                    offset_mm: np.ndarray | None = None) -> ReferencePoses:
+                    offset_mm: np.ndarray | None = None, yaw_deg: float = 0.0) -> ReferencePoses:
     """Head-aligned reference poses for ``K`` kimono frames.
+
+    ``yaw_deg`` is the matching's turn about the vertical (z) axis (see the module docstring).
 
     ``kimono_ref_mm`` is ``(K, 3)``: the kimono's measured reference joint (NaN where missing);
     ``ref_index`` is that joint's column in the FK output (rig order).
     """
     q = interpolate_q(q_suit, suit_first_frame, suit_time, layout)
+    if yaw_deg:
+        turn = Rotation.from_euler("z", float(yaw_deg), degrees=True)
+        q[:, 0:3] = turn.apply(q[:, 0:3])
+        q[:, 3:7] = (turn * Rotation.from_quat(q[:, 3:7])).as_quat()  # (x, y, z, w), as the layout
     pos = batch_positions_mm(fk, q)
     target = np.asarray(kimono_ref_mm, dtype=float)
     missing = ~np.isfinite(target).all(axis=1)
