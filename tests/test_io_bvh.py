@@ -316,3 +316,32 @@ def test_raw_bvh_without_unit_asks_for_one(shared_data):
 def test_missing_file(tmp_path):
     with pytest.raises(InputError, match=r"nope\.bvh: file: not found"):
         load_take(tmp_path / "nope.bvh")
+
+
+def test_partial_position_channels_follow_blender(tmp_path):
+    """A non-root joint with only a Yposition channel: Blender keys location = channels - OFFSET
+    with the missing channels 0, so the joint sits at (0, y, 0) in its parent, not at its OFFSET."""
+    path = tmp_path / "partial.bvh"
+    path.write_text("""HIERARCHY
+ROOT a
+{
+  OFFSET 0 0 0
+  CHANNELS 3 Xposition Yposition Zposition
+  JOINT b
+  {
+    OFFSET 4 5 6
+    CHANNELS 2 Yposition Zrotation
+    End Site
+    {
+      OFFSET 1 0 0
+    }
+  }
+}
+MOTION
+Frames: 1
+Frame Time: 0.5
+10 0 0 7 90
+""")
+    motion = read_bvh(path)
+    pos = forward_kinematics(motion.hierarchy, motion.values)
+    np.testing.assert_allclose(pos[0], [[10, 0, 0], [10, 7, 0], [10, 8, 0]], atol=1e-12)

@@ -50,6 +50,7 @@ def summary(take: Take) -> dict:
         "map_reason": take.meta.get("map_reason"),
         "map_guessed": bool(take.meta.get("map_guessed", False)),
         "map_notes": dict(take.meta.get("map_notes", {})),
+        "map_inferred": list(take.meta.get("map_inferred", [])),
         "unit": take.meta.get("unit"),
         "up_axis": take.up_axis,
         "source_up_axis": take.meta.get("source_up_axis"),
@@ -78,7 +79,7 @@ def _text(info: dict) -> str:
     ]
     if info["map_guessed"]:
         lines.append("GUESSED map   the name map was inferred, not recognised: check it (--write-map OUT.toml)")
-        lines += [f"  {k:<20}{v}" for k, v in info["map_notes"].items()]
+        lines += [f"  {ln}" for ln in info["map_inferred"]]
     if info["c3d_zero_samples"]:
         z = info["c3d_zero_samples"]
         lines.append(f"C3D zero gaps {sum(z.values())} samples at exactly (0, 0, 0) in {len(z)} points, read as "

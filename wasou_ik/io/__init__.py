@@ -191,6 +191,7 @@ def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: s
     if inferred is not None:
         meta["map_guessed"] = True
         meta["map_notes"] = dict(inferred.reasons)
+        meta["map_inferred"] = inferred.describe().splitlines()
     if points.parameters:
         meta["parameters"] = dict(points.parameters)
     if rig_obj is not None and rig_obj.source and not rig_obj.source.startswith("rig:"):
