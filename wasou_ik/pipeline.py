@@ -14,7 +14,8 @@
 5. **Cameras** (STEP 4): per camera, projection of every reconstructed joint into its video
    frames, COCO labels, per-frame CSV and a few overlays.
 6. **Outputs**: ``correspondence.npz``, ``reconstruction.{npz,csv,bvh,c3d}``, ``actor.urdf``,
-   ``cameras/<name>/{camera.json,keypoints.json,labels.csv,overlays/}``, ``report.html``,
+   ``cameras/<name>/{camera.json,keypoints.json,labels.csv,labels_3d.json,labels_3d.npz,coco17/,h36m17/,
+   keypoint_meta.json,frames/,overlays/}`` (:mod:`wasou_ik.camera.dataset`), ``report.html``,
    ``summary.json`` (the numbers; deterministic) and ``timings.json`` (wall times).
 
 Everything is computed first and written into a temporary folder that replaces the output folder
@@ -51,6 +52,7 @@ if TYPE_CHECKING:
     from .actor.suit_fit import SuitFit
     from .camera.camera_file import Camera
     from .camera.coco import KeypointLabels
+    from .camera.self_occlusion import CapsuleProxy
     from .ik.result import Reconstruction
 
 log = logging.getLogger("wasou_ik.pipeline")
@@ -322,15 +324,21 @@ def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: boo
     t0 = time.perf_counter()
     cams: list[CameraResult] = []
     overlays: dict[str, list[tuple[int, str, np.ndarray]]] = {}
+    from .camera.dataset import camera_labels
+    from .camera.self_occlusion import capsule_proxy
+
+    proxy = capsule_proxy(rig, actor.bone_lengths_mm())  # the actor's body for the self-occlusion test
     with progress.stage("projection", total=len(cfg.camera), unit="camera") as st:
         for i, sec in enumerate(cfg.camera):
             name = cfg.camera_name(i)
             camera = _camera(cfg, sec, kimono)
             lab = steps.project(rec, camera, rig, video_fps=sec.video_fps, offset_frames=sec.offset_frames)
+            labels, _proj, _occ = camera_labels(camera, rig, np.asarray(rec.positions)[lab.rows],
+                                                lab.labels.video_frames, lab.labels.mocap_frames, proxy)
             n = len(lab.rows)
             picks = tuple(sorted({int(round(x)) for x in np.linspace(0, n - 1, cfg.outputs.overlays + 2)[1:-1]})) \
                 if n and cfg.outputs.overlays else ()
-            cam = CameraResult(name, camera, lab.labels, lab.rows, sec.video_fps, picks)
+            cam = CameraResult(name, camera, labels, lab.rows, sec.video_fps, picks)
             cams.append(cam)
             overlays[name] = _overlay_images(cfg, sec, cam, rig, rec, copy_pos, kimono)
             st.update()
@@ -341,7 +349,7 @@ def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: boo
     t0 = time.perf_counter()
     with progress.stage("outputs"):
         with atomic_dir(out_dir, force=force, inputs=cfg.input_paths(), claim=claim) as tmp:
-            write_outputs(tmp, cfg, rig, prepared, actor, urdf_text, corr, rec, cams, overlays, summary)
+            write_outputs(tmp, cfg, rig, prepared, actor, urdf_text, corr, rec, cams, overlays, summary, copy_pos)
             seconds["total"] = round(time.perf_counter() - t_all, 4)
             with atomic_file(tmp / "timings.json") as p:
                 p.write_text(json.dumps(seconds, indent=2), encoding="utf-8")
@@ -461,14 +469,77 @@ def correspondence_figures(folder: Path, prepared: PreparedTakes, corr: Correspo
     ]
 
 
+def _rows_of(rec: Reconstruction, take: Take | None) -> np.ndarray | None:
+    """``(F, J, 3)`` positions of ``take`` on the reconstruction's frames and joints (NaN where absent)."""
+    if take is None:
+        return None
+    out = np.full(np.asarray(rec.positions).shape, np.nan)
+    row = {int(f): i for i, f in enumerate(take.frames)}
+    cols = [(k, take.joints.index(j)) for k, j in enumerate(rec.joints) if j in take.joints]
+    for i, f in enumerate(rec.frames):
+        r = row.get(int(f))
+        if r is not None:
+            for k, c in cols:
+                out[i, k] = take.positions[r, c]
+    return out
+
+
+#: At most this many frames of a synthetic camera are drawn (and listed in its COCO file).
+SYNTHETIC_FRAMES = 100
+
+
+def _camera_frames(cfg: TakeConfig, sec: CameraSection, cam: CameraResult, cdir: Path, rig: Rig, rec: Reconstruction,
+                   proxy: CapsuleProxy) -> tuple[list[str], np.ndarray]:
+    """Image file name of every labelled video frame and the rows that have an image.
+
+    A camera with ``images``: the frames whose file exists there. A synthetic camera: up to
+    :data:`SYNTHETIC_FRAMES` evenly spread frames, drawn as the actor's capsule proxy into
+    ``cdir/frames`` (:mod:`wasou_ik.camera.proxy_render`). A camera file without images: every
+    labelled frame, named by the frame rule for frames the user extracts from the video.
+    """
+    import cv2
+
+    from .camera.export import image_files
+
+    vf = [int(v) for v in cam.labels.video_frames]
+    rule = [f"frame_{v:06d}.png" for v in vf]
+    if sec.images:
+        files = image_files(cfg.resolve(sec.images))
+        return [files[v].name if v in files else r for v, r in zip(vf, rule)], \
+            np.array([k for k, v in enumerate(vf) if v in files], np.int64)
+    if sec.file:
+        return rule, np.arange(len(vf), dtype=np.int64)
+    from .camera.proxy_render import render_proxy
+
+    rows = np.unique(np.round(np.linspace(0, len(vf) - 1, min(SYNTHETIC_FRAMES, len(vf)))).astype(np.int64)) \
+        if vf else np.zeros(0, np.int64)
+    (cdir / "frames").mkdir(parents=True, exist_ok=True)
+    pos = np.asarray(rec.positions)
+    for k in rows:
+        img = render_proxy(pos[cam.rows[k]], cam.camera, rig, proxy)
+        ok, buf = cv2.imencode(".png", img)
+        if not ok:
+            raise WasouError(f"{cdir}: could not encode a frame PNG")
+        with atomic_file(cdir / "frames" / rule[k]) as p:
+            p.write_bytes(buf.tobytes())
+    return rule, rows
+
+
 def write_outputs(folder: Path, cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: ActorModel, urdf_text: str,
                   corr: Correspondence, rec: Reconstruction, cams: list[CameraResult],
-                  overlays: dict[str, list[tuple[int, str, np.ndarray]]], summary: dict) -> None:
-    """Write every output of the run into ``folder`` (a temporary folder, see :func:`run_take`)."""
+                  overlays: dict[str, list[tuple[int, str, np.ndarray]]], summary: dict,
+                  copy_pos: np.ndarray | None = None) -> None:
+    """Write every output of the run into ``folder`` (a temporary folder, see :func:`run_take`).
+
+    ``reconstruction.npz`` also carries, for review (``wasou-ik view``), ``suit_positions`` (the
+    matched suit pose, ``copy_pos``), ``measured_positions`` (the kimono take) and, with ground
+    truth, ``truth_positions``, all on the reconstruction's frames and joints.
+    """
     import cv2
 
     from .camera.camera_file import save_camera
-    from .camera.coco import coco_dataset, save_coco, save_labels_csv
+    from .camera.dataset import write_camera_dataset
+    from .camera.self_occlusion import capsule_proxy
     from .ik import export
 
     with atomic_file(folder / "actor.urdf") as p:
@@ -476,18 +547,26 @@ def write_outputs(folder: Path, cfg: TakeConfig, rig: Rig, prepared: PreparedTak
     # the correspondence without its wall time (deterministic bytes apart from the zip dates)
     with atomic_file(folder / "correspondence.npz") as p:
         dataclasses.replace(corr, seconds=0.0).save(p)
+    truth = _rows_of(rec, prepared.truth)
+    review = {"measured_positions": _rows_of(rec, prepared.kimono)}
+    if copy_pos is not None:
+        review["suit_positions"] = np.asarray(copy_pos, float)
+    if truth is not None:
+        review["truth_positions"] = truth
     o = cfg.outputs
     if o.npz:
-        export.write_npz(rec, folder / "reconstruction.npz")
+        export.write_npz(rec, folder / "reconstruction.npz", **review)
     if o.csv:
         export.write_csv(rec, folder / "reconstruction.csv")
     if o.c3d:
         export.write_c3d(rec, folder / "reconstruction.c3d")
     if o.bvh:
         export.write_bvh(rec, actor, folder / "reconstruction.bvh")
+    proxy = capsule_proxy(rig, actor.bone_lengths_mm())
+    sigma = getattr(rec, "sigma_mm", None)
     overlay_pngs: list[tuple[str, bytes]] = []
     per_camera = max(2, 4 // max(1, len(cams)))  # the report shows about four overlays in all
-    for cam in cams:
+    for i, cam in enumerate(cams):
         items = overlays.get(cam.name, [])
         shown = {int(i) for i in np.round(np.linspace(0, len(items) - 1, min(per_camera, len(items))))} \
             if items else set()
@@ -495,10 +574,11 @@ def write_outputs(folder: Path, cfg: TakeConfig, rig: Rig, prepared: PreparedTak
         cdir.mkdir(parents=True, exist_ok=True)
         save_camera(cam.camera, cdir / "camera.json")
         if o.coco:
-            ds = coco_dataset(cam.labels, rig.edges, cam.camera.image_size,
-                              description=f"wasou-ik labels: {cfg.title}, camera {cam.name}")
-            save_coco(ds, cdir / "keypoints.json")
-            save_labels_csv(cam.labels, cdir / "labels.csv")
+            names, image_rows = _camera_frames(cfg, cfg.camera[i], cam, cdir, rig, rec, proxy)
+            write_camera_dataset(cdir, cam.camera, rig, np.asarray(rec.positions)[cam.rows], cam.labels.video_frames,
+                                 cam.labels.mocap_frames, file_names=names, image_rows=image_rows, proxy=proxy,
+                                 sigma_mm=None if sigma is None else np.asarray(sigma)[cam.rows],
+                                 description=f"wasou-ik labels: {cfg.title}, camera {cam.name}")
         for k, (vf, caption, img) in enumerate(items):
             ok, buf = cv2.imencode(".png", img)
             if not ok:
@@ -508,10 +588,11 @@ def write_outputs(folder: Path, cfg: TakeConfig, rig: Rig, prepared: PreparedTak
                 p.write_bytes(buf.tobytes())
             if k in shown:
                 overlay_pngs.append((f"{cam.name}: {caption}", buf.tobytes()))
-    from .report import build_report
+    from .report import build_report, match_flag_masks
 
     figures = correspondence_figures(folder / "figures", prepared, corr)
-    html = build_report(rec, summary, figures, overlay_pngs)
+    html = build_report(rec, summary, figures, overlay_pngs, edges=rig.edges, hidden=rig.hidden, truth_mm=truth,
+                        suit_mm=copy_pos, match_flags=match_flag_masks(corr, rec.frames))
     with atomic_file(folder / "report.html") as p:
         p.write_text(html, encoding="utf-8")
     with atomic_file(folder / "summary.json") as p:

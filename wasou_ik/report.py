@@ -11,6 +11,17 @@ function of plain arrays so it can be tested and reused:
   joints missing, not solved).
 - :func:`per_joint_figure`: the hidden joints' mean error against ground truth, for the
   reconstruction and for the copy baseline (the suit pose at the matched frame, §7.1 alone).
+- :func:`frame_error_figure`: where the take is bad, frame by frame: the hidden joints' mean
+  error against ground truth (with the copy baseline) when the run has ground truth, otherwise
+  the reconstruction's mean per-joint σ; the worst frames are marked and the frames the matching
+  or the IK flagged are shaded.
+- :func:`stick_figure`: a worst frame drawn as stick figures (suit pose at the matched time,
+  reconstruction, truth) from the front and from the side of the body.
+
+A technician reads the page top to bottom: the summary (each headline figure with what counts as
+good), then *where the take is bad* (the per-frame plot, the worst frames as a table and
+pictures), then the method's own checks. A section with nothing to show says so in a sentence
+instead of drawing an empty box.
 
 :func:`render_html` assembles them with a table of the summary numbers and a few overlay frames.
 PNGs are written without timestamps so the same run gives the same bytes.
@@ -107,6 +118,111 @@ def per_joint_figure(per_joint_mm: dict[str, float], baseline_mm: dict[str, floa
     return figure_png(fig)
 
 
+def _spans(mask: np.ndarray) -> list[tuple[int, int]]:
+    """``(start, stop)`` index runs where ``mask`` is True."""
+    m = np.concatenate([[False], np.asarray(mask, bool), [False]])
+    d = np.flatnonzero(np.diff(m.astype(np.int8)))
+    return list(zip(d[::2], d[1::2]))
+
+
+#: Shading colours of flag kinds on the per-frame plots.
+_FLAG_COLOURS = ("tab:orange", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
+
+
+def frame_error_figure(frames: np.ndarray, value: np.ndarray, ylabel: str, *, baseline: np.ndarray | None = None,
+                       baseline_label: str = "", value_label: str = "reconstruction",
+                       worst: Sequence[int] = (), flags: dict[str, np.ndarray] | None = None) -> bytes:
+    """A per-frame line (``value``), an optional baseline, the ``worst`` frame indices marked, and
+    every flag kind shaded as spans of frames (legend names each kind and its frame count)."""
+    fig, ax = _new_figure(9.5, 3.8)
+    frames = np.asarray(frames)
+    for k, (name, mask) in enumerate((flags or {}).items()):
+        mask = np.asarray(mask, bool)
+        for n, (a, b) in enumerate(_spans(mask)):
+            lo, hi = frames[a] - 0.5, frames[b - 1] + 0.5
+            ax.axvspan(lo, hi, color=_FLAG_COLOURS[k % len(_FLAG_COLOURS)], alpha=0.25, lw=0,
+                       label=f"{name} ({int(mask.sum())} frames)" if n == 0 else None)
+    if baseline is not None:
+        ax.plot(frames, baseline, color="0.55", lw=1.0, label=baseline_label)
+    ax.plot(frames, value, color="tab:red", lw=1.2, label=value_label)
+    w = [int(i) for i in worst]
+    if w:
+        ax.scatter(frames[w], np.asarray(value)[w], color="black", s=28, zorder=4, label="worst frames (pictured)")
+        for i in w:
+            ax.annotate(str(int(frames[i])), (frames[i], value[i]), textcoords="offset points", xytext=(0, 6),
+                        ha="center", fontsize=8)
+    ax.set_xlabel("kimono frame", fontsize=9)
+    ax.set_ylabel(ylabel, fontsize=9)
+    shown = np.concatenate([np.asarray(value, float).ravel()] + ([np.asarray(baseline, float).ravel()]
+                                                                  if baseline is not None else []))
+    finite = shown[np.isfinite(shown)]
+    if finite.size:
+        ax.set_ylim(0, float(np.max(finite)) * 1.15 + 1e-9)
+    ax.legend(fontsize=8, loc="upper left", framealpha=0.9)
+    ax.grid(alpha=0.3)
+    return figure_png(fig)
+
+
+def worst_frames(score: np.ndarray, count: int, min_gap: int) -> list[int]:
+    """Indices of the ``count`` highest finite scores, at least ``min_gap`` indices apart (one
+    frame per bad moment, not ten neighbours of the same one), highest first."""
+    s = np.asarray(score, float)
+    order = [int(i) for i in np.argsort(-np.where(np.isfinite(s), s, -np.inf)) if np.isfinite(s[i])]
+    out: list[int] = []
+    for i in order:
+        if all(abs(i - j) >= min_gap for j in out):
+            out.append(i)
+        if len(out) == count:
+            break
+    return out
+
+
+def _body_axes(x: np.ndarray, joints: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+    """Horizontal lateral (to the body's left) and forward unit vectors of a pose (Z up)."""
+    idx = {j: i for i, j in enumerate(joints)}
+    lat = np.array([1.0, 0.0, 0.0])
+    for a, b in (("left_shoulder", "right_shoulder"), ("left_pelvis", "right_pelvis")):
+        if a in idx and b in idx:
+            v = x[idx[a]] - x[idx[b]]
+            v[2] = 0.0
+            if np.all(np.isfinite(v)) and np.linalg.norm(v) > 1e-6:
+                lat = v / np.linalg.norm(v)
+                break
+    fwd = np.cross(lat, [0.0, 0.0, 1.0])
+    return lat, fwd
+
+
+def stick_figure(title: str, layers: Sequence[tuple[np.ndarray, str, str, str]], joints: Sequence[str],
+                 edges: Sequence[tuple[int, int]]) -> bytes:
+    """One frame as stick figures, front and side views of the body (the first layer's facing).
+
+    ``layers`` are ``(positions (J, 3) mm, colour, line style, label)``; all views share the
+    first layer's root as origin and one scale (mm).
+    """
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.4, 3.9), dpi=90)
+    axes = [fig.add_subplot(1, 2, k + 1) for k in range(2)]
+    ref = np.asarray(layers[0][0], float)
+    lat, fwd = _body_axes(ref, joints)
+    origin = np.nanmean(ref, axis=0)
+    for ax, (axis, name) in zip(axes, ((-lat, "front view (body's right to the left)"), (fwd, "side view (facing right)"))):
+        for pos, colour, style, label in layers:
+            p = np.asarray(pos, float) - origin
+            u, v = p @ axis, p[:, 2]
+            for n, (a, b) in enumerate(edges):
+                ax.plot([u[a], u[b]], [v[a], v[b]], style, color=colour, lw=1.6, label=label if n == 0 else None)
+            ax.plot(u, v, "o", color=colour, ms=2.5)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(name, fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("height about the body centre (mm)", fontsize=8)
+    axes[1].legend(fontsize=7, loc="lower right", framealpha=0.9)
+    fig.suptitle(title, fontsize=9)
+    return figure_png(fig)
+
+
 @dataclass(frozen=True)
 class ReportSection:
     """A titled block of the page: a paragraph and/or a figure."""
@@ -115,14 +231,21 @@ class ReportSection:
     text: str = ""
     png: bytes | None = None
     images: tuple[tuple[str, bytes], ...] = ()
+    table: tuple[tuple[str, ...], ...] = ()
+
+    @property
+    def slug(self) -> str:
+        """The section's HTML ``id`` (lower case, words joined by ``-``)."""
+        return "-".join("".join(c if c.isalnum() else " " for c in self.title.lower()).split())
 
 
 @dataclass(frozen=True)
 class ReportPage:
-    """Everything the HTML page shows."""
+    """Everything the HTML page shows; a summary row is ``(label, value)`` or ``(label, value,
+    what counts as good)``."""
 
     title: str
-    summary_rows: tuple[tuple[str, str], ...]
+    summary_rows: tuple[tuple[str, ...], ...]
     sections: tuple[ReportSection, ...] = field(default_factory=tuple)
 
 
@@ -133,30 +256,40 @@ def _img(png: bytes, alt: str) -> str:
 
 def render_html(page: ReportPage) -> str:
     """The page as one self-contained HTML document (no external resources)."""
-    rows = "\n".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>" for k, v in page.summary_rows)
+    rows = "\n".join("<tr><th>" + html.escape(r[0]) + "</th>" + "".join(f"<td>{html.escape(c)}</td>" for c in r[1:2])
+                     + "".join(f'<td class="good">{html.escape(c)}</td>' for c in r[2:3])
+                     + "<td></td>" * (3 - len(r[:3])) + "</tr>" for r in page.summary_rows)
     parts = [
         "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
         f"<title>{html.escape(page.title)}</title>",
         "<style>body{font-family:sans-serif;max-width:1180px;margin:1em auto;padding:0 1em;color:#222}"
         "h1{font-size:1.5em}h2{font-size:1.15em;margin-top:1.6em;border-bottom:1px solid #ccc}"
         "table{border-collapse:collapse}th,td{padding:2px 10px;text-align:left;border-bottom:1px solid #eee;"
-        "font-size:.9em}th{color:#555;font-weight:normal}img{max-width:100%}"
+        "font-size:.9em;vertical-align:top}th{color:#555;font-weight:normal}td.good{color:#2a6b2a}"
+        "img{max-width:100%}"
         ".overlays{display:flex;flex-wrap:wrap;gap:8px}.overlays figure{margin:0;width:48%}"
         "figcaption{font-size:.8em;color:#555}</style></head><body>",
         f"<h1>{html.escape(page.title)}</h1>",
-        f"<table>{rows}</table>",
+        f'<section id="summary"><table><tr><th>figure</th><th>value</th><th>what counts as good</th></tr>{rows}'
+        "</table></section>",
     ]
     for sec in page.sections:
-        parts.append(f"<h2>{html.escape(sec.title)}</h2>")
+        parts.append(f'<section id="{sec.slug}"><h2>{html.escape(sec.title)}</h2>')
         if sec.text:
             parts.append(f"<p>{html.escape(sec.text)}</p>")
         if sec.png is not None:
             parts.append(_img(sec.png, sec.title))
+        if sec.table:
+            head, *body = sec.table
+            parts.append("<table><tr>" + "".join(f"<th>{html.escape(c)}</th>" for c in head) + "</tr>"
+                         + "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>" for r in body)
+                         + "</table>")
         if sec.images:
             parts.append('<div class="overlays">')
             for caption, png in sec.images:
                 parts.append(f"<figure>{_img(png, caption)}<figcaption>{html.escape(caption)}</figcaption></figure>")
             parts.append("</div>")
+        parts.append("</section>")
     parts.append("</body></html>")
     return "\n".join(parts)
 
@@ -170,48 +303,169 @@ def _fmt(v: object) -> str:
     return str(v)
 
 
-def summary_rows(summary: dict) -> tuple[tuple[str, str], ...]:
-    """The headline numbers of a run's ``summary.json`` as (label, value) rows."""
+def summary_rows(summary: dict) -> tuple[tuple[str, ...], ...]:
+    """The headline numbers of a run's ``summary.json`` as ``(label, value, what counts as good)``."""
     ik = summary.get("ik", {})
     m = summary.get("matching", {})
+    d = _fmt(ik.get("d_mm"))
+    energy, bound = m.get("energy", {}).get("total"), m.get("lower_bound")
+    gap = ""
+    if isinstance(energy, (int, float)) and isinstance(bound, (int, float)) and energy:
+        gap = f" (gap {_fmt(100 * (energy - bound) / abs(energy))} %)"
     rows = [
-        ("suit take", f"{summary['suit']['source']} frames {summary['suit']['frames'][0]}–{summary['suit']['frames'][1]}"),
+        ("suit take", f"{summary['suit']['source']} frames {summary['suit']['frames'][0]}–{summary['suit']['frames'][1]}", ""),
         ("kimono take", f"{summary['kimono']['source']} frames {summary['kimono']['frames'][0]}–"
-                        f"{summary['kimono']['frames'][1]}"),
-        ("rate", f"{summary['fps']:.5g} fps"),
-        ("actor", str(summary.get("actor", {}).get("urdf", ""))),
-        ("matching", f"{m.get('solver', '')}: energy {_fmt(m.get('energy', {}).get('total'))}, lower bound "
-                     f"{_fmt(m.get('lower_bound'))}, {m.get('crossings')} crossings, {m.get('iterations')} iterations"),
-        ("rigid offset (mm)", ", ".join(f"{v:.1f}" for v in m.get("offset_mm", []))),
-        ("IK", f"d = {_fmt(ik.get('d_mm'))} mm, {ik.get('frames')} frames, "
+                        f"{summary['kimono']['frames'][1]}", ""),
+        ("rate", f"{summary['fps']:.5g} fps", ""),
+        ("actor", str(summary.get("actor", {}).get("urdf", "")), ""),
+        ("matching", f"{m.get('solver', '')}: energy {_fmt(energy)}, lower bound {_fmt(bound)}{gap}, "
+                     f"{m.get('crossings')} crossings, {m.get('iterations')} iterations",
+         "0 crossings; a gap under ~15 % is where the paper's 10 TRW-S sweeps leave the shared pairs (a smaller "
+         "gap is not by itself a better match)"),
+        ("rigid offset (mm)", ", ".join(f"{v:.1f}" for v in m.get("offset_mm", [])),
+         "the distance between where the two takes stand; it should be stable, not the size of a step"),
+        ("IK", f"d = {d} mm, {ik.get('frames')} frames, "
                f"{_fmt(100 * (ik.get('visible_within_d_fraction') or 0))} % within d, "
-               f"{ik.get('infeasible_frames')} infeasible, {ik.get('flagged_frames')} flagged"),
-        ("visible joints", f"median {_fmt(ik.get('visible_median_mm'))} mm, max {_fmt(ik.get('visible_max_mm'))} mm"),
+               f"{ik.get('infeasible_frames')} infeasible, {ik.get('flagged_frames')} flagged",
+         "100 % within d and 0 infeasible: d is a hard bound, a frame outside it was re-solved without it"),
+        ("visible joints", f"median {_fmt(ik.get('visible_median_mm'))} mm, max {_fmt(ik.get('visible_max_mm'))} mm",
+         f"max at most d = {d} mm; the median well below it"),
     ]
     if "time_map_error_frames" in m:
         t = m["time_map_error_frames"]
         rows.append(("time map vs truth", f"median {_fmt(t['median'])} frames, max {_fmt(t['max'])}, "
-                                          f"{_fmt(100 * t['within_2'])} % within 2 frames"))
+                                          f"{_fmt(100 * t['within_2'])} % within 2 frames",
+                     "median under 0.5 frame and 100 % within 2 frames (the README's warp test: 0.08–0.22 frame)"))
     for w in summary.get("warnings", []):
-        rows.append(("WARNING", str(w)))
+        rows.append(("WARNING", str(w), "no warnings: each one names an assumption the run had to make"))
     gt = summary.get("ground_truth")
     if gt:
         rows.append(("occluded MPJPE", f"{_fmt(gt['occluded_mpjpe_mm'])} mm (copy baseline "
                                        f"{_fmt(gt['copy_baseline']['occluded_mpjpe_mm'])} mm, ratio "
-                                       f"{_fmt(gt['ratio_to_copy'])})"))
+                                       f"{_fmt(gt['ratio_to_copy'])})",
+                     "a ratio to the copy baseline well under 1 (0.46 on the shared walk and sword pairs); the mm "
+                     "depend on the act (49 mm walk, 92 mm sword)"))
     for name, c in summary.get("cameras", {}).items():
         rows.append((f"camera {name}", f"{c['video_frames']} video frames at {_fmt(c['video_fps'])} fps, "
-                                       f"{c['labelled_keypoints']} labelled keypoints ({c['visible_keypoints']} visible)"))
+                                       f"{c['labelled_keypoints']} labelled keypoints ({c['visible_keypoints']} visible)",
+                     "nearly every keypoint labelled while the actor is in view; visible (v = 2) only the kimono's "
+                     "visible joints not behind the body"))
     return tuple(rows)
 
 
+def _hidden_sigma(rec: Reconstruction, hidden: Sequence[int]) -> np.ndarray | None:
+    """``(F,)`` mean σ (mm) of the hidden joints when the reconstruction carries ``sigma_mm``."""
+    sigma = getattr(rec, "sigma_mm", None)
+    if sigma is None:
+        return None
+    sig = np.asarray(sigma, float)
+    if sig.ndim != 2 or sig.shape[0] != rec.n_frames:
+        return None
+    cols = list(hidden) if sig.shape[1] == len(rec.joints) else list(range(sig.shape[1]))
+    with np.errstate(all="ignore"):
+        out = np.nanmean(sig[:, cols], axis=1)
+    return out if np.isfinite(out).any() else None
+
+
+def _mean_joint_error(a: np.ndarray, b: np.ndarray, cols: Sequence[int]) -> np.ndarray:
+    """``(F,)`` mean distance (mm) over joints ``cols`` present in both (NaN when none)."""
+    d = np.linalg.norm(np.asarray(a, float)[:, cols] - np.asarray(b, float)[:, cols], axis=-1)
+    with np.errstate(all="ignore"):
+        return np.nanmean(d, axis=1)
+
+
+def bad_frame_sections(rec: Reconstruction, edges: Sequence[tuple[int, int]], hidden: Sequence[str], *,
+                       truth_mm: np.ndarray | None = None, suit_mm: np.ndarray | None = None,
+                       match_flags: dict[str, np.ndarray] | None = None, pictures: int = 3,
+                       listed: int = 8) -> list[ReportSection]:
+    """*Where the take is bad*: the per-frame plot, the worst frames as a table and as pictures.
+
+    The score of a frame is its hidden joints' mean error against ``truth_mm`` (the reconstruction's
+    frames, ``(F, J, 3)``) when given, otherwise the hidden joints' mean σ (``rec.sigma_mm``), otherwise the
+    largest visible-joint distance from its measurement. Frames the IK flagged and the
+    ``match_flags`` (kind → ``(F,)`` bool) are shaded on the plot and listed in the table.
+    """
+    frames = np.asarray(rec.frames)
+    cols = [rec.joints.index(j) for j in hidden if j in rec.joints]
+    pos = np.asarray(rec.positions, float)
+    flags: dict[str, np.ndarray] = {}
+    for name, mask in (match_flags or {}).items():
+        mask = np.asarray(mask, bool)
+        if mask.shape == frames.shape and mask.any():
+            flags[f"match: {name}"] = mask
+    if np.asarray(rec.flagged).any():
+        flags["IK flagged"] = np.asarray(rec.flagged, bool)
+    baseline = None
+    sigma = _hidden_sigma(rec, cols)
+    if truth_mm is not None:
+        score = _mean_joint_error(pos, truth_mm, cols)
+        if suit_mm is not None:
+            baseline = _mean_joint_error(suit_mm, truth_mm, cols)
+        what, ylabel = "hidden-joint error against ground truth", "hidden joints, mean error (mm)"
+        text = ("Mean 3D error of the joints the kimono hides, per kimono frame, against the second take's own "
+                "(hidden) measurement; grey: the copy baseline (the matched suit pose, §7.1). Good: the red line "
+                "under the grey one nearly everywhere and no isolated peaks; a peak is a frame to look at (or to "
+                "drop from the training data).")
+    elif sigma is not None:
+        score = sigma
+        what, ylabel = "hidden joints' mean σ (no ground truth)", "hidden joints, mean σ (mm)"
+        text = ("No ground truth: the pose model's predictive σ of the hidden joints, per kimono frame. Good: flat "
+                "and low; a rise marks poses the suit take did not show, where the reconstruction is least sure.")
+    else:
+        err = np.asarray(rec.visible_error_mm, float)
+        with np.errstate(all="ignore"):
+            score = np.nanmax(np.where(np.isfinite(err), err, -np.inf), axis=1)
+        score = np.where(np.isfinite(score), score, np.nan)
+        what, ylabel = "largest visible-joint distance (no ground truth, no σ)", "visible joints, max distance (mm)"
+        text = (f"No ground truth and no σ: the only per-frame evidence is how far the visible joints are from "
+                f"their measurement. Good: under d = {rec.d_mm:g} mm everywhere.")
+    gap = max(1, int(round(0.5 * float(rec.fps))))  # one frame per half second
+    worst = worst_frames(score, listed, gap)
+    shaded = " Shaded: " + ", ".join(f"{k} ({int(v.sum())} frames)" for k, v in flags.items()) + "." if flags else \
+        " No frame was flagged by the matching or the IK."
+    sections = [ReportSection("Where the take is bad", text + shaded,
+                              frame_error_figure(frames, score, ylabel, baseline=baseline,
+                                                 baseline_label="copy baseline (§7.1)", worst=worst[:pictures],
+                                                 flags=flags))]
+    if not worst:
+        return sections
+    status_names = rec.status_names()
+    head = ("kimono frame", what) + (("copy baseline (mm)",) if baseline is not None else ()) + ("IK status", "flags")
+    rows: list[tuple[str, ...]] = [head]
+    for i in worst:
+        f = [k for k, v in flags.items() if v[i]]
+        rows.append((str(int(frames[i])), f"{score[i]:.1f}") + ((f"{baseline[i]:.1f}",) if baseline is not None else ())
+                    + (status_names[i], ", ".join(f) or "none"))
+    pics = []
+    for i in worst[:pictures]:
+        layers = [(pos[i], "tab:red", "-", "reconstruction")]
+        if suit_mm is not None:
+            layers.append((np.asarray(suit_mm)[i], "tab:green", "-", "suit (matched time)"))
+        if truth_mm is not None:
+            layers.append((np.asarray(truth_mm)[i], "black", "--", "truth"))
+        caption = f"kimono frame {int(frames[i])}: {what} {score[i]:.1f} mm"
+        pics.append((caption, stick_figure(caption, layers, rec.joints, edges)))
+    sections.append(ReportSection(f"Worst {len(worst)} frames",
+                                  f"The frames with the highest {what}, at least half a second apart, worst first; "
+                                  f"the first {len(pics)} drawn below (red reconstruction, green the suit pose at the "
+                                  "matched time" + (", black dashed the truth" if truth_mm is not None else "") + ").",
+                                  table=tuple(rows), images=tuple(pics)))
+    return sections
+
+
 def build_report(rec: Reconstruction, summary: dict, figures: Sequence[ReportSection] = (),
-                 overlay_pngs: Sequence[tuple[str, bytes]] = ()) -> str:
-    """The run's HTML page: the summary table, the pre-drawn ``figures`` (title, text, PNG: the
-    correspondence and time map sections), the IK figures drawn from ``rec`` (a
-    :class:`wasou_ik.ik.Reconstruction`), the ground-truth comparison from ``summary`` and the
-    overlays."""
-    sections = list(figures)
+                 overlay_pngs: Sequence[tuple[str, bytes]] = (), *, edges: Sequence[tuple[int, int]] = (),
+                 hidden: Sequence[str] = (), truth_mm: np.ndarray | None = None, suit_mm: np.ndarray | None = None,
+                 match_flags: dict[str, np.ndarray] | None = None) -> str:
+    """The run's HTML page: the summary table, *where the take is bad* (:func:`bad_frame_sections`,
+    when ``edges`` are given), the pre-drawn ``figures`` (the correspondence and time map sections),
+    the IK figures drawn from ``rec`` (a :class:`wasou_ik.ik.Reconstruction`), the ground-truth
+    comparison from ``summary`` and the overlays."""
+    sections: list[ReportSection] = []
+    if edges:
+        sections += bad_frame_sections(rec, edges, hidden, truth_mm=truth_mm, suit_mm=suit_mm,
+                                       match_flags=match_flags)
+    sections += list(figures)
     frames = np.asarray(rec.frames)
     sections.append(ReportSection(
         "Visible joints against d", "Distance of each reconstructed visible joint from its kimono measurement "
@@ -221,17 +475,21 @@ def build_report(rec: Reconstruction, summary: dict, figures: Sequence[ReportSec
     from .ik.result import STATUS_LEGEND
 
     flags = {name: status == code for code, name in STATUS_LEGEND.items() if code != 0}
-    sections.append(ReportSection("Flagged frames", "Frames the IK flagged, by reason (infeasible: the bound "
-                                  "could not be met and the frame was re-solved without it).",
-                                  status_figure(frames, flags)))
-    for w in summary.get("warnings", []):
-        rows.append(("WARNING", str(w)))
+    counts = {k: int(v.sum()) for k, v in flags.items()}
+    if any(counts.values()):
+        sections.append(ReportSection("Flagged frames", "Frames the IK flagged, by reason (infeasible: the bound "
+                                      "could not be met and the frame was re-solved without it). Good: none.",
+                                      status_figure(frames, {k: v for k, v in flags.items() if counts[k]})))
+    else:
+        sections.append(ReportSection("Flagged frames", f"None of the {len(frames)} frames was flagged by the IK: "
+                                      "every frame was solved with every present visible joint within d."))
     gt = summary.get("ground_truth")
     if gt:
         sections.append(ReportSection(
             "Hidden joints against ground truth",
             "Mean 3D error of every joint the kimono hides, against the second take's own (hidden) measurement: "
-            "the reconstruction and the copy baseline (the matched suit pose with the reference joints aligned).",
+            "the reconstruction and the copy baseline (the matched suit pose with the reference joints aligned). "
+            "Good: every red bar well under its grey one.",
             per_joint_figure(gt["per_joint_mm"], gt["copy_baseline"]["per_joint_mm"])))
     if overlay_pngs:
         sections.append(ReportSection("Overlays (Fig. 9)", "Suit pose at the matched time (green), "

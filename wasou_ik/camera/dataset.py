@@ -104,6 +104,18 @@ def set_labels(js: JointSet, rig: Rig, rig_labels: KeypointLabels, world_rig: np
     return KeypointLabels(rig_labels.video_frames, rig_labels.mocap_frames, js.names, xy, v), world
 
 
+def camera_labels(camera: Camera, rig: Rig, world_mm: np.ndarray, video_frames: np.ndarray, mocap_frames: np.ndarray,
+                  proxy: CapsuleProxy | None = None,
+                  hidden_visibility: int = 1) -> tuple[KeypointLabels, Projection, np.ndarray | None]:
+    """The rig joints' labels (with the self-occlusion test when ``proxy`` is given), their
+    projection, and the ``(F, J)`` self-occluded mask (``None`` without a proxy)."""
+    world = np.asarray(world_mm, float)
+    proj = project_points(world, camera)
+    occ = self_occluded(world, camera.centre_mm, proxy) if proxy is not None and len(world) else None
+    labels = keypoint_labels(proj, rig.joints, rig.visible, video_frames, mocap_frames, hidden_visibility, occ)
+    return labels, proj, occ
+
+
 def write_camera_dataset(folder: str | Path, camera: Camera, rig: Rig, world_mm: np.ndarray,
                          video_frames: np.ndarray, mocap_frames: np.ndarray, *,
                          file_names: Sequence[str] | None = None, image_rows: np.ndarray | None = None,
@@ -129,9 +141,7 @@ def write_camera_dataset(folder: str | Path, camera: Camera, rig: Rig, world_mm:
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
     world = np.asarray(world_mm, float)
-    proj = project_points(world, camera)
-    occ = self_occluded(world, camera.centre_mm, proxy) if proxy is not None and len(world) else None
-    labels = keypoint_labels(proj, rig.joints, rig.visible, video_frames, mocap_frames, hidden_visibility, occ)
+    labels, proj, occ = camera_labels(camera, rig, world, video_frames, mocap_frames, proxy, hidden_visibility)
     names = list(file_names) if file_names is not None else [f"frame_{int(v):06d}.png" for v in labels.video_frames]
     rows = np.arange(len(names), dtype=np.int64) if image_rows is None else np.asarray(image_rows, np.int64)
     own = rig_joint_set(rig)

@@ -19,7 +19,7 @@ from ..errors import InputError, WasouError
 
 #: Subcommand modules, in the order ``wasou-ik --help`` lists them.
 COMMANDS: tuple[str, ...] = (
-    "demo", "run", "batch", "inspect", "convert", "urdf", "match", "evaluate", "calibrate", "pnp", "project",
+    "demo", "run", "batch", "inspect", "convert", "urdf", "match", "evaluate", "calibrate", "pnp", "project", "view",
 )
 
 log = logging.getLogger("wasou_ik")

@@ -29,14 +29,21 @@ from ..errors import InputError
 from .result import STATUS_LEGEND, Reconstruction
 
 
-def write_npz(rec: Reconstruction, path: str | Path) -> Path:
-    """Write ``rec`` as NPZ (keys in the module docstring)."""
+def write_npz(rec: Reconstruction, path: str | Path, **extra: np.ndarray) -> Path:
+    """Write ``rec`` as NPZ (keys in the module docstring); ``extra`` ``(F, J, 3)`` arrays on the
+    same frames and joints are stored beside (``suit_positions``, ``measured_positions``,
+    ``truth_positions``: the review layers :mod:`wasou_ik.camera.motion_file` and ``wasou-ik
+    view`` read)."""
+    arrays = {k: np.asarray(v, float) for k, v in extra.items() if v is not None}
+    for k, v in arrays.items():
+        if v.shape != np.asarray(rec.positions).shape:
+            raise ValueError(f"{k} must have the shape of positions {np.asarray(rec.positions).shape}, got {v.shape}")
     with atomic_file(path) as tmp:
         with open(tmp, "wb") as fh:
             np.savez(fh, joints=np.array(rec.joints), positions=rec.positions, frames=rec.frames,
                      fps=np.float64(rec.fps), status=rec.status, status_legend=json.dumps(STATUS_LEGEND),
                      visible_joints=np.array(rec.visible_joints), visible_error_mm=rec.visible_error_mm,
-                     q=rec.q, d_mm=np.float64(rec.d_mm), mode=rec.mode)
+                     q=rec.q, d_mm=np.float64(rec.d_mm), mode=rec.mode, **arrays)
     return Path(path)
 
 
