@@ -155,3 +155,20 @@ def test_sword_report_in_headless_chromium(sword_report: Path, tmp_path: Path) -
     img = cv2.imread(str(shot))
     assert img is not None and img.shape[:2] == (3000, 1280)
     assert float(np.mean(img < 200)) > 0.05   # figures and text, not a blank page
+
+
+def test_match_flag_masks_from_a_bit_set_on_the_reconstruction_frames() -> None:
+    from types import SimpleNamespace
+
+    from wasou_ik.report import match_flag_masks
+
+    kf = np.arange(10, 30)
+    bits = np.zeros(20, np.uint8)
+    bits[3] = 1          # kimono frame 13: first kind
+    bits[[5, 6]] = 2     # frames 15, 16: second kind
+    masks = match_flag_masks(SimpleNamespace(kimono_frames=kf, flags=bits), np.arange(12, 20))
+    assert len(masks) == 2
+    first, second = masks.values()
+    assert np.flatnonzero(first).tolist() == [1] and np.flatnonzero(second).tolist() == [3, 4]
+    assert match_flag_masks(SimpleNamespace(kimono_frames=kf, flags=np.zeros(20, np.uint8)), kf) == {}
+    assert list(match_flag_masks(SimpleNamespace(kimono_frames=kf, flags={"jump": kf == 11}), kf)) == ["jump"]

@@ -353,6 +353,35 @@ def summary_rows(summary: dict) -> tuple[tuple[str, ...], ...]:
     return tuple(rows)
 
 
+def match_flag_masks(corr: object, frames: np.ndarray) -> dict[str, np.ndarray]:
+    """The correspondence's per-frame match flags as ``{kind: (F,) bool}`` on ``frames`` (kimono
+    frame numbers). ``corr.flags`` is a bit set per kimono frame (``matching.diagnostics.FLAG_NAMES``
+    names the bits) or a ``{kind: mask}`` dict; none, or all clear, gives ``{}``."""
+    flags = getattr(corr, "flags", None)
+    kf = np.asarray(getattr(corr, "kimono_frames", []), np.int64)
+    if flags is None or kf.size == 0:
+        return {}
+    if isinstance(flags, dict):
+        items = [(str(k), np.asarray(v, bool)) for k, v in flags.items()]
+    else:
+        bits = np.asarray(flags).astype(np.int64)
+        try:
+            from matching.diagnostics import FLAG_NAMES
+        except ImportError:  # a correspondence from before the diagnostics: name the bits
+            FLAG_NAMES = {1 << b: f"flag bit {b}" for b in range(8)}
+        items = [(str(name), (bits & int(bit)) != 0) for bit, name in FLAG_NAMES.items()]
+    row = {int(f): i for i, f in enumerate(kf)}
+    idx = np.array([row.get(int(f), -1) for f in np.asarray(frames)], np.int64)
+    out = {}
+    for name, mask in items:
+        if mask.shape != kf.shape:
+            continue
+        m = np.where(idx >= 0, mask[np.clip(idx, 0, None)], False)
+        if m.any():
+            out[name] = m
+    return out
+
+
 def _hidden_sigma(rec: Reconstruction, hidden: Sequence[int]) -> np.ndarray | None:
     """``(F,)`` mean σ (mm) of the hidden joints when the reconstruction carries ``sigma_mm``."""
     sigma = getattr(rec, "sigma_mm", None)

@@ -143,25 +143,15 @@ def write_recording(out_dir: str | Path, rrd_path: str | Path | None = None, rig
 
 
 def _match_flags(out: Path, frames: np.ndarray) -> dict[str, np.ndarray]:
-    """Per-frame match flags of ``correspondence.npz`` (``flags``: kind → bool per kimono frame)."""
+    """Per-frame match flags of ``correspondence.npz`` (:func:`wasou_ik.report.match_flag_masks`)."""
     p = out / "correspondence.npz"
     if not p.is_file():
         return {}
     from matching.correspondence import Correspondence
 
-    corr = Correspondence.load(p)
-    flags = getattr(corr, "flags", None)
-    if not flags:
-        return {}
-    kf = np.asarray(corr.kimono_frames)
-    out_flags = {}
-    for kind, mask in dict(flags).items():
-        mask = np.asarray(mask, bool)
-        if mask.shape != kf.shape:
-            continue
-        row = {int(f): bool(m) for f, m in zip(kf, mask)}
-        out_flags[str(kind)] = np.array([row.get(int(f), False) for f in frames])
-    return out_flags
+    from .report import match_flag_masks
+
+    return match_flag_masks(Correspondence.load(p), frames)
 
 
 def _cameras(out: Path, rig: Rig) -> list[tuple[str, object, list[tuple[int, Path | None, np.ndarray, np.ndarray]]]]:
