@@ -59,7 +59,10 @@ def test_demo_labels_load_in_pycocotools(demo_run):
 
     coco = COCO(str(demo_run.output / "cameras/cam0/keypoints.json"))
     anns = coco.loadAnns(coco.getAnnIds())
-    assert len(anns) == demo_run.summary["cameras"]["cam0"]["video_frames"]
+    # a synthetic camera: one annotation per drawn frame (up to 100 of the labelled video frames)
+    frames = sorted(p.name for p in (demo_run.output / "cameras/cam0/frames").iterdir())
+    assert len(anns) == len(frames) == min(100, demo_run.summary["cameras"]["cam0"]["video_frames"])
+    assert sorted(im["file_name"] for im in coco.loadImgs(coco.getImgIds())) == frames
     cat = coco.loadCats(1)[0]
     assert len(cat["keypoints"]) == 25 and cat["keypoints"][23] == "head"
     # the kimono's visible joints are v=2, the hidden ones v=1 (all inside the synthetic camera's image)
