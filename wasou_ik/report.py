@@ -118,13 +118,6 @@ def per_joint_figure(per_joint_mm: dict[str, float], baseline_mm: dict[str, floa
     return figure_png(fig)
 
 
-def _spans(mask: np.ndarray) -> list[tuple[int, int]]:
-    """``(start, stop)`` index runs where ``mask`` is True."""
-    m = np.concatenate([[False], np.asarray(mask, bool), [False]])
-    d = np.flatnonzero(np.diff(m.astype(np.int8)))
-    return list(zip(d[::2], d[1::2]))
-
-
 #: Shading colours of flag kinds on the per-frame plots.
 _FLAG_COLOURS = ("tab:orange", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
 
@@ -134,11 +127,13 @@ def frame_error_figure(frames: np.ndarray, value: np.ndarray, ylabel: str, *, ba
                        worst: Sequence[int] = (), flags: dict[str, np.ndarray] | None = None) -> bytes:
     """A per-frame line (``value``), an optional baseline, the ``worst`` frame indices marked, and
     every flag kind shaded as spans of frames (legend names each kind and its frame count)."""
+    from matching.diagnostics import flag_ranges
+
     fig, ax = _new_figure(9.5, 3.8)
     frames = np.asarray(frames)
     for k, (name, mask) in enumerate((flags or {}).items()):
         mask = np.asarray(mask, bool)
-        for n, (a, b) in enumerate(_spans(mask)):
+        for n, (a, b) in enumerate(flag_ranges(mask)):
             lo, hi = frames[a] - 0.5, frames[b - 1] + 0.5
             ax.axvspan(lo, hi, color=_FLAG_COLOURS[k % len(_FLAG_COLOURS)], alpha=0.25, lw=0,
                        label=f"{name} ({int(mask.sum())} frames)" if n == 0 else None)
@@ -365,10 +360,8 @@ def match_flag_masks(corr: object, frames: np.ndarray) -> dict[str, np.ndarray]:
         items = [(str(k), np.asarray(v, bool)) for k, v in flags.items()]
     else:
         bits = np.asarray(flags).astype(np.int64)
-        try:
-            from matching.diagnostics import FLAG_NAMES
-        except ImportError:  # a correspondence from before the diagnostics: name the bits
-            FLAG_NAMES = {1 << b: f"flag bit {b}" for b in range(8)}
+        from matching.diagnostics import FLAG_NAMES
+
         items = [(str(name), (bits & int(bit)) != 0) for bit, name in FLAG_NAMES.items()]
     row = {int(f): i for i, f in enumerate(kf)}
     idx = np.array([row.get(int(f), -1) for f in np.asarray(frames)], np.int64)
