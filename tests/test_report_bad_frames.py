@@ -172,3 +172,15 @@ def test_match_flag_masks_from_a_bit_set_on_the_reconstruction_frames() -> None:
     assert np.flatnonzero(first).tolist() == [1] and np.flatnonzero(second).tolist() == [3, 4]
     assert match_flag_masks(SimpleNamespace(kimono_frames=kf, flags=np.zeros(20, np.uint8)), kf) == {}
     assert list(match_flag_masks(SimpleNamespace(kimono_frames=kf, flags={"jump": kf == 11}), kf)) == ["jump"]
+
+
+def test_without_truth_the_plot_is_per_frame_sigma() -> None:
+    import dataclasses
+
+    rec, _truth = toy_reconstruction()
+    sigma = np.full((120, 25), 30.0)
+    sigma[55] = 90.0
+    secs = bad_frame_sections(dataclasses.replace(rec, sigma_mm=sigma), RIG.edges, RIG.hidden)
+    assert "predictive σ" in secs[0].text and secs[0].png is not None
+    assert secs[1].table[1][0] == "155" and secs[1].table[1][1] == "90.0"
+    assert len(secs[1].images) == 3

@@ -44,3 +44,31 @@ def test_view_bad_folder_is_one_line(tmp_path: Path, capsys) -> None:
     assert len(err) == 1 and "OUT_DIR: folder not found" in err[0]
     assert main(["view", str(tmp_path)]) == 2
     assert "reconstruction.npz: reconstruction: not found" in capsys.readouterr().err
+
+
+def test_sigma_colours_the_reconstruction(run_dir: Path, tmp_path: Path) -> None:
+    import shutil
+
+    from rerun.chunk import RrdReader
+
+    from wasou_ik.viewer import write_recording
+
+    copy = tmp_path / "run"
+    shutil.copytree(run_dir, copy)
+    z = dict(np.load(copy / "reconstruction.npz"))
+    sigma = np.zeros(z["positions"].shape[:2])
+    sigma[:, 0] = 80.0  # the hip: the most uncertain joint, red
+    sigma[:, 1] = 20.0
+    z["sigma_mm"] = sigma
+    np.savez(copy / "reconstruction.npz", **z)
+    res = write_recording(copy, tmp_path / "s.rrd")
+    assert "metrics/hidden_sigma_mm" in res.entities
+    colours = None
+    for chunk in RrdReader(str(res.path)).stream():
+        if str(chunk.entity_path) == "/world/reconstruction/joints":
+            colours = chunk.to_record_batch().column("Points3D:colors")[0].as_py()
+            break
+    assert colours is not None and len(set(colours)) > 2
+    c = [((v >> 24) & 255, (v >> 8) & 255) for v in colours]  # (red, blue) of packed RGBA
+    assert c[0][0] == 255 and c[0][1] == 0      # 80 mm: red
+    assert c[2][0] == 0 and c[2][1] == 255      # 0 mm (a measured joint): blue

@@ -5,7 +5,7 @@ One timeline, ``kimono_frame`` (the reconstruction's frame numbers at its rate),
 * ``world/suit``: the matched suit pose (the suit take at each kimono frame's matched time,
   aligned: the copy baseline of §7.1), green;
 * ``world/reconstruction``: every rig joint of the reconstruction, red, or coloured by the
-  per-joint σ (blue 0 mm → red at the take's 95th percentile) when the reconstruction has
+  per-joint σ (blue 0 mm → red at the 95th percentile of the take's non-zero σ) when the reconstruction has
   ``sigma_mm``;
 * ``world/targets``: the measured visible joints of the kimono take (the IK's targets), blue;
 * ``world/truth``: the ground truth when the run has it (hidden joints kept by the pipeline),
@@ -96,7 +96,8 @@ def write_recording(out_dir: str | Path, rrd_path: str | Path | None = None, rig
 
     log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     sigma = z.get("sigma_mm")
-    top = float(np.nanpercentile(sigma, 95)) if sigma is not None and np.isfinite(sigma).any() else 1.0
+    pos_sigma = sigma[np.isfinite(sigma) & (sigma > 0)] if sigma is not None else np.zeros(0)
+    top = float(np.percentile(pos_sigma, 95)) if pos_sigma.size else 1.0  # measured joints (σ = 0) left out
     layers = [("suit", z.get("suit_positions"), (40, 180, 40)), ("truth", z.get("truth_positions"), (235, 235, 235))]
     match_flags = _match_flags(out, frames)
     cams = _cameras(out, rig)

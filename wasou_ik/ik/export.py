@@ -4,7 +4,9 @@ Every writer goes through :mod:`wasou_ik.atomic`, so a file appears whole or not
 
 * **NPZ** keys: ``joints`` (J,) str, ``positions`` (F, J, 3) mm (NaN = not reconstructed), ``frames``
   (F,) int, ``fps`` float, ``status`` (F,) int, ``status_legend`` (JSON ``{code: name}``),
-  ``visible_joints``, ``visible_error_mm`` (F, |J'|), ``q`` (F, nq), ``d_mm``, ``mode``.
+  ``visible_joints``, ``visible_error_mm`` (F, |J'|), ``q`` (F, nq), ``d_mm``, ``mode``; ``sigma_mm``
+  (F, J) when the IK ran with the pose model; for review, the run adds ``suit_positions``,
+  ``measured_positions`` and ``truth_positions`` (F, J, 3).
 * **CSV**: the take layout of :mod:`wasou_ik.io.csv_format` (``# fps:``, ``# unit: mm``,
   ``# up_axis: z`` comment lines) with a ``status`` column: one row per frame,
   ``frame, status, <joint>_x, <joint>_y, <joint>_z, …`` in mm; missing values are empty cells.
@@ -38,6 +40,8 @@ def write_npz(rec: Reconstruction, path: str | Path, **extra: np.ndarray) -> Pat
     for k, v in arrays.items():
         if v.shape != np.asarray(rec.positions).shape:
             raise ValueError(f"{k} must have the shape of positions {np.asarray(rec.positions).shape}, got {v.shape}")
+    if rec.sigma_mm is not None:  # (F, J) per-joint uncertainty from the pose model
+        arrays["sigma_mm"] = np.asarray(rec.sigma_mm, float)
     with atomic_file(path) as tmp:
         with open(tmp, "wb") as fh:
             np.savez(fh, joints=np.array(rec.joints), positions=rec.positions, frames=rec.frames,
@@ -65,7 +69,8 @@ def read_npz(path: str | Path) -> Reconstruction:
                               frames=z["frames"], fps=float(z["fps"]), q=z["q"] if "q" in z else np.zeros((0, 0)),
                               status=z["status"], visible_joints=tuple(str(j) for j in z["visible_joints"]),
                               visible_error_mm=z["visible_error_mm"], d_mm=float(z["d_mm"]),
-                              mode=str(z["mode"]) if "mode" in z else "frame")
+                              mode=str(z["mode"]) if "mode" in z else "frame",
+                              sigma_mm=z["sigma_mm"] if "sigma_mm" in z else None)
 
 
 def write_csv(rec: Reconstruction, path: str | Path) -> Path:
