@@ -57,6 +57,13 @@ VRM = _cmu_renaming(
     dict(zip(_LIMBS, ("J_Bip_{s}_HipJoint", "J_Bip_{s}_UpperLeg", "J_Bip_{s}_LowerLeg", "J_Bip_{s}_Foot",
                       "J_Bip_{s}_ToeBase", "J_Bip_{s}_Shoulder", "J_Bip_{s}_UpperArm", "J_Bip_{s}_LowerArm",
                       "J_Bip_{s}_Hand", "J_Bip_{s}_HandRoot", "J_Bip_{s}_Middle1", "J_Bip_{s}_Thumb1"))))
+# Second Life / DAZ names as in the Poser-friendly CMU conversions (DAZ's lToe; CMU's third spine
+# joint has no SL name and gets one of its own)
+SECOND_LIFE = _cmu_renaming(
+    {"Hips": "hip", "lowerback": "abdomen", "Chest": "abdomen2", "Chest2": "chest", "lowerneck": "neckBase",
+     "Neck": "neck", "Head": "head"}, "l", "r",
+    dict(zip(_LIMBS, ("{s}Buttock", "{s}Thigh", "{s}Shin", "{s}Foot", "{s}Toe", "{s}Collar", "{s}Shldr", "{s}ForeArm",
+                      "{s}Hand", "{s}Palm", "{s}Mid1", "{s}Thumb1"))))
 # Blender / Rigify-style names: no shipped map knows them, the sides are ".L" / ".R" suffixes
 RIGIFY = _cmu_renaming(
     {"Hips": "pelvis", "lowerback": "spine", "Chest": "spine.001", "Chest2": "chest", "lowerneck": "neck.000",
@@ -94,6 +101,16 @@ def test_renamed_copies_load_with_only_the_unit(walk, tmp_path, table, shipped):
     guess = infer_map(read_points(path).skeleton)
     auto = load_take(path, name_map=guess.map, unit="cmu")
     _assert_same_joints(auto, ref)
+
+
+def test_second_life_copy_loads_with_the_shipped_map(walk, tmp_path):
+    motion, ref = walk
+    take = load_take(_copy(tmp_path, motion, SECOND_LIFE, "sl"), unit="cmu")
+    assert take.meta["map"] == "second-life"
+    # every joint as the cmu map but the middle spine, halfway abdomen -> chest in this naming
+    _assert_same_joints(take, ref, joints=[j for j in take.joints if j != "middle_spine"], tol=1e-9)
+    mid = 0.5 * (ref.joint("lower_spine") + ref.joint("upper_spine"))
+    np.testing.assert_allclose(take.joint("middle_spine"), mid, atol=1e-9)
 
 
 def test_unknown_naming_is_guessed_and_says_so(walk, tmp_path, capsys):
