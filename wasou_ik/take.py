@@ -102,6 +102,10 @@ class Take:
         The world axis that points up (``"x"``, ``"y"`` or ``"z"``).
     rig:
         Name of the rig the joints are on, or ``""`` for raw source names.
+    filled:
+        ``(F, J)`` bool, True where a sample was not measured but filled in
+        (:mod:`wasou_ik.gap_filling`); ``None`` when nothing was filled. A filled sample is
+        never silent: it is kept apart from the measured ones through every operation.
     """
 
     joints: tuple[str, ...]
@@ -112,6 +116,7 @@ class Take:
     up_axis: str = "z"
     rig: str = ""
     meta: dict = field(default_factory=dict, compare=False)
+    filled: np.ndarray | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         pos = np.asarray(self.positions, dtype=np.float64)
@@ -139,6 +144,14 @@ class Take:
         # A sample is all-or-nothing: any NaN coordinate makes the whole point missing.
         pos[np.isnan(pos).any(axis=2)] = np.nan
         pos.setflags(write=False)
+        if self.filled is not None:
+            fill = np.array(self.filled, dtype=bool)
+            if fill.shape != pos.shape[:2]:
+                raise InputError(self.source or "take", "filled",
+                                 f"mask shape {fill.shape} does not match the positions' {pos.shape[:2]}")
+            fill &= ~np.isnan(pos[..., 0])
+            fill.setflags(write=False)
+            object.__setattr__(self, "filled", fill if fill.any() else None)
         object.__setattr__(self, "joints", tuple(str(j) for j in self.joints))
         object.__setattr__(self, "positions", pos)
         object.__setattr__(self, "fps", float(self.fps))
@@ -159,6 +172,18 @@ class Take:
     def valid(self) -> np.ndarray:
         """``(F, J)`` bool: True where the sample was measured (not NaN)."""
         return ~np.isnan(self.positions[..., 0])
+
+    @property
+    def filled_mask(self) -> np.ndarray:
+        """``(F, J)`` bool: True where the sample was filled in, not measured (all False if none)."""
+        if self.filled is None:
+            return np.zeros(self.positions.shape[:2], dtype=bool)
+        return self.filled
+
+    @property
+    def measured(self) -> np.ndarray:
+        """``(F, J)`` bool: present and measured (:attr:`valid` and not :attr:`filled_mask`)."""
+        return self.valid & ~self.filled_mask
 
     @property
     def frames(self) -> np.ndarray:
@@ -191,7 +216,8 @@ class Take:
     def select(self, joints: list[str] | tuple[str, ...]) -> "Take":
         """The take restricted to ``joints``, in that order."""
         cols = [self.index(j) for j in joints]
-        return replace(self, joints=tuple(joints), positions=self.positions[:, cols])
+        fill = None if self.filled is None else self.filled[:, cols]
+        return replace(self, joints=tuple(joints), positions=self.positions[:, cols], filled=fill)
 
     def crop(self, start: int | None = None, stop: int | None = None) -> "Take":
         """Frames ``start <= frame < stop`` in the source's own numbering (``None``: open end).
@@ -205,7 +231,8 @@ class Take:
                              f"range {lo}:{hi} is outside the take's frames "
                              f"{self.first_frame}:{self.first_frame + self.n_frames}")
         i0, i1 = lo - self.first_frame, hi - self.first_frame
-        return replace(self, positions=self.positions[i0:i1], first_frame=lo)
+        fill = None if self.filled is None else self.filled[i0:i1]
+        return replace(self, positions=self.positions[i0:i1], first_frame=lo, filled=fill)
 
     def resample(self, fps: float) -> "Take":
         """The take at another rate, by linear interpolation in time.
@@ -213,7 +240,7 @@ class Take:
         New frame ``k`` is at time ``t_k = k / fps'``; the source time axis is
         ``t_i = (first_frame + i) / fps``. A new sample is interpolated from its two neighbours
         and is missing (NaN) when either neighbour is missing or it lies outside the take; it is
-        never extrapolated. At an integer ratio (119.88 → 59.94) every new frame lands exactly on
+        never extrapolated, and it is filled (:attr:`filled`) when a neighbour it draws on is. At an integer ratio (119.88 → 59.94) every new frame lands exactly on
         a source frame and the values are copied, not averaged.
         """
         new_rate = exact_rate(fps)
@@ -239,7 +266,10 @@ class Take:
         out = a * (1.0 - w) + b * w
         exact = (frac == 0.0)
         out[exact] = a[exact]
-        return replace(self, positions=out, fps=float(new_rate), first_frame=int(k0))
+        fill = None
+        if self.filled is not None:  # a new sample is filled when a neighbour it draws on is
+            fill = self.filled[lo] | (self.filled[hi] & ~exact[:, None])
+        return replace(self, positions=out, fps=float(new_rate), first_frame=int(k0), filled=fill)
 
     def with_up_axis(self, axis: str) -> "Take":
         """The take rotated (a proper rotation about the origin) so that ``axis`` points up."""

@@ -1,0 +1,129 @@
+"""Gap filling of visible joints: known trajectories are recovered, limits hold, marks survive."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wasou_ik.errors import InputError
+from wasou_ik.gap_filling import GapLimits, fill_gaps, find_gaps, matched_suit_donor, pattern_fill, spline_fill
+from wasou_ik.take import Take
+
+
+def _cubic(n: int) -> np.ndarray:
+    t = np.arange(n, dtype=float)
+    return np.stack([0.002 * t**3 - 0.3 * t**2 + 4 * t + 10, -0.001 * t**3 + 2 * t, 5.0 + 0 * t], axis=1)
+
+
+def test_find_gaps():
+    v = np.array([0, 0, 1, 1, 0, 1, 0, 0, 0, 1, 0], bool)
+    assert find_gaps(v) == [(0, 2), (4, 5), (6, 9), (10, 11)]
+    assert find_gaps(np.ones(4, bool)) == []
+
+
+def test_spline_recovers_a_cubic_exactly():
+    x = _cubic(60)
+    g = np.array(x)
+    g[20:32] = np.nan
+    np.testing.assert_allclose(spline_fill(g, 20, 32), x[20:32], atol=1e-8)
+
+
+def test_pattern_fill_carries_a_smooth_misfit():
+    """donor = truth + (constant + linear + quadratic drift): the fill is the truth exactly; the
+    donor alone is off by up to 90 mm, a spline of the take alone by much more on a wiggle."""
+    n = 200
+    t = np.arange(n, dtype=float)
+    truth = np.stack([300 * np.sin(t / 7.0), 200 * np.cos(t / 5.0), 1000 + 50 * np.sin(t / 3.0)], axis=1)
+    drift = np.stack([40 + 0.3 * t, -20 + 0.001 * t**2, 0 * t + 15], axis=1)
+    donor = truth - drift
+    x = np.array(truth)
+    x[80:140] = np.nan
+    got = pattern_fill(x, donor, 80, 140)
+    np.testing.assert_allclose(got, truth[80:140], atol=1e-6)
+    assert np.abs(spline_fill(x, 80, 140) - truth[80:140]).max() > 100
+    # an edge gap uses the misfit at its one edge
+    x2 = np.array(truth)
+    x2[:30] = np.nan
+    np.testing.assert_allclose(pattern_fill(x2, donor, 0, 30), donor[:30] + drift[30], atol=1e-9)
+
+
+def _take(x_by_joint: dict[str, np.ndarray], fps: float = 60.0) -> Take:
+    names = tuple(x_by_joint)
+    return Take(joints=names, positions=np.stack([x_by_joint[j] for j in names], axis=1), fps=fps, source="t")
+
+
+def test_fill_gaps_limits_methods_and_marks():
+    n = 300
+    a = _cubic(n)
+    b = a + 100.0
+    x = np.array(a)
+    x[10:18] = np.nan      # 8 frames: spline
+    x[100:150] = np.nan    # 50 frames: pattern
+    x[200:290] = np.nan    # 90 frames: longer than the pattern limit, stays missing
+    take = _take({"w": x, "h": b})
+    donor = np.stack([a, b], axis=1)
+    out = fill_gaps(take, ("w",), GapLimits(spline_max_frames=10, pattern_max_frames=60), donor[:, :1])
+    got = out.take
+    np.testing.assert_allclose(got.joint("w")[10:18], a[10:18], atol=1e-8)
+    np.testing.assert_allclose(got.joint("w")[100:150], a[100:150], atol=1e-8)
+    assert np.isnan(got.joint("w")[200:290]).all()
+    f = got.filled_mask
+    assert f[10:18, 0].all() and f[100:150, 0].all() and not f[:, 1].any()
+    assert f.sum() == 8 + 50 and (got.measured[:, 0] == np.isfinite(x[:, 0])).all()
+    assert [g.method for g in out.gaps] == ["spline", "pattern", ""]
+    assert out.summary() == {"gaps": 3, "spline_samples": 8, "pattern_samples": 50, "missing_samples": 90,
+                             "longest_unfilled_gap": 90}
+    # without a donor only the spline fills
+    sp = fill_gaps(take, ("w",), GapLimits(10, 60))
+    assert sp.summary()["spline_samples"] == 8 and sp.summary()["pattern_samples"] == 0
+
+
+def test_filled_marks_survive_take_operations():
+    n = 120
+    x = _cubic(n)
+    g = np.array(x)
+    g[40:46] = np.nan
+    take = fill_gaps(_take({"w": g, "h": x + 1}, fps=120.0), ("w",), GapLimits(10, 0)).take
+    assert take.filled_mask[:, 0].sum() == 6
+    assert take.select(["h", "w"]).filled_mask[:, 1].sum() == 6
+    assert take.crop(42, 100).filled_mask[:, 0].sum() == 4
+    half = take.resample(60.0)  # every second frame: rows 40, 42, 44 filled
+    assert half.filled_mask[:, 0].sum() == 3
+    third = take.resample(40.0)  # every third frame: 42, 45
+    assert third.filled_mask[:, 0].sum() == 2
+    odd = take.resample(50.0)  # interpolated frames that draw on a filled neighbour are filled
+    src = np.arange(odd.n_frames) * 120.0 / 50.0
+    expect = ((np.floor(src) >= 40) & (np.floor(src) <= 45)) | ((np.ceil(src) >= 40) & (np.ceil(src) <= 45))
+    np.testing.assert_array_equal(odd.filled_mask[:, 0], expect)
+    assert take.masked(["w"]).filled is None
+    with pytest.raises(InputError, match="filled"):
+        Take(joints=("a",), positions=np.zeros((3, 1, 3)), fps=30.0, filled=np.zeros((2, 1), bool))
+
+
+def test_matched_suit_donor_carries_the_suit_motion_by_the_reference_joint():
+    n = 50
+    t = np.arange(n, dtype=float)
+    head = np.stack([t, 0 * t, 1600 + 0 * t], axis=1)
+    wrist = head + np.stack([200 * np.sin(t / 4), 300 + 0 * t, -400 + 0 * t], axis=1)
+    suit = Take(joints=("head", "wrist"), positions=np.stack([head, wrist], axis=1), fps=60.0, first_frame=10)
+    suit_time = 10 + np.clip(t * 0.8 + 3.5, 0, n - 1)  # fractional suit frames
+    kim_head = np.stack([500 + t, 100 + 0 * t, 1650 + 0 * t], axis=1)
+    kim_head[5] = np.nan
+    d = matched_suit_donor(suit, suit_time, ("wrist", "head"), "head", kim_head,
+                           to_kimono=lambda x: x + np.array([7.0, 8.0, 9.0]))
+    s = suit_time - 10
+    lo = np.floor(s).astype(int)
+    w = s - lo
+    hi = np.minimum(lo + 1, n - 1)
+    rel = (wrist[lo] - head[lo]) * (1 - w[:, None]) + (wrist[hi] - head[hi]) * w[:, None]
+    ok = np.arange(n) != 5
+    np.testing.assert_allclose(d[ok, 0], kim_head[ok] + rel[ok], atol=1e-9)
+    wr = wrist[lo] * (1 - w[:, None]) + wrist[hi] * w[:, None]
+    np.testing.assert_allclose(d[5, 0], wr[5] + [7.0, 8.0, 9.0], atol=1e-9)
+    hd = head[lo] * (1 - w[:, None]) + head[hi] * w[:, None]  # the reference joint: by the rigid map
+    np.testing.assert_allclose(d[:, 1], hd + [7.0, 8.0, 9.0], atol=1e-9)
+
+
+def test_limits_are_checked():
+    with pytest.raises(InputError, match="spline_max_frames"):
+        GapLimits(spline_max_frames=-1)

@@ -1,0 +1,228 @@
+"""Gap filling of the kimono take's visible joints (before the IK).
+
+Sleeves and props hide the wrist markers for a while; a visible joint then has *gaps*: runs of
+missing samples. A gap is filled in one of two ways, chosen by its length ``L`` (frames at the
+take's rate) against the limits of :class:`GapLimits`:
+
+* **spline** (``L ≤ spline_max_frames``, interior gaps only): a cubic spline (not-a-knot)
+  through the ``SPLINE_CONTEXT`` nearest measured samples on each side,
+  ``x(k) = S(k)`` for the missing frames ``k``.
+* **pattern** (``spline_max_frames < L ≤ pattern_max_frames``, or a gap at either end of the
+  take): the suit's motion of the same joint over the matched suit times (the correspondence
+  ``s(k)``), carried by the kimono's reference joint where it is measured,
+
+  .. math::
+
+      P_j(k) = X^c_{re}(k) + X^m_j(s(k)) − X^m_{re}(s(k))
+
+  (else, and for the reference joint itself, ``P_j(k) = T(X^m_j(s(k)))`` with ``T`` the
+  matching's rigid map of the suit onto the kimono space), blended to the gap's edges: the misfit
+  ``r(k) = X^c_j(k) − P_j(k)``, measured around the gap, is carried across it by the same spline,
+
+  .. math::
+
+      x(k) = P_j(k) + S_r(k),
+
+  so the fill meets the measurement at both edges (position and trend) and follows the suit's
+  motion in between; an edge gap takes the misfit of its one edge.
+
+Longer gaps, and samples whose donor is missing, stay missing (and the IK solves those frames
+without the joint, flagged ``partial``). Nothing is filled silently: the filled samples are
+marked in :attr:`wasou_ik.take.Take.filled`, counted per method in :class:`GapFill`, and the
+IK reports them (status ``filled``; it may hold them to a looser bound, ``[ik] d_filled_mm``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Callable
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from .errors import InputError
+from .take import Take
+
+#: Measured samples used on each side of a gap by the spline.
+SPLINE_CONTEXT = 8
+
+SPLINE, PATTERN = "spline", "pattern"
+
+
+@dataclass(frozen=True)
+class GapLimits:
+    """Which gaps are filled, and how (lengths in frames at the kimono take's rate).
+
+    Attributes
+    ----------
+    spline_max_frames:
+        Interior gaps up to this length are filled by a cubic spline; 0 = never.
+    pattern_max_frames:
+        Longer gaps (and gaps at the take's ends) up to this length are filled from the matched
+        suit motion; 0 = never. Gaps longer than both limits stay missing.
+    """
+
+    spline_max_frames: int = 10
+    pattern_max_frames: int = 240
+
+    def __post_init__(self) -> None:
+        for name in ("spline_max_frames", "pattern_max_frames"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
+                raise InputError("gaps", name, f"must be a whole number of frames >= 0, got {v!r}")
+
+
+@dataclass(frozen=True)
+class Gap:
+    """One run of missing samples of one joint: rows ``start <= row < stop`` of the take."""
+
+    joint: str
+    start: int
+    stop: int
+    method: str  # "spline", "pattern" or "" (left missing)
+    filled: int  # samples filled (a pattern fill skips frames whose donor is missing)
+
+    @property
+    def length(self) -> int:
+        """Frames in the gap."""
+        return self.stop - self.start
+
+
+@dataclass(frozen=True)
+class GapFill:
+    """The take with its gaps filled, and what was done.
+
+    Attributes
+    ----------
+    take:
+        The filled take (its :attr:`~wasou_ik.take.Take.filled` marks every filled sample).
+    gaps:
+        Every gap found in the joints that were filled, in joint then frame order.
+    limits:
+        The limits used.
+    """
+
+    take: Take
+    gaps: tuple[Gap, ...]
+    limits: GapLimits
+
+    def count(self, method: str) -> int:
+        """Samples filled by ``method`` (``"spline"`` or ``"pattern"``); ``""`` = samples left missing."""
+        if method:
+            return sum(g.filled for g in self.gaps if g.method == method)
+        return sum(g.length - g.filled for g in self.gaps)
+
+    def summary(self) -> dict[str, int]:
+        """Counts for a run summary: gaps, filled samples per method, samples left missing."""
+        return {"gaps": len(self.gaps), "spline_samples": self.count(SPLINE), "pattern_samples": self.count(PATTERN),
+                "missing_samples": self.count(""),
+                "longest_unfilled_gap": max((g.length for g in self.gaps if g.filled < g.length), default=0)}
+
+
+def find_gaps(valid: np.ndarray) -> list[tuple[int, int]]:
+    """``(start, stop)`` rows of every run of ``False`` in the 1-D bool ``valid``."""
+    v = np.asarray(valid, dtype=bool)
+    edges = np.diff(np.concatenate([[1], v.astype(np.int8), [1]]))
+    starts = np.flatnonzero(edges == -1)
+    stops = np.flatnonzero(edges == 1)
+    return [(int(a), int(b)) for a, b in zip(starts, stops)]
+
+
+def spline_fill(x: np.ndarray, start: int, stop: int, context: int = SPLINE_CONTEXT) -> np.ndarray:
+    """``(stop − start, 3)``: a cubic spline through the ``context`` nearest measured samples on each
+    side of the interior gap ``start:stop`` of the ``(F, 3)`` trajectory ``x``."""
+    ok = np.isfinite(x).all(axis=1)
+    before = np.flatnonzero(ok[:start])[-context:]
+    after = start + (stop - start) + np.flatnonzero(ok[stop:])[:context]
+    if len(before) == 0 or len(after) == 0:
+        raise ValueError("spline_fill needs measured samples on both sides of the gap")
+    rows = np.concatenate([before, after])
+    if len(rows) < 4:
+        # too few points for a cubic: linear between the edges
+        t = (np.arange(start, stop) - before[-1]) / (after[0] - before[-1])
+        return x[before[-1]] * (1.0 - t[:, None]) + x[after[0]] * t[:, None]
+    return CubicSpline(rows.astype(float), x[rows], axis=0)(np.arange(start, stop, dtype=float))
+
+
+def pattern_fill(x: np.ndarray, donor: np.ndarray, start: int, stop: int, context: int = SPLINE_CONTEXT) -> np.ndarray:
+    """``(stop − start, 3)``: ``donor`` over the gap plus its misfit ``x − donor`` carried across
+    the gap by :func:`spline_fill` (module docstring); at an edge gap the misfit at the one edge.
+    NaN where the donor is missing. ``x`` and ``donor`` are ``(F, 3)``."""
+    r = x - donor
+    ok = np.isfinite(r).all(axis=1)
+    has_before, has_after = ok[:start].any(), ok[stop:].any()
+    if has_before and has_after:
+        corr = spline_fill(r, start, stop, context)
+    elif has_before or has_after:
+        edge = np.flatnonzero(ok[:start])[-1] if has_before else stop + np.flatnonzero(ok[stop:])[0]
+        corr = np.broadcast_to(r[edge], (stop - start, 3))
+    else:
+        return np.full((stop - start, 3), np.nan)
+    return donor[start:stop] + corr
+
+
+def matched_suit_donor(suit: Take, suit_time: np.ndarray, joints: tuple[str, ...], reference: str,
+                       kimono_reference_mm: np.ndarray,
+                       to_kimono: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
+    """``(K, len(joints), 3)``: the pattern ``P_j(k)`` of the module docstring for every kimono frame.
+
+    ``suit_time`` is the fractional suit frame (the suit's numbering) of each of the ``K`` kimono
+    frames; ``kimono_reference_mm`` ``(K, 3)`` the kimono's reference joint (NaN where missing);
+    ``to_kimono`` maps suit positions ``(..., 3)`` into the kimono's space (the correspondence's
+    rigid map; ``None`` = identity). The suit is interpolated linearly between its frames; NaN
+    outside it or next to a missing suit sample.
+    """
+    s = np.asarray(suit_time, dtype=float) - suit.first_frame
+    inside = (s >= 0) & (s <= suit.n_frames - 1)
+    sc = np.clip(s, 0, max(suit.n_frames - 1, 0))
+    lo = np.floor(sc).astype(np.int64)
+    hi = np.minimum(lo + 1, suit.n_frames - 1)
+    w = (sc - lo)[:, None, None]
+    cols = [suit.index(j) for j in joints] + [suit.index(reference)]
+    pos = suit.positions[:, cols]
+    at = pos[lo] * (1.0 - w) + pos[hi] * w
+    at[~inside] = np.nan
+    moved = at[:, :-1]
+    ref_k = np.asarray(kimono_reference_mm, dtype=float)
+    carried = ref_k[:, None, :] + (moved - at[:, -1:, :])
+    mapped = moved if to_kimono is None else np.asarray(to_kimono(moved), dtype=float).reshape(moved.shape)
+    use_ref = np.isfinite(carried).all(axis=2)
+    use_ref[:, [k for k, j in enumerate(joints) if j == reference]] = False
+    return np.where(use_ref[..., None], carried, mapped)
+
+
+def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.ndarray | None = None) -> GapFill:
+    """Fill the gaps of ``joints`` in ``take`` (module docstring); ``donor`` ``(F, len(joints), 3)``
+    is the pattern for every frame (:func:`matched_suit_donor`), ``None`` = spline only.
+
+    A joint that is missing in every frame has no gap to fill (nothing to blend to) and is left
+    as it is.
+    """
+    if donor is not None and np.shape(donor) != (take.n_frames, len(joints), 3):
+        raise InputError("gap filling", "donor", f"shape {np.shape(donor)} != {(take.n_frames, len(joints), 3)}")
+    pos = np.array(take.positions)
+    filled = np.array(take.filled_mask)
+    gaps: list[Gap] = []
+    for v, joint in enumerate(joints):
+        c = take.index(joint)
+        x = take.positions[:, c]
+        ok = np.isfinite(x).all(axis=1)
+        if not ok.any():
+            continue
+        for start, stop in find_gaps(ok):
+            n = stop - start
+            interior = start > 0 and stop < take.n_frames
+            values = None
+            method = ""
+            if interior and n <= limits.spline_max_frames:
+                values, method = spline_fill(x, start, stop), SPLINE
+            elif n <= limits.pattern_max_frames and donor is not None:
+                values, method = pattern_fill(x, donor[:, v], start, stop), PATTERN
+            got = 0
+            if values is not None:
+                good = np.isfinite(values).all(axis=1)
+                pos[start:stop, c][good] = values[good]
+                filled[start:stop, c] |= good
+                got = int(good.sum())
+            gaps.append(Gap(joint=joint, start=start, stop=stop, method=method if got else "", filled=got))
+    return GapFill(take=replace(take, positions=pos, filled=filled), gaps=tuple(gaps), limits=limits)
