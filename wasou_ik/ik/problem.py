@@ -10,7 +10,8 @@ Unknowns ``x = (t, δ, θ)``:
 
 Parameters ``p`` (so the NLP is built and compiled once and every frame only changes numbers):
 the reference configuration ``q_ref``, its joint positions ``X^ref`` (mm), the visible targets
-``X^c_j`` (mm), a mask ``m_j ∈ {0, 1}`` (0 for a target missing in that frame), and the pose
+``X^c_j`` (mm), a mask ``m_j ∈ [0, 1]`` (1 for a measured target, 0 for one missing in that
+frame, ``d / d_f`` for a gap-filled one, :mod:`wasou_ik.gap_filling`), and the pose
 model's prior on the hidden joints: means ``μ_h`` (mm) and inverse scales ``1/s_h`` (per mm; 0
 switches the term off, the default).
 
@@ -25,17 +26,19 @@ well defined):
 
 .. math::
 
-    \\min_x \\; w_v \\sum_{j ∈ J'} m_j ‖X_j(x) − X^c_j‖^2 / σ^2 + P(x)
+    \\min_x \\; w_v \\sum_{j ∈ J'} m_j^2 ‖X_j(x) − X^c_j‖^2 / σ^2 + P(x)
         + \\sum_{h ∈ J∖J'} ‖X_h(x) − μ_h‖^2 / s_h^2
 
 subject to the hard bound of §7.2 for every visible joint present in the frame,
 
 .. math::
 
-    g_j(x) = m_j ‖X_j(x) − X^c_j‖^2 ≤ d^2 \\quad (mm^2)
+    g_j(x) = m_j ‖X_j(x) − X^c_j‖^2 ≤ m_j d_j^2 \\quad (mm^2)
 
-where a missing joint gets the upper bound ``+∞`` (and ``m_j = 0``), and a re-solve "without the
-bound" sets every upper bound to ``+∞``. ``P`` is the posture term of :mod:`.posture` (the
+with ``d_j = d`` for a measured target and the looser ``d_f`` (``[ik] d_filled_mm``) for a filled
+one, which also counts ``(d / d_f)^2`` as much in the objective: a target known to within ``d_f``
+weighs like a measured one known to within ``d``. A missing joint gets the upper bound ``+∞``
+(and ``m_j = 0``), and a re-solve "without the bound" sets every upper bound to ``+∞``. ``P`` is the posture term of :mod:`.posture` (the
 matched suit pose's prior), the last sum the pose-model prior of :mod:`.prior_term` (weights from
 the two priors' uncertainties).
 """
@@ -218,10 +221,12 @@ class FrameModel:
         return np.array(self.q_of_x(x, q_ref)).ravel()
 
     def pack(self, q_ref: np.ndarray, x_ref_mm: np.ndarray, targets_mm: np.ndarray, prior_mm: np.ndarray | None = None,
-             prior_inv_s: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+             prior_inv_s: np.ndarray | None = None,
+             target_weight: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Parameter vector and presence mask for one frame; NaN targets become masked zeros.
 
-        ``x_ref_mm`` is ``(J, 3)``, ``targets_mm`` ``(V, 3)`` in the order of ``visible``.
+        ``x_ref_mm`` is ``(J, 3)``, ``targets_mm`` ``(V, 3)`` in the order of ``visible``;
+        ``target_weight`` ``(V,)`` the mask value ``m_j`` of each present target (default 1).
         """
         present = np.isfinite(targets_mm).all(axis=1)
         tg = np.where(present[:, None], targets_mm, 0.0)
@@ -231,6 +236,7 @@ class FrameModel:
         inv_s = np.zeros(nh) if prior_inv_s is None else np.asarray(prior_inv_s, float)
         usable = np.isfinite(mu).all(axis=1) & np.isfinite(inv_s)
         p = np.concatenate([np.asarray(q_ref, float), np.asarray(x_ref_mm, float).ravel(), tg.ravel(),
-                            present.astype(float), np.where(usable[:, None], mu, 0.0).ravel(),
+                            present * (1.0 if target_weight is None else np.asarray(target_weight, float)),
+                            np.where(usable[:, None], mu, 0.0).ravel(),
                             np.where(usable, inv_s, 0.0)])
         return p, present

@@ -10,7 +10,12 @@ code  name                meaning
 2     ``infeasible``      the hard bound could not be met; re-solved without it (flagged)
 3     ``no_targets``      every visible joint missing: not solved, positions NaN
 4     ``solver_failed``   IPOPT failed even without the bound; positions are its last iterate
+5     ``filled``          solved and within the bounds, every visible joint present, but some
+                          of them gap-filled (:mod:`wasou_ik.gap_filling`; held within ``d_f``)
 ====  ==================  ==================================================================
+
+A frame with missing *and* filled targets is ``partial``; :attr:`Reconstruction.filled` marks
+every filled target sample whatever the frame's status.
 """
 
 from __future__ import annotations
@@ -19,16 +24,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-OK, PARTIAL, INFEASIBLE, NO_TARGETS, SOLVER_FAILED = 0, 1, 2, 3, 4
+OK, PARTIAL, INFEASIBLE, NO_TARGETS, SOLVER_FAILED, FILLED = 0, 1, 2, 3, 4, 5
 
 #: Slack (mm) on the bound ``d`` when checking a point: IPOPT's constraint tolerance.
 BOUND_TOL_MM = 1e-3
 
 
-def within_d(error_mm: np.ndarray, d_mm: float) -> np.ndarray:
+def within_d(error_mm: np.ndarray, d_mm: float | np.ndarray) -> np.ndarray:
     """The one "within d" test: ``(..., |J'|)`` distances → ``(...)`` bool, True where every
     present (finite) visible joint is within ``d_mm +`` :data:`BOUND_TOL_MM` and at least one is
-    present."""
+    present (``d_mm`` a number, or one bound per target broadcast against ``error_mm``)."""
     err = np.asarray(error_mm, float)
     present = np.isfinite(err)
     return np.where(present, err <= d_mm + BOUND_TOL_MM, True).all(axis=-1) & present.any(axis=-1)
@@ -40,6 +45,7 @@ STATUS_LEGEND: dict[int, str] = {
     INFEASIBLE: "infeasible",
     NO_TARGETS: "no_targets",
     SOLVER_FAILED: "solver_failed",
+    FILLED: "filled",
 }
 
 
@@ -77,6 +83,10 @@ class Reconstruction:
         the window time divided by its frames).
     mode:
         ``"frame"`` or ``"trajectory"``.
+    filled:
+        ``(F, |J'|)`` bool: the target was gap-filled, not measured (``None``: none was).
+    d_filled_mm:
+        The bound the filled targets were held to (``None``: ``d_mm``).
     sigma_mm:
         ``(F, J)`` uncertainty of every joint in mm (:mod:`.prior_term`: the fused σ of the
         pose model and the matched pose for hidden joints, 0 for measured visible joints, NaN
@@ -97,6 +107,8 @@ class Reconstruction:
     seconds: np.ndarray = field(default_factory=lambda: np.zeros(0))
     mode: str = "frame"
     sigma_mm: np.ndarray | None = None
+    filled: np.ndarray | None = None
+    d_filled_mm: float | None = None
 
     @property
     def n_frames(self) -> int:
@@ -116,6 +128,22 @@ class Reconstruction:
         """Status name of every frame."""
         return [STATUS_LEGEND[int(s)] for s in self.status]
 
+    @property
+    def bound_mm(self) -> np.ndarray:
+        """``(F, |J'|)`` the bound each target was held to: ``d_mm``, ``d_filled_mm`` where filled."""
+        d = np.full(np.shape(self.visible_error_mm), float(self.d_mm))
+        if self.filled is not None and self.d_filled_mm is not None:
+            d[np.asarray(self.filled, bool)] = float(self.d_filled_mm)
+        return d
+
+    @property
+    def filled_frames(self) -> np.ndarray:
+        """``(F,)`` bool: some target of the frame was gap-filled."""
+        if self.filled is None:
+            return np.zeros(self.n_frames, dtype=bool)
+        return np.asarray(self.filled, bool).any(axis=1)
+
     def within_bound(self) -> np.ndarray:
-        """``(F,)`` bool: :func:`within_d` of every frame (False when no visible joint is present)."""
-        return within_d(self.visible_error_mm, self.d_mm)
+        """``(F,)`` bool: :func:`within_d` of every frame against each target's bound
+        (:attr:`bound_mm`; False when no visible joint is present)."""
+        return within_d(self.visible_error_mm, self.bound_mm)

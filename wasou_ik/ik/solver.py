@@ -53,7 +53,10 @@ class FrameSolution:
 class IKProblem:
     """``K`` frames to solve: ``q_ref`` ``(K, nq)`` reference configurations, ``x_ref_mm``
     ``(K, J, 3)`` their joint positions, ``targets_mm`` ``(K, |J'|, 3)`` visible targets (NaN =
-    missing), ``frames`` ``(K,)`` frame numbers at ``fps``, and the bound ``d_mm``."""
+    missing), ``frames`` ``(K,)`` frame numbers at ``fps``, and the bound ``d_mm``; ``filled``
+    ``(K, |J'|)`` marks gap-filled targets (:mod:`wasou_ik.gap_filling`), held within ``d_filled_mm``
+    (default ``d_mm``) and weighted ``(d_mm / d_filled_mm)²`` (:mod:`.problem`; the per-frame
+    solver; the others treat them as measured and still mark them)."""
 
     q_ref: np.ndarray
     x_ref_mm: np.ndarray
@@ -61,9 +64,23 @@ class IKProblem:
     frames: np.ndarray
     fps: float
     d_mm: float = 5.0
+    filled: np.ndarray | None = None
+    d_filled_mm: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "d_mm", check_d(self.d_mm))
+        if self.d_filled_mm is not None:
+            object.__setattr__(self, "d_filled_mm", check_d(self.d_filled_mm))
+        if self.filled is not None:
+            f = np.asarray(self.filled, dtype=bool)
+            if f.shape != np.shape(self.targets_mm)[:2]:
+                raise InputError("IK", "filled", f"mask shape {f.shape} does not match the targets' "
+                                 f"{np.shape(self.targets_mm)[:2]}")
+            object.__setattr__(self, "filled", f if f.any() else None)
+
+    def filled_row(self, i: int) -> np.ndarray | None:
+        """``(|J'|,)`` filled marks of frame ``i`` (``None`` when nothing is filled)."""
+        return None if self.filled is None else self.filled[i]
 
     @property
     def n_frames(self) -> int:
@@ -74,7 +91,8 @@ class IKProblem:
         """The problem on some rows only (e.g. COBYLA's sample of frames)."""
         rows = np.asarray(rows, dtype=np.int64)
         return replace(self, q_ref=self.q_ref[rows], x_ref_mm=self.x_ref_mm[rows], targets_mm=self.targets_mm[rows],
-                       frames=np.asarray(self.frames)[rows])
+                       frames=np.asarray(self.frames)[rows],
+                       filled=None if self.filled is None else self.filled[rows])
 
 
 def check_d(d_mm: float) -> float:
@@ -112,7 +130,9 @@ def assemble(solver: IKSolver, problem: IKProblem, solutions: Sequence[FrameSolu
                           status=np.array([s.status for s in solutions], dtype=np.int64), visible_joints=solver.visible,
                           visible_error_mm=err, d_mm=problem.d_mm, ipopt_status=tuple(s.ipopt_status for s in solutions),
                           iterations=np.array([s.iterations for s in solutions], dtype=np.int64),
-                          seconds=np.array([s.seconds for s in solutions], dtype=float), mode=solver.name)
+                          seconds=np.array([s.seconds for s in solutions], dtype=float), mode=solver.name,
+                          filled=None if problem.filled is None else problem.filled & np.isfinite(err),
+                          d_filled_mm=problem.d_filled_mm if problem.filled is not None else None)
 
 
 #: Solver names, in the order the CLI lists them.
