@@ -179,8 +179,23 @@ class IKSection:
                                "matched suit pose) relative to the visible-joint objective; 1 = the IK's tuned weights. "
                                "The paper has no explicit term (COBYLA stops near its start).",
                                minimum=0.0, exclusive=True)
+    d_filled_mm: float = _f(5.0, "Bound on a gap-filled visible joint (`[gaps]`), which also weighs "
+                            "(d / d_filled)² as much as a measured one in the objective; = d_mm: filled samples are "
+                            "treated as measured (but still marked).", minimum=0.0, exclusive=True)
     mode: str = _f("frame", "`frame`: one NLP per kimono frame (the paper); `trajectory`: windows of frames with a "
                    "smoothness term.", paper="per frame, COBYLA (§8.3)", choices=("frame", "trajectory"))
+
+
+@dataclass(frozen=True)
+class GapsSection:
+    """``[gaps]``: gap filling of the kimono take's visible joints before the IK
+    (:mod:`wasou_ik.gap_filling`; not in the paper). Lengths are frames at the rate the IK runs at."""
+
+    spline_max_frames: int = _f(60, "Gaps up to this many frames are filled by a cubic spline through the measured "
+                                "samples on both sides (before matching); 0 = none.", minimum=0)
+    pattern_max_frames: int = _f(240, "Longer gaps (and gaps at either end of the take) up to this many frames are "
+                                 "filled from the matched suit motion of the joint, blended to the gap's edges "
+                                 "(after matching); 0 = none. Longer gaps stay missing.", minimum=0)
 
 
 @dataclass(frozen=True)
@@ -235,6 +250,7 @@ class TakeConfig:
     timing: TimingSection = _f(None, "Timing.", factory=TimingSection)
     matching: MatchingSection = _f(None, "Matching.", factory=MatchingSection)
     ik: IKSection = _f(None, "IK.", factory=IKSection)
+    gaps: GapsSection = _f(None, "Gap filling.", factory=GapsSection)
     camera: list[CameraSection] = _f(None, "Cameras.", factory=list)
     outputs: OutputsSection = _f(None, "Outputs.", factory=OutputsSection)
     source: str = field(default="<memory>", metadata={"internal": True})
@@ -506,6 +522,7 @@ _SECTIONS: tuple[tuple[str, type, str], ...] = (
     ("[timing]", TimingSection, "timing"),
     ("[matching]", MatchingSection, "matching"),
     ("[ik]", IKSection, "ik"),
+    ("[gaps]", GapsSection, "gaps"),
     ("[[camera]]", CameraSection, "camera"),
     ("[outputs]", OutputsSection, "outputs"),
 )
