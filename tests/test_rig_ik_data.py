@@ -24,12 +24,17 @@ from wasou_ik.io.npz_format import write_npz
 from wasou_ik.rig import load_rig, parse_rig
 
 #: paper25 joint -> the studio rig's name (Mixamo-like; note the clavicle is "Shoulder" here and
-#: paper25's shoulder is "Arm": a name-keyed table in code would silently mix them up).
+#: paper25's shoulder is "Arm": a name-keyed table in code would silently mix them up). Pinocchio
+#: orders a URDF's joints by name; these names keep paper25's order among siblings (LeftUpLeg <
+#: LowerBack < RightUpLeg, LeftShoulder < Neck < RightShoulder), so the NLPs are the same up to
+#: the names and the figures must agree to rounding. (With another order the unknowns come in
+#: another order; the IK then agrees to IPOPT's tolerance except at ill-conditioned frames, where
+#: it may take another path: up to 0.5 mm of occluded MPJPE on the five pairs, README.)
 RENAME = {
     "hip": "Hips", "right_pelvis": "RightUpLeg", "right_knee": "RightLeg", "right_ankle": "RightFoot",
     "right_toe_base": "RightToeBase", "right_toe_end": "RightToe_End", "left_pelvis": "LeftUpLeg",
     "left_knee": "LeftLeg", "left_ankle": "LeftFoot", "left_toe_base": "LeftToeBase",
-    "left_toe_end": "LeftToe_End", "lower_spine": "Spine", "middle_spine": "Spine1", "upper_spine": "Spine2",
+    "left_toe_end": "LeftToe_End", "lower_spine": "LowerBack", "middle_spine": "Spine1", "upper_spine": "Spine2",
     "right_clavicle": "RightShoulder", "right_shoulder": "RightArm", "right_elbow": "RightForeArm",
     "right_wrist": "RightHand", "left_clavicle": "LeftShoulder", "left_shoulder": "LeftArm",
     "left_elbow": "LeftForeArm", "left_wrist": "LeftHand", "neck": "Neck", "head": "Head",
@@ -83,7 +88,7 @@ def test_rig_without_ik_tables_names_joints_and_defaults(tmp_path):
     assert "root rotation weight 50/rad² for Hips" in msg
     assert "joint limits ±360° for the same joints" in msg
     assert "no re-orientation of the reference pose (no feet)" in msg
-    assert PostureWeights.for_rig(rig).angle_weight("Spine") == 1.0
+    assert PostureWeights.for_rig(rig).angle_weight("LowerBack") == 1.0
 
 
 def test_partial_tables_name_only_the_missing_joints(tmp_path):
@@ -96,7 +101,7 @@ def test_partial_tables_name_only_the_missing_joints(tmp_path):
 
 @pytest.mark.parametrize("edit, field, problem", [
     (('feet = ["LeftFoot", "RightFoot"]', 'feet = ["LeftFoot", "LeftLeg"]'), "feet", "visible joint"),
-    (("Spine = 20.0", "Spine = -1.0"), "posture.Spine", "finite number >= 0"),
+    (("LowerBack = 20.0", "LowerBack = -1.0"), "posture.LowerBack", "finite number >= 0"),
     (("Neck = 20.0", "HeadTop_End = 2.0"), "posture.HeadTop_End", "leaf joint"),
     (("y = [-10, 160]", "y = [160, -10]"), "limits.RightLeg.y", "lower <= upper"),
     (("y = [-10, 160]", "w = [-10, 160]"), "limits.RightLeg.w", "axis must be x, y or z"),
@@ -115,14 +120,8 @@ def test_bad_ik_tables_name_the_field(tmp_path, edit, field, problem):
 
 
 def test_renamed_rig_reaches_paper25_figures_on_a_renamed_pair(shared_data, tmp_path, caplog):
-    """cmu_slowwalk 007_04 -> 007_05 (258 frames): the studio rig's figures equal paper25's.
-
-    The studio rig lists its joints in paper25's order, but Pinocchio orders a URDF's joints by
-    name, so the unknowns of the suit fit and the IK come in another order. The suit fit then
-    agrees to ~1e-7 mm, and the IK to that except at ill-conditioned frames, where IPOPT takes
-    another path to another point within d (here one frame of 258: 0.05 mm of occluded MPJPE;
-    on all five pairs at most 0.5 mm, dance). Without the tables the same rig is clearly worse:
-    the failure this fixes."""
+    """cmu_slowwalk 007_04 -> 007_05 (258 frames): the studio rig's figures equal paper25's (to
+    1e-6 mm). Without the tables the same rig is clearly worse: the failure this fixes."""
     rig_path = tmp_path / "studio25.toml"
     rig_path.write_text(_renamed_rig_text(), encoding="utf-8")
     studio = load_rig(rig_path)
@@ -138,12 +137,12 @@ def test_renamed_rig_reaches_paper25_figures_on_a_renamed_pair(shared_data, tmp_
     ev_studio, _, _ = evaluate_pair(s_copy, k_copy, studio)
     a, b = ev_paper.ik, ev_studio.ik
     assert b.frames == a.frames and ev_studio.status_counts == ev_paper.status_counts
-    assert b.occluded_mpjpe_mm == pytest.approx(a.occluded_mpjpe_mm, abs=0.1)
+    assert b.occluded_mpjpe_mm == pytest.approx(a.occluded_mpjpe_mm, abs=1e-6)
     for j, v in a.per_joint_mm.items():
-        assert b.per_joint_mm[RENAME[j]] == pytest.approx(v, abs=0.5), j
+        assert b.per_joint_mm[RENAME[j]] == pytest.approx(v, abs=1e-6), j
     assert b.within_d_fraction == a.within_d_fraction == 1.0
     assert ev_studio.baselines["copy"].occluded_mpjpe_mm == pytest.approx(
-        ev_paper.baselines["copy"].occluded_mpjpe_mm, abs=1e-3)
+        ev_paper.baselines["copy"].occluded_mpjpe_mm, abs=1e-6)
     assert ev_studio.warnings == () and ev_paper.warnings == ()
 
     bare_path = tmp_path / "bare.toml"
