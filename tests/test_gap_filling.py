@@ -127,3 +127,37 @@ def test_matched_suit_donor_carries_the_suit_motion_by_the_reference_joint():
 def test_limits_are_checked():
     with pytest.raises(InputError, match="spline_max_frames"):
         GapLimits(spline_max_frames=-1)
+
+
+def test_evaluation_fills_marks_and_reports_gaps(shared_data):
+    """cmu_slowwalk 007_05 (frames 0-150) with two wrist gaps: one of 8 frames (spline, before the
+    matching) and one of 40 (matched suit motion, after it). The filled targets are marked in the
+    IK's result and status, counted in the evaluation, and the hidden joints come out closer to
+    the truth than without filling (same frames, same run)."""
+    from wasou_ik.evaluation.evaluate import evaluate_pair
+    from wasou_ik.ik.result import FILLED
+    from wasou_ik.io import load_take
+    from wasou_ik.rig import load_rig
+
+    rig = load_rig()
+    suit = load_take(shared_data / "cmu_slowwalk" / "007_04.bvh", rig=rig).crop(1, 181)
+    second = load_take(shared_data / "cmu_slowwalk" / "007_05.bvh", rig=rig).crop(1, 151)
+    pos = np.array(second.positions)
+    w = second.index("right_wrist")
+    pos[30:38, w] = np.nan
+    pos[80:120, w] = np.nan
+    dropped = Take(joints=second.joints, positions=pos, fps=second.fps, source="dropped", first_frame=1)
+    nofill, rec0, _ = evaluate_pair(suit, dropped, rig)
+    ev, rec, ctx = evaluate_pair(suit, dropped, rig, gaps=GapLimits(spline_max_frames=10, pattern_max_frames=60),
+                                 d_filled_mm=10.0)
+    assert ev.gaps == {"gaps": 2, "spline_samples": 8, "pattern_samples": 40, "missing_samples": 0,
+                       "longest_unfilled_gap": 0}
+    v = rig.visible.index("right_wrist")
+    assert rec.filled[:, v].sum() == 48 and rec.filled.sum() == 48
+    assert (rec.status[rec.filled[:, v]] == FILLED).all() and ev.status_counts["filled"] == 48
+    assert rec0.filled is None and nofill.status_counts.get("partial") == 48
+    assert rec.d_filled_mm == 10.0 and rec.within_bound().all()
+    # the fill against the dropped truth, and what it buys the hidden joints
+    err = np.linalg.norm(ctx.ik.targets_mm[:, v] - second.joint("right_wrist"), axis=1)[rec.filled[:, v]]
+    assert err.max() < 150.0
+    assert ev.ik.occluded_mpjpe_mm < nofill.ik.occluded_mpjpe_mm

@@ -112,6 +112,12 @@ class GapFill:
             return sum(g.filled for g in self.gaps if g.method == method)
         return sum(g.length - g.filled for g in self.gaps)
 
+    def then(self, later: "GapFill") -> "GapFill":
+        """This fill followed by ``later`` (run on this one's take): the gaps this one filled and
+        every gap of ``later``, ``later``'s take and limits."""
+        return GapFill(take=later.take, gaps=tuple(g for g in self.gaps if g.method) + later.gaps,
+                       limits=later.limits)
+
     def summary(self) -> dict[str, int]:
         """Counts for a run summary: gaps, filled samples per method, samples left missing."""
         return {"gaps": len(self.gaps), "spline_samples": self.count(SPLINE), "pattern_samples": self.count(PATTERN),

@@ -305,17 +305,24 @@ def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: boo
     timed("suit_fit", t0)
 
     params, anchors = _match_params(cfg)
+    from .gap_filling import GapLimits
+
+    limits = GapLimits(cfg.gaps.spline_max_frames, cfg.gaps.pattern_max_frames)
     t0 = time.perf_counter()
     with progress.stage("matching", total=params.iterations, unit="iter") as st:
-        corr = steps.match_takes(suit, kimono, rig, params=params, anchors=anchors, solver=cfg.matching.solver)
+        filled = steps.fill_gaps(kimono, rig, limits)  # short gaps by spline before the matching
+        corr = steps.match_takes(suit, filled.take, rig, params=params, anchors=anchors, solver=cfg.matching.solver)
         st.set(int(corr.iterations), int(corr.iterations))  # the matcher reports no progress of its own
+        filled = filled.then(steps.fill_gaps(filled.take, rig, limits, suit, corr))  # longer: matched suit motion
     timed("matching", t0)
 
     t0 = time.perf_counter()
     with progress.stage("IK", total=kimono.n_frames, unit="frame") as st:
-        ik = steps.prepare_ik(actor, suit, suit_fit, steps.require_joints(kimono, rig.joints, "kimono"), corr, rig)
+        ik = steps.prepare_ik(actor, suit, suit_fit, steps.require_joints(filled.take, rig.joints, "kimono"), corr,
+                              rig)
         rec = steps.solve_ik(ik, d_mm=cfg.ik.d_mm, mode=cfg.ik.mode,
-                             weights=steps.posture_weights(rig, cfg.ik.posture_weight), progress=st.callback)
+                             weights=steps.posture_weights(rig, cfg.ik.posture_weight), progress=st.callback,
+                             d_filled_mm=cfg.ik.d_filled_mm)
     timed("ik", t0)
 
     # the suit pose at each kimono frame's matched time (copy baseline, green overlay layer)
@@ -344,7 +351,8 @@ def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: boo
             st.update()
     timed("projection", t0)
 
-    summary = build_summary(cfg, rig, prepared, actor, actor_source, suit_fit, corr, rec, copy_pos, cams)
+    summary = build_summary(cfg, rig, prepared, actor, actor_source, suit_fit, corr, rec, copy_pos, cams,
+                            gaps=filled.summary())
 
     t0 = time.perf_counter()
     with progress.stage("outputs"):
@@ -361,8 +369,10 @@ def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: boo
 
 # ---------------------------------------------------------------------------------------- summary
 def build_summary(cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: ActorModel, actor_source: str,
-                  suit_fit: SuitFit, corr: Correspondence, rec: Reconstruction, copy_pos: np.ndarray, cams: list[CameraResult]) -> dict:
-    """The numbers of the run (the content of ``summary.json``; no wall times: deterministic)."""
+                  suit_fit: SuitFit, corr: Correspondence, rec: Reconstruction, copy_pos: np.ndarray, cams: list[CameraResult],
+                  gaps: dict[str, int] | None = None) -> dict:
+    """The numbers of the run (the content of ``summary.json``; no wall times: deterministic);
+    ``gaps``: what gap filling did (:meth:`wasou_ik.gap_filling.GapFill.summary`)."""
     from .ik.result import STATUS_LEGEND
 
     suit, kimono = prepared.suit, prepared.kimono
@@ -398,7 +408,10 @@ def build_summary(cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: Act
             "visible_within_d_fraction": float(within.sum() / max(1, solved.sum())),
             "visible_max_mm": float(np.nanmax(worst)) if solved.any() else float("nan"),
             "visible_median_mm": float(np.nanmedian(err)) if present.any() else float("nan"),
+            "filled_frames": int(rec.filled_frames.sum()),
+            "d_filled_mm": rec.d_filled_mm,
         },
+        "gaps": dict(gaps or {}),
         "cameras": {c.name: {"video_fps": c.video_fps, "image_size": list(c.camera.image_size),
                              "video_frames": int(len(c.rows)),
                              "labelled_keypoints": int(np.sum(np.asarray(c.labels.v) > 0)),

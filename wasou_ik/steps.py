@@ -46,6 +46,7 @@ if TYPE_CHECKING:  # the step packages are imported lazily (fast CLI start)
     from .camera.camera_file import Camera
     from .camera.coco import KeypointLabels
     from .camera.projection import Projection
+    from .gap_filling import GapFill, GapLimits
     from .ik.posture import PostureWeights
     from .ik.per_frame import IpoptSettings
     from .ik.reference import ReferencePoses
@@ -206,6 +207,42 @@ class IKInput:
     targets_mm: np.ndarray
     frames: np.ndarray
     fps: float
+    filled: np.ndarray | None = None
+
+
+def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = None,
+              corr: Correspondence | None = None) -> GapFill:
+    """Gap filling of the kimono take's visible joints (:mod:`wasou_ik.gap_filling`), in two calls:
+
+    * before matching (no ``corr``): the gaps up to ``limits.spline_max_frames`` by spline, so
+      that the matching sees whole trajectories;
+    * after matching (``suit`` and ``corr``): the longer ones up to ``limits.pattern_max_frames``
+      from the matched suit motion, carried by the kimono's reference joint. The reference joint
+      itself is filled by spline only: carried by the matching's rigid map instead, its fill was
+      350-530 mm off on ``cmu_slowwalk`` (the two walks take different paths), and a wrong head
+      misplaces the whole reference pose; its longer gaps stay missing (the IK then aligns those
+      frames by the matching's offset, as before).
+
+    Filled samples are marked in the returned take (:attr:`Take.filled`).
+    """
+    from .gap_filling import GapLimits as _Limits
+    from .gap_filling import fill_gaps as _fill
+    from .gap_filling import matched_suit_donor
+
+    joints = tuple(j for j in rig.visible if j in kimono.joints)
+    if corr is None or suit is None:
+        out = _fill(kimono, joints, _Limits(limits.spline_max_frames, 0))
+    else:
+        others = tuple(j for j in joints if j != rig.reference)
+        donor = matched_suit_donor(suit, corr.suit_time(kimono.frames), others, rig.reference,
+                                   kimono.joint(rig.reference))
+        out = _fill(kimono, others, limits, donor)
+    if out.gaps:
+        s = out.summary()
+        log.info("%s: gap filling: %d spline and %d pattern samples filled, %d left missing (longest gap %d frames)",
+                 kimono.source or "kimono", s["spline_samples"], s["pattern_samples"], s["missing_samples"],
+                 s["longest_unfilled_gap"])
+    return out
 
 
 def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, corr: Correspondence, rig: Rig,
@@ -232,7 +269,8 @@ def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, c
         ref = align_to_visible(copy, targets, tuple(rig.joints), tuple(rig.visible), kimono.fps,
                                reference_joint=rig.reference, feet=rig.feet)
     return IKInput(rig=rig, actor=actor, fk=fk, layout=layout, reference=ref, copy=copy, targets_mm=targets,
-                   frames=np.asarray(kimono.frames, dtype=np.int64), fps=float(kimono.fps))
+                   frames=np.asarray(kimono.frames, dtype=np.int64), fps=float(kimono.fps),
+                   filled=kimono.select(list(rig.visible)).filled)
 
 
 def posture_weights(rig: Rig, posture_weight: float | None = None) -> PostureWeights:
@@ -247,12 +285,13 @@ def posture_weights(rig: Rig, posture_weight: float | None = None) -> PostureWei
 
 def solve_ik(ik: IKInput, *, d_mm: float = 5.0, mode: str = "frame", weights: PostureWeights | None = None,
              settings: IpoptSettings | None = None, window: int = 20, overlap: int = 6,
-             progress: ProgressFn | None = None) -> Reconstruction:
+             progress: ProgressFn | None = None, d_filled_mm: float | None = None) -> Reconstruction:
     """STEP 3 on a prepared take: every rig joint of every kimono frame, visible joints within ``d``.
 
     ``mode`` names the solver of :mod:`wasou_ik.ik.solver` (``"frame"``: IPOPT per frame;
     ``"trajectory"``: IPOPT over windows of ``window`` frames overlapping by ``overlap``);
-    ``weights`` default to the rig's (:func:`posture_weights`).
+    ``weights`` default to the rig's (:func:`posture_weights`); gap-filled targets (``ik.filled``)
+    are held within ``d_filled_mm`` (default ``d_mm``) and marked in the result.
     """
     from .ik.solver import IKProblem, make_solver
 
@@ -260,7 +299,8 @@ def solve_ik(ik: IKInput, *, d_mm: float = 5.0, mode: str = "frame", weights: Po
     weights = weights if weights is not None else posture_weights(rig)
     solver = make_solver(mode, ik.fk, ik.layout, tuple(rig.joints), tuple(rig.visible), weights,
                          settings=settings, window=window, overlap=overlap, progress=progress)
-    problem = IKProblem(ik.reference.q, ik.reference.positions_mm, ik.targets_mm, ik.frames, ik.fps, d_mm)
+    problem = IKProblem(ik.reference.q, ik.reference.positions_mm, ik.targets_mm, ik.frames, ik.fps, d_mm,
+                        filled=ik.filled, d_filled_mm=d_filled_mm)
     return solver.reconstruct(problem)
 
 

@@ -33,6 +33,7 @@ from ..rig import Rig
 from ..take import Take
 
 if TYPE_CHECKING:
+    from ..gap_filling import GapFill, GapLimits
     from ..ik.per_frame import IpoptSettings
     from ..ik.posture import PostureWeights
 from .baselines import cobyla_comparison, copy_figures
@@ -69,7 +70,8 @@ class PairContext:
     """Everything computed before the IK (kept so that benchmarks can rerun the IK alone).
 
     ``ik`` is the production IK input (:class:`wasou_ik.steps.IKInput`); ``truth_mm`` the
-    second take's every joint, the hidden ground truth.
+    second take's every joint, the hidden ground truth; ``gaps`` what gap filling did (``None``:
+    not run).
     """
 
     rig: Rig
@@ -80,6 +82,7 @@ class PairContext:
     ik: steps.IKInput
     truth_mm: np.ndarray
     seconds: dict[str, float] = field(default_factory=dict)
+    gaps: GapFill | None = None
 
     @property
     def actor(self):
@@ -113,7 +116,7 @@ class PairContext:
 
 
 def prepare_pair(suit: Take, second: Take, rig: Rig, *, match_fps: float | None = None, solver: str = "trws",
-                 match_params=None, align: bool = True) -> PairContext:
+                 match_params=None, align: bool = True, gaps: GapLimits | None = None) -> PairContext:
     """Steps 1-3 of the module docstring (``align=False``: the IK starts from the copy pose).
 
     A rig without its IK tables gets one warning line naming the joints and the defaults used."""
@@ -126,14 +129,25 @@ def prepare_pair(suit: Take, second: Take, rig: Rig, *, match_fps: float | None 
     fit = steps.fit_suit(actor, suit)
     secs["actor_fit"] = time.perf_counter() - t0
     kimono, _truth = steps.hide_occluded(second, rig)
+    filled = None
+    if gaps is not None:  # short gaps before the matching, longer ones from the matched suit motion
+        t0 = time.perf_counter()
+        filled = steps.fill_gaps(kimono, rig, gaps)
+        kimono = filled.take
+        secs["gaps"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     corr = steps.match_takes(suit, kimono, rig, params=match_params, solver=solver, fps=match_fps)
     secs["match"] = time.perf_counter() - t0
+    if gaps is not None and filled is not None:
+        t0 = time.perf_counter()
+        filled = filled.then(steps.fill_gaps(kimono, rig, gaps, suit, corr))
+        kimono = filled.take
+        secs["gaps"] += time.perf_counter() - t0
     t0 = time.perf_counter()
     ik = steps.prepare_ik(actor, suit, fit, kimono, corr, rig, align=align)
     secs["reference"] = time.perf_counter() - t0
     return PairContext(rig=rig, suit=suit, second=second, q_suit=fit.q, correspondence=corr, ik=ik,
-                       truth_mm=np.array(second.positions), seconds=secs)
+                       truth_mm=np.array(second.positions), seconds=secs, gaps=filled)
 
 
 @dataclass(frozen=True)
@@ -150,6 +164,7 @@ class Evaluation:
     status_counts: dict[str, int]
     cobyla: dict = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
+    gaps: dict[str, int] = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         """One JSON object: the IK figures at top level, plus ``baselines``, ``seconds`` etc."""
@@ -159,7 +174,7 @@ class Evaluation:
             "seconds": dict(self.seconds), "mode": self.mode, "d_mm": self.d_mm,
             "ratio_to_copy": self.ratio_to_copy, "ik_ms_per_frame_median": self.ik_ms_per_frame_median,
             "status_counts": dict(self.status_counts), "cobyla_vs_ipopt": dict(self.cobyla),
-            "warnings": list(self.warnings),
+            "warnings": list(self.warnings), "gaps": dict(self.gaps),
         })
         return _clean(d)
 
@@ -167,16 +182,18 @@ class Evaluation:
 def evaluate_pair(suit: Take, second: Take, rig: Rig, *, d_mm: float = 5.0, mode: str = "frame", cobyla: int = 0,
                   weights: PostureWeights | None = None, settings: IpoptSettings | None = None,
                   match_fps: float | None = None, solver: str = "trws", window: int = 20, overlap: int = 6,
-                  ctx: PairContext | None = None) -> tuple[Evaluation, Reconstruction, PairContext]:
-    """The whole evaluation (see the module docstring)."""
+                  ctx: PairContext | None = None, gaps: GapLimits | None = None,
+                  d_filled_mm: float | None = None) -> tuple[Evaluation, Reconstruction, PairContext]:
+    """The whole evaluation (see the module docstring); ``gaps`` fills the kimono take's visible
+    gaps (:func:`wasou_ik.steps.fill_gaps`), held within ``d_filled_mm`` by the IK."""
     if cobyla < 0:
         raise InputError("evaluation", "cobyla", f"number of frames must be >= 0, got {cobyla}")
     if ctx is None:
-        ctx = prepare_pair(suit, second, rig, match_fps=match_fps, solver=solver)
+        ctx = prepare_pair(suit, second, rig, match_fps=match_fps, solver=solver, gaps=gaps)
     secs = dict(ctx.seconds)
     t0 = time.perf_counter()
     rec = steps.solve_ik(ctx.ik, d_mm=d_mm, mode=mode, weights=weights, settings=settings, window=window,
-                         overlap=overlap)
+                         overlap=overlap, d_filled_mm=d_filled_mm)
     secs["ik"] = time.perf_counter() - t0
     d = rec.d_mm
     joints = rig.joints
@@ -195,7 +212,8 @@ def evaluate_pair(suit: Take, second: Take, rig: Rig, *, d_mm: float = 5.0, mode
     counts = {s: names.count(s) for s in sorted(set(names))}
     ev = Evaluation(ik=ik_fig, baselines=baselines, seconds=secs, mode=mode, d_mm=d, ratio_to_copy=float(ratio),
                     ik_ms_per_frame_median=1000.0 * ik_fig.seconds_per_frame_median, status_counts=counts, cobyla=cob,
-                    warnings=tuple(w for w in (rig.ik_defaults_warning(), suit.map_warning(), second.map_warning()) if w))
+                    warnings=tuple(w for w in (rig.ik_defaults_warning(), suit.map_warning(), second.map_warning()) if w),
+                    gaps=ctx.gaps.summary() if ctx.gaps is not None else {})
     return ev, rec, ctx
 
 

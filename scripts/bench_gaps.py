@@ -1,0 +1,129 @@
+#!/usr/bin/env python
+"""Benchmark of gap filling (issue 12, item 7): how much the occluded MPJPE rises when 20 % of the
+visible joints' samples are missing in gaps, with and without filling, in the same run.
+
+For each of the five shared pairs (the second take plays the kimono take, its hidden joints kept
+as ground truth), ``wasou-ik evaluate``'s path runs three times on the same frames:
+
+* **full**: every visible sample present (the baseline);
+* **no fill**: ``--fraction`` of each visible joint's samples dropped in gaps of ``--min``..``--max``
+  frames (at the second take's rate, seeded, gaps apart by at least one frame), frames with a
+  missing joint solved without it (``partial``);
+* **filled**: the same drops, filled by :mod:`wasou_ik.gap_filling` with the take-file defaults
+  (``[gaps]``, ``[ik] d_filled_mm``) or the values given here.
+
+It prints the occluded MPJPE of each, the rise over the full run (%), the filling's own error on
+the dropped samples (filled position against the dropped truth, mm) and the samples filled per
+method. Usage::
+
+    python scripts/bench_gaps.py [--pairs walk sword dance dribble slowwalk] [--seed 0]
+                                 [--fraction 0.2] [--min 5] [--max 60]
+                                 [--spline-max N] [--pattern-max N] [--d-filled MM]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from wasou_ik import steps  # noqa: E402
+from wasou_ik.config import GapsSection, IKSection  # noqa: E402
+from wasou_ik.evaluation.evaluate import evaluate_pair, prepare_pair  # noqa: E402
+from wasou_ik.gap_filling import GapLimits  # noqa: E402
+from wasou_ik.rig import load_rig  # noqa: E402
+from wasou_ik.take import Take  # noqa: E402
+
+PAIRS: dict[str, tuple[str, str]] = {
+    "walk": ("cmu_131/131_01.bvh", "cmu_131/131_02.bvh"),
+    "sword": ("cmu_sword/002_08.bvh", "cmu_sword/002_09.bvh"),
+    "dance": ("cmu_dance/005_19.bvh", "cmu_dance/005_20.bvh"),
+    "dribble": ("cmu_dribble/006_02.bvh", "cmu_dribble/006_03.bvh"),
+    "slowwalk": ("cmu_slowwalk/007_04.bvh", "cmu_slowwalk/007_05.bvh"),
+}
+
+
+def drop_mask(n_frames: int, rng: np.random.Generator, fraction: float, lo: int, hi: int) -> np.ndarray:
+    """``(F,)`` bool, True on ``round(fraction · F)`` frames in gaps of ``lo``..``hi`` frames placed
+    at random, never touching each other (the last gap is shortened to hit the count, not below ``lo``)."""
+    target = int(round(fraction * n_frames))
+    drop = np.zeros(n_frames, dtype=bool)
+    for _ in range(100000):
+        left = target - int(drop.sum())
+        if left <= 0:
+            break
+        n = int(rng.integers(lo, hi + 1))
+        n = min(n, left) if left >= lo else lo
+        start = int(rng.integers(0, n_frames - n + 1))
+        if drop[max(0, start - 1):min(n_frames, start + n + 1)].any():
+            continue
+        drop[start:start + n] = True
+    return drop
+
+
+def with_drops(take: Take, joints: tuple[str, ...], seed: int, fraction: float, lo: int, hi: int) -> Take:
+    """``take`` with each of ``joints`` missing on its own seeded :func:`drop_mask`."""
+    rng = np.random.default_rng(seed)
+    pos = np.array(take.positions)
+    for j in joints:
+        pos[drop_mask(take.n_frames, rng, fraction, lo, hi), take.index(j)] = np.nan
+    return dataclasses.replace(take, positions=pos)
+
+
+def main() -> int:
+    gaps_default, ik_default = GapsSection(), IKSection()
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--pairs", nargs="+", choices=sorted(PAIRS), default=list(PAIRS))
+    ap.add_argument("--data", default=str(ROOT.parent / "shared" / "data"))
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--fraction", type=float, default=0.2)
+    ap.add_argument("--min", type=int, default=5)
+    ap.add_argument("--max", type=int, default=60)
+    ap.add_argument("--spline-max", type=int, default=gaps_default.spline_max_frames)
+    ap.add_argument("--pattern-max", type=int, default=gaps_default.pattern_max_frames)
+    ap.add_argument("--d-filled", type=float, default=ik_default.d_filled_mm)
+    args = ap.parse_args()
+    limits = GapLimits(args.spline_max, args.pattern_max)
+    rig = load_rig()
+    data = Path(args.data)
+    print(f"drop {args.fraction:.0%} of each visible joint's samples in gaps of {args.min}-{args.max} frames "
+          f"(seed {args.seed}); fill: spline <= {limits.spline_max_frames}, pattern <= {limits.pattern_max_frames} "
+          f"frames, d_filled {args.d_filled:g} mm")
+    head = (f"{'pair':<9} {'frames':>6} {'fps':>4} {'full':>7} {'no fill':>8} {'rise':>7} {'filled':>8} {'rise':>7} "
+            f"{'fill err':>9} {'spline':>7} {'pattern':>8} {'left':>5} {'sec':>5}")
+    print(head)
+    worst = -np.inf
+    for k, name in enumerate(args.pairs):
+        t0 = time.perf_counter()
+        s_path, k_path = PAIRS[name]
+        suit = steps.load_side(data / s_path, rig)
+        second = steps.load_side(data / k_path, rig)
+        full, _, _ = evaluate_pair(suit, second, rig)
+        dropped = with_drops(second, rig.visible, args.seed * 1000 + k, args.fraction, args.min, args.max)
+        nofill, _, _ = evaluate_pair(suit, dropped, rig)
+        ctx = prepare_pair(suit, dropped, rig, gaps=limits)
+        filled, _, _ = evaluate_pair(suit, dropped, rig, ctx=ctx, d_filled_mm=args.d_filled)
+        f0, f1, f2 = (e.ik.occluded_mpjpe_mm for e in (full, nofill, filled))
+        vis = [ctx.second.index(j) for j in rig.visible]
+        got = ctx.ik.filled if ctx.ik.filled is not None else np.zeros((second.n_frames, len(vis)), bool)
+        err = np.linalg.norm(ctx.ik.targets_mm - second.select(list(rig.visible)).positions, axis=2)[got]
+        g = ctx.gaps.summary() if ctx.gaps is not None else {}
+        rise = 100.0 * (f2 / f0 - 1.0)
+        worst = max(worst, rise)
+        print(f"{name:<9} {second.n_frames:>6} {second.fps:>4.0f} {f0:>7.1f} {f1:>8.1f} {100 * (f1 / f0 - 1):>+6.1f}% "
+              f"{f2:>8.1f} {rise:>+6.1f}% {np.mean(err) if err.size else float('nan'):>7.1f}mm "
+              f"{g.get('spline_samples', 0):>7} {g.get('pattern_samples', 0):>8} {g.get('missing_samples', 0):>5} "
+              f"{time.perf_counter() - t0:>5.0f}", flush=True)
+    print(f"largest rise with filling: {worst:+.1f}% (target <= +10%)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
