@@ -228,7 +228,8 @@ class OutputsSection:
     csv: bool = _f(True, "`reconstruction.csv`: one row per frame, `<joint>_x/_y/_z` in mm.")
     bvh: bool = _f(True, "`reconstruction.bvh`: the joint angles on the actor's skeleton.")
     c3d: bool = _f(True, "`reconstruction.c3d`: the joints as C3D points (mm).")
-    coco: bool = _f(True, "`<camera>/keypoints.json`: COCO keypoint labels per camera.")
+    coco: bool = _f(True, "`<camera>/keypoints.json`: COCO keypoint labels per camera, with the 3D labels, the "
+                    "standard joint sets and the keypoint metadata.")
     overlays: int = _f(4, "Overlay images (Fig. 9 style) per camera, evenly spread over the take.", minimum=0,
                    maximum=1000)
 
@@ -602,16 +603,25 @@ def render_docs() -> str:
         "",
         "| file | content |",
         "|---|---|",
-        "| `report.html` | one self-contained page: summary, Fig. 6/7 correspondence, time map, visible error "
-        "against d, flagged frames, per-joint error against ground truth, overlays |",
+        "| `report.html` | one self-contained page: summary (each figure with what counts as good), where the take "
+        "is bad (per-frame hidden-joint error or σ, worst frames as a table and stick figures, flags shaded), Fig. "
+        "6/7 correspondence, time map, visible error against d, flagged frames, per-joint error against ground "
+        "truth, overlays |",
         "| `summary.json` | the numbers of the report (deterministic: same input, same file) |",
         "| `timings.json` | wall time per stage, seconds |",
         "| `actor.urdf` | the actor used by the IK |",
         "| `correspondence.npz` | the matching result (`kimono_to_suit`: fractional suit frame per kimono frame) |",
-        "| `reconstruction.npz` / `.csv` / `.bvh` / `.c3d` | every rig joint of every kimono frame, mm |",
+        "| `reconstruction.npz` / `.csv` / `.bvh` / `.c3d` | every rig joint of every kimono frame, mm (the NPZ also "
+        "`suit_positions`, `measured_positions`, `truth_positions` and `sigma_mm` when known, for `wasou-ik view`) |",
         "| `figures/*.png` | the correspondence figure per visible joint and the time map |",
         "| `cameras/<name>/camera.json` | the camera used (a synthetic one is written out too) |",
-        "| `cameras/<name>/keypoints.json`, `labels.csv` | COCO keypoint labels and the same per frame as CSV |",
+        "| `cameras/<name>/keypoints.json`, `labels.csv` | COCO keypoint labels (one image per existing frame "
+        "image) and every labelled video frame as CSV |",
+        "| `cameras/<name>/labels_3d.json`, `.npz` | camera-frame 3D of every annotated image with K, dist, R, t |",
+        "| `cameras/<name>/coco17/`, `h36m17/` | the same files for the COCO-17 and Human3.6M-17 joint sets |",
+        "| `cameras/<name>/keypoint_meta.json` | OKS sigmas, flip pairs, links, MMPose and Detectron2 metadata |",
+        "| `cameras/<name>/frames/frame_<video frame>.png` | a synthetic camera's frames (the actor's capsule "
+        "proxy, up to 100) |",
         "| `cameras/<name>/overlays/frame_<video frame>.png` | Fig. 9 style overlays |",
         "",
     ]
