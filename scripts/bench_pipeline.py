@@ -18,7 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from wasou_ik.cli.batch import run_batch
+from wasou_ik.batch import run_batch
 from wasou_ik.cli.demo import demo_config
 from wasou_ik.pipeline import run_take
 

@@ -1,81 +1,21 @@
 """``wasou-ik batch TAKE.toml... --workers N``: many take files in parallel processes.
 
-Each take file runs :func:`wasou_ik.pipeline.run_take` in its own worker process
-(:class:`concurrent.futures.ProcessPoolExecutor`, forked after the pipeline is imported so workers start
-warm; spawned where fork is unavailable); a take that fails (bad input or a failed stage)
-is reported and the others go on. At the end a table lists every take's status and figures.
-Exit status 0 when every take succeeded, 1 when any failed, 2 for bad usage.
+A take that fails (bad input or a failed stage) is reported and the others go on; each take's
+line is printed as it ends, and at the end a table lists every take's status and figures.
+Exit status 0 when every take succeeded, 1 when any failed, 2 for bad usage. The library
+functions are :func:`wasou_ik.batch.run_one` and :func:`wasou_ik.batch.run_batch`.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import multiprocessing
 import sys
-import time
-import traceback
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 from pathlib import Path
 
-from ..errors import InputError, WasouError
-
-
-@dataclass(frozen=True)
-class TakeOutcome:
-    """One take's row of the batch table."""
-
-    take: str
-    status: str  # "ok", "bad input", "failed"
-    seconds: float
-    output: str = ""
-    error: str = ""
-    figures: dict = field(default_factory=dict)
-
-
-def run_one(path: str, force: bool = False) -> TakeOutcome:
-    """Run one take file in this process; never raises (the outcome says what happened)."""
-    from ..pipeline import run_take
-
-    t0 = time.perf_counter()
-    try:
-        res = run_take(path, force=force, quiet=True)
-    except InputError as exc:
-        return TakeOutcome(path, "bad input", time.perf_counter() - t0, error=str(exc))
-    except WasouError as exc:
-        return TakeOutcome(path, "failed", time.perf_counter() - t0, error=str(exc))
-    except Exception as exc:  # noqa: BLE001 - one take's bug must not stop the batch
-        tb = traceback.format_exception_only(type(exc), exc)[-1].strip()
-        return TakeOutcome(path, "failed", time.perf_counter() - t0, error=tb)
-    s = res.summary
-    ik = s.get("ik", {})
-    fig = {"frames": ik.get("frames"), "within_d": ik.get("visible_within_d_fraction"),
-           "infeasible": ik.get("infeasible_frames")}
-    gt = s.get("ground_truth")
-    if gt:
-        fig["mpjpe_mm"] = gt["occluded_mpjpe_mm"]
-        fig["copy_mm"] = gt["copy_baseline"]["occluded_mpjpe_mm"]
-    return TakeOutcome(path, "ok", time.perf_counter() - t0, output=str(res.output), figures=fig)
-
-
-def run_batch(paths: list[str], workers: int = 1, force: bool = False) -> list[TakeOutcome]:
-    """Run every take file, ``workers`` at a time in separate processes; outcomes in input order."""
-    if workers <= 1 or len(paths) <= 1:
-        return [run_one(p, force) for p in paths]
-    import wasou_ik.pipeline  # noqa: F401  (import once here, so forked workers start warm)
-
-    ctx = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn")
-    results: dict[int, TakeOutcome] = {}
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        futures = {pool.submit(run_one, p, force): i for i, p in enumerate(paths)}
-        for fut in as_completed(futures):
-            i = futures[fut]
-            try:
-                results[i] = fut.result()
-            except Exception as exc:  # noqa: BLE001 - a worker that died
-                results[i] = TakeOutcome(paths[i], "failed", 0.0, error=f"worker died: {exc!r}")
-    return [results[i] for i in range(len(paths))]
+from ..batch import TakeOutcome, run_batch
+from ..errors import InputError
 
 
 def format_table(outcomes: list[TakeOutcome]) -> str:
@@ -111,7 +51,14 @@ def handle(args: argparse.Namespace) -> int:
     if args.workers < 1:
         raise InputError("--workers", "workers", f"must be at least 1, got {args.workers}")
     workers = min(args.workers, len(args.takes))
-    outcomes = run_batch([str(Path(t)) for t in args.takes], workers, args.force)
+    paths = [str(Path(t)) for t in args.takes]
+    done: list[TakeOutcome] = []
+
+    def report(o: TakeOutcome) -> None:  # progress: one line per take as it ends
+        done.append(o)
+        print(f"[{len(done)}/{len(paths)}] {o.take}: {o.status} in {o.seconds:.1f} s", file=sys.stderr, flush=True)
+
+    outcomes = run_batch(paths, workers, args.force, on_done=report)
     if args.json:
         print(json.dumps([asdict(o) for o in outcomes], indent=2))
     else:
