@@ -87,7 +87,7 @@ def test_output_rules(tmp_path):
     with pytest.raises(InputError, match="current folder"):
         check_output(Path.cwd().parent, force=True)
     (tmp_path / "exists").mkdir()
-    with pytest.raises(InputError, match="already exists; pass --force"):
+    with pytest.raises(InputError, match="already exists; pass force=True"):
         check_output(tmp_path / "exists")
     with pytest.raises(InputError, match="longer than the"):
         check_output(tmp_path / ("n" * 300))

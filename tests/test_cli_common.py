@@ -45,3 +45,13 @@ def test_drop_leading_tpose(tpose, first_kept):
 def test_drop_leading_tpose_keeps_an_all_tpose_take():
     take = _take(2, [10, 11])
     assert drop_leading_tpose(take) is take
+
+
+def test_library_hints_become_this_command_lines_flags(shared_data, tmp_path, capsys):
+    """The library says ``unit=cmu`` / ``force=True``; the CLI prints ``--unit cmu`` / ``--force``."""
+    from wasou_ik.cli import cli_message, main
+
+    assert cli_message("already exists; pass force=True to replace it") == "already exists; pass --force to replace it"
+    assert main(["inspect", str(shared_data / "cmu_131/131_01.bvh"), "--unit", "mm"]) == 2
+    err = capsys.readouterr().err
+    assert "(pass --unit cmu)" in err and "unit=" not in err

@@ -122,7 +122,7 @@ def test_bad_inputs_one_line_nonzero_nothing_written(shared_data, tmp_path, caps
          "map 'typo' needs Haed (for head), which the file lacks; the file has: Hips,"),
         (["convert", str(shared_data / "cmu_131/131_01.bvh"), out, "--unit", "parsec"], "unit: unknown length unit 'parsec'"),
         (["convert", str(shared_data / "cmu_131/131_01.bvh"), out, "--unit", "mm"], "(pass --unit cmu)"),
-        (["convert", str(shared_data / "cmu_131/131_01.bvh"), out, "--rig", "kimono99"], "--rig: rig: unknown rig 'kimono99'"),
+        (["convert", str(shared_data / "cmu_131/131_01.bvh"), out, "--rig", "kimono99"], "rig: rig: unknown rig 'kimono99'"),
         (["convert", str(shared_data / "cmu_131/131_01.bvh"), out, "--frames", "5000:6000"], "frames: range 5000:6000 is outside"),
         (["convert", str(shared_data / "cmu_131/131_01.bvh"), str(tmp_path / "o.txt")], "o.txt: output: must end in .csv or .npz"),
         (["inspect", str(shared_data / "cmu_131/131_01.bvh"), "--map", "none"], "does not state its length unit"),

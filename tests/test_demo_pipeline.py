@@ -85,7 +85,7 @@ def test_same_input_same_output(demo_run, tmp_path):
 
 def test_existing_output_is_kept_without_force(demo_run, capsys):
     before = (demo_run.output / "summary.json").read_bytes()
-    with pytest.raises(InputError, match="already exists; pass --force"):
+    with pytest.raises(InputError, match="already exists; pass force=True"):
         run_take(demo_config(demo_run.output, seconds=SECONDS))
     assert main(["demo", str(demo_run.output), "--quiet"]) == 2
     assert "already exists" in capsys.readouterr().err

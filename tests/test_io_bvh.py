@@ -295,9 +295,9 @@ def test_channel_count_disagrees_with_names(shared_data, tmp_path):
 
 
 def test_wrong_unit_is_rejected_with_a_suggestion(shared_data):
-    with pytest.raises(UnitError, match=r"femur .*\(pass --unit cmu\)"):
+    with pytest.raises(UnitError, match=r"femur .*\(pass unit=cmu\)"):
         load_take(shared_data / "cmu_131/131_01.bvh", unit="mm")
-    with pytest.raises(UnitError, match=r"pass --unit cm"):
+    with pytest.raises(UnitError, match=r"pass unit=cm"):
         load_take(shared_data / "cmu_sword/002_08.bvh", unit="m")
 
 

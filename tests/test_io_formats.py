@@ -64,7 +64,7 @@ def test_npz_on_a_rig_selects_and_orders(shared_data, tmp_path):
 def test_csv_without_fps_needs_one(tmp_path):
     path = tmp_path / "nofps.csv"
     path.write_text("frame,a_x,a_y,a_z\n0,1,2,3\n1,1,2,\n")
-    with pytest.raises(InputError, match=r"nofps\.csv: fps: the file does not state its frame rate; pass --fps"):
+    with pytest.raises(InputError, match=r"nofps\.csv: fps: the file does not state its frame rate; pass fps=F"):
         load_take(path, unit="mm")
     take = load_take(path, unit="mm", fps=30)
     assert take.fps == 30.0 and take.valid.tolist() == [[True], [False]]

@@ -63,7 +63,7 @@ def test_femur_check_and_unit_suggestion():
     check_unit(take, "mm")  # plausible: no error
     metres = replace(take, positions=take.positions / 1000.0)  # numbers in m declared as mm
     with pytest.raises(UnitError, match=r"femur \(pelvis->knee\) median is 0\.42 mm, outside the plausible 250-650 mm; "
-                                        r"the file is probably in m \(pass --unit m\)"):
+                                        r"the file is probably in m \(pass unit=m\)"):
         check_unit(metres, "mm")
     inches = replace(take, positions=take.positions / 25.4 * 10.0)  # inches read as cm
     with pytest.raises(UnitError, match=r"probably in in"):

@@ -124,13 +124,13 @@ def check_output(path: str | Path, *, inputs: Iterable[str | Path] = (), force: 
         if _is_within(real, out):
             rel = "is" if real == out else "contains"
             raise InputError(shown, "output", f"{what} {rel} the input {name}; pick an output that holds no input "
-                                              f"(refused with or without --force)")
+                                              f"(refused with or without force=True)")
     for parent in (out, *out.parents):
         if parent.name == ".git":
             raise InputError(shown, "output", f"{what} lies inside the git folder {parent}; refused")
     if out.exists() or out.is_symlink():
         if not force:
-            raise InputError(shown, "output", "already exists; pass --force to replace it")
+            raise InputError(shown, "output", "already exists; pass force=True to replace it")
         if folder and not out.is_dir():
             raise InputError(shown, "output", "exists and is not a folder; refused")
         if not folder and out.is_dir():
@@ -138,7 +138,7 @@ def check_output(path: str | Path, *, inputs: Iterable[str | Path] = (), force: 
         if folder:
             git = _find_git(out)
             if git is not None:
-                raise InputError(shown, "output", f"{what} contains a git repository ({git}); refused even with --force")
+                raise InputError(shown, "output", f"{what} contains a git repository ({git}); refused even with force=True")
     _check_writable(shown, out)
     return out
 
@@ -415,7 +415,7 @@ def _commit(shown: Path, tmp: Path, final: Path, force: bool) -> None:
             raise InputError(shown, "output", "appeared while this run was working (another run?); left as it is, "
                                               "nothing of this run was written")
     elif not force:
-        raise InputError(shown, "output", "already exists; pass --force to replace it")
+        raise InputError(shown, "output", "already exists; pass force=True to replace it")
     if final.is_symlink() or not final.is_dir():
         raise InputError(shown, "output", "exists and is not a folder; refused")
     if _exchange(tmp, final):

@@ -599,7 +599,7 @@ def render_docs() -> str:
         "## What `wasou-ik run` writes",
         "",
         "Into the output folder, which appears only when the run is complete (a crash or Ctrl-C leaves",
-        "nothing; an existing folder is replaced only with `--force`):",
+        "nothing; an existing folder is replaced only when the run is forced):",
         "",
         "| file | content |",
         "|---|---|",

@@ -149,7 +149,7 @@ def load_name_map(name_or_path: str | Path) -> NameMap:
     else:
         res = resources.files("wasou_ik") / "data" / "maps" / f"{name_or_path}.toml"
         if not res.is_file():
-            raise InputError("--map", "map", f"unknown name map {str(name_or_path)!r}; shipped: "
+            raise InputError("name map", "map", f"unknown name map {str(name_or_path)!r}; shipped: "
                              f"{', '.join(shipped_maps())}, or give a .toml path")
         text, source = res.read_text(encoding="utf-8"), f"map:{name_or_path}"
     try:
@@ -194,8 +194,8 @@ def recognise_map(names: Iterable[str], rig_joints: Iterable[str], rig_name: str
         lacking = sorted(set().union(*miss.values()))
         raise RigMismatchError(source, "joints",
                                f"no shipped name map fits; closest is {nmap.name!r}, which needs "
-                               f"{', '.join(lacking)}; the file has: {', '.join(names)} (give --map FILE.toml)")
-    raise RigMismatchError(source, "joints", f"no shipped name map targets rig {rig_name!r}; give --map FILE.toml")
+                               f"{', '.join(lacking)}; the file has: {', '.join(names)} (give name_map=FILE.toml)")
+    raise RigMismatchError(source, "joints", f"no shipped name map targets rig {rig_name!r}; give name_map=FILE.toml")
 
 
 def strip_namespace(names: Iterable[str]) -> tuple[str, tuple[str, ...]]:

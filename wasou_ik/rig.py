@@ -385,7 +385,7 @@ def load_rig(name_or_path: str | Path | None = None) -> Rig:
         name = str(name_or_path)
         res = resources.files("wasou_ik") / "data" / "rigs" / f"{name}.toml"
         if not res.is_file():
-            raise InputError("--rig", "rig", f"unknown rig {name!r}; shipped: {', '.join(shipped_rigs())}, or give a .toml path")
+            raise InputError("rig", "rig", f"unknown rig {name!r}; shipped: {', '.join(shipped_rigs())}, or give a .toml path")
         text = res.read_text(encoding="utf-8")
         source = f"rig:{name}"
     try:

@@ -294,8 +294,8 @@ class Take:
         (:mod:`wasou_ik.auto_map`, ``meta["map_guessed"]``), else ``""``."""
         if not self.meta.get("map_guessed"):
             return ""
-        return (f"{self.source}: name map GUESSED from the skeleton (map auto), not recognised: check it with "
-                "inspect --write-map OUT.toml")
+        return (f"{self.source}: name map GUESSED from the skeleton (map auto), not recognised: check it "
+                "(the inspect command's write-map option saves it for review)")
 
     def masked(self, hide: list[str] | tuple[str, ...]) -> "Take":
         """The take with every sample of the joints in ``hide`` set missing (NaN)."""

@@ -48,7 +48,7 @@ class TimeSync:
     def from_fps(cls, mocap_fps: float, video_fps: float, offset: int = 0) -> "TimeSync":
         """Rates as printed by studio software (119.88, 59.94) made exact with :func:`exact_rate`."""
         if int(offset) != offset:
-            raise InputError("--offset", "offset", f"must be a whole number of video frames, got {offset!r}")
+            raise InputError("video sync", "offset", f"must be a whole number of video frames, got {offset!r}")
         return cls(exact_rate(mocap_fps), exact_rate(video_fps), int(offset))
 
     @property

@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import re
 import signal
 import sys
 
@@ -23,6 +24,20 @@ COMMANDS: tuple[str, ...] = (
 )
 
 log = logging.getLogger("wasou_ik")
+
+#: Library hints name keyword arguments (``force=True``, ``unit=cmu``); on the command line they are
+#: flags. The only place that knows both spellings.
+HINTS: tuple[tuple[str, str], ...] = (
+    (r"\bforce=True\b", "--force"), (r"\bunit=", "--unit "), (r"\bname_map=", "--map "), (r"\bfps=", "--fps "),
+    (r"\brig=", "--rig "), (r"\bwrite-map option\b", "--write-map option"),
+)
+
+
+def cli_message(text: str) -> str:
+    """A library message with its keyword hints spelled as this command line's flags."""
+    for pattern, flag in HINTS:
+        text = re.sub(pattern, flag, text)
+    return text
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -124,7 +139,7 @@ def _interrupted(exc: BaseException) -> bool:
 
 
 def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split())
+    return cli_message(" ".join(str(exc).split()))
 
 
 if __name__ == "__main__":  # pragma: no cover

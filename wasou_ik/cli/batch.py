@@ -16,6 +16,7 @@ from pathlib import Path
 
 from ..batch import TakeOutcome, run_batch
 from ..errors import InputError
+from . import cli_message
 
 
 def format_table(outcomes: list[TakeOutcome]) -> str:
@@ -27,7 +28,7 @@ def format_table(outcomes: list[TakeOutcome]) -> str:
         pct = f"{100 * f['within_d']:.1f} %" if f.get("within_d") is not None else ""
         rows.append((o.take, o.status, f"{o.seconds:.1f}", str(f.get("frames", "")), pct,
                      str(f.get("infeasible", "")), str(f.get("mpjpe_mm", "")), str(f.get("copy_mm", "")),
-                     o.error or o.output))
+                     cli_message(o.error) if o.error else o.output))
     widths = [max(len(r[i]) for r in rows) for i in range(len(head) - 1)]
     lines = ["  ".join(c.ljust(w) for c, w in zip(r[:-1], widths)) + "  " + r[-1] for r in rows]
     n_bad = sum(o.status != "ok" for o in outcomes)
@@ -65,5 +66,5 @@ def handle(args: argparse.Namespace) -> int:
         print(format_table(outcomes))
     for o in outcomes:
         if o.status != "ok":
-            print(f"wasou-ik: error: {o.error}", file=sys.stderr)
+            print(f"wasou-ik: error: {cli_message(o.error)}", file=sys.stderr)
     return 0 if all(o.status == "ok" for o in outcomes) else 1

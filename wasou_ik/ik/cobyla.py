@@ -21,7 +21,7 @@ from scipy.optimize import Bounds, minimize
 
 from .problem import FrameModel
 from .result import NO_TARGETS, OK, PARTIAL, SOLVER_FAILED, Reconstruction
-from .solver import FrameSolution, IKProblem, assemble
+from .solution import FrameSolution, IKProblem, assemble
 
 
 class CobylaSolver:

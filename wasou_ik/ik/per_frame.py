@@ -28,7 +28,7 @@ from .layout import QLayout
 from .posture import PostureWeights
 from .problem import FrameModel
 from .result import FILLED, INFEASIBLE, NO_TARGETS, OK, PARTIAL, SOLVER_FAILED, Reconstruction, within_d
-from .solver import FrameSolution, IKProblem, assemble, check_d
+from .solution import FrameSolution, IKProblem, assemble, check_d
 
 log = logging.getLogger(__name__)
 

@@ -33,7 +33,7 @@ import numpy as np
 
 from .per_frame import FrameSolver
 from .result import INFEASIBLE, NO_TARGETS, OK, PARTIAL, Reconstruction, within_d
-from .solver import FrameSolution, IKProblem, assemble
+from .solution import FrameSolution, IKProblem, assemble
 
 from .buffered import raise_if_interrupted
 

@@ -99,7 +99,7 @@ def _resolve_map(points: SourcePoints, rig: Rig,
     sides = "; ".join(f"{k.replace('_', ' ')} {inferred.reasons[k]}" for k in ("left_leg", "left_arm"))
     reason = (f"GUESSED: no shipped name map fits, so the map was inferred from the skeleton's chains (pelvis "
               f"{inferred.map.joints['hip']}, chest {inferred.map.joints['upper_spine']}; {sides}); review it "
-              "with inspect --write-map OUT.toml and pass it back with --map")
+              "(the inspect command's write-map option saves it) and give it back as the take's name map")
     log.warning("%s: %s\n%s", points.source, reason, inferred.describe())
     return MapChoice(inferred.map, reason), points, inferred
 
@@ -143,7 +143,7 @@ def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: s
         unit_name = nmap.unit
     else:
         how = f"the {nmap.name} map sets none" if nmap is not None else "no name map sets one"
-        raise UnitError(source, "unit", f"the file does not state its length unit and {how}; pass --unit "
+        raise UnitError(source, "unit", f"the file does not state its length unit and {how}; pass unit=U "
                         "(mm, cm, m, in, cmu)")
     scale = mm_per_unit(unit_name, source)
     check_points(points, scale)
@@ -155,7 +155,7 @@ def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: s
     elif points.fps is not None:
         rate = float(points.fps)
     else:
-        raise InputError(source, "fps", "the file does not state its frame rate; pass --fps")
+        raise InputError(source, "fps", "the file does not state its frame rate; pass fps=F")
 
     src_up = (up_axis or points.up_axis or (nmap.up_axis if nmap is not None else None)
               or _DEFAULT_UP[points.fmt]).lower()
@@ -185,8 +185,8 @@ def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: s
                  "map_reason": choice.reason if choice is not None else
                  ("the take as stored in the file" if stored else "source names kept (no map)")})
     if nmap is not None:
-        header = (f"Name map GUESSED for {source} by wasou_ik.auto_map: review every joint, then pass this "
-                  "file with --map." if inferred is not None else f"Name map {nmap.name} as used for {source}.")
+        header = (f"Name map GUESSED for {source} by wasou_ik.auto_map: review every joint, then use this "
+                  "file as the take's name map." if inferred is not None else f"Name map {nmap.name} as used for {source}.")
         meta["map_toml"] = name_map_toml(nmap, inferred.reasons if inferred is not None else None, header)
     if inferred is not None:
         meta["map_guessed"] = True

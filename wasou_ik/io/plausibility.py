@@ -65,7 +65,7 @@ def check_unit(take: Take, unit: str) -> None:
         return
     hint = suggest_unit(femur, mm_per_unit(unit))
     value = femur / mm_per_unit(unit)
-    advice = f"; the file is probably in {hint} (pass --unit {hint})" if hint else "; no known unit makes it plausible"
+    advice = f"; the file is probably in {hint} (pass unit={hint})" if hint else "; no known unit makes it plausible"
     raise UnitError(take.source, "unit",
                     f"femur (pelvis->knee) median is {value:.4g} {unit}"
                     f"{'' if mm_per_unit(unit) == 1.0 else f' = {femur:.4g} mm'}, outside the plausible "
