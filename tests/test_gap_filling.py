@@ -124,6 +124,18 @@ def test_matched_suit_donor_carries_the_suit_motion_by_the_reference_joint():
     np.testing.assert_allclose(d[:, 1], hd + [7.0, 8.0, 9.0], atol=1e-9)
 
 
+def test_matched_suit_donor_turns_the_limb_vectors_with_the_rigid_map():
+    """Kimono ≈ R_z(90°) suit + o: the carried wrist is the kimono head plus the turned vector."""
+    t = np.arange(20, dtype=float)
+    head = np.stack([t, 0 * t, 1600 + 0 * t], axis=1)
+    wrist = head + np.array([0.0, 300.0, -400.0])
+    suit = Take(joints=("head", "wrist"), positions=np.stack([head, wrist], axis=1), fps=60.0)
+    rz = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    kim_head = head @ rz.T + 50.0
+    d = matched_suit_donor(suit, t, ("wrist",), "head", kim_head, to_kimono=lambda x: x @ rz.T + 50.0)
+    np.testing.assert_allclose(d[:, 0], kim_head + np.array([-300.0, 0.0, -400.0]), atol=1e-9)
+
+
 def test_limits_are_checked():
     with pytest.raises(InputError, match="spline_max_frames"):
         GapLimits(spline_max_frames=-1)

@@ -13,10 +13,11 @@ take's rate) against the limits of :class:`GapLimits`:
 
   .. math::
 
-      P_j(k) = X^c_{re}(k) + X^m_j(s(k)) − X^m_{re}(s(k))
+      P_j(k) = X^c_{re}(k) + T(X^m_j(s(k))) − T(X^m_{re}(s(k)))
 
-  (else, and for the reference joint itself, ``P_j(k) = T(X^m_j(s(k)))`` with ``T`` the
-  matching's rigid map of the suit onto the kimono space), blended to the gap's edges: the misfit
+  with ``T`` the matching's rigid map of the suit onto the kimono space (turn about the vertical
+  and offset: the limb vectors turn with it); else, and for the reference joint itself,
+  ``P_j(k) = T(X^m_j(s(k)))``, blended to the gap's edges: the misfit
   ``r(k) = X^c_j(k) − P_j(k)``, measured around the gap, is carried across it by the same spline,
 
   .. math::
@@ -188,10 +189,11 @@ def matched_suit_donor(suit: Take, suit_time: np.ndarray, joints: tuple[str, ...
     pos = suit.positions[:, cols]
     at = pos[lo] * (1.0 - w) + pos[hi] * w
     at[~inside] = np.nan
-    moved = at[:, :-1]
+    if to_kimono is not None:  # into the kimono's space first: the rigid map turns the limb vectors too
+        at = np.asarray(to_kimono(at), dtype=float).reshape(at.shape)
+    mapped = at[:, :-1]
     ref_k = np.asarray(kimono_reference_mm, dtype=float)
-    carried = ref_k[:, None, :] + (moved - at[:, -1:, :])
-    mapped = moved if to_kimono is None else np.asarray(to_kimono(moved), dtype=float).reshape(moved.shape)
+    carried = ref_k[:, None, :] + (mapped - at[:, -1:, :])
     use_ref = np.isfinite(carried).all(axis=2)
     use_ref[:, [k for k, j in enumerate(joints) if j == reference]] = False
     return np.where(use_ref[..., None], carried, mapped)

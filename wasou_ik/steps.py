@@ -235,7 +235,7 @@ def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = Non
     else:
         others = tuple(j for j in joints if j != rig.reference)
         donor = matched_suit_donor(suit, corr.suit_time(kimono.frames), others, rig.reference,
-                                   kimono.joint(rig.reference))
+                                   kimono.joint(rig.reference), to_kimono=corr.to_kimono_space)
         out = _fill(kimono, others, limits, donor)
     if out.gaps:
         s = out.summary()
