@@ -220,18 +220,25 @@ def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = Non
       from the matched suit motion, carried by the kimono's reference joint. The reference joint
       itself is filled by spline only: carried by the matching's rigid map instead, its fill was
       350-530 mm off on ``cmu_slowwalk`` (the two walks take different paths), and a wrong head
-      misplaces the whole reference pose; its longer gaps stay missing (the IK then aligns those
-      frames by the matching's offset, as before).
+      misplaces the whole reference pose and every carried pattern; so its gaps up to either limit
+      are filled by spline in the first call (the head moves smoothly), longer ones stay missing
+      (the IK then aligns those frames by the matching's offset, as before).
 
     Filled samples are marked in the returned take (:attr:`Take.filled`).
     """
+    from .gap_filling import GapFill as GapFillResult
     from .gap_filling import GapLimits as _Limits
     from .gap_filling import fill_gaps as _fill
     from .gap_filling import matched_suit_donor
 
     joints = tuple(j for j in rig.visible if j in kimono.joints)
     if corr is None or suit is None:
-        out = _fill(kimono, joints, _Limits(limits.spline_max_frames, 0))
+        others = tuple(j for j in joints if j != rig.reference)
+        out = _fill(kimono, others, _Limits(limits.spline_max_frames, 0))
+        if rig.reference in joints:  # the carrier of the pattern: its gaps up to either limit by spline
+            ref_limit = max(limits.spline_max_frames, limits.pattern_max_frames)
+            head = _fill(out.take, (rig.reference,), _Limits(ref_limit, 0))
+            out = GapFillResult(take=head.take, gaps=out.gaps + head.gaps, limits=limits)
     else:
         others = tuple(j for j in joints if j != rig.reference)
         donor = matched_suit_donor(suit, corr.suit_time(kimono.frames), others, rig.reference,
