@@ -87,7 +87,7 @@ def main() -> int:
     ap.add_argument("--min", type=int, default=5)
     ap.add_argument("--max", type=int, default=60)
     ap.add_argument("--spline-max", type=int, default=gaps_default.spline_max_frames)
-    ap.add_argument("--pattern-max", type=int, default=gaps_default.pattern_max_frames)
+    ap.add_argument("--pattern-max", type=int, default=gaps_default.pattern_max_frames)  # 0 = off (default)
     ap.add_argument("--d-filled", type=float, default=ik_default.d_filled_mm)
     args = ap.parse_args()
     limits = GapLimits(args.spline_max, args.pattern_max)

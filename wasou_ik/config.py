@@ -193,9 +193,11 @@ class GapsSection:
 
     spline_max_frames: int = _f(60, "Gaps up to this many frames are filled by a cubic spline through the measured "
                                 "samples on both sides (before matching); 0 = none.", minimum=0)
-    pattern_max_frames: int = _f(240, "Longer gaps (and gaps at either end of the take) up to this many frames are "
+    pattern_max_frames: int = _f(0, "Longer gaps (and gaps at either end of the take) up to this many frames are "
                                  "filled from the matched suit motion of the joint, blended to the gap's edges "
-                                 "(after matching); 0 = none. Longer gaps stay missing.", minimum=0)
+                                 "(after matching); 0 = none (the default: on 21-60-frame gaps its mean error was "
+                                 "25 mm on the walk but 141 mm on the slow walk and 340 mm on the dribble, "
+                                 "scripts/bench_gaps.py --spline-max 20). Longer gaps stay missing.", minimum=0)
 
 
 @dataclass(frozen=True)
