@@ -55,3 +55,20 @@ def test_library_hints_become_this_command_lines_flags(shared_data, tmp_path, ca
     assert main(["inspect", str(shared_data / "cmu_131/131_01.bvh"), "--unit", "mm"]) == 2
     err = capsys.readouterr().err
     assert "(pass --unit cmu)" in err and "unit=" not in err
+
+
+def test_helps_are_plain_text_and_version(capsys):
+    """No reST markup in any subcommand's --help; --version prints the package version."""
+    import pytest
+
+    import wasou_ik
+    from wasou_ik.cli import COMMANDS, main
+
+    for name in COMMANDS:
+        with pytest.raises(SystemExit):
+            main([name, "--help"])
+        out = capsys.readouterr().out
+        assert "``" not in out and ":mod:" not in out and ":func:" not in out and ":class:" not in out, name
+    with pytest.raises(SystemExit):
+        main(["--version"])
+    assert capsys.readouterr().out.strip() == f"wasou-ik {wasou_ik.__version__}"

@@ -70,6 +70,7 @@ def test_inspect_shipped_map_explicitly(shared_data, capsys):
 def test_convert_crop_and_resample(shared_data, tmp_path, capsys, suffix):
     out = tmp_path / f"walk.{suffix}"
     assert main(["convert", str(shared_data / "cmu_131/131_01.bvh"), str(out), "--frames", "100:300", "--resample", "60"]) == 0
+    assert capsys.readouterr().out.startswith(f"wrote {out}: 100 frames (first 50) x 25 joints at 60 fps")
     take = load_take(out)
     ref = load_take(shared_data / "cmu_131/131_01.bvh")
     assert take.n_frames == 100 and take.fps == 60.0 and take.first_frame == 50  # frame 100 @120 = 50 @60

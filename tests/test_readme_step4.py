@@ -52,10 +52,10 @@ def test_readme_step4_runs_as_written(tmp_path: Path, shared_data: Path, monkeyp
     assert len(flagged) == 1 and "180" in flagged[0] and "left_wrist" in flagged[0]
     rms = float(re.search(r"inlier RMS ([0-9.]+) px", outputs[1]).group(1))
     assert rms < 1.0
-    coco = json.loads((clone / "labels" / "keypoints.json").read_text())
+    coco = json.loads((clone / "out" / "labels" / "keypoints.json").read_text())
     frames = sorted((clone / "examples" / "step4" / "frames").iterdir())
     assert [im["file_name"] for im in coco["images"]] == [p.name for p in frames]
     assert len(coco["annotations"]) == len(frames)
-    assert sorted((clone / "labels" / "overlays").iterdir())
-    z = np.load(clone / "labels" / "labels_3d.npz")
+    assert sorted((clone / "out" / "labels" / "overlays").iterdir())
+    z = np.load(clone / "out" / "labels" / "labels_3d.npz")
     assert z["keypoints_3d_cam"].shape == (len(frames), 25, 3)

@@ -39,6 +39,7 @@ import numpy as np
 
 from . import steps
 from .atomic import atomic_dir, atomic_file, claim_output
+from .camera.coco import frame_file_name
 from .config import CameraSection, TakeConfig, load_config
 from .errors import InputError, WasouError
 from .progress import Progress
@@ -212,18 +213,18 @@ def _camera(cfg: TakeConfig, sec: CameraSection, kimono: Take) -> Camera:
 
 
 def _frame_image(cfg: TakeConfig, sec: CameraSection, video_frame: int, size: tuple[int, int]) -> np.ndarray:
-    """The video frame as a BGR image from ``images`` (``<frame>.png``/``.jpg``), or a grey canvas."""
+    """The video frame as a BGR image from ``images`` (the one naming rule: the last number in the
+    file name is the video frame, :func:`wasou_ik.camera.export.image_files`), or a grey canvas."""
     import cv2
 
+    from .camera.export import image_files
+
     if sec.images:
-        folder = cfg.resolve(sec.images)
-        for name in (f"{video_frame}", f"{video_frame:06d}", f"frame_{video_frame:06d}"):
-            for ext in (".png", ".jpg", ".jpeg"):
-                p = folder / f"{name}{ext}"
-                if p.is_file():
-                    img = cv2.imread(str(p), cv2.IMREAD_COLOR)
-                    if img is not None:
-                        return img
+        p = image_files(cfg.resolve(sec.images)).get(int(video_frame))
+        if p is not None:
+            img = cv2.imread(str(p), cv2.IMREAD_COLOR)
+            if img is not None:
+                return img
     img = np.full((size[1], size[0], 3), 235, np.uint8)
     cv2.putText(img, f"video frame {video_frame}", (12, size[1] - 14), cv2.FONT_HERSHEY_SIMPLEX, 0.6,
                 (90, 90, 90), 1, cv2.LINE_AA)
@@ -515,7 +516,7 @@ def _camera_frames(cfg: TakeConfig, sec: CameraSection, cam: CameraResult, cdir:
     from .camera.export import image_files
 
     vf = [int(v) for v in cam.labels.video_frames]
-    rule = [f"frame_{v:06d}.png" for v in vf]
+    rule = [frame_file_name(v) for v in vf]
     if sec.images:
         files = image_files(cfg.resolve(sec.images))
         return [files[v].name if v in files else r for v, r in zip(vf, rule)], \
@@ -597,7 +598,7 @@ def write_outputs(folder: Path, cfg: TakeConfig, rig: Rig, prepared: PreparedTak
             if not ok:
                 raise WasouError(f"{cdir}: could not encode an overlay PNG")
             (cdir / "overlays").mkdir(exist_ok=True)
-            with atomic_file(cdir / "overlays" / f"frame_{vf:06d}.png") as p:
+            with atomic_file(cdir / "overlays" / frame_file_name(vf)) as p:
                 p.write_bytes(buf.tobytes())
             if k in shown:
                 overlay_pngs.append((f"{cam.name}: {caption}", buf.tobytes()))

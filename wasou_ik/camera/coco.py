@@ -40,6 +40,12 @@ from ..atomic import atomic_file
 from .projection import Projection
 
 
+
+def frame_file_name(video_frame: int) -> str:
+    """The one image-naming rule for frames the project writes or expects: ``frame_<video frame:06d>.png``
+    (read back by the last number in the name, :func:`wasou_ik.camera.export.image_files`)."""
+    return f"frame_{int(video_frame):06d}.png"
+
 @dataclass(frozen=True)
 class KeypointLabels:
     """Per-frame 2D labels.
@@ -98,7 +104,7 @@ def coco_dataset(labels: KeypointLabels, edges: Sequence[tuple[int, int]], image
     """
     w, h = int(image_size[0]), int(image_size[1])
     if file_names is None:
-        file_names = [f"frame_{int(f):06d}.png" for f in labels.video_frames]
+        file_names = [frame_file_name(f) for f in labels.video_frames]
     images, anns = [], []
     for i, (vf, mf, name) in enumerate(zip(labels.video_frames, labels.mocap_frames, file_names)):
         image_id = i + 1

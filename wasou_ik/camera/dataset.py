@@ -30,7 +30,7 @@ import numpy as np
 
 from ..rig import Rig
 from .camera_file import Camera
-from .coco import KeypointLabels, coco_dataset, keypoint_labels, save_coco, save_labels_csv
+from .coco import KeypointLabels, coco_dataset, frame_file_name, keypoint_labels, save_coco, save_labels_csv
 from .joint_sets import STANDARD_SETS, JointSet, load_joint_set, rig_joint_set
 from .keypoint_meta import save_keypoint_meta
 from .labels_3d import labels_3d, save_labels_3d
@@ -142,7 +142,7 @@ def write_camera_dataset(folder: str | Path, camera: Camera, rig: Rig, world_mm:
     out.mkdir(parents=True, exist_ok=True)
     world = np.asarray(world_mm, float)
     labels, proj, occ = camera_labels(camera, rig, world, video_frames, mocap_frames, proxy, hidden_visibility)
-    names = list(file_names) if file_names is not None else [f"frame_{int(v):06d}.png" for v in labels.video_frames]
+    names = list(file_names) if file_names is not None else [frame_file_name(v) for v in labels.video_frames]
     rows = np.arange(len(names), dtype=np.int64) if image_rows is None else np.asarray(image_rows, np.int64)
     own = rig_joint_set(rig)
     coco = _write_set(out, camera, labels, world, own.mask(rig.joints), rig.edges, names, rows, sigma_mm,

@@ -34,7 +34,7 @@ import numpy as np
 from ..errors import InputError, RigMismatchError
 from ..rig import Rig
 from .camera_file import Camera
-from .coco import KeypointLabels
+from .coco import KeypointLabels, frame_file_name
 from .dataset import write_camera_dataset
 from .motion_file import Motion
 from .overlay import BLUE, GREEN, RED, Layer, render_overlay, save_png
@@ -151,7 +151,7 @@ def export_labels(motion: Motion, camera: Camera, rig: Rig, sync: TimeSync, out_
         if (img.shape[1], img.shape[0]) != camera.image_size:
             raise InputError(p, "image_size", f"{img.shape[1]}x{img.shape[0]} but the camera is "
                              f"{camera.image_size[0]}x{camera.image_size[1]}")
-    names = [files[int(v)].name if int(v) in files else f"frame_{int(v):06d}.png" for v in vid]
+    names = [files[int(v)].name if int(v) in files else frame_file_name(v) for v in vid]
     image_rows = np.array([i for i, v in enumerate(vid) if int(v) in files], np.int64) if images is not None else None
     proxy = capsule_proxy(rig, bone_lengths_from_positions(rig, rig.joints, motion.positions[:, cols]))
     ds = write_camera_dataset(out_dir, camera, rig, world, vid, mocap, file_names=names, image_rows=image_rows,

@@ -25,6 +25,9 @@ COMMANDS: tuple[str, ...] = (
 
 log = logging.getLogger("wasou_ik")
 
+#: Third-party loggers kept at WARNING under ``-v`` (matplotlib's font manager floods DEBUG).
+QUIET_LOGGERS: tuple[str, ...] = ("matplotlib", "PIL", "distributed", "numba", "h5py")
+
 #: Library hints name keyword arguments (``force=True``, ``unit=cmu``); on the command line they are
 #: flags. The only place that knows both spellings.
 HINTS: tuple[tuple[str, str], ...] = (
@@ -46,7 +49,10 @@ def build_parser() -> argparse.ArgumentParser:
         prog="wasou-ik",
         description="Occluded-joint 3D labels for people in kimono: takes, matching, IK, cameras.",
     )
+    from .. import __version__
+
     parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    parser.add_argument("--version", action="version", version=f"wasou-ik {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
         try:
@@ -77,6 +83,8 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
         logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
                             format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
+        for noisy in QUIET_LOGGERS:  # -v is for this project's debug lines, not third-party ones
+            logging.getLogger(noisy).setLevel(logging.WARNING)
         if not getattr(args, "handler", None):
             parser.print_help(sys.stderr)
             return 2

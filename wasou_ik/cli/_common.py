@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -27,6 +28,19 @@ def parse_frame_range(text: str | None, option: str, field: str | None = None) -
         return (int(a) if a.strip() else None), (int(b) if b.strip() else None)
     except ValueError:
         raise InputError(option, field or option, f"expected A:B with integer frame numbers, got {text!r}") from None
+
+
+def help_text(doc: str | None, paragraph: int | None = None) -> str | None:
+    """A module docstring as plain text for ``--help``: reST markup removed (````x```` → x,
+    ``:mod:`a.b``` → a.b, ``::`` → ``:``); ``paragraph`` picks one paragraph."""
+    if not doc:
+        return None
+    if paragraph is not None:
+        parts = doc.split("\n\n")
+        doc = parts[paragraph] if paragraph < len(parts) else doc
+    doc = re.sub(r":[a-z]+:`~?([^`]+)`", r"\1", doc)
+    doc = doc.replace("``", "").replace("::\n", ":\n")
+    return doc
 
 
 def existing_file(path: str | Path) -> Path:

@@ -14,6 +14,7 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
+from ._common import help_text
 from ..batch import TakeOutcome, run_batch
 from ..errors import InputError
 from . import cli_message
@@ -39,7 +40,7 @@ def format_table(outcomes: list[TakeOutcome]) -> str:
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``batch`` subcommand."""
     p = subparsers.add_parser("batch", help="run many take files in parallel processes",
-                              description=__doc__.split("\n\n")[1] if __doc__ else None)
+                              description=help_text(__doc__, 1))
     p.add_argument("takes", nargs="+", metavar="TAKE.toml", help="take files")
     p.add_argument("--workers", type=int, default=1, metavar="N", help="parallel processes (default 1)")
     p.add_argument("--force", action="store_true", help="replace existing output folders")

@@ -16,7 +16,7 @@ from pathlib import Path
 from ..atomic import check_output
 from ..errors import InputError
 from ..io import WRITERS, save_take
-from ._common import add_take_arguments, read_take
+from ._common import add_take_arguments, help_text, read_take
 
 log = logging.getLogger(__name__)
 
@@ -33,15 +33,15 @@ def run(args: argparse.Namespace) -> int:
             raise InputError("--resample", "fps", f"must be > 0, got {args.resample}")
         take = take.resample(args.resample)
     save_take(take, out)
-    log.info("wrote %s: %d frames x %d joints at %g fps (rig %s)", out, take.n_frames, take.n_joints, take.fps,
-             take.rig or "none")
+    print(f"wrote {out}: {take.n_frames} frames (first {take.first_frame}) x {take.n_joints} joints at {take.fps:g} fps, "
+          f"rig {take.rig or 'none'}, mm, Z up")
     return 0
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``convert`` subcommand."""
     p = subparsers.add_parser("convert", help="write a take on its rig as NPZ or CSV",
-                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+                              description=help_text(__doc__), formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("file", help="a .bvh, .c3d, .csv or .npz take")
     p.add_argument("out", help="output .npz or .csv")
     add_take_arguments(p)

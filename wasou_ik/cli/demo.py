@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ._common import help_text
 from ..config import TakeConfig, parse_config
 from ..pipeline import run_take
 from ..progress import Progress
@@ -31,7 +32,7 @@ def demo_config(out: str | Path = "demo_out", seed: int = 0, seconds: float = 4.
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``demo`` subcommand."""
     p = subparsers.add_parser("demo", help="run the pipeline on built-in generated data (offline, < 1 min)",
-                              description=__doc__.split("\n\n")[1] if __doc__ else None)
+                              description=help_text(__doc__, 1))
     p.add_argument("out", nargs="?", default="demo_out", metavar="OUT", help="output folder (default: demo_out)")
     p.add_argument("--force", action="store_true", help="replace an existing output folder")
     p.add_argument("--seed", type=int, default=0, help="seed of the generated takes (default 0)")

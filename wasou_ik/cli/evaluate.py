@@ -26,14 +26,14 @@ from pathlib import Path
 
 from ..atomic import atomic_dir, claim_output
 from ..errors import InputError
-from ._common import add_take_arguments, read_take
+from ._common import add_take_arguments, help_text, read_take
 
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``evaluate`` subcommand."""
     p = subparsers.add_parser("evaluate", help="hide the kimono-covered joints of a full take, reconstruct, compare",
-                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+                              description=help_text(__doc__), formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("suit", help="suit take (all rig joints)")
     p.add_argument("second", help="second take of the same act, all rig joints (the hidden truth)")
     add_take_arguments(p)

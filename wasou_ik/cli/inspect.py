@@ -21,7 +21,7 @@ from ..bones import bone_lengths
 from ..errors import InputError
 from ..rig import load_rig
 from ..take import Take
-from ._common import add_take_arguments, read_take
+from ._common import add_take_arguments, help_text, read_take
 
 
 def _num(x: float) -> float | None:
@@ -121,7 +121,7 @@ def run(args: argparse.Namespace) -> int:
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``inspect`` subcommand."""
     p = subparsers.add_parser("inspect", help="report frames, rate, joints, missing samples and bone lengths of a take",
-                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+                              description=help_text(__doc__), formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("file", help="a .bvh, .c3d, .csv or .npz take")
     add_take_arguments(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")

@@ -26,13 +26,13 @@ import numpy as np
 
 from ..atomic import atomic_dir, claim_output
 from ..errors import InputError
-from ._common import add_take_arguments, read_take
+from ._common import add_take_arguments, help_text, read_take
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``match`` subcommand."""
     p = subparsers.add_parser("match", help="STEP 2: match a kimono take to a suit take (MRF, TRW-S + ICM)",
-                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+                              description=help_text(__doc__), formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("suit", help="suit take (BVH, C3D, CSV or NPZ)")
     p.add_argument("kimono", help="kimono take")
     add_take_arguments(p)
@@ -94,4 +94,8 @@ def run(args: argparse.Namespace) -> int:
         (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
     if args.json:
         print(json.dumps(summary, default=float))
+    else:
+        print(f"matched {len(corr.kimono_frames)} kimono frames to suit frames {summary['suit_frames'][0]}.."
+              f"{summary['suit_frames'][1] - 1} on {', '.join(joints)} at {corr.match_fps:.5g} fps "
+              f"({corr.solver}, {corr.iterations} iterations, {corr.crossings} crossings); wrote {args.out}")
     return 0

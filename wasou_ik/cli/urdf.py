@@ -18,13 +18,13 @@ import numpy as np
 from ..atomic import atomic_file
 from ..errors import InputError
 from ..rig import load_rig
-from ._common import add_take_arguments, read_take
+from ._common import add_take_arguments, help_text, read_take
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``urdf`` subcommand."""
     p = sub.add_parser("urdf", help="measure the actor on a suit take and write its URDF",
-                       description=__doc__.split("\n\n")[1] if __doc__ else None)
+                       description=help_text(__doc__, 1))
     p.add_argument("file", metavar="SUIT_TAKE", help="the suit take (BVH, C3D, CSV, NPZ)")
     add_take_arguments(p)
     p.add_argument("--out", required=True, help="URDF file to write")
