@@ -86,8 +86,25 @@ def layering_violations(mods: dict[str, str]) -> list[str]:
     return bad
 
 
+def cli_flags() -> set[str]:
+    """Every option string of ``wasou-ik`` and its subcommands (``--force``, ``--unit``, ...)."""
+    import argparse
+
+    from wasou_ik.cli import build_parser
+
+    parser = build_parser()
+    flags = {o for a in parser._actions for o in a.option_strings}
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                flags |= {o for a in sub._actions for o in a.option_strings}
+    return {f for f in flags if f.startswith("--")} - {"--help"}
+
+
 def flag_violations(mods: dict[str, str]) -> list[str]:
-    """Rule 3: string constants (docstrings aside) that name a CLI flag, outside ``wasou_ik.cli``."""
+    """Rule 3: string constants (docstrings aside) that name a ``wasou-ik`` flag, outside ``wasou_ik.cli``
+    (other programs' flags, e.g. a benchmark script's, may be quoted)."""
+    flags = cli_flags()
     bad = []
     for name, src in mods.items():
         if name == "wasou_ik.cli" or name.startswith("wasou_ik.cli.") or name.startswith("matching"):
@@ -99,7 +116,8 @@ def flag_violations(mods: dict[str, str]) -> list[str]:
         for node in ast.walk(tree):
             if isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in docs:
                 for flag in FLAG.findall(node.value):
-                    bad.append(f"{name}:{node.lineno} names {flag}")
+                    if flag in flags:
+                        bad.append(f"{name}:{node.lineno} names {flag}")
     return bad
 
 
