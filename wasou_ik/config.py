@@ -197,7 +197,7 @@ class GapsSection:
                                  "filled from the matched suit motion of the joint, blended to the gap's edges "
                                  "(after matching); 0 = none (the default: on 21-60-frame gaps its mean error was "
                                  "25 mm on the walk but 141 mm on the slow walk and 340 mm on the dribble, "
-                                 "scripts/bench_gaps.py --spline-max 20). Longer gaps stay missing.", minimum=0)
+                                 "scripts/bench_gaps.py). Longer gaps stay missing.", minimum=0)
 
 
 @dataclass(frozen=True)
