@@ -134,6 +134,19 @@ class Correspondence:
 
         return Rigid(float(self.yaw_deg), np.asarray(self.offset_mm, float), "xyz".index(self.up_axis)).to_kimono(suit_points)
 
+    def summary(self) -> dict[str, object]:
+        """The figures of the match for a summary file (plain JSON types): solver, energy by term,
+        bound, crossings, iterations, the matching rate, the alignment, the flags and the
+        median confidence."""
+        conf = None if self.confidence is None else np.asarray(self.confidence, float)
+        return {
+            "solver": self.solver, "energy": dict(self.energy), "lower_bound": float(self.lower_bound),
+            "crossings": int(self.crossings), "iterations": int(self.iterations), "match_fps": float(self.match_fps),
+            "yaw_deg": float(self.yaw_deg), "offset_mm": np.asarray(self.offset_mm, float).tolist(),
+            "flags": self.flag_summary(),
+            "confidence_median": float(np.nanmedian(conf)) if conf is not None and np.isfinite(conf).any() else None,
+        }
+
     def summary_line(self) -> str:
         """One line for a human: frames, energy, yaw, offset, flags."""
         f = self.flag_summary()

@@ -33,8 +33,10 @@ def test_cli_writes_correspondence_and_figures(case):
                         "--solver", "dp", "--out", str(out), "--json"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     summary = json.loads(r.stdout)
-    for key in ("energy", "lower_bound", "crossings", "iterations", "seconds"):
+    for key in ("energy", "lower_bound", "crossings", "iterations", "seconds", "yaw_deg", "offset_mm", "flags",
+                "match_fps", "confidence_median"):
         assert key in summary
+    assert abs(summary["yaw_deg"]) < 1.0 and summary["flags"]["count"] == 0 and summary["confidence_median"] > 0.5
     assert summary["fps"] == pytest.approx(RATE)
     # the correspondence speaks each take's own frames: the suit's at 120 fps, the kimono's at RATE
     assert summary["suit_frames"] == [260, 800] and summary["kimono_frames"] == [7, 7 + len(w)]

@@ -396,11 +396,7 @@ def build_summary(cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: Act
         "warnings": [w for w in (rig.ik_defaults_warning(), suit.map_warning(), kimono.map_warning()) if w],
         "actor": {"urdf": actor_source, "bone_length_mm": actor.bone_lengths_mm()},
         "suit_fit": _fit_summary(suit_fit),
-        "matching": {
-            "solver": getattr(corr, "solver", ""), "energy": dict(corr.energy), "lower_bound": corr.lower_bound,
-            "crossings": int(corr.crossings), "iterations": int(corr.iterations),
-            "offset_mm": np.asarray(corr.offset_mm, float).tolist(),
-        },
+        "matching": corr.summary(),
         "ik": {
             "d_mm": float(rec.d_mm), "mode": getattr(rec, "mode", cfg.ik.mode), "frames": int(rec.n_frames),
             "status_counts": {name: int(np.sum(status == code)) for code, name in STATUS_LEGEND.items()},

@@ -298,6 +298,15 @@ def _fmt(v: object) -> str:
     return str(v)
 
 
+def _flag_text(flags: dict) -> str:
+    """The matching's flagged kimono frames (count, kinds, first ranges), shaded in the time map."""
+    if not flags.get("count"):
+        return "none flagged"
+    kinds = ", ".join(f"{n} {k}" for k, n in flags.get("by_kind", {}).items() if n)
+    ranges = " ".join(f"{a}–{b}" for a, b in flags.get("ranges", [])[:6])
+    return f"{flags['count']} kimono frames ({kinds}): {ranges}" + (" …" if len(flags.get("ranges", [])) > 6 else "")
+
+
 def summary_rows(summary: dict) -> tuple[tuple[str, ...], ...]:
     """The headline numbers of a run's ``summary.json`` as ``(label, value, what counts as good)``."""
     ik = summary.get("ik", {})
@@ -317,8 +326,11 @@ def summary_rows(summary: dict) -> tuple[tuple[str, ...], ...]:
                      f"{m.get('crossings')} crossings, {m.get('iterations')} iterations",
          "0 crossings; a gap under ~15 % is where the paper's 10 TRW-S sweeps leave the shared pairs (a smaller "
          "gap is not by itself a better match)"),
-        ("rigid offset (mm)", ", ".join(f"{v:.1f}" for v in m.get("offset_mm", [])),
-         "the distance between where the two takes stand; it should be stable, not the size of a step"),
+        ("rigid alignment", f"turn {_fmt(m.get('yaw_deg', 0.0))} deg, offset "
+                            + ", ".join(f"{v:.1f}" for v in m.get("offset_mm", [])) + " mm",
+         "where the two takes stand and which way the actor faces; it should be stable, not the size of a step"),
+        ("doubtful time map", _flag_text(m.get("flags", {})),
+         "few frames; flagged ranges are shaded in the time map and their IK status is doubtful_ref"),
         ("IK", f"d = {d} mm, {ik.get('frames')} frames, "
                f"{_fmt(100 * (ik.get('visible_within_d_fraction') or 0))} % within d, "
                f"{ik.get('infeasible_frames')} infeasible, {ik.get('flagged_frames')} flagged",

@@ -195,7 +195,8 @@ class IKInput:
     onto the visible joints, or the copy pose itself with ``align=False``); ``copy`` the copy
     baseline of §7.1 (suit pose at the matched time, head-aligned); ``targets_mm``
     ``(F, |J'|, 3)`` the kimono's visible joints (NaN = missing); ``frames``/``fps`` the kimono
-    frames the IK solves.
+    frames the IK solves; ``doubtful`` ``(F,)`` bool, the frames whose time map the matching
+    flagged (their IK status becomes ``doubtful_ref``).
     """
 
     rig: Rig
@@ -208,6 +209,7 @@ class IKInput:
     frames: np.ndarray
     fps: float
     filled: np.ndarray | None = None
+    doubtful: np.ndarray | None = None
 
 
 def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = None,
@@ -269,7 +271,8 @@ def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, c
     layout = q_layout(actor.model)
     ref_i = rig.index(rig.reference)
     copy = reference_poses(fk, layout, suit_fit.q, int(suit_fit.frames[0]), corr.suit_time(kimono.frames),
-                           kimono.joint(rig.reference), ref_i, offset_mm=corr.offset_mm)
+                           kimono.joint(rig.reference), ref_i, offset_mm=corr.offset_mm,
+                           yaw_deg=float(corr.yaw_deg))
     targets = kimono.select(list(rig.visible)).positions
     ref = copy
     if align:
@@ -277,7 +280,8 @@ def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, c
                                reference_joint=rig.reference, feet=rig.feet)
     return IKInput(rig=rig, actor=actor, fk=fk, layout=layout, reference=ref, copy=copy, targets_mm=targets,
                    frames=np.asarray(kimono.frames, dtype=np.int64), fps=float(kimono.fps),
-                   filled=kimono.select(list(rig.visible)).filled)
+                   filled=kimono.select(list(rig.visible)).filled,
+                   doubtful=np.asarray(corr.flagged(kimono.frames), bool))
 
 
 def posture_weights(rig: Rig, posture_weight: float | None = None) -> PostureWeights:
@@ -308,7 +312,21 @@ def solve_ik(ik: IKInput, *, d_mm: float = 5.0, mode: str = "frame", weights: Po
                          settings=settings, window=window, overlap=overlap, progress=progress)
     problem = IKProblem(ik.reference.q, ik.reference.positions_mm, ik.targets_mm, ik.frames, ik.fps, d_mm,
                         filled=ik.filled, d_filled_mm=d_filled_mm)
-    return solver.reconstruct(problem)
+    return mark_doubtful(solver.reconstruct(problem), ik.doubtful)
+
+
+def mark_doubtful(rec: Reconstruction, doubtful: np.ndarray | None) -> Reconstruction:
+    """Frames solved within the bounds (``ok``, ``partial``, ``filled``) whose time map is flagged get
+    status ``doubtful_ref``."""
+    from dataclasses import replace
+
+    from .ik.result import DOUBTFUL_REFERENCE, FILLED, OK, PARTIAL
+
+    if doubtful is None or not np.any(doubtful):
+        return rec
+    status = np.array(rec.status)
+    status[np.asarray(doubtful, bool) & np.isin(status, (OK, PARTIAL, FILLED))] = DOUBTFUL_REFERENCE
+    return replace(rec, status=status)
 
 
 def reconstruct(suit: Take, kimono: Take, correspondence: Correspondence, rig: Rig | str | None = None, *,

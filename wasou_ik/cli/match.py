@@ -22,8 +22,6 @@ from __future__ import annotations
 import argparse
 import json
 
-import numpy as np
-
 from ..atomic import atomic_dir, claim_output
 from ..errors import InputError
 from ._common import add_take_arguments, help_text, read_take
@@ -79,9 +77,7 @@ def run(args: argparse.Namespace) -> int:
     suit, kimono = suit.select(joints), kimono.select(joints)
     summary = {
         "suit": str(args.suit), "kimono": str(args.kimono), "joints": list(joints), "fps": corr.match_fps,
-        "solver": corr.solver, "preset": args.preset, "energy": corr.energy, "lower_bound": corr.lower_bound,
-        "gap": corr.energy.get("gap"), "crossings": corr.crossings, "iterations": corr.iterations,
-        "seconds": corr.seconds, "offset_mm": np.asarray(corr.offset_mm).tolist(),
+        "preset": args.preset, **corr.summary(), "gap": corr.energy.get("gap"), "seconds": corr.seconds,
         "suit_frames": [int(corr.suit_frames[0]), int(corr.suit_frames[-1]) + 1],
         "kimono_frames": [int(corr.kimono_frames[0]), int(corr.kimono_frames[-1]) + 1],
     }
@@ -95,7 +91,5 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(summary, default=float))
     else:
-        print(f"matched {len(corr.kimono_frames)} kimono frames to suit frames {summary['suit_frames'][0]}.."
-              f"{summary['suit_frames'][1] - 1} on {', '.join(joints)} at {corr.match_fps:.5g} fps "
-              f"({corr.solver}, {corr.iterations} iterations, {corr.crossings} crossings); wrote {args.out}")
+        print(f"{corr.summary_line()}; wrote {args.out}")
     return 0

@@ -37,6 +37,7 @@ if TYPE_CHECKING:
     from ..ik.per_frame import IpoptSettings
     from ..ik.posture import PostureWeights
 from .baselines import cobyla_comparison, copy_figures
+from .match_oracle import correspondence_agreement
 from .metrics import Figures, _clean, figures
 
 #: Bone-length tolerance between the suit's actor and the second take: max(abs, rel × length).
@@ -165,6 +166,8 @@ class Evaluation:
     cobyla: dict = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
     gaps: dict[str, int] = field(default_factory=dict)
+    match_flags: dict = field(default_factory=dict)
+    match_oracle: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         """One JSON object: the IK figures at top level, plus ``baselines``, ``seconds`` etc."""
@@ -174,7 +177,8 @@ class Evaluation:
             "seconds": dict(self.seconds), "mode": self.mode, "d_mm": self.d_mm,
             "ratio_to_copy": self.ratio_to_copy, "ik_ms_per_frame_median": self.ik_ms_per_frame_median,
             "status_counts": dict(self.status_counts), "cobyla_vs_ipopt": dict(self.cobyla),
-            "warnings": list(self.warnings), "gaps": dict(self.gaps),
+            "warnings": list(self.warnings), "gaps": dict(self.gaps), "match_flags": dict(self.match_flags),
+            "match_oracle": dict(self.match_oracle),
         })
         return _clean(d)
 
@@ -210,10 +214,14 @@ def evaluate_pair(suit: Take, second: Take, rig: Rig, *, d_mm: float = 5.0, mode
     ratio = ik_fig.occluded_mpjpe_mm / copy_fig.occluded_mpjpe_mm if copy_fig.occluded_mpjpe_mm else float("nan")
     names = rec.status_names()
     counts = {s: names.count(s) for s in sorted(set(names))}
+    t0 = time.perf_counter()
+    oracle = correspondence_agreement(ctx.correspondence, ctx.suit, ctx.second)
+    secs["match_oracle"] = time.perf_counter() - t0
     ev = Evaluation(ik=ik_fig, baselines=baselines, seconds=secs, mode=mode, d_mm=d, ratio_to_copy=float(ratio),
                     ik_ms_per_frame_median=1000.0 * ik_fig.seconds_per_frame_median, status_counts=counts, cobyla=cob,
                     warnings=tuple(w for w in (rig.ik_defaults_warning(), suit.map_warning(), second.map_warning()) if w),
-                    gaps=ctx.gaps.summary() if ctx.gaps is not None else {})
+                    gaps=ctx.gaps.summary() if ctx.gaps is not None else {},
+                    match_flags=ctx.correspondence.flag_summary(), match_oracle=oracle.as_dict())
     return ev, rec, ctx
 
 

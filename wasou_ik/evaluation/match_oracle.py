@@ -108,3 +108,17 @@ def oracle_agreement(tau: np.ndarray, tau_oracle: np.ndarray, flagged: np.ndarra
     return OracleAgreement(float(np.median(d)), float(np.percentile(d, 95)), float(far.mean()),
                            float(fl[far].mean()) if far.any() else float("nan"),
                            float(fl[~far].mean()) if (~far).any() else float("nan"))
+
+
+def correspondence_agreement(corr: "Correspondence", suit: "Take", second: "Take") -> OracleAgreement:  # noqa: F821
+    """``match_oracle`` of ``evaluate``: the correspondence of ``suit`` and ``second`` (every joint; the
+    kimono take is ``second`` with its hidden joints removed) against the whole-body oracle, both
+    at the matching rate ``corr.match_fps``; the oracle starts from the correspondence's alignment."""
+    rate = float(corr.match_fps)
+    s_m = suit if abs(suit.fps - rate) < 1e-9 else suit.resample(rate)
+    k_m = second if abs(second.fps - rate) < 1e-9 else second.resample(rate)
+    k_own = k_m.frames * (second.fps / rate)  # the second take's frame numbers of the matching-rate frames
+    tau = corr.suit_time(k_own) * (rate / corr.fps)
+    start = Rigid(float(corr.yaw_deg), np.asarray(corr.offset_mm, float), "xyz".index(corr.up_axis))
+    tau_oracle = oracle_map(s_m.positions, k_m.positions, up=start.up, start=start) + s_m.first_frame
+    return oracle_agreement(tau, tau_oracle, corr.flagged(k_own), rate)

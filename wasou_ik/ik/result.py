@@ -12,6 +12,9 @@ code  name                meaning
 4     ``solver_failed``   IPOPT failed even without the bound; positions are its last iterate
 5     ``filled``          solved and within the bounds, every visible joint present, but some
                           of them gap-filled (:mod:`wasou_ik.gap_filling`; held within ``d_f``)
+6     ``doubtful_ref``    solved and within the bounds, but the matching flagged this frame's time
+                          map (plateau, jump or low confidence, :mod:`matching.diagnostics`):
+                          the suit pose it started from may be the wrong moment
 ====  ==================  ==================================================================
 
 A frame with missing *and* filled targets is ``partial``; :attr:`Reconstruction.filled` marks
@@ -24,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-OK, PARTIAL, INFEASIBLE, NO_TARGETS, SOLVER_FAILED, FILLED = 0, 1, 2, 3, 4, 5
+OK, PARTIAL, INFEASIBLE, NO_TARGETS, SOLVER_FAILED, FILLED, DOUBTFUL_REFERENCE = 0, 1, 2, 3, 4, 5, 6
 
 #: Slack (mm) on the bound ``d`` when checking a point: IPOPT's constraint tolerance.
 BOUND_TOL_MM = 1e-3
@@ -46,6 +49,7 @@ STATUS_LEGEND: dict[int, str] = {
     NO_TARGETS: "no_targets",
     SOLVER_FAILED: "solver_failed",
     FILLED: "filled",
+    DOUBTFUL_REFERENCE: "doubtful_ref",
 }
 
 
