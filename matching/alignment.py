@@ -8,10 +8,14 @@ translation ``t`` (3-D: the floor may differ in height too), estimated over the 
 * the pairs come from a time map ``τ`` (suit frame ``n`` <-> kimono frame ``round τ(n)``), first
   from the heading-invariant pass (:mod:`matching.invariant`), then from the first-pass map
   (:mod:`matching.timemap`);
-* :func:`rigid_fit` is the weighted Kabsch/Procrustes solution in the plane: with horizontal
-  points ``p_i`` (suit) and ``q_i`` (kimono) centred on their weighted means,
-  ``ψ = atan2(Σ w_i (p_i × q_i), Σ w_i (p_i · q_i))`` and ``t = q̄ - R p̄`` (the vertical part of
-  ``t`` is the weighted mean height difference). It is made robust by iteratively reweighted
+* :func:`rigid_fit` is the weighted Kabsch/Procrustes solution in the plane, with the turn taken
+  from the body's shape and not from its path on the floor: with horizontal points ``p_i``
+  (suit) and ``q_i`` (kimono) each centred on the mean of the visible joints of *its own frame*,
+  ``ψ = atan2(Σ w_i (p_i × q_i), Σ w_i (p_i · q_i))``; then ``t = median_i (q_i - R p_i)`` per
+  coordinate over the pairs kept (``w_i > 0``). Two walks of different length (``131_01`` walks
+  2.7 m, ``131_02`` 1.7 m) have no rigid fit of their paths: the turn is taken from the body's
+  shape, and the translation as the median displacement, not a least-squares compromise of the
+  paths (which put ``131_02`` 340 mm elsewhere and cost 6 mm of occluded error after the IK). It is made robust by iteratively reweighted
   least squares with Tukey's biweight on the 3-D residuals, ``w = (1 - (r / c)²)²`` for
   ``r < c``, ``c = 4.685 · 1.4826 · median(r)`` (the textbook constant for 95 % efficiency
   under Gaussian noise; no tuned value), so badly matched frames do not pull the fit.
@@ -84,35 +88,42 @@ def turn(x: np.ndarray, yaw_deg: float, up: int = 2) -> np.ndarray:
     return out
 
 
-def pairs(suit: np.ndarray, kimono: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(P, 3)`` suit points and their kimono partners ``kimono[round τ(n)]`` over all joints (both measured)."""
+def pairs(suit: np.ndarray, kimono: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(P, 3)`` suit points, their kimono partners ``kimono[round τ(n)]`` over all joints (both
+    measured), and the suit frame ``n`` of each pair."""
     idx = np.clip(np.rint(tau).astype(np.int64), 0, kimono.shape[0] - 1)
     p = suit.reshape(-1, 3)
     q = kimono[idx].reshape(-1, 3)
+    frame = np.repeat(np.arange(suit.shape[0]), suit.shape[1])
     ok = ~(np.isnan(p).any(axis=1) | np.isnan(q).any(axis=1))
-    return p[ok], q[ok]
+    return p[ok], q[ok], frame[ok]
 
 
-def _weighted_fit(p: np.ndarray, q: np.ndarray, w: np.ndarray, up: int) -> Rigid:
+def _centred(x: np.ndarray, frame: np.ndarray) -> np.ndarray:
+    """``x`` minus the mean of the points of the same frame (the body's shape, without its place)."""
+    n = np.bincount(frame)
+    mean = np.stack([np.bincount(frame, weights=x[:, d]) for d in range(3)], axis=1) / np.maximum(n, 1)[:, None]
+    return x - mean[frame]
+
+
+def _weighted_fit(p: np.ndarray, q: np.ndarray, w: np.ndarray, up: int, frame: np.ndarray) -> Rigid:
     a, b = _axes(up)
-    sw = w.sum()
-    pm = (w[:, None] * p).sum(axis=0) / sw
-    qm = (w[:, None] * q).sum(axis=0) / sw
-    pc, qc = p - pm, q - qm
+    pc, qc = _centred(p, frame), _centred(q, frame)
     cross = float((w * (pc[:, a] * qc[:, b] - pc[:, b] * qc[:, a])).sum())
     dot = float((w * (pc[:, a] * qc[:, a] + pc[:, b] * qc[:, b])).sum())
     yaw = float(np.degrees(np.arctan2(cross, dot)))
-    t = qm - turn(pm, yaw, up)
+    keep = w > 0
+    t = np.median(q[keep] - turn(p[keep], yaw, up), axis=0)
     return Rigid(yaw, t, up)
 
 
 def rigid_fit(suit: np.ndarray, kimono: np.ndarray, tau: np.ndarray, up: int = 2, iterations: int = 10) -> Rigid:
     """Robust floor-plane fit ``kimono ≈ R suit + t`` over the pairs of the time map ``τ`` (see module)."""
-    p, q = pairs(suit, kimono, tau)
+    p, q, frame = pairs(suit, kimono, tau)
     if p.shape[0] < 2:
         return Rigid.identity(up)
     w = np.ones(p.shape[0])
-    fit = _weighted_fit(p, q, w, up)
+    fit = _weighted_fit(p, q, w, up, frame)
     for _ in range(iterations):
         r = np.linalg.norm(q - fit.to_kimono(p), axis=1)
         c = TUKEY_C * MAD_SIGMA * float(np.median(r))
@@ -121,7 +132,7 @@ def rigid_fit(suit: np.ndarray, kimono: np.ndarray, tau: np.ndarray, up: int = 2
         w = np.where(r < c, (1.0 - (r / c) ** 2) ** 2, 0.0)
         if w.sum() <= 0:
             break
-        new = _weighted_fit(p, q, w, up)
+        new = _weighted_fit(p, q, w, up, frame)
         done = abs(new.yaw_deg - fit.yaw_deg) < 1e-6 and np.allclose(new.offset_mm, fit.offset_mm, atol=1e-6)
         fit = new
         if done:
