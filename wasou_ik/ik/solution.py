@@ -4,14 +4,6 @@ Every solver takes the same :class:`IKProblem` (reference pose, its joint positi
 visible targets of ``K`` frames, and the bound ``d``) and returns one :class:`FrameSolution` per
 frame; :func:`assemble` turns those into a :class:`~.result.Reconstruction`. The solvers are
 chosen by name in :mod:`.solver`; adding one touches nothing else.
-
-=================  ======================================================================
-name               solver
-=================  ======================================================================
-``frame``          IPOPT per frame, warm-started (:mod:`.per_frame`; the default)
-``trajectory``     IPOPT over overlapping windows with angle smoothness (:mod:`.trajectory`)
-``cobyla``         the paper's COBYLA (§7.2), derivative-free, seconds per frame (:mod:`.cobyla`)
-=================  ======================================================================
 """
 
 from __future__ import annotations
