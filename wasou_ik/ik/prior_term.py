@@ -40,6 +40,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..errors import InputError
+from .pose_model import PoseModel, PoseModelSettings, fit_pose_model
+
 #: ``τ``: the pose model's σ relative to the posture term (leave-one-pair-out, bench_accuracy.py).
 PRIOR_TAU = 2.0
 
@@ -69,34 +72,78 @@ def match_misfit_mm(reference_mm: np.ndarray, targets_mm: np.ndarray, visible_co
 
 
 @dataclass(frozen=True)
-class PriorWeights:
-    """Per-frame inputs of ``Q`` and the output σ (module docstring).
+class PosePrior:
+    """The pose model's prior for the ``K`` frames of one kimono take (prepared once).
 
     Attributes
     ----------
+    model:
+        The pose model fitted on the suit take.
     mean_mm:
-        ``(K, H, 3)`` pose-model means ``μ_h(n)`` (NaN: no prior in that frame).
-    inv_s:
-        ``(K, H)`` ``1/s_h(n)`` per mm (0 where no prior).
+        ``(K, H, 3)`` predicted hidden joints ``μ_h(n)`` (NaN where a visible joint is missing).
     sigma_mm:
-        ``(K, H)`` σ of the fused hidden joints (mm).
+        ``(K, H)`` the pose model's σ ``σ^{pm}_h(n)``.
+    misfit_mm:
+        ``(K,)`` the matched pose's visible-limb misfit ``σ^{mp}(n)`` (:func:`match_misfit_mm`).
     """
 
+    model: PoseModel
     mean_mm: np.ndarray
-    inv_s: np.ndarray
     sigma_mm: np.ndarray
+    misfit_mm: np.ndarray
+
+    def inv_scales(self, tau: float = PRIOR_TAU) -> np.ndarray:
+        """``(K, H)`` ``1/s_h(n)`` per mm (module docstring); 0 where there is no prediction."""
+        return prior_inv_scales(self.mean_mm, self.sigma_mm, self.misfit_mm, tau)
+
+    def fused_sigma_mm(self, kappa: float = MATCH_SIGMA_PER_MM) -> np.ndarray:
+        """``(K, H)`` σ of the fused hidden joints (module docstring)."""
+        return fused_sigma_mm(self.sigma_mm, self.misfit_mm, kappa)
 
 
-def prior_weights(mean_mm: np.ndarray, sigma_pm_mm: np.ndarray, misfit_mm: np.ndarray, tau: float = PRIOR_TAU,
-                  kappa: float = MATCH_SIGMA_PER_MM) -> PriorWeights:
-    """``1/s_h(n)`` and the fused σ from the pose model's σ and the match misfit (module docstring)."""
+def prior_inv_scales(mean_mm: np.ndarray, sigma_pm_mm: np.ndarray, misfit_mm: np.ndarray,
+                     tau: float = PRIOR_TAU) -> np.ndarray:
+    """``1/s_h(n) = σ^{mp}(n) / (τ σ^{pm}_h(n) \\overline{σ^{mp}})``; 0 where μ, σ or the misfit is missing."""
+    if not (tau > 0 and np.isfinite(tau)):
+        raise InputError("IK", "prior_tau", f"must be a positive number, got {tau!r}")
     sig = np.asarray(sigma_pm_mm, float)
     mis = np.asarray(misfit_mm, float)
     typical = float(np.nanmedian(mis)) if np.isfinite(mis).any() else float("nan")
     rel = np.where(np.isfinite(mis) & (typical > 0), mis / typical, 1.0)
     ok = np.isfinite(sig) & (sig > 0) & np.isfinite(np.asarray(mean_mm, float)).all(axis=2)
-    inv_s = np.where(ok, rel[:, None] / (tau * np.where(ok, sig, 1.0)), 0.0)
-    s_mp = kappa * np.where(np.isfinite(mis), mis, np.nan)[:, None]
+    return np.where(ok, rel[:, None] / (tau * np.where(ok, sig, 1.0)), 0.0)
+
+
+def fused_sigma_mm(sigma_pm_mm: np.ndarray, misfit_mm: np.ndarray, kappa: float = MATCH_SIGMA_PER_MM) -> np.ndarray:
+    """``(σ^{pm}_h(n)^{-2} + (κ σ^{mp}(n))^{-2})^{-1/2}``; the matched pose's σ alone where the pose model has none."""
+    sig = np.asarray(sigma_pm_mm, float)
+    s_mp = kappa * np.asarray(misfit_mm, float)[:, None] * np.ones_like(sig)
+    ok = np.isfinite(sig) & (sig > 0)
     with np.errstate(divide="ignore", invalid="ignore"):
-        fused = np.where(ok, 1.0 / np.sqrt(1.0 / np.where(ok, sig, 1.0) ** 2 + 1.0 / s_mp**2), s_mp)
-    return PriorWeights(mean_mm=np.where(ok[..., None], mean_mm, np.nan), inv_s=inv_s, sigma_mm=fused)
+        both = 1.0 / np.sqrt(1.0 / np.where(ok, sig, 1.0) ** 2 + 1.0 / s_mp**2)
+    return np.where(ok, np.where(np.isfinite(s_mp) & (s_mp > 0), both, sig), s_mp)
+
+
+def heading_pair(joints: tuple[str, ...], hidden: tuple[str, ...], root_children: tuple[str, ...]) -> tuple[str, str] | None:
+    """The hidden ``(left_*, right_*)`` pair among the root's children (paper25: the pelvis), or ``None``."""
+    for j in root_children:
+        if j.startswith("left_") and "right_" + j[5:] in root_children and j in hidden and "right_" + j[5:] in hidden:
+            return j, "right_" + j[5:]
+    return None
+
+
+def pose_prior(suit_mm: np.ndarray, suit_fps: float, kimono_mm: np.ndarray, kimono_fps: float,
+               reference_mm: np.ndarray, targets_mm: np.ndarray, joints: tuple[str, ...], visible: tuple[str, ...],
+               reference: str, heading_joints: tuple[str, str] | None = None,
+               settings: PoseModelSettings | None = None) -> PosePrior:
+    """Fit the pose model on the suit take and predict every kimono frame (module docstring).
+
+    ``suit_mm`` ``(N, J, 3)`` and ``kimono_mm`` ``(K, J, 3)`` in rig order (the kimono's hidden
+    columns are never read); ``reference_mm`` ``(K, J, 3)`` the IK's reference poses and
+    ``targets_mm`` ``(K, V, 3)`` the visible targets, for the misfit.
+    """
+    model = fit_pose_model(suit_mm, suit_fps, joints, visible, reference, settings, heading_joints=heading_joints)
+    pred = model.predict(kimono_mm, kimono_fps)
+    vis_cols = [joints.index(j) for j in visible]
+    mis = match_misfit_mm(reference_mm, targets_mm, vis_cols, joints.index(reference))
+    return PosePrior(model=model, mean_mm=pred.mean_mm, sigma_mm=pred.sigma_mm, misfit_mm=mis)
