@@ -1,0 +1,40 @@
+"""The pose-model prior term's weights and σ (wasou_ik.ik.prior_term) on hand-computed cases."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wasou_ik.errors import InputError
+from wasou_ik.ik.prior_term import fused_sigma_mm, heading_pair, match_misfit_mm, prior_inv_scales
+
+
+def test_inverse_scales_follow_both_uncertainties():
+    mean = np.zeros((3, 2, 3))
+    mean[2, 1] = np.nan  # no prediction for one joint of the last frame
+    sigma = np.array([[10.0, 20.0], [10.0, 20.0], [10.0, 20.0]])
+    misfit = np.array([100.0, 200.0, 400.0])  # median 200
+    inv = prior_inv_scales(mean, sigma, misfit, tau=2.0)
+    # 1/s = (misfit / median) / (τ σ)
+    np.testing.assert_allclose(inv, [[0.5 / 20, 0.5 / 40], [1 / 20, 1 / 40], [2 / 20, 0.0]])
+    with pytest.raises(InputError, match="prior_tau"):
+        prior_inv_scales(mean, sigma, misfit, tau=0.0)
+
+
+def test_fused_sigma_is_the_product_of_gaussians():
+    sigma = np.array([[30.0, np.nan]])
+    misfit = np.array([100.0])
+    out = fused_sigma_mm(sigma, misfit, kappa=0.4)  # matched pose σ = 40 mm
+    np.testing.assert_allclose(out, [[24.0, 40.0]])  # 1/√(1/30² + 1/40²) = 24; no pose model: 40
+
+
+def test_misfit_and_heading_pair():
+    ref = np.zeros((2, 4, 3))
+    tg = np.zeros((2, 3, 3))
+    tg[0, 1] = [3.0, 4.0, 0.0]  # 5 mm off
+    tg[1, 2] = [0.0, 0.0, np.nan]
+    mis = match_misfit_mm(ref, tg, [0, 1, 2], 0)  # column 0 is the reference joint: left out
+    np.testing.assert_allclose(mis, [2.5, 0.0])
+    assert heading_pair(("hip", "left_pelvis", "right_pelvis"), ("hip", "left_pelvis", "right_pelvis"),
+                        ("right_pelvis", "left_pelvis", "lower_spine")) == ("left_pelvis", "right_pelvis")
+    assert heading_pair(("hip", "spine"), ("spine",), ("spine",)) is None
