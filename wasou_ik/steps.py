@@ -13,7 +13,9 @@ way:
   :class:`matching.MatchingInputError` translated into :class:`~wasou_ik.errors.InputError`
   naming the take;
 * **the IK preparation** (:func:`prepare_ik`): the copy baseline (suit pose at the matched suit
-  time, head-aligned, §7.1), re-oriented onto the kimono's visible joints, and the targets;
+  time, head-aligned, §7.1), re-oriented onto the kimono's visible joints, the targets, and the
+  pose model of the actor learned on the suit take with its prediction for every kimono frame
+  (:mod:`wasou_ik.ik.prior_term`);
 * **the IK** (:func:`solve_ik`): a solver chosen by name behind one seam
   (:mod:`wasou_ik.ik.solver`);
 * **projection** (STEP 4, :func:`project`).
@@ -49,6 +51,7 @@ if TYPE_CHECKING:  # the step packages are imported lazily (fast CLI start)
     from .gap_filling import GapFill, GapLimits
     from .ik.posture import PostureWeights
     from .ik.per_frame import IpoptSettings
+    from .ik.prior_term import PosePrior
     from .ik.reference import ReferencePoses
     from .ik.result import Reconstruction
 
@@ -196,7 +199,8 @@ class IKInput:
     baseline of §7.1 (suit pose at the matched time, head-aligned); ``targets_mm``
     ``(F, |J'|, 3)`` the kimono's visible joints (NaN = missing); ``frames``/``fps`` the kimono
     frames the IK solves; ``doubtful`` ``(F,)`` bool, the frames whose time map the matching
-    flagged (their IK status becomes ``doubtful_ref``).
+    flagged (their IK status becomes ``doubtful_ref``); ``prior`` the pose model's prediction of
+    the hidden joints (``None``: the IK uses the matched pose alone).
     """
 
     rig: Rig
@@ -210,6 +214,7 @@ class IKInput:
     fps: float
     filled: np.ndarray | None = None
     doubtful: np.ndarray | None = None
+    prior: PosePrior | None = None
 
 
 def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = None,
@@ -255,8 +260,9 @@ def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = Non
 
 
 def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, corr: Correspondence, rig: Rig,
-               *, align: bool = True) -> IKInput:
-    """The one IK preparation: copy poses at the matched suit times, re-oriented (``align``).
+               *, align: bool = True, pose_model: bool = True) -> IKInput:
+    """The one IK preparation: copy poses at the matched suit times, re-oriented (``align``), and
+    (``pose_model``) the suit-take pose model's prediction of every kimono frame's hidden joints.
 
     A rig without its IK tables gets one warning line naming the joints and the defaults used."""
     from .actor.casadi_fk import casadi_fk
@@ -278,10 +284,23 @@ def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, c
     if align:
         ref = align_to_visible(copy, targets, tuple(rig.joints), tuple(rig.visible), kimono.fps,
                                reference_joint=rig.reference, feet=rig.feet)
+    prior = None
+    if pose_model and rig.hidden:
+        from .ik.prior_term import heading_pair, pose_prior
+
+        suit_all = suit.select(list(rig.joints))
+        kim_vis = kimono.select(list(rig.joints)).masked(list(rig.hidden))  # the truth is never read
+        try:
+            prior = pose_prior(suit_all.positions, suit_all.fps, kim_vis.positions, kim_vis.fps, ref.positions_mm,
+                               targets, tuple(rig.joints), tuple(rig.visible), rig.reference,
+                               heading_joints=heading_pair(tuple(rig.joints), tuple(rig.hidden),
+                                                           rig.children(rig.root)))
+        except InputError as exc:  # e.g. a suit take too short to learn from: the matched pose alone
+            log.warning("no pose model (%s): the IK uses the matched pose alone", exc)
     return IKInput(rig=rig, actor=actor, fk=fk, layout=layout, reference=ref, copy=copy, targets_mm=targets,
                    frames=np.asarray(kimono.frames, dtype=np.int64), fps=float(kimono.fps),
                    filled=kimono.select(list(rig.visible)).filled,
-                   doubtful=np.asarray(corr.flagged(kimono.frames), bool))
+                   doubtful=np.asarray(corr.flagged(kimono.frames), bool), prior=prior)
 
 
 def posture_weights(rig: Rig, posture_weight: float | None = None) -> PostureWeights:
@@ -296,23 +315,42 @@ def posture_weights(rig: Rig, posture_weight: float | None = None) -> PostureWei
 
 def solve_ik(ik: IKInput, *, d_mm: float = 5.0, mode: str = "frame", weights: PostureWeights | None = None,
              settings: IpoptSettings | None = None, window: int = 20, overlap: int = 6,
-             progress: ProgressFn | None = None, d_filled_mm: float | None = None) -> Reconstruction:
+             progress: ProgressFn | None = None, d_filled_mm: float | None = None, prior: bool = True,
+             prior_tau: float | None = None, match_sigma_per_mm: float | None = None) -> Reconstruction:
     """STEP 3 on a prepared take: every rig joint of every kimono frame, visible joints within ``d``.
 
     ``mode`` names the solver of :mod:`wasou_ik.ik.solver` (``"frame"``: IPOPT per frame;
     ``"trajectory"``: IPOPT over windows of ``window`` frames overlapping by ``overlap``);
     ``weights`` default to the rig's (:func:`posture_weights`); gap-filled targets (``ik.filled``)
-    are held within ``d_filled_mm`` (default ``d_mm``) and marked in the result.
+    are held within ``d_filled_mm`` (default ``d_mm``) and marked in the result. With ``ik.prior``
+    the pose-model term of :mod:`wasou_ik.ik.prior_term` joins the objective (``prior=False``: the
+    matched pose alone) at scale ``prior_tau`` (default ``PRIOR_TAU``), and the reconstruction
+    carries ``sigma_mm``: the fused σ of the hidden joints (``κ = match_sigma_per_mm``, default
+    ``MATCH_SIGMA_PER_MM``), 0 on the measured visible joints.
     """
+    from .ik.prior_term import MATCH_SIGMA_PER_MM, PRIOR_TAU
     from .ik.solver import IKProblem, make_solver
 
     rig = ik.rig
     weights = weights if weights is not None else posture_weights(rig)
     solver = make_solver(mode, ik.fk, ik.layout, tuple(rig.joints), tuple(rig.visible), weights,
                          settings=settings, window=window, overlap=overlap, progress=progress)
+    use_prior = ik.prior is not None and prior
+    tau = PRIOR_TAU if prior_tau is None else prior_tau
     problem = IKProblem(ik.reference.q, ik.reference.positions_mm, ik.targets_mm, ik.frames, ik.fps, d_mm,
-                        filled=ik.filled, d_filled_mm=d_filled_mm)
-    return mark_doubtful(solver.reconstruct(problem), ik.doubtful)
+                        filled=ik.filled, d_filled_mm=d_filled_mm, prior_mm=ik.prior.mean_mm if use_prior else None,
+                        prior_inv_s=ik.prior.inv_scales(float(tau)) if use_prior else None)
+    rec = mark_doubtful(solver.reconstruct(problem), ik.doubtful)
+    if not use_prior:
+        return rec
+    from dataclasses import replace
+
+    kappa = MATCH_SIGMA_PER_MM if match_sigma_per_mm is None else float(match_sigma_per_mm)
+    sigma = np.full(rec.positions.shape[:2], np.nan)
+    sigma[:, [rig.index(j) for j in rig.hidden]] = ik.prior.fused_sigma_mm(kappa)
+    sigma[:, [rig.index(j) for j in rig.visible]] = np.where(np.isfinite(ik.targets_mm).all(axis=2), 0.0, np.nan)
+    sigma[~np.isfinite(rec.positions).all(axis=2)] = np.nan
+    return replace(rec, sigma_mm=sigma)
 
 
 def mark_doubtful(rec: Reconstruction, doubtful: np.ndarray | None) -> Reconstruction:

@@ -2,6 +2,8 @@
 
 * **copy** (paper §7.1 alone): the suit pose at the matched suit time, translated so that the
   reference joints coincide: the copy poses of :func:`wasou_ik.steps.prepare_ik`.
+* **pose model** (issue 10): the suit-take pose model of :mod:`wasou_ik.ik.prior_term` alone,
+  its predicted hidden joints next to the measured visible ones (``evaluate --json``: ``prior``);
 * **COBYLA** (the paper's solver, §7.2): the ``"cobyla"`` solver of :mod:`wasou_ik.ik.solver`
   from the paper's start (the head-aligned copy pose), on a sample of frames (seconds per frame).
 """
@@ -36,6 +38,20 @@ def copy_figures(ik: IKInput, truth_mm: np.ndarray, d_mm: float) -> Figures:
     vis = [rig.index(j) for j in rig.visible]
     err = np.linalg.norm(ik.copy.positions_mm[:, vis] - ik.targets_mm, axis=2)
     return figures(ik.copy.positions_mm, truth_mm, rig.joints, rig.hidden, rig.visible, d_mm, err)
+
+
+def pose_model_figures(ik: IKInput, truth_mm: np.ndarray, d_mm: float) -> Figures | None:
+    """The pose model alone (no matching, no IK): its hidden joints, the measured visible ones.
+
+    ``None`` when the IK input has no pose model (``prepare_ik(pose_model=False)``)."""
+    if ik.prior is None:
+        return None
+    rig = ik.rig
+    pos = np.full((len(ik.targets_mm), len(rig.joints), 3), np.nan)
+    pos[:, [rig.index(j) for j in rig.visible]] = ik.targets_mm
+    pos[:, [rig.index(j) for j in rig.hidden]] = ik.prior.mean_mm
+    err = np.where(np.isfinite(ik.targets_mm).all(axis=2), 0.0, np.nan)
+    return figures(pos, truth_mm, rig.joints, rig.hidden, rig.visible, d_mm, err)
 
 
 def cobyla_comparison(ik: IKInput, rec: Reconstruction, truth_mm: np.ndarray, n: int,

@@ -36,7 +36,7 @@ if TYPE_CHECKING:
     from ..gap_filling import GapFill, GapLimits
     from ..ik.per_frame import IpoptSettings
     from ..ik.posture import PostureWeights
-from .baselines import cobyla_comparison, copy_figures
+from .baselines import cobyla_comparison, copy_figures, pose_model_figures
 from .match_oracle import correspondence_agreement
 from .metrics import Figures, _clean, figures
 
@@ -168,9 +168,17 @@ class Evaluation:
     gaps: dict[str, int] = field(default_factory=dict)
     match_flags: dict = field(default_factory=dict)
     match_oracle: dict = field(default_factory=dict)
+    prior: Figures | None = None
+
+    @property
+    def prior_ratio(self) -> float:
+        """The pose model alone's occluded MPJPE over the copy baseline's (NaN without it)."""
+        c = self.baselines["copy"].occluded_mpjpe_mm
+        return float(self.prior.occluded_mpjpe_mm / c) if self.prior is not None and c else float("nan")
 
     def to_dict(self) -> dict:
-        """One JSON object: the IK figures at top level, plus ``baselines``, ``seconds`` etc."""
+        """One JSON object: the IK figures at top level, plus ``baselines``, ``seconds``, ``prior``
+        (the pose model alone, with its ``ratio_to_copy``; ``null`` without it) etc."""
         d = self.ik.to_dict()
         d.update({
             "baselines": {k: v.to_dict() for k, v in self.baselines.items()},
@@ -179,6 +187,7 @@ class Evaluation:
             "status_counts": dict(self.status_counts), "cobyla_vs_ipopt": dict(self.cobyla),
             "warnings": list(self.warnings), "gaps": dict(self.gaps), "match_flags": dict(self.match_flags),
             "match_oracle": dict(self.match_oracle),
+            "prior": None if self.prior is None else {**self.prior.to_dict(), "ratio_to_copy": self.prior_ratio},
         })
         return _clean(d)
 
@@ -221,7 +230,8 @@ def evaluate_pair(suit: Take, second: Take, rig: Rig, *, d_mm: float = 5.0, mode
                     ik_ms_per_frame_median=1000.0 * ik_fig.seconds_per_frame_median, status_counts=counts, cobyla=cob,
                     warnings=tuple(w for w in (rig.ik_defaults_warning(), suit.map_warning(), second.map_warning()) if w),
                     gaps=ctx.gaps.summary() if ctx.gaps is not None else {},
-                    match_flags=ctx.correspondence.flag_summary(), match_oracle=oracle.as_dict())
+                    match_flags=ctx.correspondence.flag_summary(), match_oracle=oracle.as_dict(),
+                    prior=pose_model_figures(ctx.ik, ctx.truth_mm, d))
     return ev, rec, ctx
 
 

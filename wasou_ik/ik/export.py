@@ -9,7 +9,8 @@ Every writer goes through :mod:`wasou_ik.atomic`, so a file appears whole or not
   ``measured_positions`` and ``truth_positions`` (F, J, 3).
 * **CSV**: the take layout of :mod:`wasou_ik.io.csv_format` (``# fps:``, ``# unit: mm``,
   ``# up_axis: z`` comment lines) with a ``status`` column: one row per frame,
-  ``frame, status, <joint>_x, <joint>_y, <joint>_z, …`` in mm; missing values are empty cells.
+  ``frame, status, <joint>_x, <joint>_y, <joint>_z, …`` in mm, then (with the pose model) one
+  ``<joint>_sigma_mm`` column per joint; missing values are empty cells.
 * **C3D** (ezc3d): one point per joint, labels = joint names, ``POINT:RATE`` = fps,
   ``POINT:UNITS`` = ``mm``, first frame = the first reconstructed frame number; NaN points are
   stored as invalid (residual −1), which ezc3d reads back as NaN. C3D stores float32: reloaded
@@ -76,7 +77,11 @@ def read_npz(path: str | Path) -> Reconstruction:
 def write_csv(rec: Reconstruction, path: str | Path) -> Path:
     """Write positions as CSV: ``# fps/unit/up_axis`` lines, then ``frame, status, <joint>_x, _y, _z …``
     (mm; empty = missing); ``load_take`` and ``inspect`` read it with no options."""
+    from ..io.csv_format import SIGMA_SUFFIX
+
     header = ["frame", "status"] + [f"{j}_{a}" for j in rec.joints for a in "xyz"]
+    if rec.sigma_mm is not None:
+        header += [f"{j}{SIGMA_SUFFIX}" for j in rec.joints]
     with atomic_file(path) as tmp:
         with open(tmp, "w", newline="", encoding="utf-8") as fh:
             fh.write(f"# wasou-ik reconstruction\n# fps: {float(rec.fps)!r}\n# unit: mm\n# up_axis: z\n")
@@ -84,6 +89,8 @@ def write_csv(rec: Reconstruction, path: str | Path) -> Path:
             w.writerow(header)
             for i in range(rec.n_frames):
                 vals = rec.positions[i].ravel()
+                if rec.sigma_mm is not None:
+                    vals = np.concatenate([vals, rec.sigma_mm[i]])
                 w.writerow([int(rec.frames[i]), STATUS_LEGEND[int(rec.status[i])]]
                            + ["" if not np.isfinite(v) else repr(float(v)) for v in vals])
     return Path(path)

@@ -193,14 +193,16 @@ class FrameSolver:
 
     def solve_frame(self, q_ref: np.ndarray, x_ref_mm: np.ndarray, targets_mm: np.ndarray, d_mm: float,
                     x0: np.ndarray | None = None, filled: np.ndarray | None = None,
-                    d_filled_mm: float | None = None) -> FrameSolution:
+                    d_filled_mm: float | None = None, prior_mm: np.ndarray | None = None,
+                    prior_inv_s: np.ndarray | None = None) -> FrameSolution:
         """Solve one frame (``seconds`` is left 0: :meth:`solve` times the call).
 
         ``filled`` ``(|J'|,)`` marks gap-filled targets: held within ``d_filled_mm`` (default
-        ``d_mm``) and weighted ``(d_mm / d_filled_mm)²`` in the objective (:mod:`.problem`).
+        ``d_mm``) and weighted ``(d_mm / d_filled_mm)²`` in the objective (:mod:`.problem`);
+        ``prior_*``: the pose-model prior of the frame (:class:`.solver.IKProblem`).
         """
         bound, weight = target_bounds(len(targets_mm), d_mm, filled, d_filled_mm)
-        p, present = self.model.pack(q_ref, x_ref_mm, targets_mm, target_weight=weight)
+        p, present = self.model.pack(q_ref, x_ref_mm, targets_mm, prior_mm, prior_inv_s, target_weight=weight)
         if not present.any():
             return FrameSolution(q=np.full(self.model.layout.nq, np.nan), status=NO_TARGETS,
                                  error_mm=np.full(len(self.visible), np.nan))
@@ -243,8 +245,8 @@ class FrameSolver:
             if self.warm_start and prev_q is not None:
                 x0 = self.model.x_from_q(prev_q, problem.q_ref[i])
             t0 = time.perf_counter()
-            r = self.solve_frame(problem.q_ref[i], problem.x_ref_mm[i], problem.targets_mm[i], problem.d_mm, x0=x0,
-                                 filled=problem.filled_row(i), d_filled_mm=problem.d_filled_mm)
+            r = self.solve_frame(problem.q_ref[i], problem.x_ref_mm[i], problem.targets_mm[i], problem.d_mm, x0,
+                                 problem.filled_row(i), problem.d_filled_mm, *problem.prior_at(i))
             out.append(dataclasses.replace(r, seconds=time.perf_counter() - t0))
             prev_q = r.q if r.status in (OK, PARTIAL, FILLED) else None
             if self.progress is not None:

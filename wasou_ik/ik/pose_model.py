@@ -70,7 +70,8 @@ class PoseModelSettings:
     folds:
         Number of contiguous blocks of the suit take.
     gap_s:
-        Frames within this many seconds of a held-out block are left out of its training set.
+        Frames within this many seconds of a held-out block are left out of its training set (at
+        most a quarter of a block's length on short takes).
     neighbours:
         ``k`` of the novelty ``ν``.
     """
@@ -365,7 +366,6 @@ def fit_pose_model(positions_mm: np.ndarray, fps: float, joints: tuple[str, ...]
     if heading_joints is not None and any(j not in hidden for j in heading_joints):
         raise InputError("pose model", "heading_joints", f"{list(heading_joints)} must be hidden joints")
     pos = np.asarray(positions_mm, float)
-    gap = int(round(st.gap_s * fps))
     cands: list[CvScore] = []
     best = None
     for lags in st.lag_sets:
@@ -384,6 +384,8 @@ def fit_pose_model(positions_mm: np.ndarray, fps: float, joints: tuple[str, ...]
         rows = np.flatnonzero(ok)
         if len(rows) < max(8 * phi0.shape[1], 10 * st.folds):
             raise InputError("pose model", "suit take", f"only {len(rows)} complete frames to learn the pose model from")
+        # the gap never takes more than half of the training frames away (short suit takes)
+        gap = min(int(round(st.gap_s * fps)), len(rows) // (4 * st.folds))
         for lam_h in (st.ridges_heading if delta is not None else (0.0,)):
             for lam in st.ridges:
                 err = np.full((len(pos), len(hidden)), np.nan)
@@ -398,6 +400,7 @@ def fit_pose_model(positions_mm: np.ndarray, fps: float, joints: tuple[str, ...]
                 if best is None or score < best[0]:
                     best = (score, lam, lam_h, feat, head, rot0, phi0, delta, rows, err)
     _, lam, lam_h, feat, head, rot0, phi0, delta, rows, err = best
+    gap = min(int(round(st.gap_s * fps)), len(rows) // (4 * st.folds))
     sigma = np.sqrt(np.nanmean(err[rows] ** 2, axis=0))
     # novelty of every held-out frame against its own fold's training frames
     nu = np.full(len(pos), np.nan)

@@ -46,7 +46,9 @@ class IKProblem:
     missing), ``frames`` ``(K,)`` frame numbers at ``fps``, and the bound ``d_mm``; ``filled``
     ``(K, |J'|)`` marks gap-filled targets (:mod:`wasou_ik.gap_filling`), held within ``d_filled_mm``
     (default ``d_mm``) and weighted ``(d_mm / d_filled_mm)²`` (:mod:`.problem`; the per-frame
-    solver; the others treat them as measured and still mark them)."""
+    solver; the others treat them as measured and still mark them); optionally the pose-model
+    prior of :mod:`.prior_term` on the hidden joints: ``prior_mm`` ``(K, H, 3)`` means and
+    ``prior_inv_s`` ``(K, H)`` inverse scales (per mm; ``None``: no prior term)."""
 
     q_ref: np.ndarray
     x_ref_mm: np.ndarray
@@ -56,6 +58,8 @@ class IKProblem:
     d_mm: float = 5.0
     filled: np.ndarray | None = None
     d_filled_mm: float | None = None
+    prior_mm: np.ndarray | None = None
+    prior_inv_s: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "d_mm", check_d(self.d_mm))
@@ -82,7 +86,15 @@ class IKProblem:
         rows = np.asarray(rows, dtype=np.int64)
         return replace(self, q_ref=self.q_ref[rows], x_ref_mm=self.x_ref_mm[rows], targets_mm=self.targets_mm[rows],
                        frames=np.asarray(self.frames)[rows],
-                       filled=None if self.filled is None else self.filled[rows])
+                       filled=None if self.filled is None else self.filled[rows],
+                       prior_mm=None if self.prior_mm is None else self.prior_mm[rows],
+                       prior_inv_s=None if self.prior_inv_s is None else self.prior_inv_s[rows])
+
+    def prior_at(self, i: int) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """``(μ, 1/s)`` of frame row ``i`` (``(None, None)`` without a prior)."""
+        if self.prior_mm is None or self.prior_inv_s is None:
+            return None, None
+        return self.prior_mm[i], self.prior_inv_s[i]
 
 
 def check_d(d_mm: float) -> float:

@@ -121,7 +121,7 @@ def _solve_windows(ts: TrajectorySolver, problem: IKProblem) -> list[FrameSoluti
     params = []
     present = np.zeros((k, v), dtype=bool)
     for i in range(k):
-        p, pr = m.pack(q_ref[i], x_ref_mm[i], targets_mm[i])
+        p, pr = m.pack(q_ref[i], x_ref_mm[i], targets_mm[i], *problem.prior_at(i))
         params.append(p)
         present[i] = pr
     params = np.array(params)

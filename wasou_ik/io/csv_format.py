@@ -15,7 +15,8 @@ Lines starting with ``#`` before the header are ``key: value`` comments (all opt
 reading: ``fps`` may come from the user instead, ``unit`` defaults to the user's or is asked
 for). The ``frame`` column holds the source frame numbers (consecutive, 0-based); an optional
 ``status`` column after it (the IK's frame status in ``reconstruction.csv``) is kept in
-``meta["csv_status"]``; joint columns come in ``<joint>_x, <joint>_y, <joint>_z`` triples. Missing samples are empty fields (``nan``
+``meta["csv_status"]``, and trailing ``<joint>_sigma_mm`` columns (its per-joint uncertainty)
+in ``meta["csv_sigma_mm"]`` (joint → ``(F,)`` mm); joint columns come in ``<joint>_x, <joint>_y, <joint>_z`` triples. Missing samples are empty fields (``nan``
 is accepted too). Numbers are written with 17 significant digits, so a file round-trips exactly.
 """
 
@@ -34,6 +35,9 @@ from .points import SourcePoints
 
 _AXES = ("x", "y", "z")
 
+
+#: Suffix of the per-joint uncertainty columns of ``reconstruction.csv`` (mm).
+SIGMA_SUFFIX = "_sigma_mm"
 
 def write_csv(take: Take, path: str | Path) -> Path:
     """Write ``take`` to ``path`` (atomically) in the layout above (unit mm)."""
@@ -82,7 +86,10 @@ def read_csv(path: str | Path) -> SourcePoints:
         raise InputError(source, "header", f"first column must be 'frame', got {header[0] if header else ''!r}")
     has_status = len(header) > 1 and header[1] == "status"
     skip = 2 if has_status else 1
-    cols = header[skip:]
+    n_sigma = 0
+    while n_sigma < len(header) - skip and header[len(header) - 1 - n_sigma].endswith(SIGMA_SUFFIX):
+        n_sigma += 1  # trailing <joint>_sigma_mm columns (reconstruction.csv): kept in meta
+    cols = header[skip:len(header) - n_sigma]
     if len(cols) % 3:
         raise InputError(source, "header", f"{len(cols)} coordinate columns is not a multiple of 3")
     names = []
@@ -96,6 +103,7 @@ def read_csv(path: str | Path) -> SourcePoints:
     frames = np.empty(len(data), dtype=np.int64)
     values = np.full((len(data), len(cols)), np.nan)
     status: list[str] = []
+    sigma: list[list[float]] = []
     for r, row in enumerate(data):
         line = k + 2 + r
         if len(row) != len(header):
@@ -104,7 +112,9 @@ def read_csv(path: str | Path) -> SourcePoints:
             frames[r] = int(row[0])
             if has_status:
                 status.append(row[1].strip())
-            values[r] = [float(v) if v.strip() else np.nan for v in row[skip:]]
+            values[r] = [float(v) if v.strip() else np.nan for v in row[skip:len(row) - n_sigma]]
+            if n_sigma:
+                sigma.append([float(v) if v.strip() else np.nan for v in row[len(row) - n_sigma:]])
         except (ValueError, OverflowError) as exc:
             raise InputError(source, f"line {line}", f"not a number ({exc})") from None
     if len(frames) and np.any(np.diff(frames) != 1):
@@ -122,4 +132,7 @@ def read_csv(path: str | Path) -> SourcePoints:
     return SourcePoints(names=tuple(names), positions=values.reshape(len(data), len(names), 3), source=source,
                         fmt="csv", unit=info.get("unit"), fps=fps, up_axis=None if up is None else up.lower(),
                         first_frame=int(frames[0]) if len(frames) else 0, rig=info.get("rig", ""),
-                        meta={"csv_source": info.get("source", ""), **({"csv_status": status} if has_status else {})})
+                        meta={"csv_source": info.get("source", ""), **({"csv_status": status} if has_status else {}),
+                              **({"csv_sigma_mm": dict(zip((h[:-len(SIGMA_SUFFIX)] for h in header[len(header) - n_sigma:]),
+                                                           np.array(sigma, float).reshape(len(data), n_sigma).T))}
+                                 if n_sigma else {})})

@@ -1,0 +1,189 @@
+#!/usr/bin/env python
+"""Accuracy of the hidden joints on the five shared pairs (issue 10), every method in one run.
+
+For each pair (the first take plays the suit, the second the kimono take with its hidden joints
+kept only as ground truth; takes loaded as ``wasou-ik evaluate`` does, leading T-pose cropped):
+
+* **copy**: the matched suit pose, head-aligned (paper §7.1 alone);
+* **matched IK**: the IK with the matched-pose posture term only (the IK before issue 10);
+* **pose model**: the pose model of the actor learned on the suit take, alone (no matching, no IK);
+* **fused**: the IK with both priors (the default), at the ``τ`` chosen leave-one-pair-out.
+
+Columns: occluded MPJPE (mm) overall and per joint group (legs, arms, torso), ratio to copy, and
+for the fused IK the share of frames with every visible joint within d, flagged frames, IK median
+ms per frame (matched IK and fused in the same run), and the σ calibration: the share of
+hidden-joint errors below 2σ.
+
+**Leave-one-pair-out.** The two numbers set on these pairs, ``τ`` (the pose-model term's scale)
+and ``κ`` (the matched pose's σ per mm of visible-limb misfit), are chosen for each pair on the
+other four only: ``τ`` minimises their mean ratio to copy, ``κ`` brings their mean 2σ coverage
+closest to :data:`COVERAGE_AIM`. The table prints the held-out choice next to each pair's figures;
+the shipped defaults (``PRIOR_TAU``, ``MATCH_SIGMA_PER_MM``) are printed with the all-pairs choice.
+
+Usage::
+
+    python scripts/bench_accuracy.py [--data ../shared/data] [--pairs walk,sword,...] [--taus 1,1.5,2,3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from wasou_ik import steps  # noqa: E402
+from wasou_ik.evaluation.evaluate import prepare_pair  # noqa: E402
+from wasou_ik.ik.prior_term import MATCH_SIGMA_PER_MM, PRIOR_TAU, fused_sigma_mm  # noqa: E402
+from wasou_ik.rig import load_rig  # noqa: E402
+
+#: The five shared pairs (suit, second), as in ``../shared/data/README.md``.
+PAIRS: dict[str, tuple[str, str]] = {
+    "walk": ("cmu_131/131_01.bvh", "cmu_131/131_02.bvh"),
+    "sword": ("cmu_sword/002_08.bvh", "cmu_sword/002_09.bvh"),
+    "dance": ("cmu_dance/005_19.bvh", "cmu_dance/005_20.bvh"),
+    "dribble": ("cmu_dribble/006_02.bvh", "cmu_dribble/006_03.bvh"),
+    "slowwalk": ("cmu_slowwalk/007_04.bvh", "cmu_slowwalk/007_05.bvh"),
+}
+
+#: Aim of the 2σ coverage when choosing κ (the centre of the 85-99 % band of issue 10).
+COVERAGE_AIM = 0.92
+KAPPAS = (0.15, 0.2, 0.25, 0.3, 0.4, 0.5, 0.6, 0.8)
+
+GROUPS = ("legs", "arms", "torso")
+
+
+def joint_group(joint: str) -> str:
+    """legs (pelvis, knee, toes), arms (clavicle, shoulder, elbow) or torso (hip, spine, neck, head top)."""
+    if any(k in joint for k in ("pelvis", "knee", "toe", "ankle")):
+        return "legs"
+    if any(k in joint for k in ("clavicle", "shoulder", "elbow", "wrist")):
+        return "arms"
+    return "torso"
+
+
+@dataclass
+class Row:
+    """Errors of one method on one pair: ``(F, H)`` hidden-joint errors and optional extras."""
+
+    err: np.ndarray
+    within: float = float("nan")
+    flagged: int = 0
+    ms: float = float("nan")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--data", default=str(ROOT.parent / "shared" / "data"))
+    ap.add_argument("--pairs", default=",".join(PAIRS))
+    ap.add_argument("--taus", default="1,1.5,2,3", help="grid of the pose-model term's scale τ")
+    args = ap.parse_args()
+    names = [n for n in args.pairs.split(",") if n]
+    taus = [float(t) for t in args.taus.split(",")]
+    rig = load_rig()
+    hidden = list(rig.hidden)
+    hcols = [rig.index(j) for j in hidden]
+    groups = {g: [k for k, j in enumerate(hidden) if joint_group(j) == g] for g in GROUPS}
+    res: dict[str, dict[str, Row]] = {}
+    fused_by_tau: dict[str, dict[float, Row]] = {}
+    sig_parts: dict[str, dict[float, tuple[np.ndarray, np.ndarray]]] = {}
+    t_all = time.perf_counter()
+    for name in names:
+        s_path, k_path = PAIRS[name]
+        suit = steps.load_side(Path(args.data) / s_path, rig)
+        second = steps.load_side(Path(args.data) / k_path, rig)
+        ctx = prepare_pair(suit, second, rig)
+        truth = ctx.truth_mm[:, hcols]
+        ik = ctx.ik
+
+        def err(pos: np.ndarray) -> np.ndarray:
+            return np.linalg.norm(pos[:, hcols] - ctx.truth_mm[:, hcols], axis=2)
+
+        rows = {"copy": Row(err(ctx.copy_poses.positions_mm))}
+        matched = steps.solve_ik(ik, prior=False)
+        rows["matched IK"] = Row(err(matched.positions), float(matched.within_bound().mean()),
+                                 int(matched.flagged.sum()), 1e3 * float(np.median(matched.seconds)))
+        rows["pose model"] = Row(np.linalg.norm(ik.prior.mean_mm - truth, axis=2))
+        fused_by_tau[name] = {}
+        sig_parts[name] = {}
+        for tau in taus:
+            rec = steps.solve_ik(ik, prior_tau=tau)
+            fused_by_tau[name][tau] = Row(err(rec.positions), float(rec.within_bound().mean()),
+                                          int(rec.flagged.sum()), 1e3 * float(np.median(rec.seconds)))
+            sig_parts[name][tau] = (ik.prior.sigma_mm, ik.prior.misfit_mm)
+        res[name] = rows
+        print(f"# {name}: {second.n_frames} frames at {second.fps:g} fps; pose model: "
+              f"λ {ik.prior.model.ridge:g}, heading λ {ik.prior.model.ridge_heading:g}, "
+              f"lags {ik.prior.model.features.lags_s}, suit CV {min(c.mpjpe_mm for c in ik.prior.model.cv):.1f} mm",
+              flush=True)
+
+    def ratio(name: str, e: np.ndarray) -> float:
+        return float(np.nanmean(e) / np.nanmean(res[name]["copy"].err))
+
+    def coverage(name: str, tau: float, kappa: float) -> float:
+        s_pm, mis = sig_parts[name][tau]
+        sig = fused_sigma_mm(s_pm, mis, kappa)
+        e = fused_by_tau[name][tau].err
+        ok = np.isfinite(e) & np.isfinite(sig)
+        return float(np.mean(e[ok] < 2 * sig[ok]))
+
+    def pick_tau(pool: list[str]) -> float:
+        return min(taus, key=lambda t: np.mean([ratio(n, fused_by_tau[n][t].err) for n in pool]))
+
+    def pick_kappa(pool: list[str], tau_of: dict[str, float]) -> float:
+        return min(KAPPAS, key=lambda k: abs(np.mean([coverage(n, tau_of[n], k) for n in pool]) - COVERAGE_AIM))
+
+    held_tau = {n: pick_tau([m for m in names if m != n] or names) for n in names}
+    held_kappa = {n: pick_kappa([m for m in names if m != n] or names, held_tau) for n in names}
+    for n in names:
+        res[n]["fused"] = fused_by_tau[n][held_tau[n]]
+
+    print(f"\nOccluded MPJPE (mm) and ratio to copy; fused at the held-out τ (leave-one-pair-out); "
+          f"σ coverage = share of hidden-joint errors below 2σ at the held-out κ. One run, "
+          f"{time.perf_counter() - t_all:.0f} s.\n")
+    head = f"{'pair':9s} {'method':11s} {'all':>6s} {'ratio':>6s} " + " ".join(f"{g:>6s} {'/copy':>5s}" for g in GROUPS)
+    print(head + f" {'within d':>8s} {'flag':>4s} {'ms/fr':>6s} {'τ':>4s} {'κ':>5s} {'<2σ':>6s}")
+    ratios: dict[str, list[float]] = {m: [] for m in ("copy", "matched IK", "pose model", "fused")}
+    worst_group = []
+    for n in names:
+        cp = res[n]["copy"].err
+        for m in ("copy", "matched IK", "pose model", "fused"):
+            r = res[n][m]
+            g_txt = []
+            for g in GROUPS:
+                eg, cg = np.nanmean(r.err[:, groups[g]]), np.nanmean(cp[:, groups[g]])
+                g_txt.append(f"{eg:6.1f} {eg / cg:5.2f}")
+                if m == "fused":
+                    worst_group.append((eg / cg, n, g))
+            q = ratio(n, r.err)
+            ratios[m].append(q)
+            extra = ""
+            if m in ("matched IK", "fused"):
+                extra = f" {100 * r.within:7.2f}% {r.flagged:4d} {r.ms:6.2f}"
+            if m == "fused":
+                extra += f" {held_tau[n]:4g} {held_kappa[n]:5g} {100 * coverage(n, held_tau[n], held_kappa[n]):5.1f}%"
+            print(f"{n:9s} {m:11s} {np.nanmean(r.err):6.1f} {q:6.3f} " + " ".join(g_txt) + extra)
+    print("\nmean ratio to copy: " + ", ".join(f"{m} {np.mean(v):.3f}" for m, v in ratios.items()))
+    w = max(worst_group)
+    print(f"worst fused joint group against copy: {w[1]} {w[2]} {w[0]:.2f}")
+    all_tau = pick_tau(names)
+    all_kappa = pick_kappa(names, {n: all_tau for n in names})
+    print(f"all-pairs choice: τ {all_tau:g} (shipped PRIOR_TAU {PRIOR_TAU:g}), κ {all_kappa:g} "
+          f"(shipped MATCH_SIGMA_PER_MM {MATCH_SIGMA_PER_MM:g})")
+    print("per τ (mean ratio over the pairs): " + ", ".join(
+        f"{t:g}: {np.mean([ratio(n, fused_by_tau[n][t].err) for n in names]):.3f}" for t in taus))
+    ms_m = np.median([res[n]["matched IK"].ms for n in names])
+    ms_f = np.median([res[n]["fused"].ms for n in names])
+    print(f"IK median ms/frame over the pairs (same run): matched IK {ms_m:.2f}, fused {ms_f:.2f} "
+          f"(ratio {ms_f / ms_m:.2f})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
