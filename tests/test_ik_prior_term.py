@@ -38,3 +38,16 @@ def test_misfit_and_heading_pair():
     assert heading_pair(("hip", "left_pelvis", "right_pelvis"), ("hip", "left_pelvis", "right_pelvis"),
                         ("right_pelvis", "left_pelvis", "lower_spine")) == ("left_pelvis", "right_pelvis")
     assert heading_pair(("hip", "spine"), ("spine",), ("spine",)) is None
+
+
+def test_coco_keypoint_scores_from_sigma():
+    from wasou_ik.camera.coco import KeypointLabels, coco_dataset, keypoint_scores
+
+    np.testing.assert_allclose(keypoint_scores(np.array([0.0, 100.0, np.nan])), [1.0, np.exp(-0.5), 0.0])
+    labels = KeypointLabels(np.array([0]), np.array([0]), ("a", "b", "c"),
+                            np.array([[[10.0, 10.0], [20.0, 30.0], [np.nan, np.nan]]]), np.array([[2, 1, 0]]))
+    ds = coco_dataset(labels, [(0, 1)], (64, 48), sigma_mm=np.array([[0.0, 50.0, 80.0]]))
+    ann = ds["annotations"][0]
+    np.testing.assert_allclose(ann["keypoint_scores"], [1.0, np.exp(-0.125), 0.0])  # unlabelled joint: 0
+    assert ann["keypoint_sigma_mm"] == [0.0, 50.0, None]
+    assert "keypoint_scores" not in coco_dataset(labels, [(0, 1)], (64, 48))["annotations"][0]

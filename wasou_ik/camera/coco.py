@@ -94,13 +94,26 @@ def _bbox(xy: np.ndarray, size: tuple[int, int], margin: float) -> list[float]:
     return [float(lo[0]), float(lo[1]), float(hi[0] - lo[0]), float(hi[1] - lo[1])]
 
 
+#: σ (mm) at which a keypoint's score is ``exp(−1/2)``: ``score = exp(−σ² / (2 SCORE_SIGMA_MM²))``.
+SCORE_SIGMA_MM = 100.0
+
+
+def keypoint_scores(sigma_mm: np.ndarray) -> np.ndarray:
+    """Confidence in [0, 1] of keypoints with 3-D uncertainty ``σ`` (mm): 1 for a measured joint
+    (σ = 0), ``exp(−σ² / (2 · 100²))`` otherwise (0.88 at 50 mm, 0.61 at 100 mm); 0 where σ is NaN."""
+    s = np.asarray(sigma_mm, float)
+    return np.where(np.isfinite(s), np.exp(-0.5 * (np.where(np.isfinite(s), s, 0.0) / SCORE_SIGMA_MM) ** 2), 0.0)
+
+
 def coco_dataset(labels: KeypointLabels, edges: Sequence[tuple[int, int]], image_size: tuple[int, int],
                  file_names: Sequence[str] | None = None, bbox_margin: float = 0.1,
-                 description: str = "wasou-ik labels") -> dict:
+                 description: str = "wasou-ik labels", sigma_mm: np.ndarray | None = None) -> dict:
     """The COCO keypoints dict (``info``, ``images``, ``annotations``, ``categories``).
 
     ``edges`` are 0-based ``(parent, child)`` joint indices (:attr:`wasou_ik.rig.Rig.edges`);
     they are written 1-based. ``file_names`` defaults to ``frame_<video_frame:06d>.png``.
+    ``sigma_mm`` ``(F, J)`` (the reconstruction's per-joint uncertainty, rows as ``labels``) adds
+    ``keypoint_scores`` (:func:`keypoint_scores`) and ``keypoint_sigma_mm`` to every annotation.
     """
     w, h = int(image_size[0]), int(image_size[1])
     if file_names is None:
@@ -117,9 +130,14 @@ def coco_dataset(labels: KeypointLabels, edges: Sequence[tuple[int, int]], image
         for (x, y), flag in zip(labels.xy[i], v):
             kp += [float(x), float(y), int(flag)] if flag > 0 else [0.0, 0.0, 0]
         bbox = _bbox(labels.xy[i][v > 0], (w, h), bbox_margin)
-        anns.append({"id": len(anns) + 1, "image_id": image_id, "category_id": 1, "iscrowd": 0,
-                     "keypoints": kp, "num_keypoints": int(np.sum(v > 0)), "bbox": bbox,
-                     "area": float(bbox[2] * bbox[3]), "segmentation": []})
+        ann = {"id": len(anns) + 1, "image_id": image_id, "category_id": 1, "iscrowd": 0,
+               "keypoints": kp, "num_keypoints": int(np.sum(v > 0)), "bbox": bbox,
+               "area": float(bbox[2] * bbox[3]), "segmentation": []}
+        if sigma_mm is not None:
+            sig = np.asarray(sigma_mm, float)[i]
+            ann["keypoint_scores"] = [float(c) if f > 0 else 0.0 for c, f in zip(keypoint_scores(sig), v)]
+            ann["keypoint_sigma_mm"] = [float(x) if np.isfinite(x) and f > 0 else None for x, f in zip(sig, v)]
+        anns.append(ann)
     category = {"id": 1, "name": "person", "supercategory": "person", "keypoints": list(labels.joints),
                 "skeleton": [[int(a) + 1, int(b) + 1] for a, b in edges]}
     return {"info": {"description": description, "version": "1.0"}, "licenses": [],

@@ -75,7 +75,8 @@ def _write_set(folder: Path, camera: Camera, labels: KeypointLabels, world: np.n
                edges: Sequence[tuple[int, int]], names: list[str], rows: np.ndarray, sigma: np.ndarray | None,
                description: str) -> dict:
     sub = _subset(labels, rows)
-    coco = coco_dataset(sub, edges, camera.image_size, [names[i] for i in rows], description=description)
+    coco = coco_dataset(sub, edges, camera.image_size, [names[i] for i in rows], description=description,
+                        sigma_mm=None if sigma is None else np.asarray(sigma)[rows])
     coco["categories"][0]["keypoint_mask"] = [bool(m) for m in mask]
     folder.mkdir(parents=True, exist_ok=True)
     save_coco(coco, folder / COCO_FILE)
