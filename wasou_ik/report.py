@@ -83,6 +83,32 @@ def visible_error_figure(frames: np.ndarray, visible_error_mm: np.ndarray, d_mm:
     return figure_png(fig)
 
 
+def sigma_figure(frames: np.ndarray, sigma_mm: np.ndarray, joints: Sequence[str], hidden: Sequence[str]) -> bytes:
+    """Per-frame uncertainty σ (mm) of the hidden joints: median and maximum over them, and each
+    joint's median over the take as a bar."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9.0, 3.6), dpi=90)
+    ax = fig.add_subplot(1, 2, 1)
+    cols = [list(joints).index(j) for j in hidden]
+    sig = np.asarray(sigma_mm, float)[:, cols]
+    with np.errstate(all="ignore"):
+        ax.plot(frames, np.nanmedian(sig, axis=1), lw=1.0, label="median over hidden joints")
+        ax.plot(frames, np.nanmax(sig, axis=1), lw=0.8, color="tab:red", label="max over hidden joints")
+    ax.set_xlabel("kimono frame")
+    ax.set_ylabel("σ (mm)")
+    ax.legend(fontsize=7, loc="upper right")
+    ax.grid(alpha=0.3)
+    bx = fig.add_subplot(1, 2, 2)
+    with np.errstate(all="ignore"):
+        bx.bar(np.arange(len(cols)), np.nanmedian(sig, axis=0))
+    bx.set_xticks(np.arange(len(cols)), list(hidden), rotation=70, fontsize=6)
+    bx.set_ylabel("median σ (mm)")
+    bx.grid(alpha=0.3, axis="y")
+    fig.tight_layout()
+    return figure_png(fig)
+
+
 def status_figure(frames: np.ndarray, flags: dict[str, np.ndarray]) -> bytes:
     """One row per flag (e.g. infeasible, visible joint missing), a mark at every flagged frame."""
     fig, ax = _new_figure(9.0, 0.5 + 0.45 * max(1, len(flags)))
@@ -517,6 +543,15 @@ def build_report(rec: Reconstruction, summary: dict, figures: Sequence[ReportSec
     else:
         sections.append(ReportSection("Flagged frames", f"None of the {len(frames)} frames was flagged by the IK: "
                                       "every frame was solved with every present visible joint within d."))
+    sigma = getattr(rec, "sigma_mm", None)
+    if sigma is not None:
+        hidden = [j for j in rec.joints if j not in rec.visible_joints]
+        sections.append(ReportSection(
+            "Uncertainty of the hidden joints", "σ (mm) of every reconstructed hidden joint: the pose model of "
+            "the actor learned on the suit take fused with the matched suit pose (ik/prior_term.py); "
+            "on the five shared pairs 86-100 % of the hidden-joint errors fall below 2σ (scripts/bench_accuracy.py). "
+            "Also in reconstruction.npz (sigma_mm), reconstruction.csv (<joint>_sigma_mm) and the COCO keypoint_scores.",
+            sigma_figure(frames, sigma, rec.joints, hidden)))
     gt = summary.get("ground_truth")
     if gt:
         sections.append(ReportSection(
