@@ -22,7 +22,7 @@ the shipped defaults (``PRIOR_TAU``, ``MATCH_SIGMA_PER_MM``) are printed with th
 
 Usage::
 
-    python scripts/bench_accuracy.py [--data ../shared/data] [--pairs walk,sword,...] [--taus 1,1.5,2,3]
+    python scripts/bench_accuracy.py [--data ../shared/data] [--pairs walk,sword,...] [--taus 1.5,2,3,4]
 """
 
 from __future__ import annotations
@@ -82,7 +82,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--data", default=str(ROOT.parent / "shared" / "data"))
     ap.add_argument("--pairs", default=",".join(PAIRS))
-    ap.add_argument("--taus", default="1,1.5,2,3", help="grid of the pose-model term's scale τ")
+    ap.add_argument("--taus", default="1.5,2,3,4", help="grid of the pose-model term's scale τ")
     args = ap.parse_args()
     names = [n for n in args.pairs.split(",") if n]
     taus = [float(t) for t in args.taus.split(",")]

@@ -44,10 +44,10 @@ from ..errors import InputError
 from .pose_model import PoseModel, PoseModelSettings, fit_pose_model
 
 #: ``τ``: the pose model's σ relative to the posture term (leave-one-pair-out, bench_accuracy.py).
-PRIOR_TAU = 2.0
+PRIOR_TAU = 3.0
 
 #: ``κ``: the matched pose's σ in mm per mm of visible-limb misfit (leave-one-pair-out, bench_accuracy.py).
-MATCH_SIGMA_PER_MM = 0.25
+MATCH_SIGMA_PER_MM = 0.4
 
 
 def prior_residuals(x_hidden_mm: ca.SX, mu_mm: ca.SX, inv_s: ca.SX) -> ca.SX:
