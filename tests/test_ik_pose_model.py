@@ -141,7 +141,7 @@ def test_bad_inputs_name_the_problem():
     pos = _actor(40, rng, a, b)
     with pytest.raises(InputError, match="complete frames"):
         fit_pose_model(pos[:20], 60.0, JOINTS, VISIBLE, "head")
-    with pytest.raises(InputError, match="left_"):
+    with pytest.raises(InputError, match="left/right"):
         fit_pose_model(pos, 60.0, JOINTS, ("head", "left_wrist"), "head")
     model = fit_pose_model(_actor(300, rng, a, b), 60.0, JOINTS, VISIBLE, "head")
     with pytest.raises(InputError, match="positions"):

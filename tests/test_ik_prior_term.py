@@ -38,6 +38,8 @@ def test_misfit_and_heading_pair():
     assert heading_pair(("hip", "left_pelvis", "right_pelvis"), ("hip", "left_pelvis", "right_pelvis"),
                         ("right_pelvis", "left_pelvis", "lower_spine")) == ("left_pelvis", "right_pelvis")
     assert heading_pair(("hip", "spine"), ("spine",), ("spine",)) is None
+    assert heading_pair(("Hips", "LeftUpLeg", "RightUpLeg"), ("LeftUpLeg", "RightUpLeg"),
+                        ("LeftUpLeg", "RightUpLeg", "Spine")) == ("LeftUpLeg", "RightUpLeg")
 
 
 def test_coco_keypoint_scores_from_sigma():

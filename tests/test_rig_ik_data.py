@@ -121,7 +121,8 @@ def test_bad_ik_tables_name_the_field(tmp_path, edit, field, problem):
 
 def test_renamed_rig_reaches_paper25_figures_on_a_renamed_pair(shared_data, tmp_path, caplog):
     """cmu_slowwalk 007_04 -> 007_05 (258 frames): the studio rig's figures equal paper25's (to
-    1e-6 mm). Without the tables the same rig is clearly worse: the failure this fixes."""
+    1e-6 mm). Without the tables the same rig is worse: the failure this fixes (with the pose
+    model fused into the IK, by less)."""
     rig_path = tmp_path / "studio25.toml"
     rig_path.write_text(_renamed_rig_text(), encoding="utf-8")
     studio = load_rig(rig_path)
@@ -154,4 +155,6 @@ def test_renamed_rig_reaches_paper25_figures_on_a_renamed_pair(shared_data, tmp_
         ev_bare, _, _ = evaluate_pair(s_bare, k_bare, bare)
     lines = [r.getMessage() for r in caplog.records if "lacks IK data" in r.getMessage()]
     assert len(lines) == 1 and ev_bare.warnings == (lines[0],)
-    assert ev_bare.ik.occluded_mpjpe_mm > a.occluded_mpjpe_mm + 1.0
+    # with the pose model of issue 10 in the IK the tables matter less (12.6 vs 12.9 mm here; the
+    # matched pose alone: more than 1 mm apart), but the bare rig is still worse
+    assert ev_bare.ik.occluded_mpjpe_mm > a.occluded_mpjpe_mm + 0.1

@@ -21,6 +21,23 @@ import numpy as np
 #: Horizontal length (mm) below which the left-right vector gives no heading.
 MIN_LATERAL_MM = 1e-6
 
+_SIDES = (("left", "right"), ("Left", "Right"), ("LEFT", "RIGHT"))
+
+
+def right_partner(joint: str) -> str | None:
+    """The right-side name of a left-side joint (``left_wrist`` → ``right_wrist``, ``LeftHand`` →
+    ``RightHand``), or ``None`` when ``joint`` names no left side."""
+    for left, right in _SIDES:
+        if left in joint:
+            return joint.replace(left, right, 1)
+    return None
+
+
+def lateral_pairs(joints: tuple[str, ...] | list[str], among: tuple[str, ...] | list[str]) -> list[tuple[str, str]]:
+    """``(left, right)`` pairs of joints both in ``among``, in the order of ``joints``."""
+    pool = set(among)
+    return [(j, r) for j in joints if j in pool and (r := right_partner(j)) is not None and r in pool]
+
 
 def heading_rotations(head_mm: np.ndarray, left_mm: np.ndarray, right_mm: np.ndarray) -> np.ndarray:
     """``(F, 3, 3)`` rotations ``R(n)`` (module docstring); NaN where undefined.

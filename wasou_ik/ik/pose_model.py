@@ -52,7 +52,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..errors import InputError
-from .body_frame import heading_rotations, to_body, to_body_vectors
+from .body_frame import heading_rotations, lateral_pairs, to_body, to_body_vectors
 
 
 @dataclass(frozen=True)
@@ -126,13 +126,9 @@ class PoseFeatures:
     lags_s: tuple[float, ...]
 
     def lateral_pairs(self) -> tuple[list[int], list[int]]:
-        """Columns of the visible ``left_*`` joints and their ``right_*`` partners."""
-        left, right = [], []
-        for j in self.visible:
-            if j.startswith("left_") and "right_" + j[5:] in self.visible:
-                left.append(self.joints.index(j))
-                right.append(self.joints.index("right_" + j[5:]))
-        return left, right
+        """Columns of the visible left-side joints and their right-side partners (:func:`.body_frame.lateral_pairs`)."""
+        pairs = lateral_pairs(self.visible, self.visible)
+        return [self.joints.index(a) for a, _ in pairs], [self.joints.index(b) for _, b in pairs]
 
     def frame(self, positions_mm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Head positions ``(F, 3)`` and visible-joint body rotations ``R_0`` ``(F, 3, 3)``."""
@@ -371,7 +367,7 @@ def fit_pose_model(positions_mm: np.ndarray, fps: float, joints: tuple[str, ...]
     for lags in st.lag_sets:
         feat = PoseFeatures(joints=joints, visible=visible, reference=reference, lags_s=tuple(lags))
         if not feat.lateral_pairs()[0]:
-            raise InputError("pose model", "visible", "no left_*/right_* pair among the visible joints: no heading")
+            raise InputError("pose model", "visible", "no left/right pair among the visible joints: no heading")
         head, rot0 = feat.frame(pos)
         phi0 = feat.compute(pos, fps, head, rot0)
         delta = None

@@ -41,6 +41,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError
+from .body_frame import lateral_pairs
 from .pose_model import PoseModel, PoseModelSettings, fit_pose_model
 
 #: ``τ``: the pose model's σ relative to the posture term (leave-one-pair-out, bench_accuracy.py).
@@ -125,11 +126,9 @@ def fused_sigma_mm(sigma_pm_mm: np.ndarray, misfit_mm: np.ndarray, kappa: float 
 
 
 def heading_pair(joints: tuple[str, ...], hidden: tuple[str, ...], root_children: tuple[str, ...]) -> tuple[str, str] | None:
-    """The hidden ``(left_*, right_*)`` pair among the root's children (paper25: the pelvis), or ``None``."""
-    for j in root_children:
-        if j.startswith("left_") and "right_" + j[5:] in root_children and j in hidden and "right_" + j[5:] in hidden:
-            return j, "right_" + j[5:]
-    return None
+    """The hidden ``(left, right)`` pair among the root's children (paper25: the pelvis), or ``None``."""
+    pairs = lateral_pairs(root_children, [j for j in root_children if j in hidden])
+    return pairs[0] if pairs else None
 
 
 def pose_prior(suit_mm: np.ndarray, suit_fps: float, kimono_mm: np.ndarray, kimono_fps: float,
