@@ -37,6 +37,7 @@ joints and the defaults in one line (logged by the IK and put in the run summary
 from __future__ import annotations
 
 import math
+import os
 import sys
 from dataclasses import dataclass
 from importlib import resources
@@ -375,6 +376,8 @@ def load_rig(name_or_path: str | Path | None = None) -> Rig:
     """A shipped rig by name (default ``paper25``) or a rig TOML file by path."""
     if name_or_path is None:
         name_or_path = DEFAULT_RIG
+    if not isinstance(name_or_path, (str, os.PathLike)):
+        raise InputError("rig", "rig", f"must be a rig name or a TOML path, got {name_or_path!r}")
     path = Path(name_or_path)
     if path.suffix == ".toml" or path.exists():
         if not path.is_file():

@@ -45,6 +45,20 @@ def check_rate(fps: float, source: str = "fps", field: str = "fps") -> float:
     return value
 
 
+def _frame_number(value: object, name: str) -> int:
+    """``value`` as a frame number, or :class:`InputError` naming the argument ``name``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise InputError(name, name, f"a frame number must be an integer, got {value!r}")
+    return int(value)
+
+
+def _iterable(value: object, name: str) -> list:
+    try:
+        return list(value)  # type: ignore[call-overload]
+    except TypeError:
+        raise InputError(name, name, f"must be a list, got {value!r}") from None
+
+
 def exact_rate(fps: float) -> Fraction:
     """The exact rational frame rate meant by ``fps``.
 
@@ -224,8 +238,8 @@ class Take:
 
         Raises :class:`InputError` when the range lies outside the take or is empty.
         """
-        lo = self.first_frame if start is None else int(start)
-        hi = self.first_frame + self.n_frames if stop is None else int(stop)
+        lo = self.first_frame if start is None else _frame_number(start, "start")
+        hi = self.first_frame + self.n_frames if stop is None else _frame_number(stop, "stop")
         if lo < self.first_frame or hi > self.first_frame + self.n_frames or hi <= lo:
             raise InputError(self.source or "take", "frames",
                              f"range {lo}:{hi} is outside the take's frames "
@@ -299,6 +313,8 @@ class Take:
 
     def masked(self, hide: list[str] | tuple[str, ...]) -> "Take":
         """The take with every sample of the joints in ``hide`` set missing (NaN)."""
+        if isinstance(hide, str) or not all(isinstance(j, str) for j in _iterable(hide, "hide")):
+            raise InputError("hide", "hide", f"must be a list of joint names, got {hide!r}")
         pos = np.array(self.positions)
         for j in hide:
             pos[:, self.index(j)] = np.nan

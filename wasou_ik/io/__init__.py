@@ -26,6 +26,7 @@ it was stored (exactly, NaNs included).
 from __future__ import annotations
 
 import logging
+import os
 from dataclasses import replace
 from pathlib import Path
 
@@ -36,7 +37,7 @@ from ..auto_map import PLACED, InferredMap, infer_map
 from ..name_map import MapChoice, NameMap, load_name_map, name_map_toml, recognise_map, strip_namespace
 from ..markers import joints_from_points
 from ..rig import Rig, load_rig
-from ..take import Take
+from ..take import Take, check_rate
 from ..units import mm_per_unit
 from .bvh import read_bvh_hierarchy, read_bvh_points
 from .sandbox import read_c3d_sandboxed
@@ -104,6 +105,18 @@ def _resolve_map(points: SourcePoints, rig: Rig,
     return MapChoice(inferred.map, reason), points, inferred
 
 
+def _check_arguments(path: object, unit: object, fps: object, up_axis: object) -> None:
+    """:class:`InputError` naming the argument of :func:`load_take` that has the wrong type or value."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise InputError("path", "path", f"must be a file path, got {path!r}")
+    if unit is not None and not isinstance(unit, str):
+        raise InputError("unit", "unit", f"must be a unit name (mm, cm, m, in, cmu), got {unit!r}")
+    if fps is not None:
+        check_rate(fps, "fps", "fps")
+    if up_axis is not None and (not isinstance(up_axis, str) or up_axis.lower() not in ("x", "y", "z")):
+        raise InputError("up_axis", "up_axis", f"must be x, y or z, got {up_axis!r}")
+
+
 def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: str | Path | NameMap | None = None,
               unit: str | None = None, fps: float | None = None, up_axis: str | None = None) -> Take:
     """Read ``path`` into a take on ``rig`` (default ``paper25``), millimetres, Z up.
@@ -125,6 +138,7 @@ def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: s
     up_axis:
         The source's up axis, overriding the file, the map and the format convention.
     """
+    _check_arguments(path, unit, fps, up_axis)
     points = read_points(path)
     source = points.source
     raw = isinstance(name_map, str) and name_map.lower() in ("none", "raw")
