@@ -75,7 +75,7 @@ def test_user_map_with_formulas_on_bvh(shared_data, tmp_path):
 def test_unknown_map_rig_and_units(shared_data, tmp_path):
     with pytest.raises(InputError, match=r"name map: map: unknown name map 'vicon2'; shipped: cmu, iclone, mixamo, plug-in-gait, second-life, vrm"):
         load_take(shared_data / "cmu_131/131_01.bvh", name_map="vicon2")
-    with pytest.raises(InputError, match=r"rig: rig: unknown rig 'paper26'"):
+    with pytest.raises(InputError, match=r"^rig: rig: unknown rig 'paper26'"):
         load_take(shared_data / "cmu_131/131_01.bvh", rig="paper26")
     bad = tmp_path / "u.toml"
     bad.write_text('unit = "cubits"\n[joints]\nhip = "Hips"\n')

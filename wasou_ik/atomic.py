@@ -36,6 +36,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterable, Iterator
 
+from . import interrupts
 from .errors import InputError
 
 #: Free space the output's file system must have before a run starts (bytes).
@@ -390,6 +391,7 @@ def atomic_dir(path: str | Path, force: bool = False, *, inputs: Iterable[str | 
             raise
         try:
             yield tmp
+            interrupts.check()  # never move an output into place after a Ctrl-C that native code swallowed
             _commit(shown, tmp, final, force)
         except OSError as exc:
             if exc.errno in _TARGET_ERRNOS:

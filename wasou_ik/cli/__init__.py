@@ -17,6 +17,7 @@ import signal
 import sys
 
 from ..errors import InputError, WasouError
+from ..interrupts import InterruptWatch, Terminated  # noqa: F401 (Terminated: re-exported)
 
 #: Subcommand modules, in the order ``wasou-ik --help`` lists them.
 COMMANDS: tuple[str, ...] = (
@@ -71,13 +72,19 @@ def main(argv: list[str] | None = None) -> int:
     Ctrl-C and SIGTERM are handled from the first line on (also while the subcommands are
     imported); only the interpreter's own start-up, before this function runs, is Python's.
     """
-    terms: list[int] = []  # SIGTERMs seen: a native solver may turn the Terminated into a plain interrupt
+    with InterruptWatch() as watch:
+        try:
+            return _dispatch(argv)
+        except KeyboardInterrupt:
+            return _interrupted_exit(watch.terminated)
+        except SystemError as exc:
+            if _interrupted(exc):  # Ctrl-C inside a CasADi callback surfaces as SystemError
+                return _interrupted_exit(watch.terminated)
+            raise
 
-    def _terminate(signum: int, frame: object) -> None:
-        terms.append(signum)
-        raise Terminated()
 
-    previous = signal.signal(signal.SIGTERM, _terminate) if _main_thread() else None
+def _dispatch(argv: list[str] | None) -> int:
+    """Parse ``argv`` and run the subcommand; errors become one line and an exit status."""
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -95,12 +102,6 @@ def main(argv: list[str] | None = None) -> int:
     except WasouError as exc:
         print(f"wasou-ik: error: {_one_line(exc)}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        return _interrupted_exit(bool(terms))
-    except SystemError as exc:
-        if _interrupted(exc):  # Ctrl-C inside a CasADi callback surfaces as SystemError
-            return _interrupted_exit(bool(terms))
-        raise
     except MemoryError:
         print("wasou-ik: error: out of memory (an input is too large or corrupt); no output was written",
               file=sys.stderr)
@@ -110,13 +111,6 @@ def main(argv: list[str] | None = None) -> int:
         print(f"wasou-ik: error: {where}: {(exc.strerror or str(exc)).lower()}; no output was written",
               file=sys.stderr)
         return 2
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
-
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised like Ctrl-C so that every ``finally`` (temporary outputs) runs."""
 
 
 def _interrupted_exit(terminated: bool) -> int:
@@ -126,12 +120,6 @@ def _interrupted_exit(terminated: bool) -> int:
         return 128 + signal.SIGTERM
     print("wasou-ik: interrupted; no output was written", file=sys.stderr)
     return 130
-
-
-def _main_thread() -> bool:
-    import threading
-
-    return threading.current_thread() is threading.main_thread()
 
 
 def _interrupted(exc: BaseException) -> bool:

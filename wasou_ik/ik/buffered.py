@@ -16,6 +16,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from .. import interrupts
+
 
 class BufferedFunction:
     """A ``ca.Function`` bound to its own input and output arrays (one instance per owner, not shared).
@@ -78,5 +80,7 @@ def raise_if_interrupted(stats: dict) -> dict:
     infeasible frames).
     """
     if stats.get("return_status") in ("User_Requested_Stop", "NonIpopt_Exception_Thrown"):
+        interrupts.check()  # SIGTERM stays SIGTERM
         raise KeyboardInterrupt()
+    interrupts.check()  # a Ctrl-C swallowed on a path that left another status
     return stats
