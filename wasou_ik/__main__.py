@@ -1,7 +1,5 @@
-"""``python -m wasou_ik`` runs the command line."""
+"""``python -m wasou_ik`` runs the command line (see :func:`wasou_ik.cli.console`)."""
 
-import sys
+from .cli import console
 
-from .cli import main
-
-sys.exit(main())
+console()

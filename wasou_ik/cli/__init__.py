@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import re
 import signal
 import sys
@@ -111,6 +112,22 @@ def _dispatch(argv: list[str] | None) -> int:
         print(f"wasou-ik: error: {where}: {(exc.strerror or str(exc)).lower()}; no output was written",
               file=sys.stderr)
         return 2
+
+
+def console() -> None:
+    """The ``wasou-ik`` console script: :func:`main`, then exit with its status.
+
+    After an interrupt (130, 143) the process ends with ``os._exit`` once stdout and stderr are
+    flushed (every temporary output is already gone): CPython otherwise re-raises SIGINT at exit
+    when an interrupt passed through code a C extension ran with ``PyRun_*``, even though it
+    was handled, and the status would be −2 instead of 130 (seen once in 15 signal cases).
+    """
+    code = main()
+    if code in (130, 128 + signal.SIGTERM):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
 
 
 def _interrupted_exit(terminated: bool) -> int:
