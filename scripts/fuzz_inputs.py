@@ -29,7 +29,9 @@ edits of a take written by wasou-ik; ``take_file`` every number of the take file
 values; ``urdf`` hostile URDFs; ``sandbox`` the child-process reader under a crash, a hang and a
 runaway allocation; ``output`` every command pointed at a folder holding its inputs, a git
 repository, the current folder, itself; ``signal`` SIGINT/SIGTERM/SIGKILL at random instants of a
-run (also while ``--force`` replaces an output); ``concurrent`` two runs to one output.
+run (also while ``--force`` replaces an output), from 0.5 s on (a Ctrl-C in the first ~0.3 s, while
+the interpreter itself starts, is Python's and was seen swallowed there); ``concurrent`` two runs
+to one output.
 """
 
 from __future__ import annotations
@@ -728,7 +730,7 @@ def signal_cases(rng: random.Random, n: int) -> list[Case]:
     sigs = [signal.SIGINT, signal.SIGTERM, signal.SIGKILL]
     for k in range(n):
         sig = sigs[k % 3]
-        delay = rng.uniform(1.5, 10.0)  # after the interpreter's start-up (module docstring)
+        delay = rng.uniform(0.5, 10.0)  # after the interpreter's own start-up (module docstring)
         force = k % 2 == 1
 
         def run(tmp: Path, sig=sig, delay=delay, force=force) -> Outcome:

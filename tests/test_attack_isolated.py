@@ -37,3 +37,28 @@ def test_a_dying_worker_fails_only_its_call(workers):
     assert res[3].error == "the worker died (SIGKILL)"
     assert res[4].error == "the worker died (exit status 3)"
     assert res[5].error == "the worker raised RuntimeError: boom"
+
+
+def test_batch_goes_on_after_a_worker_dies(tmp_path, monkeypatch):
+    """A take whose process segfaults is one failed row; the good take writes its outputs."""
+    from wasou_ik import batch
+    from wasou_ik.cli.batch import format_table
+
+    real = batch.run_one
+
+    def run_one(path: str, force: bool = False):
+        if path.endswith("crash.toml"):
+            ctypes.string_at(0)
+        return real(path, force)
+
+    monkeypatch.setattr(batch, "run_one", run_one)
+    good = tmp_path / "good.toml"
+    good.write_text("[synthetic]\nseconds = 2\n", encoding="utf-8")
+    crash = tmp_path / "crash.toml"
+    crash.write_text("[synthetic]\n", encoding="utf-8")
+    for workers in (1, 2):
+        out = batch.run_batch([str(crash), str(good)], workers=workers, force=True)
+        assert [o.status for o in out] == ["failed", "ok"]
+        assert out[0].error == "the worker died (SIGSEGV)"
+        assert (tmp_path / "good_out" / "summary.json").is_file()
+    assert "1 of 2 takes succeeded" in format_table(out)

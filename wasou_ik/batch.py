@@ -1,9 +1,9 @@
 """Many take files: :func:`run_one` (one take, never raises) and :func:`run_batch` (many, in parallel).
 
 :func:`run_batch` runs each take file's :func:`wasou_ik.pipeline.run_take` in its own worker
-process (:class:`concurrent.futures.ProcessPoolExecutor`, forked after the pipeline is imported
-so workers start warm; spawned where fork is unavailable); a take that fails (bad input or a
-failed stage) is reported and the others go on. Each call of :func:`run_one` is independent: it
+process (:func:`wasou_ik.isolated.map_isolated`: one process per take, forked after the pipeline is
+imported so workers start warm; spawned where fork is unavailable); a take that fails (bad input,
+a failed stage, or a worker that dies) is reported and the others go on. Each call of :func:`run_one` is independent: it
 reads only its take file and the files it names and writes only its own output folder, so the
 same function maps over a cluster (``client.map(run_one, take_files)`` with Dask,
 ``ray.remote(run_one)`` with Ray; ``tests/test_batch_dask.py`` runs it on a Dask
@@ -12,10 +12,8 @@ same function maps over a cluster (``client.map(run_one, take_files)`` with Dask
 
 from __future__ import annotations
 
-import multiprocessing
 import time
 import traceback
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -61,29 +59,23 @@ def run_one(path: str, force: bool = False) -> TakeOutcome:
 
 def run_batch(paths: list[str], workers: int = 1, force: bool = False,
               on_done: Callable[[TakeOutcome], None] | None = None) -> list[TakeOutcome]:
-    """Run every take file, ``workers`` at a time in separate processes; outcomes in input order.
+    """Run every take file, ``workers`` at a time, each in its own process; outcomes in input order.
 
+    One process per take (:func:`wasou_ik.isolated.map_isolated`, forked after the pipeline is
+    imported so each starts warm): a take whose process dies (a segfault in a native library,
+    the OOM killer) is one ``failed`` row, and the other takes go on and write their outputs
+    (a shared ``ProcessPoolExecutor`` marked every take failed after one death).
     ``on_done(outcome)`` is called as each take ends (in the order they end).
     """
-    if workers <= 1 or len(paths) <= 1:
-        out = []
-        for p in paths:
-            out.append(run_one(p, force))
-            if on_done is not None:
-                on_done(out[-1])
-        return out
     from . import pipeline  # noqa: F401  (import once here, so forked workers start warm)
+    from .isolated import Isolated, map_isolated
 
-    ctx = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn")
-    results: dict[int, TakeOutcome] = {}
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        futures = {pool.submit(run_one, p, force): i for i, p in enumerate(paths)}
-        for fut in as_completed(futures):
-            i = futures[fut]
-            try:
-                results[i] = fut.result()
-            except Exception as exc:  # noqa: BLE001 - a worker that died
-                results[i] = TakeOutcome(paths[i], "failed", 0.0, error=f"worker died: {exc!r}")
-            if on_done is not None:
-                on_done(results[i])
-    return [results[i] for i in range(len(paths))]
+    def outcome(i: int, r: Isolated) -> TakeOutcome:
+        return r.value if r.value is not None else TakeOutcome(paths[i], "failed", 0.0, error=r.error)
+
+    def done(i: int, r: Isolated) -> None:
+        if on_done is not None:
+            on_done(outcome(i, r))
+
+    res = map_isolated(run_one, [(p, force) for p in paths], workers=max(1, workers), on_done=done)
+    return [outcome(i, r) for i, r in enumerate(res)]

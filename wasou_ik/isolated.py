@@ -57,12 +57,14 @@ def _context() -> Any:
     return multiprocessing.get_context("fork" if "fork" in methods and sys.platform != "darwin" else "spawn")
 
 
-def map_isolated(fn: Callable[..., T], calls: Sequence[tuple], workers: int = 1) -> list[Isolated[T]]:
+def map_isolated(fn: Callable[..., T], calls: Sequence[tuple], workers: int = 1,
+                 on_done: Callable[[int, Isolated[T]], None] | None = None) -> list[Isolated[T]]:
     """``fn(*args)`` for every ``args`` in ``calls``, each in its own process (module docstring).
 
     ``workers`` processes run at a time (at least 1). ``fn`` should return rather than raise;
     an exception it raises is reported like a death, with its text in :attr:`Isolated.error`.
-    Ctrl-C kills the running children and propagates.
+    ``on_done(index, outcome)`` is called as each call ends (in the order they end). Ctrl-C
+    kills the running children and propagates.
     """
     ctx = _context()
     results: list[Isolated[T] | None] = [None] * len(calls)
@@ -92,6 +94,8 @@ def map_isolated(fn: Callable[..., T], calls: Sequence[tuple], workers: int = 1)
                     results[i] = Isolated(None, proc.exitcode, f"the worker raised {value}")
                 else:
                     results[i] = Isolated(None, proc.exitcode, f"the worker died ({_signal_name(proc.exitcode)})")
+                if on_done is not None:
+                    on_done(i, results[i])  # type: ignore[arg-type]
     except BaseException:
         for _, proc in running.values():
             proc.kill()
