@@ -10,6 +10,7 @@ go on. Results come back in the order of the arguments.
 
 from __future__ import annotations
 
+import faulthandler
 import multiprocessing
 import signal
 import sys
@@ -44,6 +45,7 @@ def _signal_name(code: int | None) -> str:
 
 
 def _child(conn: Any, fn: Callable[..., Any], args: tuple) -> None:
+    faulthandler.disable()  # the parent reports a crash in one line; no C-level dump from the child
     try:
         conn.send(("ok", fn(*args)))
     except BaseException as exc:  # noqa: BLE001 - fn should not raise; report it as a death

@@ -20,6 +20,7 @@ is forked (no re-import; ~10 ms) where the platform forks, spawned elsewhere.
 
 from __future__ import annotations
 
+import faulthandler
 import multiprocessing
 import os
 import signal
@@ -65,6 +66,7 @@ def _address_space() -> int:
 
 
 def _child(conn: Any, fn: Callable[..., Any], args: tuple, budget: int) -> None:
+    faulthandler.disable()  # the parent reports a crash in one line; no C-level dump from the child
     try:
         import resource
 
