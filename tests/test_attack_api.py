@@ -40,3 +40,37 @@ def test_public_functions_name_the_argument(take, call, argument):
     with pytest.raises(InputError) as exc:
         call(take)
     assert exc.value.field == argument and "\n" not in str(exc.value)
+
+
+def test_reconstruct_refuses_wrong_types_and_a_correspondence_at_another_rate(take):
+    import matching
+
+    from wasou_ik.steps import reconstruct
+
+    rng = np.random.default_rng(1)
+    s = rng.normal(size=(40, 2)).cumsum(axis=0)
+    corr = matching.match(np.stack([s, s, s], -1).transpose(0, 1, 2)[:, :, :3] * 10, np.stack([s, s, s], -1) * 10,
+                          joints=("a", "b"), fps=100.0, solver="dp")
+    with pytest.raises(InputError) as exc:
+        reconstruct("suit.bvh", take, corr)
+    assert exc.value.field == "suit"
+    with pytest.raises(InputError) as exc:
+        reconstruct(take, take, {"labels": []})
+    assert exc.value.field == "correspondence"
+    slow = Take(("a", "b"), take.positions, fps=50.0, source="k")
+    with pytest.raises(InputError, match="built for a kimono take at 100 fps; the kimono take is at 50 fps"):
+        reconstruct(take, slow, corr)
+    with pytest.raises(InputError) as exc:
+        reconstruct(take, take, corr, d_mm=float("nan"))
+    assert exc.value.field == "d_mm"
+
+
+def test_evaluate_without_the_hidden_truth_refused(shared_data):
+    from wasou_ik import evaluate
+    from wasou_ik.io import load_take as read
+
+    rig = load_rig("paper25")
+    suit = read(shared_data / "cmu_131" / "131_01.bvh", rig=rig)
+    second = read(shared_data / "cmu_131" / "131_02.bvh", rig=rig).masked(list(rig.hidden))
+    with pytest.raises(InputError, match=r"131_02\.bvh: joints: the hidden joints hip, .* have no sample"):
+        evaluate(suit, second, rig)

@@ -367,6 +367,25 @@ def mark_doubtful(rec: Reconstruction, doubtful: np.ndarray | None) -> Reconstru
     return replace(rec, status=status)
 
 
+def check_correspondence(suit: Take, kimono: Take, correspondence: Correspondence) -> None:
+    """:class:`InputError` naming the argument unless the types fit and ``correspondence`` was
+    built for these takes' rates (a correspondence made at another rate maps frames to the wrong
+    times: occluded error rose by 22 % with every frame marked ok)."""
+    from matching import Correspondence
+
+    for name, value in (("suit", suit), ("kimono", kimono)):
+        if not isinstance(value, Take):
+            raise InputError(name, name, f"must be a Take, got {type(value).__name__}")
+    if not isinstance(correspondence, Correspondence):
+        raise InputError("correspondence", "correspondence",
+                         f"must be a matching.Correspondence, got {type(correspondence).__name__}")
+    for name, take, fps in (("suit", suit, correspondence.fps), ("kimono", kimono, correspondence.kimono_fps)):
+        if exact_rate(float(fps)) != exact_rate(take.fps):
+            raise InputError("correspondence", "fps", f"was built for a {name} take at {float(fps):g} fps; the "
+                                                      f"{name} take is at {take.fps:g} fps: match the takes at "
+                                                      f"the rates they are given")
+
+
 def reconstruct(suit: Take, kimono: Take, correspondence: Correspondence, rig: Rig | str | None = None, *,
                 actor: ActorModel | None = None, suit_fit: SuitFit | None = None, d_mm: float = 5.0,
                 posture_weight: float | None = None, mode: str = "frame",
@@ -380,6 +399,9 @@ def reconstruct(suit: Take, kimono: Take, correspondence: Correspondence, rig: R
     be met are re-solved without it and flagged). ``actor`` defaults to one measured on
     ``suit``; ``suit_fit`` (θ_M) is computed when not given.
     """
+    check_correspondence(suit, kimono, correspondence)
+    if not (isinstance(d_mm, (int, float)) and not isinstance(d_mm, bool) and math.isfinite(d_mm) and d_mm > 0):
+        raise InputError("d_mm", "d_mm", f"must be a positive number of millimetres, got {d_mm!r}")
     r = rig_of(rig)
     actor = actor if actor is not None else measure_actor(suit, r)
     suit_fit = suit_fit if suit_fit is not None else fit_suit(actor, suit)

@@ -123,6 +123,11 @@ def prepare_pair(suit: Take, second: Take, rig: Rig, *, match_fps: float | None 
     A rig without its IK tables gets one warning line naming the joints and the defaults used."""
     suit = steps.require_joints(suit, rig.joints, "SUIT")
     second = steps.require_joints(second, rig.joints, "SECOND")
+    empty = [j for j in rig.hidden if not np.isfinite(second.joint(j)).any()]
+    if empty:  # the hidden truth is missing: every figure would be NaN
+        raise InputError(second.source or "SECOND", "joints",
+                         f"the hidden joints {', '.join(empty)} have no sample: the second take must carry "
+                         f"every rig joint (the hidden truth the evaluation compares with)")
     secs: dict[str, float] = {}
     t0 = time.perf_counter()
     actor = steps.measure_actor(suit, rig)
