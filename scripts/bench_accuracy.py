@@ -43,14 +43,7 @@ from wasou_ik.evaluation.evaluate import prepare_pair  # noqa: E402
 from wasou_ik.ik.prior_term import MATCH_SIGMA_PER_MM, PRIOR_TAU, fused_sigma_mm  # noqa: E402
 from wasou_ik.rig import load_rig  # noqa: E402
 
-#: The five shared pairs (suit, second), as in ``../shared/data/README.md``.
-PAIRS: dict[str, tuple[str, str]] = {
-    "walk": ("cmu_131/131_01.bvh", "cmu_131/131_02.bvh"),
-    "sword": ("cmu_sword/002_08.bvh", "cmu_sword/002_09.bvh"),
-    "dance": ("cmu_dance/005_19.bvh", "cmu_dance/005_20.bvh"),
-    "dribble": ("cmu_dribble/006_02.bvh", "cmu_dribble/006_03.bvh"),
-    "slowwalk": ("cmu_slowwalk/007_04.bvh", "cmu_slowwalk/007_05.bvh"),
-}
+from shared_pairs import FILES as PAIRS  # noqa: E402  (scripts/shared_pairs.py: the five shared pairs)
 
 #: Aim of the 2σ coverage when choosing κ (the centre of the 85-99 % band of issue 10).
 COVERAGE_AIM = 0.92

@@ -41,13 +41,7 @@ from wasou_ik.gap_filling import GapLimits  # noqa: E402
 from wasou_ik.rig import load_rig  # noqa: E402
 from wasou_ik.take import Take  # noqa: E402
 
-PAIRS: dict[str, tuple[str, str]] = {
-    "walk": ("cmu_131/131_01.bvh", "cmu_131/131_02.bvh"),
-    "sword": ("cmu_sword/002_08.bvh", "cmu_sword/002_09.bvh"),
-    "dance": ("cmu_dance/005_19.bvh", "cmu_dance/005_20.bvh"),
-    "dribble": ("cmu_dribble/006_02.bvh", "cmu_dribble/006_03.bvh"),
-    "slowwalk": ("cmu_slowwalk/007_04.bvh", "cmu_slowwalk/007_05.bvh"),
-}
+from shared_pairs import FILES as PAIRS  # noqa: E402  (scripts/shared_pairs.py: the five shared pairs)
 
 
 def drop_mask(n_frames: int, rng: np.random.Generator, fraction: float, lo: int, hi: int) -> np.ndarray:

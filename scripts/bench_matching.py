@@ -56,6 +56,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+from shared_pairs import FILES  # noqa: E402  (scripts/shared_pairs.py: the five shared pairs)
+
 RATE = 60000 / 1001
 VISIBLE = ("head", "right_wrist", "left_wrist", "right_ankle", "left_ankle")
 #: Runs per timing on the paper case (and for DTW); the median is printed (the first run is cold).
@@ -258,12 +260,9 @@ def hard_table(seed_base: int = 0) -> None:
           f"max {d.max():.2f} frames at 60 fps; energies {a.energy['total']:.0f} / {b.energy['total']:.0f}")
 
 
-#: The five shared pairs (first = suit take), ``../shared/data``.
-PAIRS = {"cmu_131 01->02": ("cmu_131/131_01.bvh", "cmu_131/131_02.bvh"),
-         "cmu_sword 08->09": ("cmu_sword/002_08.bvh", "cmu_sword/002_09.bvh"),
-         "cmu_dance 19->20": ("cmu_dance/005_19.bvh", "cmu_dance/005_20.bvh"),
-         "cmu_dribble 02->03": ("cmu_dribble/006_02.bvh", "cmu_dribble/006_03.bvh"),
-         "cmu_slowwalk 04->05": ("cmu_slowwalk/007_04.bvh", "cmu_slowwalk/007_05.bvh")}
+#: The five shared pairs (first = suit take), ``../shared/data``: one list, scripts/shared_pairs.py.
+PAIRS = {f"{Path(s).parent.name} {Path(s).stem.rsplit('_', 1)[-1]}->{Path(k).stem.rsplit('_', 1)[-1]}": (s, k)
+         for s, k in FILES.values()}
 
 
 def pairs_table() -> None:

@@ -12,9 +12,20 @@ from wasou_ik.io import load_take
 from wasou_ik.rig import Rig, load_rig
 from wasou_ik.take import Take
 
+#: The five shared pairs (suit take, second take), as in ``../shared/data/README.md``: the one list
+#: every benchmark measures on.
+FILES: dict[str, tuple[str, str]] = {
+    "walk": ("cmu_131/131_01.bvh", "cmu_131/131_02.bvh"),
+    "sword": ("cmu_sword/002_08.bvh", "cmu_sword/002_09.bvh"),
+    "dance": ("cmu_dance/005_19.bvh", "cmu_dance/005_20.bvh"),
+    "dribble": ("cmu_dribble/006_02.bvh", "cmu_dribble/006_03.bvh"),
+    "slowwalk": ("cmu_slowwalk/007_04.bvh", "cmu_slowwalk/007_05.bvh"),
+}
+
+#: The pairs the IK scripts (bench_ik, diagnose_matching_ik) measure on, with the first frame kept.
 PAIRS: dict[str, tuple[str, str, int]] = {
-    "walk": ("cmu_131/131_01.bvh", "cmu_131/131_02.bvh", 0),
-    "sword": ("cmu_sword/002_08.bvh", "cmu_sword/002_09.bvh", 1),
+    "walk": (*FILES["walk"], 0),
+    "sword": (*FILES["sword"], 1),
 }
 
 
