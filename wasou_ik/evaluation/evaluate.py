@@ -116,6 +116,18 @@ class PairContext:
         return self.ik.targets_mm
 
 
+def require_truth(second: Take, rig: Rig) -> None:
+    """Refuse a second take whose hidden joints have no sample: every figure would be NaN.
+
+    Only the figures need the truth; :func:`prepare_pair` itself never reads it (a test runs it on
+    the blind take and gets the identical reconstruction)."""
+    empty = [j for j in rig.hidden if j in second.joints and not np.isfinite(second.joint(j)).any()]
+    if empty:
+        raise InputError(second.source or "SECOND", "joints",
+                         f"the hidden joints {', '.join(empty)} have no sample: the second take must carry "
+                         f"every rig joint (the hidden truth the evaluation compares with)")
+
+
 def prepare_pair(suit: Take, second: Take, rig: Rig, *, match_fps: float | None = None, solver: str = "trws",
                  match_params=None, align: bool = True, gaps: GapLimits | None = None) -> PairContext:
     """Steps 1-3 of the module docstring (``align=False``: the IK starts from the copy pose).
@@ -123,11 +135,6 @@ def prepare_pair(suit: Take, second: Take, rig: Rig, *, match_fps: float | None 
     A rig without its IK tables gets one warning line naming the joints and the defaults used."""
     suit = steps.require_joints(suit, rig.joints, "SUIT")
     second = steps.require_joints(second, rig.joints, "SECOND")
-    empty = [j for j in rig.hidden if not np.isfinite(second.joint(j)).any()]
-    if empty:  # the hidden truth is missing: every figure would be NaN
-        raise InputError(second.source or "SECOND", "joints",
-                         f"the hidden joints {', '.join(empty)} have no sample: the second take must carry "
-                         f"every rig joint (the hidden truth the evaluation compares with)")
     secs: dict[str, float] = {}
     t0 = time.perf_counter()
     actor = steps.measure_actor(suit, rig)
@@ -206,6 +213,7 @@ def evaluate_pair(suit: Take, second: Take, rig: Rig, *, d_mm: float = 5.0, mode
     gaps (:func:`wasou_ik.steps.fill_gaps`), held within ``d_filled_mm`` by the IK."""
     if cobyla < 0:
         raise InputError("evaluation", "cobyla", f"number of frames must be >= 0, got {cobyla}")
+    require_truth(second if ctx is None else ctx.second, rig)
     if ctx is None:
         ctx = prepare_pair(suit, second, rig, match_fps=match_fps, solver=solver, gaps=gaps)
     secs = dict(ctx.seconds)
