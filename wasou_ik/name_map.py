@@ -30,20 +30,15 @@ one (:mod:`wasou_ik.auto_map`); :func:`name_map_toml` writes any map back as TOM
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any, Iterable
 
+from .data_files import TableKind, read_table, shipped
 from .errors import InputError, RigMismatchError
 from .markers import missing_names, referenced_names
 from .units import mm_per_unit
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 
 @dataclass(frozen=True)
@@ -133,29 +128,19 @@ def parse_name_map(data: dict, source: str) -> NameMap:
                    description=str(data.get("description", "")), source=source, helpers=dict(helpers))
 
 
+#: How name-map tables are found and named in errors (:mod:`wasou_ik.data_files`).
+MAP_TABLES = TableKind(folder="maps", prefix="map", field="map", what="name map", unknown_source="name map",
+                       unknown_field="map")
+
+
 def shipped_maps() -> tuple[str, ...]:
     """Names of the name maps shipped with wasou-ik."""
-    folder = resources.files("wasou_ik") / "data" / "maps"
-    return tuple(sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml")))
+    return shipped(MAP_TABLES)
 
 
 def load_name_map(name_or_path: str | Path) -> NameMap:
     """A shipped map by name (``cmu``, ``iclone``, ``plug-in-gait``) or a map TOML file by path."""
-    path = Path(name_or_path)
-    if path.suffix == ".toml" or path.exists():
-        if not path.is_file():
-            raise InputError(path, "map", "file not found")
-        text, source = path.read_text(encoding="utf-8"), str(path)
-    else:
-        res = resources.files("wasou_ik") / "data" / "maps" / f"{name_or_path}.toml"
-        if not res.is_file():
-            raise InputError("name map", "map", f"unknown name map {str(name_or_path)!r}; shipped: "
-                             f"{', '.join(shipped_maps())}, or give a .toml path")
-        text, source = res.read_text(encoding="utf-8"), f"map:{name_or_path}"
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(source, "toml", str(exc)) from None
+    data, source = read_table(name_or_path, MAP_TABLES)
     return parse_name_map(data, source)
 
 

@@ -38,19 +38,14 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
+from .data_files import TableKind, read_table, shipped
 from .errors import InputError
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 DEFAULT_RIG = "paper25"
 
@@ -366,10 +361,13 @@ def _unit(v: list[float]) -> tuple[float, float, float]:
     return (float(a[0]), float(a[1]), float(a[2]))
 
 
+#: How rig tables are found and named in errors (:mod:`wasou_ik.data_files`).
+RIG_TABLES = TableKind(folder="rigs", prefix="rig", field="rig", what="rig", unknown_source="rig", unknown_field="rig")
+
+
 def shipped_rigs() -> tuple[str, ...]:
     """Names of the rigs shipped with wasou-ik."""
-    folder = resources.files("wasou_ik") / "data" / "rigs"
-    return tuple(sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml")))
+    return shipped(RIG_TABLES)
 
 
 def load_rig(name_or_path: str | Path | None = None) -> Rig:
@@ -378,21 +376,5 @@ def load_rig(name_or_path: str | Path | None = None) -> Rig:
         name_or_path = DEFAULT_RIG
     if not isinstance(name_or_path, (str, os.PathLike)):
         raise InputError("rig", "rig", f"must be a rig name or a TOML path, got {name_or_path!r}")
-    path = Path(name_or_path)
-    if path.suffix == ".toml" or path.exists():
-        if not path.is_file():
-            raise InputError(path, "rig", "file not found")
-        text = path.read_text(encoding="utf-8")
-        source = str(path)
-    else:
-        name = str(name_or_path)
-        res = resources.files("wasou_ik") / "data" / "rigs" / f"{name}.toml"
-        if not res.is_file():
-            raise InputError("rig", "rig", f"unknown rig {name!r}; shipped: {', '.join(shipped_rigs())}, or give a .toml path")
-        text = res.read_text(encoding="utf-8")
-        source = f"rig:{name}"
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(source, "toml", str(exc)) from None
+    data, source = read_table(name_or_path, RIG_TABLES)
     return parse_rig(data, source)

@@ -24,20 +24,15 @@ or the rig's bones (``links = "rig"``).
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
+from ..data_files import TableKind, read_table, shipped
 from ..errors import InputError
 from ..rig import Rig
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 #: The joint sets every camera export writes (the rig's own first).
 STANDARD_SETS = ("coco17", "h36m17")
@@ -205,29 +200,19 @@ def _parse(data: dict, source: str) -> JointSet:
                     str(data.get("sigma_source", "")), uses_rig_links=raw == "rig", source=source)
 
 
+#: How joint-set tables are found and named in errors (:mod:`wasou_ik.data_files`).
+JOINT_SET_TABLES = TableKind(folder="joint_sets", prefix="joint_set", field="joint_set", what="joint set",
+                             unknown_source="joint_set", unknown_field="name")
+
+
 def shipped_joint_sets() -> tuple[str, ...]:
     """Names of the joint sets shipped with wasou-ik."""
-    folder = resources.files("wasou_ik") / "data" / "joint_sets"
-    return tuple(sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml")))
+    return shipped(JOINT_SET_TABLES)
 
 
 def load_joint_set(name_or_path: str | Path) -> JointSet:
     """A shipped joint set by name (``coco17``, ``h36m17``, ``paper25``) or a TOML file by path."""
-    path = Path(name_or_path)
-    if path.suffix == ".toml":
-        if not path.is_file():
-            raise InputError(path, "joint_set", "file not found")
-        text, source = path.read_text(encoding="utf-8"), str(path)
-    else:
-        res = resources.files("wasou_ik") / "data" / "joint_sets" / f"{name_or_path}.toml"
-        if not res.is_file():
-            raise InputError("joint_set", "name", f"unknown joint set {str(name_or_path)!r}; shipped: "
-                             f"{', '.join(shipped_joint_sets())}, or give a .toml path")
-        text, source = res.read_text(encoding="utf-8"), f"joint_set:{name_or_path}"
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(source, "toml", str(exc)) from None
+    data, source = read_table(name_or_path, JOINT_SET_TABLES)
     return _parse(data, source)
 
 
