@@ -49,7 +49,6 @@ import subprocess
 import sys
 import tempfile
 import time
-import traceback
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -236,20 +235,9 @@ def c3d_byte_cases(rng: random.Random, n: int) -> list[Case]:
     return out
 
 
-def _point_used_offset(data: bytes) -> int:
-    pos, groups = (data[0] - 1) * 512 + 4, {}
-    while True:
-        nlen, gid = abs(struct.unpack("b", data[pos:pos + 1])[0]), struct.unpack("b", data[pos + 1:pos + 2])[0]
-        name = data[pos + 2:pos + 2 + nlen].decode()
-        q = pos + 2 + nlen
-        if gid < 0:
-            groups[-gid] = name
-        elif groups.get(gid) == "POINT" and name == "USED":
-            return q + 4 + data[q + 3]
-        pos = q + struct.unpack("<h", data[q:q + 2])[0]
-
-
 def c3d_layout_cases() -> list[Case]:
+    from wasou_ik.io.c3d_layout import point_parameter_offset
+
     out = []
 
     def mutant(src: Path, edits: dict[int, int] | None = None, size: int | None = None,
@@ -268,7 +256,7 @@ def c3d_layout_cases() -> list[Case]:
     out.append(Case("c3d_layout", "FunctionalWalk byte 709 -> 10 (16.8 GB)", mutant(WALK, {709: 10}), source="m.c3d"))
     for src in (PIG, WALK):
         data = src.read_bytes()
-        k = _point_used_offset(data)
+        k = point_parameter_offset(data, "USED")
         used = struct.unpack("<h", data[k:k + 2])[0]
         for new in (used + 1, used + 10, 2 * used, 357, 0, 32767):
             out.append(Case("c3d_layout", f"{src.stem} POINT:USED {used} -> {new}",

@@ -21,7 +21,7 @@ import pytest
 
 from wasou_ik.errors import InputError
 from wasou_ik.io import load_take, save_take
-from wasou_ik.io.c3d_layout import c3d_layout
+from wasou_ik.io.c3d_layout import c3d_layout, point_parameter_offset
 from wasou_ik.io.npz_limits import check_npz_limits
 from wasou_ik.io.sandbox import run_sandboxed
 
@@ -90,26 +90,9 @@ def test_c3d_layout_of_the_shared_file(shared_data):
     assert (lay.data_start - 1) * 512 + lay.data_bytes == lay.size  # the data end exactly at the end of the file
 
 
-def _point_used_offset(data: bytes) -> int:
-    """Byte offset of the int16 value of POINT:USED."""
-    start = (data[0] - 1) * 512 + 4
-    groups, pos = {}, start
-    while True:
-        nlen, gid = abs(struct.unpack("b", data[pos:pos + 1])[0]), struct.unpack("b", data[pos + 1:pos + 2])[0]
-        if nlen == 0:
-            raise AssertionError("POINT:USED not found")
-        name = data[pos + 2:pos + 2 + nlen].decode()
-        q = pos + 2 + nlen
-        if gid < 0:
-            groups[-gid] = name
-        elif groups.get(gid) == "POINT" and name == "USED":
-            return q + 4 + data[q + 3]
-        pos = q + struct.unpack("<h", data[q:q + 2])[0]
-
-
 def test_c3d_point_used_larger_than_the_data_refused(shared_data, tmp_path):
     data = (shared_data / PIG).read_bytes()
-    k = _point_used_offset(data)
+    k = point_parameter_offset(data, "USED")
     assert struct.unpack("<h", data[k:k + 2])[0] == 193
     bad = tmp_path / "used.c3d"
     bad.write_bytes(data[:k] + struct.pack("<h", 357) + data[k + 2:])

@@ -67,12 +67,13 @@ def _float(raw: bytes, processor: int) -> float:
     return struct.unpack("<f", raw)[0]
 
 
-def _point_parameters(data: bytes, start: int, processor: int) -> dict[str, tuple[int, list]]:
-    """``{name: (type, values)}`` of the ``POINT`` group's integer/float parameters (best effort)."""
+def _point_parameters(data: bytes, start: int, processor: int) -> dict[str, tuple[int, list, int]]:
+    """``{name: (type, values, offset)}`` of the ``POINT`` group's integer/float parameters (best effort);
+    ``offset`` is where the first value lies in ``data``."""
     end = "<" if processor != 86 else ">"
     pos = start + 4
     groups: dict[int, str] = {}
-    params: list[tuple[int, str, int, list]] = []
+    params: list[tuple[int, str, int, list, int]] = []
     for _ in range(10_000):
         if pos + 2 > len(data):
             break
@@ -100,12 +101,21 @@ def _point_parameters(data: bytes, start: int, processor: int) -> dict[str, tupl
                 vals = list(struct.unpack(end + f"{count}h", data[v0:v0 + 2 * count])) if v0 + 2 * count <= len(data) else []
             elif typ == 4 and count <= 64 and v0 + 4 * count <= len(data):
                 vals = [_float(data[v0 + 4 * i:v0 + 4 * i + 4], processor) for i in range(count)]
-            params.append((gid, name, typ, vals))
+            params.append((gid, name, typ, vals, v0))
         if nxt == 0:
             break
         pos = q + nxt
     point = [k for k, v in groups.items() if v == "POINT"]
-    return {name: (typ, vals) for gid, name, typ, vals in params if gid in point}
+    return {name: (typ, vals, off) for gid, name, typ, vals, off in params if gid in point}
+
+
+def point_parameter_offset(data: bytes, name: str) -> int | None:
+    """Byte offset in the C3D file ``data`` of the first value of ``POINT:<name>`` (``None``: absent).
+
+    For tools that edit a parameter in place (the attack suite's mutants)."""
+    start = (data[0] - 1) * _BLOCK
+    typ_vals_off = _point_parameters(data, start, data[start + 3]).get(name.upper())
+    return None if typ_vals_off is None else typ_vals_off[2]
 
 
 def c3d_layout(path: str | Path) -> C3DLayout | None:
@@ -144,7 +154,7 @@ def c3d_layout(path: str | Path) -> C3DLayout | None:
     p = _point_parameters(section, 0, processor)
 
     def first_int(key: str) -> int | None:
-        typ, vals = p.get(key, (0, []))
+        typ, vals, _ = p.get(key, (0, [], 0))
         if not vals:
             return None
         v = vals[0]
