@@ -27,7 +27,7 @@ import numpy as np
 from .alignment import Rigid, rigid_fit
 from .anchors import Anchor
 from .correspondence import Correspondence
-from .costs import energy_terms
+from .costs import energy_terms, pair_terms
 from .dense import dense_maps
 from .dp import solve_chain
 from .errors import MatchingInputError
@@ -197,9 +197,8 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
         lab, unary = chain_problem(suit, kim, feats, tau, frames, costs, pins=pins, **w)
         ch = solve_chain(lab, unary, a1=J * P.w_c1, a2=J * P.w_c2, sigma=sigma)
         y = ch.labels.astype(float)
-        d = np.diff(y)
-        cont = float(J * P.w_c1 * np.abs(d - sigma).sum())
-        cross = float(J * P.w_c2 * np.maximum(0.0, -d).sum())
+        unit_cont, unit_cross = pair_terms(np.diff(y), 1.0, 1.0, sigma)  # the weights are shared by the chain
+        cont, cross = float(J * P.w_c1 * unit_cont.sum()), float(J * P.w_c2 * unit_cross.sum())
         data = ch.energy - cont - cross
         energy = {"data": data, "continuity": cont, "crossing": cross, "cross_joint": 0.0, "total": ch.energy}
         labels = np.repeat(ch.labels[None, :], J, axis=0)

@@ -59,10 +59,22 @@ def data_costs(suit_pos: np.ndarray, kimono_pos: np.ndarray, suit_time: np.ndarr
     return cost
 
 
-def pair_cost(delta: np.ndarray, a1: np.ndarray | float, a2: np.ndarray | float, sigma: np.ndarray | float) -> np.ndarray:
-    """``f(Δ) = a1 |Δ - σ| + a2 max(0, -Δ)``: eq. 11 + 12 (time edges) or eq. 13 (``σ = a2 = 0``)."""
+def pair_terms(delta: np.ndarray, a1: np.ndarray | float, a2: np.ndarray | float,
+               sigma: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+    """The two parts of :func:`pair_cost`: ``a1 |Δ - σ|`` (eq. 11, or eq. 13 with ``σ = 0``) and
+    ``a2 max(0, -Δ)`` (eq. 12), elementwise with numpy broadcasting."""
     delta = np.asarray(delta, dtype=float)
-    return a1 * np.abs(delta - sigma) + a2 * np.maximum(0.0, -delta)
+    return a1 * np.abs(delta - sigma), a2 * np.maximum(0.0, -delta)
+
+
+def pair_cost(delta: np.ndarray, a1: np.ndarray | float, a2: np.ndarray | float, sigma: np.ndarray | float) -> np.ndarray:
+    """``f(Δ) = a1 |Δ - σ| + a2 max(0, -Δ)``: eq. 11 + 12 (time edges) or eq. 13 (``σ = a2 = 0``).
+
+    The one definition of the pairwise term: the energy, the chain DP, the ICM/decode conditionals
+    and TRW-S's decoding all call it (the distance transform uses its slopes, see
+    :mod:`matching.distance_transform`)."""
+    continuity, crossing = pair_terms(delta, a1, a2, sigma)
+    return continuity + crossing
 
 
 def energy_terms(graph: "MatchGraph", choice: np.ndarray) -> dict[str, float]:  # noqa: F821
@@ -76,8 +88,7 @@ def energy_terms(graph: "MatchGraph", choice: np.ndarray) -> dict[str, float]:  
     data = float(graph.unary[n, choice].sum())
     delta = lab[graph.ev] - lab[graph.eu]
     time = graph.kind == 0
-    cont = float((graph.a1[time] * np.abs(delta[time] - graph.sigma[time])).sum())
-    cross = float((graph.a2[time] * np.maximum(0.0, -delta[time])).sum())
-    other = float((graph.a1[~time] * np.abs(delta[~time])).sum())
+    cont, cross = (float(t.sum()) for t in pair_terms(delta[time], graph.a1[time], graph.a2[time], graph.sigma[time]))
+    other = float(pair_terms(delta[~time], graph.a1[~time], 0.0, 0.0)[0].sum())
     return {"data": data, "continuity": cont, "crossing": cross, "cross_joint": other,
             "total": data + cont + cross + other}

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .costs import pair_cost, pair_terms
 from .dp import solve_chain
 from .graph import MatchGraph
 
@@ -36,12 +37,13 @@ def _chain_of(g: MatchGraph, j: int, choice: np.ndarray) -> tuple[np.ndarray, np
     un = g.unary[nodes].copy()
     cur = g.labels[np.arange(g.n_nodes), choice].astype(float)
     other = g.kind == 1
-    for side, mine, theirs in ((0, g.eu, g.ev), (1, g.ev, g.eu)):
+    for sign, mine, theirs in ((-1.0, g.eu, g.ev), (1.0, g.ev, g.eu)):  # Δ = x_v - x_u
         sel = other & (mine % J == j)
         if sel.any():
             n = mine[sel] // J
             x = cur[theirs[sel]]
-            un[n] += g.a1[sel][:, None] * np.abs(lab[n].astype(float) - x[:, None])
+            delta = sign * (lab[n].astype(float) - x[:, None])
+            un[n] += pair_cost(delta, g.a1[sel][:, None], g.a2[sel][:, None], g.sigma[sel][:, None])
     time = (g.kind == 0) & (g.eu % J == j)
     sigma = np.ones(max(nm - 1, 0))
     a1 = a2 = 0.0
@@ -54,8 +56,8 @@ def _chain_of(g: MatchGraph, j: int, choice: np.ndarray) -> tuple[np.ndarray, np
 
 def _chain_energy(lab: np.ndarray, un: np.ndarray, idx: np.ndarray, sigma: np.ndarray, a1: float, a2: float) -> float:
     x = lab[np.arange(lab.shape[0]), idx].astype(float)
-    d = np.diff(x)
-    return float(un[np.arange(lab.shape[0]), idx].sum() + (a1 * np.abs(d - sigma)).sum() + (a2 * np.maximum(0.0, -d)).sum())
+    cont, cross = pair_terms(np.diff(x), a1, a2, sigma)
+    return float(un[np.arange(lab.shape[0]), idx].sum() + cont.sum() + cross.sum())
 
 
 def monotone_chains(g: MatchGraph, choice: np.ndarray, max_rounds: int = 50) -> tuple[np.ndarray, int]:

@@ -30,6 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .costs import pair_cost
+
 
 @dataclass(frozen=True)
 class Plan:
@@ -236,5 +238,4 @@ def brute_force(xs: np.ndarray, ys: np.ndarray, h: np.ndarray, a1: float, a2: fl
                 backward: bool) -> np.ndarray:
     """The ``O(K²)`` reference of one message (for tests)."""
     d = (xs[:, None] - ys[None, :]) if backward else (ys[None, :] - xs[:, None])
-    f = a1 * np.abs(d - sigma) + a2 * np.maximum(0.0, -d)
-    return (h[:, None] + f).min(axis=0)
+    return (h[:, None] + pair_cost(d, a1, a2, sigma)).min(axis=0)

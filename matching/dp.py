@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import distance_transform as dtf
+from .costs import pair_cost
 
 
 @dataclass
@@ -100,6 +101,6 @@ def solve_chain(labels: np.ndarray, unary: np.ndarray, *, a1: float, a2: float, 
     energy = float(F[-1, out[-1]])
     for n in range(nm - 2, -1, -1):
         d = labels[n + 1, out[n + 1]] - xs_all[n]
-        f = a1 * np.abs(d - sigma[n]) + a2 * np.maximum(0.0, -d)
+        f = pair_cost(d, a1, a2, sigma[n])
         out[n] = int(np.argmin(F[n] + f))
     return ChainResult(labels[np.arange(nm), out], energy)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .costs import pair_cost
 from .graph import MatchGraph
 
 
@@ -76,6 +77,6 @@ def conditional_costs(g: MatchGraph, t: Neighbours, nodes: np.ndarray, choice: n
             continue
         xn = np.where(use, g.labels[np.maximum(nbq, 0), choice[np.maximum(nbq, 0)]], 0).astype(float)
         d = t.eps[nodes, q][:, None] * (xs - xn[:, None])
-        f = t.a1[nodes, q][:, None] * np.abs(d - t.sigma[nodes, q][:, None]) + t.a2[nodes, q][:, None] * np.maximum(0.0, -d)
+        f = pair_cost(d, t.a1[nodes, q][:, None], t.a2[nodes, q][:, None], t.sigma[nodes, q][:, None])
         cost += np.where(use[:, None], f, 0.0)
     return cost

@@ -58,6 +58,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import distance_transform as dtf
+from .costs import pair_cost
 from .graph import MatchGraph
 from .neighbours import Neighbours, neighbour_table
 
@@ -414,13 +415,7 @@ class TRWS:
             xn = g.labels[nbs, choice[nbs]].astype(float)
             d = xs[nodes][:, None, :] - xn[:, :, None]
             d *= eps[nodes]
-            pair = np.abs(d - sg[nodes])
-            pair *= a1[nodes]
-            np.negative(d, out=d)
-            np.maximum(d, 0.0, out=d)
-            d *= a2[nodes]
-            pair += d
-            cost += pair.sum(axis=1)
+            cost += pair_cost(d, a1[nodes], a2[nodes], sg[nodes]).sum(axis=1)
             choice[nodes] = cost.argmin(axis=1)
         return choice
 
