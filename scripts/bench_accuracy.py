@@ -101,14 +101,14 @@ def main() -> int:
         rows = {"copy": Row(err(ctx.copy_poses.positions_mm))}
         matched = steps.solve_ik(ik, prior=False)
         rows["matched IK"] = Row(err(matched.positions), float(matched.within_bound().mean()),
-                                 int(matched.flagged.sum()), 1e3 * float(np.median(matched.seconds)))
+                                 int(matched.ik_flagged.sum()), 1e3 * float(np.median(matched.seconds)))
         rows["pose model"] = Row(np.linalg.norm(ik.prior.mean_mm - truth, axis=2))
         fused_by_tau[name] = {}
         sig_parts[name] = {}
         for tau in taus:
             rec = steps.solve_ik(ik, prior_tau=tau)
             fused_by_tau[name][tau] = Row(err(rec.positions), float(rec.within_bound().mean()),
-                                          int(rec.flagged.sum()), 1e3 * float(np.median(rec.seconds)))
+                                          int(rec.ik_flagged.sum()), 1e3 * float(np.median(rec.seconds)))
             sig_parts[name][tau] = (ik.prior.sigma_mm, ik.prior.misfit_mm)
         res[name] = rows
         print(f"# {name}: {second.n_frames} frames at {second.fps:g} fps; pose model: "

@@ -70,7 +70,7 @@ def main() -> int:
           f"{np.median(untuned.iterations):7.0f}")
     print(f"   all {full.n_frames} frames (tuned): median {np.median(full.seconds) * 1e3:.2f} ms, "
           f"p90 {np.percentile(full.seconds, 90) * 1e3:.2f} ms, total {full.seconds.sum():.1f} s, "
-          f"flagged {int(full.flagged.sum())}")
+          f"flagged {int(full.ik_flagged.sum())}")
     fu = figures(untuned.positions, truth[sl], rig.joints, *hid, 5.0, untuned.visible_error_mm)
     ft = figures(tuned.positions, truth[sl], rig.joints, *hid, 5.0, tuned.visible_error_mm)
     print(f"   occluded MPJPE mm                        {ft.occluded_mpjpe_mm:6.1f}  {fu.occluded_mpjpe_mm:7.1f}")
@@ -108,7 +108,7 @@ def main() -> int:
           f"{jitter_mm(tr.positions[:, hcols]):9.3f}")
     print(f"   occluded MPJPE mm                        {fpf.occluded_mpjpe_mm:8.1f}  {ftr.occluded_mpjpe_mm:9.1f}")
     print(f"   frames within d                          {fpf.within_d_fraction:8.3f}  {ftr.within_d_fraction:9.3f}")
-    print(f"   flagged frames                           {int(pf.flagged.sum()):8d}  {int(tr.flagged.sum()):9d}")
+    print(f"   flagged frames                           {int(pf.ik_flagged.sum()):8d}  {int(tr.ik_flagged.sum()):9d}")
     print(f"   time per frame (ms, incl. per-frame start){np.median(pf.seconds) * 1e3:8.2f}  {t_tr / m * 1e3:9.2f}")
     return 0
 

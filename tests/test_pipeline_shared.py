@@ -56,7 +56,7 @@ video_fps = 30
     # STEP 3: every solved frame within d or flagged; the hidden joints beat copying the suit pose
     ik = s["ik"]
     assert ik["frames"] == 125
-    assert ik["visible_within_d_fraction"] + ik["flagged_frames"] / ik["frames"] >= 0.999
+    assert ik["visible_within_d_fraction"] + ik["ik_flagged_frames"] / ik["frames"] >= 0.999
     gt = s["ground_truth"]
     assert gt["occluded_mpjpe_mm"] < gt["copy_baseline"]["occluded_mpjpe_mm"]
     # STEP 4: a 30 fps camera sees every second reconstructed frame

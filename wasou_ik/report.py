@@ -359,7 +359,8 @@ def summary_rows(summary: dict) -> tuple[tuple[str, ...], ...]:
          "few frames; flagged ranges are shaded in the time map and their IK status is doubtful_ref"),
         ("IK", f"d = {d} mm, {ik.get('frames')} frames, "
                f"{_fmt(100 * (ik.get('visible_within_d_fraction') or 0))} % within d, "
-               f"{ik.get('infeasible_frames')} infeasible, {ik.get('flagged_frames')} flagged",
+               f"{ik.get('infeasible_frames')} infeasible, {ik.get('ik_flagged_frames')} flagged by the IK, "
+               f"{ik.get('match_doubtful_frames')} with a doubtful reference",
          "100 % within d and 0 infeasible: d is a hard bound, a frame outside it was re-solved without it"),
         ("visible joints", f"median {_fmt(ik.get('visible_median_mm'))} mm, max {_fmt(ik.get('visible_max_mm'))} mm",
          f"max at most d = {d} mm; the median well below it"),
@@ -453,8 +454,8 @@ def bad_frame_sections(rec: Reconstruction, edges: Sequence[tuple[int, int]], hi
         mask = np.asarray(mask, bool)
         if mask.shape == frames.shape and mask.any():
             flags[f"match: {name}"] = mask
-    if np.asarray(rec.flagged).any():
-        flags["IK flagged"] = np.asarray(rec.flagged, bool)
+    if np.asarray(rec.ik_flagged).any():
+        flags["IK flagged"] = np.asarray(rec.ik_flagged, bool)
     baseline = None
     sigma = _hidden_sigma(rec, cols)
     if truth_mm is not None:

@@ -12,7 +12,9 @@ matched on the visible joints, the hidden joints are reconstructed by IK (hard b
 the visible joints) and compared with the hidden truth. Frame ranges are the files' own frame
 numbers (``a`` inclusive, ``b`` exclusive); without a range a leading T-pose that the reader
 detected is cropped. ``--json`` prints one object with ``occluded_mpjpe_mm``, ``per_joint_mm``,
-``visible_max_mm``, ``frames``, ``infeasible_frames``, ``seconds`` (per stage) and ``baselines``
+``visible_max_mm``, ``frames``, ``infeasible_frames``, ``ik_flagged_frames`` (frames the IK flags:
+partial, infeasible, not solved), ``match_doubtful_frames`` (solved, but the matching flagged the
+reference: ``doubtful_ref``), ``seconds`` (per stage) and ``baselines``
 (``copy`` always, ``cobyla`` with ``--cobyla N`` on N evenly spaced frames). ``--out DIR`` also
 writes the reconstruction (``reconstruction.npz``, ``.csv``, ``.c3d``, ``.bvh``) and
 ``evaluation.json``, atomically.
@@ -90,7 +92,8 @@ def run(args: argparse.Namespace) -> int:
         b = ev.baselines["copy"]
         print(f"occluded MPJPE {ev.ik.occluded_mpjpe_mm:.1f} mm (copy {b.occluded_mpjpe_mm:.1f} mm, "
               f"ratio {ev.ratio_to_copy:.3f}); visible within d in {100 * ev.ik.within_d_fraction:.2f} % of "
-              f"{ev.ik.frames} frames; infeasible {ev.ik.infeasible_frames}; IK {ev.ik_ms_per_frame_median:.2f} ms/frame")
+              f"{ev.ik.frames} frames; infeasible {ev.ik.infeasible_frames}; flagged by the IK {ev.ik.ik_flagged_frames}; "
+              f"doubtful reference (matching) {ev.ik.match_doubtful_frames}; IK {ev.ik_ms_per_frame_median:.2f} ms/frame")
         for w in ev.warnings:
             print(f"WARNING: {w}")
     return 0

@@ -71,7 +71,7 @@ def cobyla_comparison(ik: IKInput, rec: Reconstruction, truth_mm: np.ndarray, n:
     problem = IKProblem(ik.copy.q, ik.copy.positions_mm, ik.targets_mm, ik.frames, ik.fps, d).subset(idx)
     cr = solver.reconstruct(problem)
     fig = figures(cr.positions, truth_mm[idx], rig.joints, rig.hidden, rig.visible, d, cr.visible_error_mm,
-                  flagged_frames=int(cr.flagged.sum()),
+                  ik_flagged_frames=int(cr.ik_flagged.sum()),
                   seconds_per_frame_median=float(np.median(cr.seconds)) if len(idx) else float("nan"))
     ipopt_same = figures(rec.positions[idx], truth_mm[idx], rig.joints, rig.hidden, rig.visible, d,
                          rec.visible_error_mm[idx], seconds_per_frame_median=float(np.median(rec.seconds[idx])))

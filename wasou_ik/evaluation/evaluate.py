@@ -224,7 +224,8 @@ def evaluate_pair(suit: Take, second: Take, rig: Rig, *, d_mm: float = 5.0, mode
     d = rec.d_mm
     joints = rig.joints
     ik_fig = figures(rec.positions, ctx.truth_mm, joints, rig.hidden, rig.visible, d, rec.visible_error_mm,
-                     infeasible_frames=rec.count(INFEASIBLE), flagged_frames=int(rec.flagged.sum()),
+                     infeasible_frames=rec.count(INFEASIBLE), ik_flagged_frames=int(rec.ik_flagged.sum()),
+                     match_doubtful_frames=int(rec.match_doubtful.sum()),
                      seconds_per_frame_median=float(np.median(rec.seconds)) if rec.n_frames else float("nan"))
     copy_fig = copy_figures(ctx.ik, ctx.truth_mm, d)
     baselines = {"copy": copy_fig}

@@ -34,7 +34,8 @@ class Figures:
     within_d_fraction: float
     frames: int
     infeasible_frames: int = 0
-    flagged_frames: int = 0
+    ik_flagged_frames: int = 0
+    match_doubtful_frames: int = 0
     jitter_mm: float = float("nan")
     seconds_per_frame_median: float = float("nan")
 
@@ -96,7 +97,7 @@ def jitter_mm(pred: np.ndarray) -> float:
 
 def figures(pred: np.ndarray, truth: np.ndarray, joints: tuple[str, ...], hidden: tuple[str, ...],
             visible: tuple[str, ...], d_mm: float, visible_error_mm: np.ndarray | None = None,
-            infeasible_frames: int = 0, flagged_frames: int = 0,
+            infeasible_frames: int = 0, ik_flagged_frames: int = 0, match_doubtful_frames: int = 0,
             seconds_per_frame_median: float = float("nan")) -> Figures:
     """Accuracy figures of ``pred`` against ``truth``.
 
@@ -110,5 +111,6 @@ def figures(pred: np.ndarray, truth: np.ndarray, joints: tuple[str, ...], hidden
     return Figures(occluded_mpjpe_mm=occluded_mpjpe(pred, truth, joints, hidden),
                    per_joint_mm=per_joint_mm(pred, truth, joints, hidden), visible_max_mm=vmax,
                    within_d_fraction=within_d_fraction(ve, d_mm), frames=int(pred.shape[0]), infeasible_frames=int(infeasible_frames),
-                   flagged_frames=int(flagged_frames), jitter_mm=jitter_mm(pred),
+                   ik_flagged_frames=int(ik_flagged_frames),
+                   match_doubtful_frames=int(match_doubtful_frames), jitter_mm=jitter_mm(pred),
                    seconds_per_frame_median=float(seconds_per_frame_median))

@@ -19,6 +19,11 @@ code  name                meaning
 
 A frame with missing *and* filled targets is ``partial``; :attr:`Reconstruction.filled` marks
 every filled target sample whatever the frame's status.
+
+Two separate counts, each with one definition here: :attr:`Reconstruction.ik_flagged`, the frames the
+IK itself flags (some visible target missing, the bound not met, not solved), and
+:attr:`Reconstruction.match_doubtful`, the frames solved within the bounds whose reference the
+matching flagged (``doubtful_ref``). A ``partial`` frame with a doubtful reference is both.
 """
 
 from __future__ import annotations
@@ -121,8 +126,23 @@ class Reconstruction:
 
     @property
     def flagged(self) -> np.ndarray:
-        """``(F,)`` bool: frames whose status is not ``ok``."""
+        """``(F,)`` bool: frames whose status is not ``ok`` (IK flags, gap-filled and doubtful references alike)."""
         return self.status != OK
+
+    @property
+    def ik_flagged(self) -> np.ndarray:
+        """``(F,)`` bool: frames the IK flags: ``partial`` (some visible target missing, also when the
+        status became ``doubtful_ref``), ``infeasible``, ``no_targets`` or ``solver_failed``."""
+        err = np.asarray(self.visible_error_mm, float)
+        present = np.isfinite(err)
+        partial = present.any(axis=1) & ~present.all(axis=1) if err.ndim == 2 else np.zeros(self.n_frames, bool)
+        return np.isin(self.status, (PARTIAL, INFEASIBLE, NO_TARGETS, SOLVER_FAILED)) | (
+            partial & (self.status == DOUBTFUL_REFERENCE))
+
+    @property
+    def match_doubtful(self) -> np.ndarray:
+        """``(F,)`` bool: frames solved within the bounds whose time map the matching flagged (``doubtful_ref``)."""
+        return self.status == DOUBTFUL_REFERENCE
 
     def count(self, code: int) -> int:
         """Number of frames with status ``code``."""
