@@ -18,7 +18,8 @@ import pytest
 
 from wasou_ik.camera import Camera, load_camera, project_points, save_camera, synthetic_camera
 from wasou_ik.camera.coco import coco_dataset, keypoint_labels
-from wasou_ik.camera.motion_file import load_motion, save_motion_npz
+from wasou_ik.io import load_motion
+from wasou_ik.io.npz_format import write_motion_npz
 from wasou_ik.cli import main
 from wasou_ik.rig import load_rig
 
@@ -73,7 +74,7 @@ def camera(joints_3d) -> Camera:
 def recon(tmp_path, joints_3d) -> Path:
     pos = joints_3d.copy()
     pos[10, RIG.index("left_knee")] = np.nan  # a joint the IK did not deliver in mocap frame 210
-    return save_motion_npz(tmp_path / "recon.npz", RIG.joints, pos, 120000 / 1001, frames=np.arange(200, 260),
+    return write_motion_npz(tmp_path / "recon.npz", RIG.joints, pos, 120000 / 1001, frames=np.arange(200, 260),
                            status=np.zeros(60, np.int64), visible_error_mm=np.zeros((60, 5)))
 
 
@@ -152,7 +153,7 @@ def test_project_cli_writes_coco_csv_and_overlays(tmp_path, recon, camera, joint
     # video at 59.94, mocap at 119.88, mocap frame 0 shown at video frame 5: frame 200 -> video 105
     for v in range(105, 135, 3):
         cv2.imwrite(str(frames / f"kimono_{v:06d}.jpg"), np.full((360, 640, 3), 60, np.uint8))
-    measured = save_motion_npz(tmp_path / "kimono.npz", RIG.joints, joints_3d + [0, 0, 40.0], 120000 / 1001,
+    measured = write_motion_npz(tmp_path / "kimono.npz", RIG.joints, joints_3d + [0, 0, 40.0], 120000 / 1001,
                                frames=np.arange(200, 260))
     out = tmp_path / "labels"
     code, stdout, err = run_cli(["project", str(recon), "--camera", str(cam_path), "--mocap-fps", "119.88",
@@ -210,7 +211,7 @@ def test_project_cli_bad_inputs_write_nothing(tmp_path, recon, camera, capsys):
 
 
 def test_pnp_cli_poses_the_camera_and_flags_the_wrong_click(tmp_path, joints_3d, camera, capsys):
-    take = save_motion_npz(tmp_path / "suit.npz", RIG.joints, joints_3d, 119.88, frames=np.arange(1000, 1060))
+    take = write_motion_npz(tmp_path / "suit.npz", RIG.joints, joints_3d, 119.88, frames=np.arange(1000, 1060))
     rng = np.random.default_rng(3)
     rows = ["frame,joint,x,y"]
     for f in (1000, 1015, 1030, 1045, 1059):  # K_p = 5 performance images
@@ -236,7 +237,7 @@ def test_pnp_cli_poses_the_camera_and_flags_the_wrong_click(tmp_path, joints_3d,
 
 
 def test_pnp_cli_bad_point_files(tmp_path, joints_3d, camera, capsys):
-    take = save_motion_npz(tmp_path / "suit.npz", RIG.joints, joints_3d, 119.88)
+    take = write_motion_npz(tmp_path / "suit.npz", RIG.joints, joints_3d, 119.88)
     intr = save_camera(Camera(camera.image_size, camera.camera_matrix, camera.dist_coeffs), tmp_path / "intr.json")
     out = tmp_path / "posed.json"
     cases = {
@@ -270,7 +271,7 @@ def test_motion_file_errors(tmp_path):
 
     bad = tmp_path / "bad.npz"
     bad.write_bytes(b"junk")
-    with pytest.raises(InputError, match="bad.npz: npz: does not parse"):
+    with pytest.raises(InputError, match="bad.npz: npz: cannot be read as an NPZ archive"):
         load_motion(bad)
     np.savez(tmp_path / "nofps.npz", joints=np.array(["a"]), positions=np.zeros((2, 1, 3)))
     with pytest.raises(InputError, match="nofps.npz: fps: missing"):

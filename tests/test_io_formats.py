@@ -35,7 +35,8 @@ def test_npz_layout(shared_data, tmp_path):
     take = _take_with_gaps(shared_data)
     path = save_take(take, tmp_path / "t.npz")
     with np.load(path, allow_pickle=False) as data:
-        assert {"joints", "positions", "fps", "valid", "first_frame", "up_axis", "rig", "source"} <= set(data.files)
+        assert {"joints", "positions", "unit", "fps", "frames", "valid", "up_axis", "rig", "source"} <= set(data.files)
+        assert str(data["unit"]) == "mm" and data["frames"].tolist() == take.frames.tolist()
         assert data["positions"].shape == (60, 25, 3) and data["positions"].dtype == np.float64
         assert data["valid"].dtype == bool and not data["valid"][:, take.index("head_top")].any()
         assert float(data["fps"]) == 120.0 and list(data["joints"]) == list(take.joints)

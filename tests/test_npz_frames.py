@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from wasou_ik.camera.motion_file import load_motion
+from wasou_ik.io import load_motion
 from wasou_ik.ik.export import read_npz, write_npz
 from wasou_ik.ik.result import Reconstruction
 from wasou_ik.io import load_take

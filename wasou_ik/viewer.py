@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
+from .io.npz_format import NpzMotion, read_motion_npz
 from .rig import Rig, load_rig
 
 TIMELINE = "kimono_frame"
@@ -56,11 +57,10 @@ def _strips(pos: np.ndarray, edges: tuple[tuple[int, int], ...]) -> list[np.ndar
     return [pos[[a, b]] for a, b in edges if np.all(np.isfinite(pos[[a, b]]))]
 
 
-def _load_npz(path: Path) -> dict[str, np.ndarray]:
+def _load_npz(path: Path) -> NpzMotion:
     if not path.is_file():
         raise InputError(path, "reconstruction", "not found: is this a `wasou-ik run` output folder?")
-    with np.load(path, allow_pickle=False) as z:
-        return {k: z[k] for k in z.files}
+    return read_motion_npz(path)
 
 
 def write_recording(out_dir: str | Path, rrd_path: str | Path | None = None, rig: Rig | None = None) -> ViewResult:
@@ -72,14 +72,13 @@ def write_recording(out_dir: str | Path, rrd_path: str | Path | None = None, rig
     if not out.is_dir():
         raise InputError(out, "OUT_DIR", "folder not found")
     z = _load_npz(out / "reconstruction.npz")
-    joints = tuple(str(j) for j in z["joints"])
+    joints = z.joints
     rig = rig or load_rig()
     if tuple(rig.joints) != joints:
         raise InputError(out / "reconstruction.npz", "joints", f"are not rig {rig.name}'s joints")
     edges = rig.edges
-    frames = np.asarray(z["frames"], np.int64)
-    pos = np.asarray(z["positions"], float)
-    status = np.asarray(z["status"], np.int64)
+    frames, pos = z.frames, z.positions
+    status = np.asarray(z.require("status", "reconstruction file"), np.int64)
     visible = np.array([j in rig.visible for j in joints])
     name = out.name
     if (out / "summary.json").is_file():
@@ -95,10 +94,10 @@ def write_recording(out_dir: str | Path, rrd_path: str | Path | None = None, rig
         entities.add(entity)
 
     log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-    sigma = z.get("sigma_mm")
+    sigma = z.sigma_mm
     pos_sigma = sigma[np.isfinite(sigma) & (sigma > 0)] if sigma is not None else np.zeros(0)
     top = float(np.percentile(pos_sigma, 95)) if pos_sigma.size else 1.0  # measured joints (σ = 0) left out
-    layers = [("suit", z.get("suit_positions"), (40, 180, 40)), ("truth", z.get("truth_positions"), (235, 235, 235))]
+    layers = [("suit", z.layers.get("suit_positions"), (40, 180, 40)), ("truth", z.layers.get("truth_positions"), (235, 235, 235))]
     match_flags = _match_flags(out, frames)
     cams = _cameras(out, rig)
     images_at: dict[int, list[tuple[str, Path | None, np.ndarray, np.ndarray]]] = {}
@@ -119,7 +118,7 @@ def write_recording(out_dir: str | Path, rrd_path: str | Path | None = None, rig
             if arr is not None:
                 log(f"world/{layer}/joints", rr.Points3D(arr[i], colors=[colour], radii=12.0))
                 log(f"world/{layer}/bones", rr.LineStrips3D(_strips(arr[i], edges), colors=[colour], radii=4.0))
-        meas = z.get("measured_positions")
+        meas = z.layers.get("measured_positions")
         if meas is not None:
             log("world/targets", rr.Points3D(meas[i][visible], colors=[[40, 90, 255]], radii=24.0,
                                              labels=[j for j, m in zip(joints, visible) if m]))

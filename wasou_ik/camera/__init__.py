@@ -19,7 +19,6 @@ OpenCV's convention. Modules, one idea each:
 * :mod:`.dataset` — every label file of one camera (the per-camera layout);
 * :mod:`.overlay` — Fig. 9 style overlays;
 * :mod:`.synthetic` — ``synthetic_camera`` looking at a point;
-* :mod:`.motion_file` — reading takes / reconstructions as arrays;
 * :mod:`.export` — reconstruction → COCO JSON, CSV and overlays (what ``wasou-ik project`` runs).
 """
 

@@ -36,7 +36,7 @@ from ..rig import Rig
 from .camera_file import Camera
 from .coco import KeypointLabels, frame_file_name
 from .dataset import write_camera_dataset
-from .motion_file import Motion
+from ..io.npz_format import NpzMotion
 from .overlay import BLUE, GREEN, RED, Layer, render_overlay, save_png
 from .projection import project_points
 from .self_occlusion import bone_lengths_from_positions, capsule_proxy
@@ -124,9 +124,9 @@ def video_frames(path: Path, wanted: set[int]) -> Iterator[tuple[int, np.ndarray
         cap.release()
 
 
-def export_labels(motion: Motion, camera: Camera, rig: Rig, sync: TimeSync, out_dir: Path,
+def export_labels(motion: NpzMotion, camera: Camera, rig: Rig, sync: TimeSync, out_dir: Path,
                   images: Path | None = None, video: Path | None = None,
-                  suit: Motion | None = None, measured: Motion | None = None,
+                  suit: NpzMotion | None = None, measured: NpzMotion | None = None,
                   hidden_visibility: int = 1) -> ExportResult:
     """Write COCO JSON, CSV and overlays for ``motion`` into the existing folder ``out_dir``.
 
@@ -198,12 +198,12 @@ def export_labels(motion: Motion, camera: Camera, rig: Rig, sync: TimeSync, out_
     return ExportResult(labels=labels, coco=coco, overlays=tuple(overlays), frames_without_image=tuple(missing))
 
 
-def _aligned(other: Motion | None, motion: Motion, key: str, rig: Rig) -> np.ndarray | None:
-    """``(F, J_rig, 3)`` positions of another motion (or of ``motion.extra[key]``) on motion's frames."""
+def _aligned(other: NpzMotion | None, motion: NpzMotion, key: str, rig: Rig) -> np.ndarray | None:
+    """``(F, J_rig, 3)`` positions of another motion (or of ``motion.layers[key]``) on motion's frames."""
     if other is None:
-        if key not in motion.extra:
+        if key not in motion.layers:
             return None
-        return motion.extra[key][:, rig_columns(motion.joints, rig, motion.source)]
+        return motion.layers[key][:, rig_columns(motion.joints, rig, motion.source)]
     cols = np.array([other.joints.index(j) if j in other.joints else -1 for j in rig.joints], np.int64)
     row = {int(f): i for i, f in enumerate(other.frames)}
     rows = np.array([row.get(int(f), -1) for f in motion.frames], np.int64)

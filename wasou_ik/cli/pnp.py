@@ -16,7 +16,7 @@ def run(args: argparse.Namespace) -> int:
     """Read take, points and camera; solve; print the per-point table; write the posed camera."""
     from ..camera.camera_file import load_camera, save_camera
     from ..camera.extrinsics import solve_extrinsics
-    from ..camera.motion_file import load_motion
+    from ..io import load_motion
     from ..camera.points_file import load_points, validate_points
 
     camera = load_camera(args.camera)

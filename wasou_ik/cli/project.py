@@ -15,7 +15,7 @@ def run(args: argparse.Namespace) -> int:
     from ..camera.camera_file import load_camera
     from ..camera.dataset import COCO_FILE
     from ..camera.export import export_labels
-    from ..camera.motion_file import load_motion
+    from ..io import load_motion
     from ..camera.timesync import TimeSync
     from ..rig import load_rig
 

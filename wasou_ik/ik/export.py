@@ -2,11 +2,13 @@
 
 Every writer goes through :mod:`wasou_ik.atomic`, so a file appears whole or not at all.
 
-* **NPZ** keys: ``joints`` (J,) str, ``positions`` (F, J, 3) mm (NaN = not reconstructed), ``frames``
-  (F,) int, ``fps`` float, ``status`` (F,) int, ``status_legend`` (JSON ``{code: name}``),
-  ``visible_joints``, ``visible_error_mm`` (F, |J'|), ``q`` (F, nq), ``d_mm``, ``mode``; ``sigma_mm``
-  (F, J) when the IK ran with the pose model; for review, the run adds ``suit_positions``,
-  ``measured_positions`` and ``truth_positions`` (F, J, 3).
+* **NPZ**: the one layout of :mod:`wasou_ik.io.npz_format` (``joints``, ``positions`` (F, J, 3) mm,
+  NaN = not reconstructed, ``unit``, ``fps``, ``frames`` (F,) int, ``valid``; ``filled`` (F, J) where a
+  visible joint's target was gap-filled; ``sigma_mm`` (F, J) when the IK ran with the pose model;
+  for review, the run adds ``suit_positions``, ``measured_positions`` and ``truth_positions``
+  (F, J, 3)) plus the reconstruction's own keys ``status`` (F,) int, ``status_legend`` (JSON
+  ``{code: name}``), ``visible_joints``, ``visible_error_mm`` (F, |J'|), ``q`` (F, nq), ``d_mm``,
+  ``mode``.
 * **CSV**: the take layout of :mod:`wasou_ik.io.csv_format` (``# fps:``, ``# unit: mm``,
   ``# up_axis: z`` comment lines) with a ``status`` column: one row per frame,
   ``frame, status, <joint>_x, <joint>_y, <joint>_z, …`` in mm, then (with the pose model) one
@@ -29,49 +31,52 @@ import numpy as np
 
 from ..atomic import atomic_file
 from ..errors import InputError
+from ..io.npz_format import read_motion_npz, write_motion_npz
 from .result import STATUS_LEGEND, Reconstruction
 
 
-def write_npz(rec: Reconstruction, path: str | Path, **extra: np.ndarray) -> Path:
-    """Write ``rec`` as NPZ (keys in the module docstring); ``extra`` ``(F, J, 3)`` arrays on the
-    same frames and joints are stored beside (``suit_positions``, ``measured_positions``,
-    ``truth_positions``: the review layers :mod:`wasou_ik.camera.motion_file` and ``wasou-ik
-    view`` read)."""
-    arrays = {k: np.asarray(v, float) for k, v in extra.items() if v is not None}
-    for k, v in arrays.items():
-        if v.shape != np.asarray(rec.positions).shape:
-            raise ValueError(f"{k} must have the shape of positions {np.asarray(rec.positions).shape}, got {v.shape}")
-    if rec.sigma_mm is not None:  # (F, J) per-joint uncertainty from the pose model
-        arrays["sigma_mm"] = np.asarray(rec.sigma_mm, float)
-    with atomic_file(path) as tmp:
-        with open(tmp, "wb") as fh:
-            np.savez(fh, joints=np.array(rec.joints), positions=rec.positions, frames=rec.frames,
-                     fps=np.float64(rec.fps), status=rec.status, status_legend=json.dumps(STATUS_LEGEND),
-                     visible_joints=np.array(rec.visible_joints), visible_error_mm=rec.visible_error_mm,
-                     q=rec.q, d_mm=np.float64(rec.d_mm), mode=rec.mode, **arrays)
-    return Path(path)
+def write_npz(rec: Reconstruction, path: str | Path, **layers: np.ndarray | None) -> Path:
+    """Write ``rec`` in the one NPZ layout (:mod:`wasou_ik.io.npz_format`) with the keys of the
+    module docstring; ``layers`` are ``(F, J, 3)`` review arrays on the same frames and joints
+    (``suit_positions``, ``measured_positions``, ``truth_positions``: what
+    :func:`wasou_ik.io.load_motion` and ``wasou-ik view`` read)."""
+    filled = None
+    if rec.filled is not None:  # (F, |J'|) over the visible joints -> the layout's (F, J) over joints
+        filled = np.zeros(np.shape(rec.positions)[:2], bool)
+        filled[:, [rec.joints.index(j) for j in rec.visible_joints]] = np.asarray(rec.filled, bool)
+    return write_motion_npz(path, rec.joints, rec.positions, rec.fps, rec.frames, filled=filled,
+                            sigma_mm=rec.sigma_mm, status=rec.status, status_legend=np.array(json.dumps(STATUS_LEGEND)),
+                            visible_joints=np.array(rec.visible_joints, dtype=str),
+                            visible_error_mm=rec.visible_error_mm, q=rec.q, d_mm=np.float64(rec.d_mm),
+                            mode=np.array(rec.mode), **layers)
 
 
 def read_npz(path: str | Path) -> Reconstruction:
-    """Reload what :func:`write_npz` wrote."""
-    path = Path(path)
-    from ..io.npz_limits import check_npz_limits
-
-    check_npz_limits(path)
-    try:
-        z = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, EOFError) as exc:
-        raise InputError(path, "npz", f"cannot read: {exc}") from None
-    with z:
-        for key in ("joints", "positions", "frames", "fps", "status", "visible_error_mm"):
-            if key not in z:
-                raise InputError(path, key, "missing from the reconstruction file")
-        return Reconstruction(joints=tuple(str(j) for j in z["joints"]), positions=z["positions"],
-                              frames=z["frames"], fps=float(z["fps"]), q=z["q"] if "q" in z else np.zeros((0, 0)),
-                              status=z["status"], visible_joints=tuple(str(j) for j in z["visible_joints"]),
-                              visible_error_mm=z["visible_error_mm"], d_mm=float(z["d_mm"]),
-                              mode=str(z["mode"]) if "mode" in z else "frame",
-                              sigma_mm=z["sigma_mm"] if "sigma_mm" in z else None)
+    """Reload what :func:`write_npz` wrote (read by :func:`wasou_ik.io.npz_format.read_motion_npz`)."""
+    m = read_motion_npz(path)
+    what = "reconstruction file"
+    status = np.asarray(m.require("status", what)).ravel()
+    visible = tuple(str(j) for j in np.asarray(m.require("visible_joints", what)).ravel())
+    error = np.asarray(m.require("visible_error_mm", what), float)
+    d_mm = np.asarray(m.require("d_mm", what), float)
+    unknown = [j for j in visible if j not in m.joints]
+    if unknown:
+        raise InputError(m.source, "visible_joints", f"{', '.join(unknown)} not among the joints")
+    if status.shape != (m.n_frames,):
+        raise InputError(m.source, "status", f"shape {status.shape}, expected ({m.n_frames},)")
+    if error.shape != (m.n_frames, len(visible)):
+        raise InputError(m.source, "visible_error_mm", f"shape {error.shape}, expected {(m.n_frames, len(visible))}")
+    if d_mm.size != 1:
+        raise InputError(m.source, "d_mm", f"must be a single value, got shape {d_mm.shape}")
+    q = np.asarray(m.arrays.get("q", np.zeros((0, 0))), float)
+    filled = None
+    if m.filled is not None:
+        filled = m.filled[:, [m.joints.index(j) for j in visible]]
+        filled = filled if filled.any() else None
+    return Reconstruction(joints=m.joints, positions=m.positions, frames=m.frames, fps=m.fps, q=q,
+                          status=status.astype(np.int64), visible_joints=visible, visible_error_mm=error,
+                          d_mm=float(d_mm.reshape(())), mode=str(m.arrays.get("mode", "frame")),
+                          sigma_mm=m.sigma_mm, filled=filled)
 
 
 def write_csv(rec: Reconstruction, path: str | Path) -> Path:

@@ -42,11 +42,11 @@ from ..units import mm_per_unit
 from .bvh import read_bvh_hierarchy, read_bvh_points
 from .sandbox import read_c3d_sandboxed
 from .csv_format import read_csv, write_csv
-from .npz_format import read_npz, write_npz
+from .npz_format import NpzMotion, read_motion_npz, read_npz, write_npz
 from .plausibility import check_bones, check_points, check_unit, tpose_frames
 from .points import SourcePoints
 
-__all__ = ["load_take", "save_take", "read_points", "read_bvh_hierarchy", "SourcePoints", "READERS"]
+__all__ = ["load_take", "load_motion", "NpzMotion", "save_take", "read_points", "read_bvh_hierarchy", "SourcePoints", "READERS"]
 
 log = logging.getLogger(__name__)
 
@@ -174,12 +174,14 @@ def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: s
     src_up = (up_axis or points.up_axis or (nmap.up_axis if nmap is not None else None)
               or _DEFAULT_UP[points.fmt]).lower()
 
+    filled = points.filled
     if rig_obj is None:
         joints, pos = points.names, points.positions * scale if scale != 1.0 else points.positions
         rig_name = points.rig if stored else ""
     elif nmap is None:  # the file already has the rig's joints
         cols = [points.names.index(j) for j in rig_obj.joints]
         joints, pos = rig_obj.joints, points.positions[:, cols] * scale
+        filled = None if filled is None else filled[:, cols]
         rig_name = rig_obj.name
     else:
         undefined = [j for j in rig_obj.joints if j not in nmap.joints]
@@ -191,6 +193,11 @@ def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: s
         values = joints_from_points(nmap.definitions, points.as_dict(scale), params, source=nmap.source)
         joints = rig_obj.joints
         pos = np.stack([values[j] for j in joints], axis=1) if points.n_frames else np.zeros((0, len(joints), 3))
+        if filled is not None:  # a joint is filled where it needs a filled sample: NaN without them
+            measured = np.where(filled[..., None], np.nan, points.positions)
+            only = joints_from_points(nmap.definitions, replace(points, positions=measured).as_dict(scale), params,
+                                      source=nmap.source)
+            filled = ~np.isnan(pos[..., 0]) & np.isnan(np.stack([only[j] for j in joints], axis=1)[..., 0])
         rig_name = rig_obj.name
 
     meta = dict(points.meta)
@@ -216,7 +223,7 @@ def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: s
         meta["recorded_source"] = recorded
     try:
         take = Take(joints=tuple(joints), positions=pos, fps=rate, source=(recorded if stored and recorded else source),
-                    first_frame=points.first_frame, up_axis=src_up, rig=rig_name, meta=meta)
+                    first_frame=points.first_frame, up_axis=src_up, rig=rig_name, meta=meta, filled=filled)
     except InputError as exc:  # name the file read, not a source recorded inside it
         raise InputError(source, exc.field, exc.problem) from None
     if src_up != "z" and not stored:
@@ -226,6 +233,16 @@ def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: s
         check_bones(take, rig_obj)
         take.meta["tpose_frames"] = tpose_frames(take)
     return take
+
+
+def load_motion(path: str | Path, rig: str | Path | Rig | None = None) -> NpzMotion:
+    """Joint positions keyed by frame number: an NPZ of the one layout (take or reconstruction,
+    :func:`.npz_format.read_motion_npz`, review layers included), or any other take read by
+    :func:`load_take` onto ``rig`` (default ``paper25``)."""
+    p = Path(path)
+    if p.suffix.lower() == ".npz" or not p.is_file():
+        return read_motion_npz(p)
+    return replace(NpzMotion.from_take(load_take(p, rig=rig)), source=str(p))
 
 
 def save_take(take: Take, path: str | Path) -> Path:

@@ -43,6 +43,9 @@ class SourcePoints:
     skeleton:
         The joint tree and rest pose when the format has one (BVH), for automatic mapping
         (:mod:`wasou_ik.auto_map`); ``None`` otherwise.
+    filled:
+        ``(F, N)`` bool, True where a present sample was gap-filled, not measured (NPZ
+        ``filled``); ``None``: none was.
     """
 
     names: tuple[str, ...]
@@ -57,6 +60,7 @@ class SourcePoints:
     parameters: dict[str, float] = field(default_factory=dict)
     meta: dict = field(default_factory=dict)
     skeleton: Skeleton | None = None
+    filled: np.ndarray | None = None
 
     @property
     def n_frames(self) -> int:
