@@ -38,6 +38,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import steps
+from .jsonable import jsonable
 from .atomic import atomic_dir, atomic_file, claim_output
 from .camera.coco import frame_file_name
 from .config import CameraSection, TakeConfig, load_config
@@ -255,23 +256,6 @@ def _overlay_images(cfg: TakeConfig, sec: CameraSection, cam: CameraResult, rig:
     return out
 
 
-# ---------------------------------------------------------------------------------------- summary values
-def _r(x: Any, nd: int = 3) -> Any:
-    """Round floats for ``summary.json`` (NaN/inf as null)."""
-    if isinstance(x, dict):
-        return {k: _r(v, nd) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_r(v, nd) for v in x]
-    if isinstance(x, np.ndarray):
-        return _r(x.tolist(), nd)
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        x = float(x)
-        return round(x, nd) if np.isfinite(x) else None
-    return x
-
-
 # ---------------------------------------------------------------------------------------- run
 def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: bool = True,
              output: str | Path | None = None, progress: Progress | None = None) -> RunResult:
@@ -434,7 +418,7 @@ def build_summary(cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: Act
         s["ground_truth"] = {"occluded_mpjpe_mm": mp, "per_joint_mm": per,
                              "copy_baseline": {"occluded_mpjpe_mm": bp, "per_joint_mm": base},
                              "ratio_to_copy": mp / bp if bp > 0 else float("nan")}
-    return _r(s)
+    return jsonable(s, 3)
 
 
 def _fit_summary(fit: SuitFit) -> dict:

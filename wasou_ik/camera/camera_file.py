@@ -41,6 +41,7 @@ import cv2
 import numpy as np
 
 from ..atomic import atomic_file
+from ..jsonable import jsonable
 from ..errors import InputError
 
 FORMAT = "wasou-ik camera"
@@ -151,7 +152,7 @@ class Camera:
             "image_size": list(self.image_size),
             "camera_matrix": self.camera_matrix.tolist(),
             "dist_coeffs": self.dist_coeffs.tolist(),
-            "rms": None if math.isnan(self.rms) else self.rms,
+            "rms": jsonable(self.rms),
         }
         if self.rvec is not None:
             out["rvec"] = self.rvec.tolist()

@@ -37,6 +37,7 @@ from typing import Sequence
 import numpy as np
 
 from ..atomic import atomic_file
+from ..jsonable import jsonable
 from .projection import Projection
 
 
@@ -136,7 +137,7 @@ def coco_dataset(labels: KeypointLabels, edges: Sequence[tuple[int, int]], image
         if sigma_mm is not None:
             sig = np.asarray(sigma_mm, float)[i]
             ann["keypoint_scores"] = [float(c) if f > 0 else 0.0 for c, f in zip(keypoint_scores(sig), v)]
-            ann["keypoint_sigma_mm"] = [float(x) if np.isfinite(x) and f > 0 else None for x, f in zip(sig, v)]
+            ann["keypoint_sigma_mm"] = jsonable(np.where(v > 0, sig, np.nan))
         anns.append(ann)
     category = {"id": 1, "name": "person", "supercategory": "person", "keypoints": list(labels.joints),
                 "skeleton": [[int(a) + 1, int(b) + 1] for a, b in edges]}

@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from ..atomic import atomic_file
+from ..jsonable import jsonable
 from .camera_file import Camera
 
 FORMAT = "wasou-ik labels_3d"
@@ -112,7 +113,7 @@ def camera_block(camera: Camera) -> dict:
 
 
 def _points(a: np.ndarray, nd: int = 4) -> list:
-    return [None if not np.all(np.isfinite(p)) else [round(float(v), nd) for v in p] for p in a]
+    return [None if not np.all(np.isfinite(p)) else jsonable(p, nd) for p in a]
 
 
 def save_labels_3d(labels: Labels3D, camera: Camera, json_path: str | Path, npz_path: str | Path) -> None:
@@ -126,7 +127,7 @@ def save_labels_3d(labels: Labels3D, camera: Camera, json_path: str | Path, npz_
         ann = {"id": i + 1, "image_id": int(labels.image_id[i]),
                "keypoints_3d_cam": _points(labels.cam_mm[i]), "keypoints_3d_world": _points(labels.world_mm[i])}
         if labels.sigma_mm is not None:
-            ann["sigma_mm"] = [None if not np.isfinite(v) else round(float(v), 3) for v in labels.sigma_mm[i]]
+            ann["sigma_mm"] = jsonable(labels.sigma_mm[i], 3)
         anns.append(ann)
     doc = {"format": FORMAT, "version": VERSION, "conventions": CONVENTIONS, "joints": list(labels.joints),
            "joint_mask": [bool(v) for v in labels.joint_mask], "images": images, "annotations": anns}

@@ -13,19 +13,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 
 from ..atomic import atomic_file
 from ..bones import bone_lengths
 from ..errors import InputError
+from ..jsonable import jsonable
 from ..rig import load_rig
 from ..take import Take
 from ._common import add_take_arguments, help_text, read_take
-
-
-def _num(x: float) -> float | None:
-    return None if x is None or (isinstance(x, float) and math.isnan(x)) else round(float(x), 3)
 
 
 def summary(take: Take) -> dict:
@@ -43,7 +39,7 @@ def summary(take: Take) -> dict:
         "format": take.meta.get("format"),
         "frames": take.n_frames,
         "fps": take.fps,
-        "duration_s": round(take.duration, 6),
+        "duration_s": jsonable(take.duration, 6),
         "first_frame": take.first_frame,
         "rig": take.rig,
         "map": take.meta.get("map"),
@@ -58,9 +54,9 @@ def summary(take: Take) -> dict:
         "joints": list(take.joints),
         "joints_missing": [j for j, m in miss.items() if m == 1.0],
         "c3d_zero_samples": dict(take.meta.get("c3d_zero_samples", {})),
-        "missing_fraction": {j: round(m, 6) for j, m in miss.items()},
-        "bone_length_mm": {c: _num(b.median_mm) for c, b in bones.items()},
-        "bone_spread_mm": {c: _num(b.spread_mm) for c, b in bones.items()},
+        "missing_fraction": jsonable(miss, 6),
+        "bone_length_mm": jsonable({c: b.median_mm for c, b in bones.items()}, 3),
+        "bone_spread_mm": jsonable({c: b.spread_mm for c, b in bones.items()}, 3),
         "bone_parent": {c: b.parent for c, b in bones.items()},
     }
     return out

@@ -23,6 +23,7 @@ import argparse
 import json
 
 from ..atomic import atomic_dir, claim_output
+from ..jsonable import jsonable
 from ..errors import InputError
 from ._common import add_take_arguments, help_text, read_take
 
@@ -87,9 +88,9 @@ def run(args: argparse.Namespace) -> int:
             pins = [a.suit_frame for a in anchors if a.joint == name]
             plot_joint(suit.positions[:, j], kimono.positions[:, j], corr, name, tmp / f"match_{name}.png", pinned=pins)
         plot_time_map(corr, tmp / "time_map.png")
-        (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+        (tmp / "summary.json").write_text(json.dumps(jsonable(summary), indent=2))
     if args.json:
-        print(json.dumps(summary, default=float))
+        print(json.dumps(jsonable(summary)))
     else:
         print(f"{corr.summary_line()}; wrote {args.out}")
     return 0

@@ -29,6 +29,7 @@ from .. import steps
 from ..bones import bone_lengths
 from ..errors import InputError
 from ..ik.result import INFEASIBLE, Reconstruction
+from ..jsonable import jsonable
 from ..rig import Rig
 from ..take import Take
 
@@ -38,7 +39,7 @@ if TYPE_CHECKING:
     from ..ik.posture import PostureWeights
 from .baselines import cobyla_comparison, copy_figures, pose_model_figures
 from .match_oracle import correspondence_agreement
-from .metrics import Figures, _clean, figures
+from .metrics import Figures, figures
 
 #: Bone-length tolerance between the suit's actor and the second take: max(abs, rel × length).
 BONE_TOL_MM = 10.0
@@ -201,7 +202,7 @@ class Evaluation:
             "match_oracle": dict(self.match_oracle),
             "prior": None if self.prior is None else {**self.prior.to_dict(), "ratio_to_copy": self.prior_ratio},
         })
-        return _clean(d)
+        return jsonable(d)
 
 
 def evaluate_pair(suit: Take, second: Take, rig: Rig, *, d_mm: float = 5.0, mode: str = "frame", cobyla: int = 0,

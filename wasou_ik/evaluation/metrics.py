@@ -22,6 +22,7 @@ from typing import Sequence
 import numpy as np
 
 from ..ik.result import within_d
+from ..jsonable import jsonable
 
 
 @dataclass(frozen=True)
@@ -41,20 +42,7 @@ class Figures:
 
     def to_dict(self) -> dict:
         """JSON-ready dict (NaN as ``None``)."""
-        d = asdict(self)
-        return _clean(d)
-
-
-def _clean(obj):
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, (float, np.floating)):
-        return None if not np.isfinite(obj) else float(obj)
-    if isinstance(obj, np.integer):
-        return int(obj)
-    return obj
+        return jsonable(asdict(self))
 
 
 def joint_errors(pred: np.ndarray, truth: np.ndarray) -> np.ndarray:
