@@ -138,3 +138,38 @@ def test_take_files_and_the_cli_match_with_the_same_k():
     paper = parse_config({"synthetic": {}, "matching": {"preset": "paper", "w_f": 20.0}}, check_files=False)
     params, _ = _match_params(paper)
     assert params.k == 200 and params.w_f == 20.0 and params == MatchParams.paper().with_(w_f=20.0)
+
+
+def test_matching_keys_are_the_match_params_fields(tmp_path):
+    """[matching] is generated from MatchParams: every field is a key, of the field's type, unset
+    = the preset's value; an unknown key is one line naming the take file and the key."""
+    import dataclasses
+    import typing
+
+    from matching import MatchParams
+    from wasou_ik.config import MATCH_LIMITS, MatchingSection
+    from wasou_ik.pipeline import _match_params
+
+    params = {f.name for f in dataclasses.fields(MatchParams)}
+    keys = [f.name for f in dataclasses.fields(MatchingSection)]
+    assert set(keys) == params | {"preset", "solver", "anchors"} and set(MATCH_LIMITS) <= params
+    hints, ours = typing.get_type_hints(MatchParams), typing.get_type_hints(MatchingSection)
+    assert all(ours[k] == (hints[k] | None) for k in params)
+    assert all(getattr(MatchingSection(), k) is None for k in params)
+    cfg = parse_config({"synthetic": {}, "matching": {"first_pass_k": 30, "time_map": "none", "realign_mm": 4.5}},
+                       check_files=False)
+    got, _ = _match_params(cfg)  # fields the old hand-written list did not have
+    assert got == MatchParams.default().with_(first_pass_k=30, time_map="none", realign_mm=4.5)
+    f = tmp_path / "t.toml"
+    f.write_text("[synthetic]\n[matching]\nfirst_pass_kk = 3\n")
+    with pytest.raises(InputError) as exc:
+        load_config(f)
+    msg = str(exc.value)
+    assert msg.startswith(f"{f}: matching.first_pass_kk: unknown key; [matching] has: preset, solver, w_d,")
+    assert "\n" not in msg
+    f.write_text('[synthetic]\n[matching]\ntime_map = "warp"\n')
+    with pytest.raises(InputError, match=r"t\.toml: matching\.time_map: must be one of 'none', 'dp'"):
+        load_config(f)
+    f.write_text('[synthetic]\n[matching]\nfirst_pass_k = 2.5\n')
+    with pytest.raises(InputError, match=r"t\.toml: matching\.first_pass_k: must be an integer"):
+        load_config(f)

@@ -27,16 +27,21 @@ relative to the folder of the take file.
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import math
 import os
+import re
 import sys
 import types
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .errors import InputError
+
+if TYPE_CHECKING:
+    from matching import MatchParams
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -138,35 +143,86 @@ class TimingSection:
                     paper="59.94 fps: joint data brought to the video rate (§8.1)", minimum=0.0)
 
 
-@dataclass(frozen=True)
-class MatchingSection:
-    """``[matching]``: the MRF correspondence of STEP 2 (§5-6, §8.2): a preset of :class:`matching.MatchParams`
-    and overrides of its values (unset = the preset's value; both presets keep the paper's weights, §8.2.1)."""
+#: Bounds checked when a take file is read, for the :class:`matching.MatchParams` fields that
+#: have one (a test checks every key is a field); :meth:`MatchParams.validate` checks the rest.
+MATCH_LIMITS: dict[str, dict[str, Any]] = {
+    **{w: {"minimum": 0.0} for w in ("w_d", "w_f", "w_v", "w_chi", "w_c1", "w_c2", "w_o",
+                                     "first_pass_w_c1", "first_pass_w_c2")},
+    "k": {"minimum": 1, "maximum": 5000}, "first_pass_k": {"minimum": 1, "maximum": 5000},
+    "iterations": {"minimum": 0, "maximum": 1000}, "bound_every": {"minimum": 0, "maximum": 1000},
+    "smooth_frames": {"minimum": 1, "maximum": 1000}, "max_distance": {"minimum": 0.0, "exclusive": True},
+    "tolerance": {"minimum": 0.0}, "realign_mm": {"minimum": 0.0}, "time_map": {"choices": ("none", "dp")},
+    "rate": {"minimum": 1.0, "maximum": 2000.0},
+}
 
-    preset: str = _f("default", "`default`: the paper's weights with a first-pass time map in eq. 1 and eq. 11 and global "
-                     "alignment (passes a ±20 % time-warp test); `paper`: raw frame numbers, no alignment: §8.2.1 "
-                     "exactly (pulls towards equal speed; fails when the takes differ in speed, §9).",
-                     choices=("default", "paper"))
-    solver: str = _f("trws", "`trws`: TRW-S then ICM (§8.2.1); `dp`: exact dynamic programming for one shared time warp.",
-                     paper="TRW-S ≤ 10 iterations, then ICM (§8.2.1)", choices=("trws", "dp"))
-    w_d: float | None = _f(None, "Weight of the position distance in eq. 1 (per mm).", paper="1", minimum=0.0)
-    w_f: float | None = _f(None, "Weight of the frame distance in eq. 1 (per frame).", paper="15", minimum=0.0)
-    w_v: float | None = _f(None, "Weight of the speed difference d_v in eq. 10.", paper="3", minimum=0.0)
-    w_chi: float | None = _f(None, "Weight of the curvature difference d_χ (eq. 9) in eq. 10.", paper="500", minimum=0.0)
-    w_c1: float | None = _f(None, "Weight of the continuity term C_m1 (eq. 11).", paper="600", minimum=0.0)
-    w_c2: float | None = _f(None, "Weight of the crossing penalty C_m2 (eq. 12).", paper="200", minimum=0.0)
-    w_o: float | None = _f(None, "Weight of the cross-joint term C_mo (eq. 13).", paper="300", minimum=0.0)
-    k: int | None = _f(None, "Candidates per node (nearest kimono samples of the same joint under eq. 1); unset = the "
-                       "preset's: `default` 64 (its first-pass time map already localises the labels; the same energy "
-                       "as 200 on `scripts/bench_matching.py`), `paper` 200.", paper="200", minimum=1,
-                       maximum=5000)
-    iterations: int | None = _f(None, "Maximum TRW-S iterations (ICM then runs until no node changes).", paper="10",
-                                minimum=0, maximum=1000)
-    global_alignment: bool | None = _f(None, "Estimate and remove a rigid offset between the takes (not in the "
-                                       "paper); unset = the preset's choice (`default` on, `paper` off).")
-    anchors: list[dict] = _f(None, "Pinned correspondences, each `{joint = \"head\", suit_frame = N, kimono_frame = M}` "
-                             "in the files' frame numbers at the common rate.",
-                             paper="a few manually given pairs (§8.2.1)", factory=list)
+
+def _attribute_docs(cls: type) -> dict[str, str]:
+    """``name -> text`` from the numpydoc ``Attributes`` section of ``cls``'s docstring (one entry
+    may name several attributes: ``w_d, w_f:``); reST roles and double backticks become Markdown."""
+    doc = inspect.cleandoc(cls.__doc__ or "")
+    body = doc.split("Attributes\n----------\n", 1)[-1]
+    out: dict[str, str] = {}
+    names: list[str] = []
+    for line in body.splitlines():
+        if line and not line.startswith(" ") and line.rstrip().endswith(":"):
+            names = [n.strip() for n in line.rstrip()[:-1].split(",")]
+            out.update({n: "" for n in names})
+        elif line.startswith(" ") and names:
+            for n in names:
+                out[n] = (out[n] + " " + line.strip()).strip()
+    return {k: re.sub(r":\w+:`~?([^`]+)`", r"`\1`", v).replace("``", "`").replace("|", "\\|") for k, v in out.items()}
+
+
+def _value_text(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float) and value.is_integer():
+        return f"{value:g}"
+    return f"{value:.10g}" if isinstance(value, float) else str(value)
+
+
+def _matching_params(self: Any) -> "MatchParams":
+    """The :class:`matching.MatchParams` of this section: the preset with the keys that are set.
+    Raises :class:`matching.MatchingInputError` for a value the matcher refuses."""
+    from matching import MatchParams
+
+    changes = {f.name: getattr(self, f.name) for f in dataclasses.fields(MatchParams)}
+    return MatchParams.preset(self.preset).with_(**changes)
+
+
+def _matching_section() -> type:
+    """``[matching]``, generated from :class:`matching.MatchParams`: one optional key per field, of
+    the field's type (unset = the preset's value), plus ``preset``, ``solver`` and ``anchors``."""
+    from matching import MatchParams
+
+    hints = typing.get_type_hints(MatchParams)
+    docs = _attribute_docs(MatchParams)
+    default, paper = MatchParams.default(), MatchParams.paper()
+    fields: list[tuple[str, Any, Any]] = [
+        ("preset", str, _f("default", "`default`: the paper's weights with a first-pass time map in eq. 1 and eq. 11 "
+                           "and global alignment (passes a ±20 % time-warp test); `paper`: raw frame numbers, no "
+                           "alignment: §8.2.1 exactly (pulls towards equal speed; fails when the takes differ in "
+                           "speed, §9).", choices=("default", "paper"))),
+        ("solver", str, _f("trws", "`trws`: TRW-S then ICM (§8.2.1); `dp`: exact dynamic programming for one shared "
+                           "time warp.", paper="TRW-S ≤ 10 iterations, then ICM (§8.2.1)", choices=("trws", "dp"))),
+    ]
+    for f in dataclasses.fields(MatchParams):
+        d, p = getattr(default, f.name), getattr(paper, f.name)
+        unset = (f"Unset: the preset's (`default` {_value_text(d)}, `paper` {_value_text(p)})." if d != p
+                 else f"Unset: {_value_text(d)} (both presets).")
+        doc = f"{docs.get(f.name, '')} {unset}".strip()
+        fields.append((f.name, hints[f.name] | None, _f(None, doc, paper=_value_text(p), **MATCH_LIMITS.get(f.name, {}))))
+    fields.append(("anchors", list[dict], _f(None, "Pinned correspondences, each `{joint = \"head\", suit_frame = N, "
+                                               "kimono_frame = M}` in the files' frame numbers at the common rate.",
+                                               paper="a few manually given pairs (§8.2.1)", factory=list)))
+    doc = ("``[matching]``: the MRF correspondence of STEP 2 (§5-6, §8.2): a preset of :class:`matching.MatchParams` "
+           "and overrides of its fields (every field is a key; unset = the preset's value; both presets keep the "
+           "paper's weights, §8.2.1; column *paper*: the `paper` preset's value).")
+    return dataclasses.make_dataclass("MatchingSection", fields, frozen=True,
+                                      namespace={"__doc__": doc, "__module__": __name__, "params": _matching_params})
+
+
+MatchingSection = _matching_section()
 
 
 @dataclass(frozen=True)
@@ -461,6 +517,12 @@ def _validate(cfg: TakeConfig, data: dict, check_files: bool) -> None:
                 raise InputError(src, f"{sec}.frames", f"must be [start, stop) with 0 ≤ start < stop, got {frames}")
     if cfg.synthetic is not None and len(cfg.synthetic.offset_mm) != 3:
         raise InputError(src, "synthetic.offset_mm", f"must be [x, y, z], got {cfg.synthetic.offset_mm}")
+    from matching import MatchingInputError
+
+    try:
+        cfg.matching.params()
+    except MatchingInputError as exc:
+        raise InputError(src, f"matching.{exc.field}", exc.problem) from None
     for i, a in enumerate(cfg.matching.anchors):
         key = f"matching.anchors[{i}]"
         need = {"joint": str, "suit_frame": int, "kimono_frame": int}

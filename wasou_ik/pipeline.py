@@ -181,19 +181,14 @@ def _actor(cfg: TakeConfig, prepared: PreparedTakes, rig: Rig) -> tuple[ActorMod
 
 
 def _match_params(cfg: TakeConfig) -> tuple[MatchParams, tuple[Anchor, ...]]:
-    from matching import Anchor, MatchParams
+    """The take file's matching settings: its preset with the keys it sets, and its anchors."""
+    from matching import Anchor, MatchingInputError
 
-    m = cfg.matching
-    params = MatchParams.preset(m.preset)
-    changes = {k: getattr(m, k) for k in ("w_d", "w_f", "w_v", "w_chi", "w_c1", "w_c2", "w_o", "k", "iterations")}
-    if m.global_alignment is not None:
-        changes["global_alignment"] = m.global_alignment
     try:
-        params = params.with_(**changes)
-    except ValueError as exc:
-        raise InputError(cfg.source, f"matching.{getattr(exc, 'field', 'weights')}",
-                         getattr(exc, "problem", str(exc))) from None
-    anchors = tuple(Anchor(str(a["joint"]), int(a["suit_frame"]), int(a["kimono_frame"])) for a in m.anchors)
+        params = cfg.matching.params()
+    except MatchingInputError as exc:
+        raise InputError(cfg.source, f"matching.{exc.field}", exc.problem) from None
+    anchors = tuple(Anchor(str(a["joint"]), int(a["suit_frame"]), int(a["kimono_frame"])) for a in cfg.matching.anchors)
     return params, anchors
 
 
