@@ -37,8 +37,8 @@ def main() -> None:
             runs.append((time.perf_counter() - t0, res.seconds))
         totals = [r[0] for r in runs]
         med = statistics.median(totals)
-        print(f"demo ({args.seconds:g} s act, {res.summary['ik']['frames']} kimono frames at "
-              f"{res.summary['fps']:.5g} fps), median of {args.repeat} runs:")
+        print(f"demo ({args.seconds:g} s act, {res.summary.ik.frames} kimono frames at "
+              f"{res.summary.fps:.5g} fps), median of {args.repeat} runs:")
         for stage in ("takes", "suit_fit", "matching", "ik", "projection", "outputs"):
             print(f"  {stage:<11} {statistics.median(r[1].get(stage, 0.0) for r in runs):7.2f} s")
         print(f"  {'total':<11} {med:7.2f} s   target 60 s   ratio {med / 60.0:.2f}")

@@ -34,7 +34,7 @@ def test_demo_writes_every_output(demo_run):
 
 def test_demo_recovers_the_known_answers(demo_run):
     s = json.loads((demo_run.output / "summary.json").read_text())
-    assert s == demo_run.summary
+    assert s == demo_run.summary.as_dict()
     # the time map against the known warp (frames at 59.94 fps; the kimono act is 10 % slower on
     # average, ±15 % around that, and differs in style: measured median 0.5, 98.7 % within 2 frames;
     # an equal-speed map would have only about a third of the frames within 2)
@@ -61,7 +61,7 @@ def test_demo_labels_load_in_pycocotools(demo_run):
     anns = coco.loadAnns(coco.getAnnIds())
     # a synthetic camera: one annotation per drawn frame (up to 100 of the labelled video frames)
     frames = sorted(p.name for p in (demo_run.output / "cameras/cam0/frames").iterdir())
-    assert len(anns) == len(frames) == min(100, demo_run.summary["cameras"]["cam0"]["video_frames"])
+    assert len(anns) == len(frames) == min(100, demo_run.summary.camera("cam0").video_frames)
     assert sorted(im["file_name"] for im in coco.loadImgs(coco.getImgIds())) == frames
     cat = coco.loadCats(1)[0]
     assert len(cat["keypoints"]) == 25 and cat["keypoints"][23] == "head"
@@ -72,7 +72,7 @@ def test_demo_labels_load_in_pycocotools(demo_run):
 
 def test_same_input_same_output(demo_run, tmp_path):
     again = run_take(demo_config(tmp_path / "again", seed=0, seconds=SECONDS))
-    assert again.summary == demo_run.summary
+    assert again.summary.as_dict() == demo_run.summary.as_dict()
     for name in ("report.html", "summary.json", "reconstruction.csv", "cameras/cam0/keypoints.json", "actor.urdf"):
         assert (again.output / name).read_bytes() == (demo_run.output / name).read_bytes(), name
     for name in ("reconstruction.npz", "correspondence.npz"):
@@ -124,7 +124,7 @@ def test_reconstruction_files_reload_to_the_same_joints(demo_run):
 
     out = demo_run.output
     rec = read_npz(out / "reconstruction.npz")
-    s = demo_run.summary
+    s = demo_run.summary.as_dict()
     assert rec.n_frames == s["ik"]["frames"] and rec.joints[23] == "head"
     assert list(rec.frames[[0, -1]]) == [s["kimono"]["frames"][0], s["kimono"]["frames"][1] - 1]
     assert np.isfinite(rec.positions).all()
@@ -135,3 +135,29 @@ def test_reconstruction_files_reload_to_the_same_joints(demo_run):
     pts = c3d["data"]["points"][:3].transpose(2, 1, 0)
     np.testing.assert_allclose(pts, rec.positions, atol=1e-2)
     assert "ROOT hip" in (out / "reconstruction.bvh").read_text()
+
+
+def test_run_result_summary_is_typed_and_as_dict_is_summary_json(demo_run):
+    """RunResult.summary is a frozen RunSummary; as_dict() is summary.json; the batch row derives from it."""
+    import dataclasses
+
+    from wasou_ik.run_summary import OutcomeFigures, RunSummary
+
+    s = demo_run.summary
+    assert isinstance(s, RunSummary)
+    doc = json.loads((demo_run.output / "summary.json").read_text(encoding="utf-8"))
+    assert s.as_dict() == doc
+    assert (s.name, s.rig, s.ik.frames, s.ik.infeasible_frames) == (doc["name"], doc["rig"], doc["ik"]["frames"],
+                                                                    doc["ik"]["infeasible_frames"])
+    assert s.ground_truth.occluded_mpjpe_mm == doc["ground_truth"]["occluded_mpjpe_mm"]
+    assert s.ground_truth.copy_mpjpe_mm == doc["ground_truth"]["copy_baseline"]["occluded_mpjpe_mm"]
+    assert s.camera("cam0").video_frames == doc["cameras"]["cam0"]["video_frames"]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        s.name = "x"
+    s.as_dict()["name"] = "changed"  # a copy: the result does not change
+    assert s.name == doc["name"] and s.as_dict()["name"] == doc["name"]
+    row = OutcomeFigures.of(s)
+    assert row.as_dict() == {"frames": s.ik.frames, "within_d": s.ik.visible_within_d_fraction,
+                             "infeasible": s.ik.infeasible_frames, "mpjpe_mm": s.ground_truth.occluded_mpjpe_mm,
+                             "copy_mm": s.ground_truth.copy_mpjpe_mm}
+    assert OutcomeFigures().as_dict() == {}  # a failed take: no figures

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from .errors import InputError, WasouError
+from .run_summary import OutcomeFigures
 
 
 @dataclass(frozen=True)
@@ -29,7 +30,12 @@ class TakeOutcome:
     seconds: float
     output: str = ""
     error: str = ""
-    figures: dict = field(default_factory=dict)
+    figures: OutcomeFigures = field(default_factory=OutcomeFigures)
+
+    def as_dict(self) -> dict[str, str | float | dict[str, float | int]]:
+        """JSON-ready row (``batch --json``): the fields, with only the known figures."""
+        return {"take": self.take, "status": self.status, "seconds": self.seconds, "output": self.output,
+                "error": self.error, "figures": self.figures.as_dict()}
 
 
 def run_one(path: str, force: bool = False) -> TakeOutcome:
@@ -46,15 +52,8 @@ def run_one(path: str, force: bool = False) -> TakeOutcome:
     except Exception as exc:  # noqa: BLE001 - one take's bug must not stop the batch
         tb = traceback.format_exception_only(type(exc), exc)[-1].strip()
         return TakeOutcome(path, "failed", time.perf_counter() - t0, error=tb)
-    s = res.summary
-    ik = s.get("ik", {})
-    fig = {"frames": ik.get("frames"), "within_d": ik.get("visible_within_d_fraction"),
-           "infeasible": ik.get("infeasible_frames")}
-    gt = s.get("ground_truth")
-    if gt:
-        fig["mpjpe_mm"] = gt["occluded_mpjpe_mm"]
-        fig["copy_mm"] = gt["copy_baseline"]["occluded_mpjpe_mm"]
-    return TakeOutcome(path, "ok", time.perf_counter() - t0, output=str(res.output), figures=fig)
+    return TakeOutcome(path, "ok", time.perf_counter() - t0, output=str(res.output),
+                       figures=OutcomeFigures.of(res.summary))
 
 
 def run_batch(paths: list[str], workers: int = 1, force: bool = False,

@@ -33,12 +33,13 @@ import logging
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Mapping
 
 import numpy as np
 
 from . import steps
 from .jsonable import jsonable
+from .run_summary import RunSummary
 from .atomic import atomic_dir, atomic_file, claim_output
 from .camera.coco import frame_file_name
 from .config import CameraSection, TakeConfig, load_config
@@ -100,15 +101,16 @@ class RunResult:
     output:
         The output folder (complete).
     summary:
-        The content of ``summary.json``.
+        The numbers of the run, typed (:class:`wasou_ik.run_summary.RunSummary`;
+        ``summary.as_dict()`` is the content of ``summary.json``).
     seconds:
-        Wall time per stage (the content of ``timings.json``).
+        Wall time per stage in seconds (the content of ``timings.json``).
     """
 
     name: str
     output: Path
-    summary: dict
-    seconds: dict = field(default_factory=dict)
+    summary: RunSummary
+    seconds: Mapping[str, float] = field(default_factory=dict)
 
     @property
     def report(self) -> Path:
@@ -344,7 +346,7 @@ def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: boo
     timed("outputs", t0)
     seconds["total"] = round(time.perf_counter() - t_all, 4)
     progress.info("%s: done in %.1f s; report: %s", cfg.title, seconds["total"], out_dir / "report.html")
-    return RunResult(cfg.title, out_dir, summary, seconds)
+    return RunResult(cfg.title, out_dir, RunSummary.from_dict(summary), dict(seconds))
 
 
 # ---------------------------------------------------------------------------------------- summary

@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from dataclasses import asdict
 from pathlib import Path
 
 from ._common import help_text
@@ -25,7 +24,7 @@ def format_table(outcomes: list[TakeOutcome]) -> str:
     head = ("take", "status", "s", "frames", "within d", "infeasible", "MPJPE mm", "copy mm", "error / output")
     rows = [head]
     for o in outcomes:
-        f = o.figures
+        f = o.figures.as_dict()
         pct = f"{100 * f['within_d']:.1f} %" if f.get("within_d") is not None else ""
         rows.append((o.take, o.status, f"{o.seconds:.1f}", str(f.get("frames", "")), pct,
                      str(f.get("infeasible", "")), str(f.get("mpjpe_mm", "")), str(f.get("copy_mm", "")),
@@ -62,7 +61,7 @@ def handle(args: argparse.Namespace) -> int:
 
     outcomes = run_batch(paths, workers, args.force, on_done=report)
     if args.json:
-        print(json.dumps([asdict(o) for o in outcomes], indent=2))
+        print(json.dumps([o.as_dict() for o in outcomes], indent=2))
     else:
         print(format_table(outcomes))
     for o in outcomes:

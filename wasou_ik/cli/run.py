@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from ..pipeline import run_take
+from ..run_summary import RunSummary
 from ..progress import Progress
 
 
@@ -29,13 +31,13 @@ def handle(args: argparse.Namespace) -> int:
     return 0
 
 
-def format_result(summary: dict, report: object) -> str:
+def format_result(summary: RunSummary, report: Path) -> str:
     """Two lines: the headline figures and the report's path."""
-    ik = summary.get("ik", {})
-    parts = [f"{summary['name']}: {ik.get('frames')} frames",
-             f"{100 * (ik.get('visible_within_d_fraction') or 0):.1f} % visible within d = {ik.get('d_mm')} mm",
-             f"{ik.get('infeasible_frames')} infeasible"]
-    gt = summary.get("ground_truth")
+    ik = summary.ik
+    parts = [f"{summary.name}: {ik.frames} frames",
+             f"{100 * (ik.visible_within_d_fraction or 0):.1f} % visible within d = {ik.d_mm} mm",
+             f"{ik.infeasible_frames} infeasible"]
+    gt = summary.ground_truth
     if gt:
-        parts.append(f"occluded MPJPE {gt['occluded_mpjpe_mm']} mm (copy {gt['copy_baseline']['occluded_mpjpe_mm']} mm)")
+        parts.append(f"occluded MPJPE {gt.occluded_mpjpe_mm} mm (copy {gt.copy_mpjpe_mm} mm)")
     return ", ".join(parts) + f"\nreport: {report}"
