@@ -279,3 +279,14 @@ def _tree_without_limit():
         return urdf_loader.parse_urdf(_deep_urdf(3000), "deep")
     finally:
         urdf_loader.MAX_LINKS = old
+
+
+def test_direct_c3d_reader_checks_the_same_layout(shared_data, tmp_path):
+    """io.c3d.read_c3d (the sandbox child's reader) applies io.c3d_layout's one check: a float
+    file cut short is refused there too (its old size check counted 2 bytes a value and let it by)."""
+    from wasou_ik.io.c3d import read_c3d
+
+    bad = _mutant(shared_data / PIG, tmp_path / "cut.c3d", size=1468928 - 100)
+    with pytest.raises(InputError) as exc:
+        read_c3d(bad)
+    assert "float storage: 1468928 bytes), the file has 1468828 bytes" in _one_line(exc, bad, "c3d")

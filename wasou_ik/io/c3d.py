@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from .c3d_layout import check_c3d_layout
 from .points import SourcePoints
 
 _NON_POSITION_GROUPS = ("ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS")
@@ -34,40 +35,6 @@ def _value(group: dict, key: str):
     return entry.get("value")
 
 
-def _check_size(path: Path) -> None:
-    """Reject a file shorter than its own header promises (ezc3d would stall on it).
-
-    Header words (16-bit, 1-based): 1 parameter block / key, 2 points, 3 analog samples per frame,
-    4-5 first/last frame, 7-8 scale (float), 9 data start block. Data bytes are at least
-    ``frames · (4·points + analog) · 2`` (integer storage; floats take twice that).
-    """
-    size = path.stat().st_size
-    with open(path, "rb") as fh:
-        head = fh.read(512)
-    if len(head) < 512:
-        raise InputError(path, "c3d", f"file has {size} bytes, less than a C3D header (512)")
-    if head[1] != 0x50:
-        raise InputError(path, "c3d", "not a C3D file (header key byte is not 0x50)")
-    proc = None
-    pblock = head[0]
-    with open(path, "rb") as fh:
-        fh.seek((pblock - 1) * 512)
-        pre = fh.read(4)
-    if len(pre) == 4:
-        proc = pre[3]
-    if proc not in (84, 85):  # Intel / DEC: little-endian words; MIPS files are not size-checked
-        return
-    w = np.frombuffer(head[:20], dtype="<u2")
-    points, analog, first, last, start = int(w[1]), int(w[2]), int(w[3]), int(w[4]), int(w[8])
-    frames = last - first + 1
-    if frames <= 0 or start == 0:
-        return
-    need = (start - 1) * 512 + frames * (4 * points + analog) * 2
-    if size < need:
-        raise InputError(path, "c3d", f"truncated: the header promises {frames} frames of {points} points "
-                         f"(at least {need} bytes), the file has {size} bytes")
-
-
 def read_c3d(path: str | Path) -> SourcePoints:
     """Marker trajectories of a C3D file (see the module docstring)."""
     path = Path(path)
@@ -78,7 +45,7 @@ def read_c3d(path: str | Path) -> SourcePoints:
         import ezc3d
     except ImportError:  # pragma: no cover
         raise InputError(source, "file", "reading C3D needs the ezc3d package (pip install ezc3d)") from None
-    _check_size(path)
+    check_c3d_layout(path)  # the one check of what the header promises (io.c3d_layout)
     try:
         c3d = ezc3d.c3d(str(path))
     except Exception as exc:  # ezc3d raises RuntimeError / IOError with its own text
