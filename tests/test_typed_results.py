@@ -12,7 +12,7 @@ from wasou_ik import batch
 from wasou_ik.run_summary import CameraFigures, IKFigures, OutcomeFigures, RunSummary, TruthFigures
 
 #: Dict-typed fields still left in the public results (each owned by another piece of work).
-LEFT = {("Evaluation", "cobyla"), ("Evaluation", "match_flags"), ("Evaluation", "match_oracle")}
+LEFT = {("Evaluation", "match_flags")}  # matching's Correspondence.flag_summary() dict
 
 
 UNTYPED = re.compile(r"\b(?:typing\.)?Any\b|\b(?:dict|list|Dict|List)\b(?!\[)")
@@ -58,3 +58,20 @@ def test_the_checker_fails_on_an_untyped_result():
     assert _untyped(types["summary"]) and _untyped(types["extra"])
     assert not any(_untyped(f.type) for f in dataclasses.fields(RunSummary))
     assert not _untyped("Mapping[str, int] | None") and _untyped("list") and _untyped("dict[str, Any]")
+
+
+def test_evaluation_parts_are_typed_and_keep_their_json():
+    import math
+
+    from wasou_ik.evaluation.baselines import CobylaComparison
+    from wasou_ik.evaluation.metrics import Figures
+
+    def fig(mpjpe: float, s: float) -> Figures:
+        return Figures(occluded_mpjpe_mm=mpjpe, per_joint_mm={}, visible_max_mm=4.9, within_d_fraction=1.0, frames=2,
+                       seconds_per_frame_median=s)
+
+    c = CobylaComparison((3, 9), fig(27.5, 20.0), fig(14.0, math.nan))
+    assert c.as_dict() == {"frames": [3, 9], "cobyla_s_per_frame_median": 20.0, "ipopt_s_per_frame_median": None,
+                           "cobyla_within_d_fraction": 1.0, "ipopt_within_d_fraction": 1.0,
+                           "cobyla_occluded_mpjpe_mm": 27.5, "ipopt_occluded_mpjpe_mm": 14.0,
+                           "cobyla_visible_max_mm": 4.9, "ipopt_visible_max_mm": 4.9}

@@ -10,11 +10,13 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..ik.result import Reconstruction
+from ..jsonable import jsonable
 from ..steps import IKInput
 from .metrics import Figures, figures
 
@@ -54,9 +56,29 @@ def pose_model_figures(ik: IKInput, truth_mm: np.ndarray, d_mm: float) -> Figure
     return figures(pos, truth_mm, rig.joints, rig.hidden, rig.visible, d_mm, err)
 
 
+@dataclass(frozen=True)
+class CobylaComparison:
+    """The paper's COBYLA and IPOPT on the same sampled kimono frames (``evaluate --json``
+    ``cobyla_vs_ipopt``)."""
+
+    frames: tuple[int, ...]
+    cobyla: Figures
+    ipopt: Figures
+
+    def as_dict(self) -> dict[str, float | list[int]]:
+        """The side-by-side record, JSON-ready."""
+        c, i = self.cobyla, self.ipopt
+        return jsonable({"frames": list(self.frames),
+                         "cobyla_s_per_frame_median": c.seconds_per_frame_median,
+                         "ipopt_s_per_frame_median": i.seconds_per_frame_median,
+                         "cobyla_within_d_fraction": c.within_d_fraction, "ipopt_within_d_fraction": i.within_d_fraction,
+                         "cobyla_occluded_mpjpe_mm": c.occluded_mpjpe_mm, "ipopt_occluded_mpjpe_mm": i.occluded_mpjpe_mm,
+                         "cobyla_visible_max_mm": c.visible_max_mm, "ipopt_visible_max_mm": i.visible_max_mm})
+
+
 def cobyla_comparison(ik: IKInput, rec: Reconstruction, truth_mm: np.ndarray, n: int,
                       weights: PostureWeights | None = None,
-                      settings: IpoptSettings | None = None) -> tuple[Figures, dict]:
+                      settings: IpoptSettings | None = None) -> tuple[Figures, CobylaComparison]:
     """COBYLA from the copy pose on ``n`` evenly spaced frames, and the IPOPT result ``rec`` on the
     same frames: COBYLA's figures and the side-by-side record of ``evaluate --json``."""
     from ..ik.solver import IKProblem, make_solver
@@ -75,10 +97,4 @@ def cobyla_comparison(ik: IKInput, rec: Reconstruction, truth_mm: np.ndarray, n:
                   seconds_per_frame_median=float(np.median(cr.seconds)) if len(idx) else float("nan"))
     ipopt_same = figures(rec.positions[idx], truth_mm[idx], rig.joints, rig.hidden, rig.visible, d,
                          rec.visible_error_mm[idx], seconds_per_frame_median=float(np.median(rec.seconds[idx])))
-    record = {"frames": [int(f) for f in rec.frames[idx]],
-              "cobyla_s_per_frame_median": fig.seconds_per_frame_median,
-              "ipopt_s_per_frame_median": ipopt_same.seconds_per_frame_median,
-              "cobyla_within_d_fraction": fig.within_d_fraction, "ipopt_within_d_fraction": ipopt_same.within_d_fraction,
-              "cobyla_occluded_mpjpe_mm": fig.occluded_mpjpe_mm, "ipopt_occluded_mpjpe_mm": ipopt_same.occluded_mpjpe_mm,
-              "cobyla_visible_max_mm": fig.visible_max_mm, "ipopt_visible_max_mm": ipopt_same.visible_max_mm}
-    return fig, record
+    return fig, CobylaComparison(tuple(int(f) for f in rec.frames[idx]), fig, ipopt_same)

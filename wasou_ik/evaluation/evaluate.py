@@ -37,8 +37,8 @@ if TYPE_CHECKING:
     from ..gap_filling import GapFill, GapLimits
     from ..ik.per_frame import IpoptSettings
     from ..ik.posture import PostureWeights
-from .baselines import cobyla_comparison, copy_figures, pose_model_figures
-from .match_oracle import correspondence_agreement
+from .baselines import CobylaComparison, cobyla_comparison, copy_figures, pose_model_figures
+from .match_oracle import OracleAgreement, correspondence_agreement
 from .metrics import Figures, figures
 
 #: Bone-length tolerance between the suit's actor and the second take: max(abs, rel × length).
@@ -176,11 +176,11 @@ class Evaluation:
     ratio_to_copy: float
     ik_ms_per_frame_median: float
     status_counts: dict[str, int]
-    cobyla: dict = field(default_factory=dict)
+    cobyla: CobylaComparison | None = None
     warnings: tuple[str, ...] = ()
     gaps: dict[str, int] = field(default_factory=dict)
     match_flags: dict = field(default_factory=dict)
-    match_oracle: dict = field(default_factory=dict)
+    match_oracle: OracleAgreement | None = None
     prior: Figures | None = None
 
     @property
@@ -197,9 +197,9 @@ class Evaluation:
             "baselines": {k: v.to_dict() for k, v in self.baselines.items()},
             "seconds": dict(self.seconds), "mode": self.mode, "d_mm": self.d_mm,
             "ratio_to_copy": self.ratio_to_copy, "ik_ms_per_frame_median": self.ik_ms_per_frame_median,
-            "status_counts": dict(self.status_counts), "cobyla_vs_ipopt": dict(self.cobyla),
+            "status_counts": dict(self.status_counts), "cobyla_vs_ipopt": self.cobyla.as_dict() if self.cobyla is not None else {},
             "warnings": list(self.warnings), "gaps": dict(self.gaps), "match_flags": dict(self.match_flags),
-            "match_oracle": dict(self.match_oracle),
+            "match_oracle": self.match_oracle.as_dict() if self.match_oracle is not None else {},
             "prior": None if self.prior is None else {**self.prior.to_dict(), "ratio_to_copy": self.prior_ratio},
         })
         return jsonable(d)
@@ -230,7 +230,7 @@ def evaluate_pair(suit: Take, second: Take, rig: Rig, *, d_mm: float = 5.0, mode
                      seconds_per_frame_median=float(np.median(rec.seconds)) if rec.n_frames else float("nan"))
     copy_fig = copy_figures(ctx.ik, ctx.truth_mm, d)
     baselines = {"copy": copy_fig}
-    cob = {}
+    cob = None
     if cobyla > 0:
         t0 = time.perf_counter()
         baselines["cobyla"], cob = cobyla_comparison(ctx.ik, rec, ctx.truth_mm, cobyla, weights, settings)
@@ -245,7 +245,7 @@ def evaluate_pair(suit: Take, second: Take, rig: Rig, *, d_mm: float = 5.0, mode
                     ik_ms_per_frame_median=1000.0 * ik_fig.seconds_per_frame_median, status_counts=counts, cobyla=cob,
                     warnings=tuple(w for w in (rig.ik_defaults_warning(), suit.map_warning(), second.map_warning()) if w),
                     gaps=ctx.gaps.summary() if ctx.gaps is not None else {},
-                    match_flags=ctx.correspondence.flag_summary(), match_oracle=oracle.as_dict(),
+                    match_flags=ctx.correspondence.flag_summary(), match_oracle=oracle,
                     prior=pose_model_figures(ctx.ik, ctx.truth_mm, d))
     return ev, rec, ctx
 
