@@ -69,6 +69,7 @@ def test_helps_are_plain_text_and_version(capsys):
             main([name, "--help"])
         out = capsys.readouterr().out
         assert "``" not in out and ":mod:" not in out and ":func:" not in out and ":class:" not in out, name
+        assert not any(line.strip() in (":", "::") for line in out.splitlines()), name  # no orphan "::"
     with pytest.raises(SystemExit):
         main(["--version"])
     assert capsys.readouterr().out.strip() == f"wasou-ik {wasou_ik.__version__}"

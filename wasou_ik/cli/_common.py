@@ -32,15 +32,17 @@ def parse_frame_range(text: str | None, option: str, field: str | None = None) -
 
 def help_text(doc: str | None, paragraph: int | None = None) -> str | None:
     """A module docstring as plain text for ``--help``: reST markup removed (````x```` → x,
-    ``:mod:`a.b``` → a.b, ``::`` → ``:``); ``paragraph`` picks one paragraph."""
+    ``:mod:`a.b``` → a.b, ``text::`` → ``text:``, a lone ``::`` line dropped); ``paragraph`` picks
+    one paragraph."""
     if not doc:
         return None
     if paragraph is not None:
         parts = doc.split("\n\n")
         doc = parts[paragraph] if paragraph < len(parts) else doc
     doc = re.sub(r":[a-z]+:`~?([^`]+)`", r"\1", doc)
+    doc = re.sub(r"(?m)^[ \t]*::[ \t]*\n", "", doc)  # a paragraph that is only "::" introduces a literal block
     doc = doc.replace("``", "").replace("::\n", ":\n")
-    return doc
+    return re.sub(r"\n{3,}", "\n\n", doc)
 
 
 def existing_file(path: str | Path) -> Path:
