@@ -5,7 +5,8 @@ import pytest
 
 from ik_toy import make_actor, smooth_motion
 from wasou_ik.errors import InputError
-from wasou_ik.ik.export import read_c3d, read_csv, read_npz, write_bvh, write_c3d, write_csv, write_npz
+from wasou_ik.ik.export import read_csv, read_npz, write_bvh, write_c3d, write_csv, write_npz
+from wasou_ik.io.c3d import read_c3d
 from wasou_ik.ik.kinematics import batch_positions_mm
 from wasou_ik.ik.result import NO_TARGETS, OK, PARTIAL, Reconstruction
 
@@ -50,10 +51,10 @@ def test_csv_round_trip(tmp_path, rec_actor):
 
 def test_c3d_round_trip(tmp_path, rec_actor):
     rec, _ = rec_actor
-    labels, rate, pos, units = read_c3d(write_c3d(rec, tmp_path / "r.c3d"))
-    assert labels == rec.joints and rate == 60.0 and units == "mm"
-    assert np.isnan(pos[3]).all()
-    np.testing.assert_allclose(pos, rec.positions, atol=1e-3)  # float32 storage
+    pts = read_c3d(write_c3d(rec, tmp_path / "r.c3d"))  # the one C3D reader (io.c3d)
+    assert pts.names == rec.joints and pts.fps == 60.0 and pts.unit == "mm" and pts.first_frame == int(rec.frames[0])
+    assert np.isnan(pts.positions[3]).all()
+    np.testing.assert_allclose(pts.positions, rec.positions, atol=1e-3)  # float32 storage
 
 
 def test_bvh_reloads_through_the_project_reader(tmp_path, rec_actor):

@@ -16,7 +16,8 @@ Every writer goes through :mod:`wasou_ik.atomic`, so a file appears whole or not
 * **C3D** (ezc3d): one point per joint, labels = joint names, ``POINT:RATE`` = fps,
   ``POINT:UNITS`` = ``mm``, first frame = the first reconstructed frame number; NaN points are
   stored as invalid (residual −1), which ezc3d reads back as NaN. C3D stores float32: reloaded
-  positions agree to ~1e-4 mm.
+  positions agree to ~1e-4 mm. Read back by the one C3D reader, :func:`wasou_ik.io.c3d.read_c3d`
+  (or ``load_take``).
 * **BVH**: the joint angles on the actor's skeleton, via the actor's
   :func:`wasou_ik.actor.bvh_export.write_bvh`.
 """
@@ -129,18 +130,6 @@ def write_c3d(rec: Reconstruction, path: str | Path) -> Path:
     with atomic_file(path) as tmp:
         c3d.write(str(tmp))
     return Path(path)
-
-
-def read_c3d(path: str | Path) -> tuple[tuple[str, ...], float, np.ndarray, str]:
-    """``(labels, rate, positions (F, J, 3), units)`` of a C3D point file (ezc3d)."""
-    import ezc3d
-
-    c = ezc3d.c3d(str(path))
-    labels = tuple(str(s) for s in c["parameters"]["POINT"]["LABELS"]["value"])
-    rate = float(c["parameters"]["POINT"]["RATE"]["value"][0])
-    units = str(c["parameters"]["POINT"]["UNITS"]["value"][0])
-    pts = np.transpose(np.array(c["data"]["points"][:3]), (2, 1, 0))
-    return labels, rate, pts, units
 
 
 def write_bvh(rec: Reconstruction, actor, path: str | Path, up_axis: str = "y", unit: str | None = None) -> Path:
