@@ -104,3 +104,11 @@ def test_unknown_suffix(tmp_path):
         load_take(path)
     with pytest.raises(InputError, match=r"out\.txt: format: cannot write '.txt'"):
         save_take(Take(("a",), np.zeros((1, 1, 3)), 10.0), tmp_path / "out.txt")
+
+
+def test_unique_name_is_the_readers_rule_for_repeated_names():
+    from wasou_ik.io.points import unique_name
+
+    assert unique_name("Hand_End", ["Hip"]) == "Hand_End"
+    assert unique_name("Hand_End", ["Hand_End", "Hand_End2"]) == "Hand_End3"  # BVH End Sites
+    assert unique_name("LASI", {"LASI"}, "#") == "LASI#2"  # repeated C3D labels

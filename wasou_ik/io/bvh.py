@@ -53,6 +53,7 @@ from ..atomic import atomic_file
 from ..errors import InputError
 from ..take import NTSC_RATES
 from ..units import mm_per_unit
+from .points import unique_name
 
 if TYPE_CHECKING:
     from .points import SourcePoints
@@ -233,12 +234,7 @@ def _parse_hierarchy(text: str, source: str) -> BvhHierarchy:
             if not stack:
                 raise InputError(source, f"HIERARCHY line {line}", "End Site outside a joint")
             parent = stack[-1]
-            base = f"{names[parent]}_End"
-            name, k = base, 1
-            while name in names:
-                k += 1
-                name = f"{base}{k}"
-            names.append(name)
+            names.append(unique_name(f"{names[parent]}_End", names))
             parents.append(parent)
             offsets.append([0.0, 0.0, 0.0])
             channels.append(())

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import InputError
 from .c3d_layout import check_c3d_layout
-from .points import SourcePoints
+from .points import SourcePoints, unique_name
 
 _NON_POSITION_GROUPS = ("ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS")
 
@@ -75,10 +75,7 @@ def read_c3d(path: str | Path) -> SourcePoints:
     for i, lab in enumerate(labels):
         if not lab or lab in skip:
             continue
-        name, k = lab, 1
-        while name in seen:
-            k += 1
-            name = f"{lab}#{k}"
+        name = unique_name(lab, seen, "#")
         seen.add(name)
         keep.append(i)
         names.append(name)

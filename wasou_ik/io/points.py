@@ -8,10 +8,21 @@ file's own length unit and axes, with whatever the file says about its unit, rat
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Container
 
 import numpy as np
 
 from ..auto_map import Skeleton
+
+
+def unique_name(base: str, taken: Container[str], sep: str = "") -> str:
+    """``base``, or ``base{sep}2``, ``base{sep}3``, ... : the first not in ``taken`` (a reader's rule
+    for repeated point names: BVH End Sites, repeated C3D labels)."""
+    name, k = base, 1
+    while name in taken:
+        k += 1
+        name = f"{base}{sep}{k}"
+    return name
 
 
 @dataclass(frozen=True)
