@@ -207,7 +207,7 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
     energy["gap"] = float(energy["total"] - lower_bound)
     crossings = int((np.diff(labels, axis=1) < 0).sum())
     k2s, s2k = dense_maps(labels, nc, int(P.smooth_frames) if P.time_map == "dp" else 1)
-    diag = diagnose(suit, kim, k2s, rate)
+    diag = diagnose(suit, kim, k2s, rate, up)
 
     # back to each take's own frames: suit frames at fps, kimono frames at kimono_fps
     S = np.arange(s_in0, s_in0 + suit_in.shape[0])

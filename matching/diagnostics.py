@@ -17,16 +17,28 @@ time for this purpose). ``s(c)`` is the dense map's suit time of kimono frame ``
 * **plateau** (:data:`PLATEAU`): ``Δk - ρ > 2 Δs``: over 0.5 s the kimono's visible joints move,
   beyond the residual scale, more than twice as far as the matched suit moments do: the suit
   time is (nearly) frozen while the kimono moves. The factor 2 is the jump's speed ratio below
-  (0.5 s skipped in 0.5 s). Every frame of such a window is flagged.
+  (0.5 s skipped in 0.5 s). The frames of such a window where the map itself advances at less
+  than half the kimono's pace (``s(c) - s(c - 1) < 1/2`` or ``s(c + 1) - s(c) < 1/2``) are
+  flagged: the stall, not the 0.5 s of walking before it that the window also spans.
 * **jump** (:data:`JUMP`): over a window of ``W`` kimono frames the suit time advances by more
   than ``2W`` (more than 0.5 s of suit time skipped) and the skipped suit moments move, beyond
   ``ρ``, more than twice as far as the kimono does (``Δs - ρ > 2 Δk``; skipping a longer pause
-  of the suit is right, not a jump).
-* **low confidence** (:data:`LOW_CONFIDENCE`): ``confidence < 0`` and the better-fitting suit
-  moment is a different pose (``d(suit s(c), suit n_else) > ρ``): not a still stretch where any
-  moment will do; or the matched moment fits no better than a typical one,
-  ``d(c, s(c)) ≥ median_n d(kimono c, suit n)``: the takes do not show the same thing there
-  (two different acts, or an alignment that failed).
+  of the suit is right, not a jump). Every frame of such a window is flagged.
+* **low confidence** (:data:`LOW_CONFIDENCE`): the matched moment fits no better than a typical
+  one, ``d(c, s(c)) ≥ median_n d(kimono c, suit n)``: the takes do not show the same thing there
+  (two different acts, or an alignment that failed). A negative confidence alone is not flagged:
+  in a walk the same step half a cycle or a cycle away fits about as well (on the shared
+  ``006_02 → 006_03`` pair it fired on the first 40 frames, where the map is within 0.5 s of the
+  whole-body oracle); a better moment elsewhere is what the next flag tests, with the whole
+  visible body instead of one frame's distance.
+* **disagree** (:data:`DISAGREE`): a second, independent estimate of the map, the shape map of
+  :mod:`matching.shape_map` (DTW over the per-frame-pair aligned body shape of the visible
+  joints, blind to where the actor stands or faces), places the kimono frame more than ``W``
+  (0.5 s) away from ``s(c)``. The MRF compares positions after one rigid alignment of the whole
+  take, the shape map compares shapes frame by frame; where they disagree by more than the
+  flags' time scale, at least one of them is wrong, and the map is doubtful. On the five shared
+  pairs the MRF's frames more than 0.5 s off the whole-body oracle are 99-100 % flagged this way,
+  the others 0 % (``scripts/bench_matching.py --case pairs``).
 """
 
 from __future__ import annotations
@@ -36,10 +48,13 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.distance import cdist
 
+from .shape_map import shape_map
+
 PLATEAU = 1
 JUMP = 2
 LOW_CONFIDENCE = 4
-FLAG_NAMES = {PLATEAU: "plateau", JUMP: "jump", LOW_CONFIDENCE: "low_confidence"}
+DISAGREE = 8
+FLAG_NAMES = {PLATEAU: "plateau", JUMP: "jump", LOW_CONFIDENCE: "low_confidence", DISAGREE: "disagree"}
 #: The time scale of the flags (s): a stall or skip shorter than this is not flagged.
 WINDOW_S = 0.5
 
@@ -117,7 +132,8 @@ def _else_distance(suit: np.ndarray, kim: np.ndarray, s: np.ndarray, W: int) -> 
     return best, arg, typical
 
 
-def diagnose(suit: np.ndarray, kimono_aligned: np.ndarray, kimono_to_suit: np.ndarray, rate: float) -> Diagnostics:
+def diagnose(suit: np.ndarray, kimono_aligned: np.ndarray, kimono_to_suit: np.ndarray, rate: float,
+             up: int = 2) -> Diagnostics:
     """Confidence and flags of the dense map ``kimono_to_suit`` (crop rows at ``rate``; see the module)."""
     suit = _filled(suit)
     kim = _filled(kimono_aligned)
@@ -127,7 +143,7 @@ def diagnose(suit: np.ndarray, kimono_aligned: np.ndarray, kimono_to_suit: np.nd
     matched = _at(suit, s)
     d_map = pose_distance(kim, matched)
     rho = float(np.median(d_map))
-    d_else, n_else, typical = _else_distance(suit, kim, s, W)
+    d_else, _, typical = _else_distance(suit, kim, s, W)
     with np.errstate(divide="ignore", invalid="ignore"):
         conf = np.where(np.isfinite(d_else), 1.0 - d_map / np.maximum(d_else, 1e-9), 1.0)
     flags = np.zeros(nc, np.uint8)
@@ -138,9 +154,15 @@ def diagnose(suit: np.ndarray, kimono_aligned: np.ndarray, kimono_to_suit: np.nd
     advance = s[last] - s
     plateau = dk - rho > 2 * ds
     jump = (advance > 2 * W) & (ds - rho > 2 * dk)
-    for mask, bit in ((plateau, PLATEAU), (jump, JUMP)):
+    step = np.diff(s)
+    slow = np.zeros(nc, bool)
+    slow[1:] |= step < 0.5
+    slow[:-1] |= step < 0.5
+    for mask, bit, keep in ((plateau, PLATEAU, slow), (jump, JUMP, np.ones(nc, bool))):
+        hit = np.zeros(nc, bool)
         for c in np.flatnonzero(mask):
-            flags[c:last[c] + 1] |= bit
-    other = pose_distance(matched, suit[np.clip(n_else, 0, suit.shape[0] - 1)])
-    flags[((conf < 0) & (other > rho)) | (d_map >= typical)] |= LOW_CONFIDENCE
+            hit[c:last[c] + 1] = True
+        flags[hit & keep] |= bit
+    flags[d_map >= typical] |= LOW_CONFIDENCE
+    flags[np.abs(shape_map(kim, suit, up) - s) > W] |= DISAGREE
     return Diagnostics(conf, flags, rho)

@@ -268,41 +268,51 @@ PAIRS = {f"{Path(s).parent.name} {Path(s).stem.rsplit('_', 1)[-1]}->{Path(k).ste
 def pairs_table() -> None:
     """The five shared pairs against the whole-body oracle (hidden truth of the second take)."""
     from matching import match
-    from matching.alignment import Rigid
-    from wasou_ik.evaluation.match_oracle import oracle_agreement, oracle_map
+    from matching.shape_map import shape_map
+    from wasou_ik.evaluation.match_oracle import agreement, hidden_error, oracle
     from wasou_ik.io import load_take
     from wasou_ik.rig import load_rig
 
     rig = load_rig()
     vis = list(rig.visible)
+    vis_idx = np.array([rig.joints.index(j) for j in vis])
     print()
     print("five shared pairs vs the whole-body oracle (all joints of the second take); frames at the matching rate")
-    print(f"{'pair':20} {'frames':>6} {'yaw':>6} {'med':>6} {'p95':>6} {'>0.5s %':>7} {'of which flagged %':>18} "
-          f"{'others flagged %':>16}  flags (plateau/jump/low conf.)")
+    print(f"{'pair':20} {'frames':>6} {'yaw':>6} {'med':>6} {'p95':>6} {'>0.5s %':>7} {'flagged %':>9} "
+          f"{'others fl. %':>12} {'unmatched %':>11} {'flagged %':>9} {'excess mm':>9} "
+          f"{'hidden mm: map':>14} {'oracle':>6} {'shape map':>9}  flags (plateau/jump/low conf./disagree)")
     tot = {"far": 0, "far_flagged": 0, "near": 0, "near_flagged": 0}
     for name, (sp, kp) in PAIRS.items():
         suit = load_take(shared_data() / sp, rig=rig)
         second = load_take(shared_data() / kp, rig=rig)
         rate = RATE
         s_m, k_m = suit.resample(rate), second.resample(rate)
+        up = "xyz".index(suit.up_axis)
         c = match(suit.select(vis).positions, second.select(vis).positions, joints=tuple(vis), fps=suit.fps,
-                  kimono_fps=second.fps)
-        tau = np.interp(k_m.frames * (second.fps / rate), c.kimono_frames, c.kimono_to_suit) * (rate / suit.fps)
-        flagged = c.flagged(k_m.frames * (second.fps / rate))
-        tor = oracle_map(s_m.positions, k_m.positions, start=Rigid(c.yaw_deg, np.asarray(c.offset_mm))) + s_m.first_frame
-        a = oracle_agreement(tau, tor, flagged, rate)
-        far = np.abs(tau - tor) > 0.5 * rate
+                  kimono_fps=second.fps, up_axis=suit.up_axis)
+        k_own = k_m.frames * (second.fps / rate)
+        tau = c.suit_time(k_own) * (rate / suit.fps) - s_m.first_frame
+        flagged = c.flagged(k_own)
+        orc = oracle(s_m.positions, k_m.positions, up, rate)
+        a = agreement(tau, orc, flagged, rate)
+        far = np.abs(tau - orc.tau) > 0.5 * rate
+        near = ~far & ~orc.unmatched
         tot["far"] += int(far.sum())
         tot["far_flagged"] += int((far & flagged).sum())
-        tot["near"] += int((~far).sum())
-        tot["near_flagged"] += int((~far & flagged).sum())
+        tot["near"] += int(near.sum())
+        tot["near_flagged"] += int((near & flagged).sum())
+        sm = shape_map(k_m.positions[:, vis_idx], s_m.positions[:, vis_idx], up)
+        err = [float(hidden_error(s_m.positions, k_m.positions, t, vis_idx, up).mean()) for t in (tau, orc.tau, sm)]
         k = c.flag_summary()["by_kind"]
+        pct = lambda x: f"{100 * x:.1f}" if np.isfinite(x) else "-"  # noqa: E731
         print(f"{name:20} {len(tau):6d} {c.yaw_deg:6.1f} {a.median_frames:6.1f} {a.p95_frames:6.1f} "
-              f"{100 * a.far_fraction:7.1f} {100 * a.far_flagged:18.1f} {100 * a.near_flagged:16.1f}  "
-              f"{k['plateau']}/{k['jump']}/{k['low_confidence']}", flush=True)
+              f"{pct(a.far_fraction):>7} {pct(a.far_flagged):>9} {pct(a.near_flagged):>12} "
+              f"{pct(a.unmatched_fraction):>11} {pct(a.unmatched_flagged):>9} {a.excess_mm:9.1f} "
+              f"{err[0]:14.0f} {err[1]:6.0f} {err[2]:9.0f}  "
+              f"{k['plateau']}/{k['jump']}/{k['low_confidence']}/{k.get('disagree', 0)}", flush=True)
     n = tot["far"] + tot["near"]
-    print(f"{'all five':20} {n:6d} {'':6} {'':6} {'':6} {100 * tot['far'] / n:7.1f} "
-          f"{100 * tot['far_flagged'] / max(tot['far'], 1):18.1f} {100 * tot['near_flagged'] / max(tot['near'], 1):16.1f}")
+    print(f"{'all five (pooled)':20} {'':6} {'':6} {'':6} {'':6} {'':7} "
+          f"{100 * tot['far_flagged'] / max(tot['far'], 1):9.1f} {100 * tot['near_flagged'] / max(tot['near'], 1):12.1f}")
 
 
 def curve(sweeps: tuple[int, ...] = (1, 2, 5, 10, 20, 50, 100, 200)) -> None:

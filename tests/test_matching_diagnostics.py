@@ -121,7 +121,8 @@ def test_correspondence_round_trip_with_diagnostics(walk, tmp_path):
     assert back.yaw_deg == 12.5 and back.match_fps == pytest.approx(RATE) and back.kimono_fps == pytest.approx(RATE)
     assert np.array_equal(back.flags, flags) and np.allclose(back.confidence, corr.confidence)
     s = back.flag_summary()
-    assert s == {"count": 11, "ranges": [[15, 25], [35, 36]], "by_kind": {"plateau": 10, "jump": 1, "low_confidence": 1}}
+    assert s == {"count": 11, "ranges": [[15, 25], [35, 36]], "by_kind": {"plateau": 10, "jump": 1, "low_confidence": 1,
+                                                                   "disagree": 0}}
     line = back.summary_line()
     assert "yaw 12.5 deg" in line and "flagged 11 frames (15:25 35:36)" in line
     assert back.flagged(np.array([14, 15, 24, 25])).tolist() == [False, True, True, False]

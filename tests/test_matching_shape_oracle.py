@@ -1,0 +1,112 @@
+"""The shape distance, the shape map, the DISAGREE flag and the whole-body oracle (issue 11).
+
+Known answers: turned and shifted copies (distance 0), a brute-force search over the turn, and
+kimono takes made from ``131_01`` with a known warp that slide across the floor (cover different
+ground: no rigid alignment makes the same moments coincide) or start with one second of another
+act (``131_03``, hopping), which has no counterpart in the suit take.
+"""
+
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from matching import match
+from matching.alignment import turn
+from matching.diagnostics import DISAGREE, diagnose
+from matching.shape_map import shape_distance, shape_map, shape_pairs
+from matching.warp import smooth_warp, warp_take
+from matching_data import RATE, VISIBLE
+from wasou_ik.evaluation.match_oracle import hidden_error, oracle, oracle_agreement
+
+
+@lru_cache(maxsize=4)
+def _all_joints(path: str, start: int, stop: int) -> tuple[np.ndarray, tuple[str, ...]]:
+    from wasou_ik.io import load_take
+
+    take = load_take(Path(path), rig="paper25").resample(RATE)
+    pos = np.array(take.positions[start:stop])
+    pos.setflags(write=False)
+    return pos, tuple(take.joints)
+
+
+def test_shape_distance_of_a_turned_shifted_copy_is_zero_and_matches_brute_force():
+    rng = np.random.default_rng(0)
+    a = rng.normal(0, 300, (6, 5, 3))
+    b = rng.normal(0, 300, (4, 5, 3))
+    moved = turn(a, 73.0, 2) + np.array([400.0, -900.0, 55.0])
+    assert np.allclose(np.diag(shape_distance(a, moved)), 0.0, atol=1e-3)
+    assert np.allclose(shape_pairs(a, moved), 0.0, atol=1e-3)
+    d = shape_distance(a, b)
+    for i in range(a.shape[0]):
+        for k in range(b.shape[0]):
+            best = np.inf
+            for psi in np.arange(0.0, 360.0, 0.05):
+                t = turn(a[i], psi, 2)
+                t = t - t.mean(axis=0) + b[k].mean(axis=0)  # the best shift for a given turn
+                best = min(best, float(np.sqrt((np.linalg.norm(t - b[k], axis=1) ** 2).mean())))
+            assert d[i, k] == pytest.approx(best, rel=1e-5)
+    assert np.allclose(shape_pairs(a[:4], b), np.diag(d[:4]))
+
+
+def _sliding_copy(suit: np.ndarray, w: np.ndarray, seed: int) -> np.ndarray:
+    """The suit resampled at ``w``, 2 mm noise, turned 40°, sliding 0.7 m across the floor over the take."""
+    kim = warp_take(suit, w, noise_mm=2.0, drop=0.0, rng=np.random.default_rng(seed))
+    slide = np.linspace(0.0, 700.0, len(w))[:, None, None] * np.array([1.0, 0.3, 0.0])
+    return turn(kim, 40.0, 2) + slide + np.array([300.0, -500.0, 0.0])
+
+
+def test_oracle_recovers_a_known_warp_on_a_take_that_covers_other_ground(shared_data):
+    suit, _ = _all_joints(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
+    w = smooth_warp(len(suit), amplitude=0.2, period=150.0, phase=0.5)
+    orc = oracle(suit, _sliding_copy(suit, w, 0))
+    e = np.abs(orc.tau - w)
+    assert np.median(e) <= 0.5 and np.mean(e <= 2.0) >= 0.99
+    assert orc.unmatched.mean() <= 0.05
+    agree = oracle_agreement(w, orc.tau, np.zeros(len(w), bool), RATE, unmatched=orc.unmatched)
+    assert agree.far_fraction == 0.0 and agree.near_flagged == 0.0
+
+
+def test_shape_map_follows_a_sliding_take_and_disagree_stays_quiet_on_the_right_map(shared_data):
+    suit, joints = _all_joints(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
+    vis = [joints.index(j) for j in VISIBLE]
+    w = smooth_warp(len(suit), amplitude=0.2, period=150.0, phase=0.5)
+    kim = _sliding_copy(suit, w, 1)[:, vis]
+    sm = shape_map(kim, suit[:, vis])
+    assert np.median(np.abs(sm - w)) <= 2.0 and np.abs(sm - w).max() <= 0.5 * RATE
+    d = diagnose(suit[:, vis], kim, w, RATE)
+    assert not (d.flags & DISAGREE).any()
+    wrong = np.array(w)
+    wrong[100:160] = np.maximum(w[100:160] - 60.0, 0.0)  # one second behind for one second
+    d = diagnose(suit[:, vis], kim, wrong, RATE)
+    flagged = (d.flags & DISAGREE) != 0
+    assert flagged[105:155].all() and not flagged[:95].any() and not flagged[165:].any()
+
+
+def test_a_prefix_with_no_counterpart_is_unmatched_in_the_oracle_and_flagged_by_the_matching(shared_data):
+    """One second of hopping (131_03) before a warped copy of the 131_01 walk: no suit moment shows it."""
+    suit, joints = _all_joints(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
+    hop, _ = _all_joints(str(shared_data / "cmu_131" / "131_03.bvh"), 200, 260)
+    w = smooth_warp(len(suit), amplitude=0.2, period=150.0, phase=0.5)
+    body = warp_take(suit, w, noise_mm=2.0, drop=0.0, rng=np.random.default_rng(2))
+    hop = hop - hop[-1:, :1] + body[:1, :1] * np.array([1.0, 1.0, 0.0])  # the hop ends where the walk starts
+    kim = np.concatenate([hop, body])
+    n = len(hop)
+    orc = oracle(suit, kim)
+    assert orc.unmatched[:n].mean() >= 0.8 and orc.unmatched[n:].mean() <= 0.05
+    assert np.median(np.abs(orc.tau[n:] - w)) <= 0.5
+    vis = [joints.index(j) for j in VISIBLE]
+    corr = match(suit[:, vis], kim[:, vis], joints=VISIBLE, fps=RATE)
+    fl = corr.flagged(corr.kimono_frames)
+    assert fl[:n].mean() >= 0.8 and fl[n + 30:].mean() <= 0.05  # the flags' 0.5 s windows may reach past the prefix
+    assert np.median(np.abs(corr.kimono_to_suit[n:] - w)) <= 0.5
+
+
+def test_hidden_error_is_zero_for_the_true_map_and_grows_off_it(shared_data):
+    suit, joints = _all_joints(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
+    vis = np.array([joints.index(j) for j in VISIBLE])
+    kim = turn(suit, 25.0, 2) + np.array([100.0, 200.0, 0.0])
+    t = np.arange(len(suit), dtype=float)
+    assert hidden_error(suit, kim, t, vis).max() < 1e-6
+    assert hidden_error(suit, kim, t + 15.0, vis)[:-15].mean() > 20.0
