@@ -26,10 +26,14 @@ Two accuracy tables follow (issue 11):
   matching rate, non-prefix frames), crossings, yaw error; and the rate policy (the 90° pair at
   120 fps and decimated to 60 fps: median map difference in 60-fps frames).
 * ``pairs``: the five shared pairs against the whole-body oracle
-  (:mod:`wasou_ik.evaluation.match_oracle`): median and p95 ``|τ − τ_oracle|`` (frames at the
-  matching rate), the share of frames more than 0.5 s off, the share of those flagged, the share
-  of the others flagged. Nothing in the matching is tuned on these pairs (the flags' only
-  constant is the 0.5 s of the issue), so there is no leave-one-pair-out split to report.
+  (:mod:`wasou_ik.evaluation.match_oracle`: shape-distance DTW on all joints of the hidden truth):
+  median and p95 ``|τ − τ_oracle|`` (frames at the matching rate), the share of frames more than
+  0.5 s off, the share of those flagged, the share of the others flagged (neither far nor
+  without a counterpart), the frames without a counterpart and their flagged share, the median
+  excess whole-body fit, and the hidden-joint error (mm) of the matching's map, the oracle's and
+  the visible-joint shape map (:func:`~wasou_ik.evaluation.match_oracle.hidden_error`). Nothing
+  in the matching is tuned on these pairs (the flags' constants are the issue's 0.5 s, the
+  plateau's factor 2 and the textbook outlier rule), so there is no leave-one-pair-out split.
 
 Run::
 
