@@ -55,6 +55,8 @@ JUMP = 2
 LOW_CONFIDENCE = 4
 DISAGREE = 8
 FLAG_NAMES = {PLATEAU: "plateau", JUMP: "jump", LOW_CONFIDENCE: "low_confidence", DISAGREE: "disagree"}
+#: Suit frames per row of the confidence's table (:func:`_else_distance`).
+SUIT_STEP = 4
 #: The time scale of the flags (s): a stall or skip shorter than this is not flagged.
 WINDOW_S = 0.5
 
@@ -112,23 +114,30 @@ def _drift(x: np.ndarray, W: int) -> np.ndarray:
 
 
 def _else_distance(suit: np.ndarray, kim: np.ndarray, s: np.ndarray, W: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``d_else(c)``, its suit row (suit rows within ``W`` of ``s(c)`` excluded) and ``median_n d(c, n)``."""
-    nm, J = suit.shape[0], suit.shape[1]
+    """``d_else(c)``, its suit row (suit rows within ``W`` of ``s(c)`` excluded) and ``median_n d(c, n)``.
+
+    Both run over every :data:`SUIT_STEP`-th suit frame (15 fps at 59.94 fps): the table is
+    ``Nc × Nm`` and the dearest part of the diagnostics on long takes (10,000 frames: 10⁸ pairs),
+    and a quarter of it places the best moment elsewhere to within 2 frames, far inside ``W``.
+    """
+    rows = np.arange(0, suit.shape[0], SUIT_STEP)
+    sub = suit[rows]
+    nm, J = sub.shape[0], sub.shape[1]
     best = np.full(kim.shape[0], np.inf)
     arg = np.zeros(kim.shape[0], np.int64)
     typical = np.zeros(kim.shape[0])
-    n = np.arange(nm)
     chunk = max(1, 4_000_000 // max(nm, 1))
     for a in range(0, kim.shape[0], chunk):
         b = min(a + chunk, kim.shape[0])
         d = np.zeros((b - a, nm))
         for j in range(J):
-            d += cdist(kim[a:b, j], suit[:, j])
+            d += cdist(kim[a:b, j], sub[:, j])
         d /= J
         typical[a:b] = np.median(d, axis=1)
-        d[np.abs(n[None, :] - s[a:b, None]) <= W] = np.inf
-        arg[a:b] = d.argmin(axis=1)
-        best[a:b] = d[np.arange(b - a), arg[a:b]]
+        d[np.abs(rows[None, :] - s[a:b, None]) <= W] = np.inf
+        i = d.argmin(axis=1)
+        arg[a:b] = rows[i]
+        best[a:b] = d[np.arange(b - a), i]
     return best, arg, typical
 
 
