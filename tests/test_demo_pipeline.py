@@ -161,3 +161,6 @@ def test_run_result_summary_is_typed_and_as_dict_is_summary_json(demo_run):
                              "infeasible": s.ik.infeasible_frames, "mpjpe_mm": s.ground_truth.occluded_mpjpe_mm,
                              "copy_mm": s.ground_truth.copy_mpjpe_mm}
     assert OutcomeFigures().as_dict() == {}  # a failed take: no figures
+    import pickle
+
+    assert pickle.loads(pickle.dumps(s)).as_dict() == doc  # travels to worker processes and back

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import copy
 from dataclasses import asdict, dataclass, field
-from types import MappingProxyType
 from typing import Mapping
 
 #: JSON-ready data (what :func:`wasou_ik.jsonable.jsonable` returns).
@@ -48,7 +47,7 @@ class IKFigures:
                    filled_frames=int(d.get("filled_frames", 0)),
                    visible_within_d_fraction=_float(d.get("visible_within_d_fraction")),
                    visible_max_mm=_float(d.get("visible_max_mm")), visible_median_mm=_float(d.get("visible_median_mm")),
-                   status_counts=MappingProxyType({str(k): int(v) for k, v in dict(d.get("status_counts", {})).items()}))
+                   status_counts={str(k): int(v) for k, v in dict(d.get("status_counts", {})).items()})
 
 
 @dataclass(frozen=True)
@@ -67,8 +66,8 @@ class TruthFigures:
         copy_d = dict(d.get("copy_baseline", {}))
         return cls(occluded_mpjpe_mm=_float(d.get("occluded_mpjpe_mm")), copy_mpjpe_mm=_float(copy_d.get("occluded_mpjpe_mm")),
                    ratio_to_copy=_float(d.get("ratio_to_copy")),
-                   per_joint_mm=MappingProxyType({k: _float(v) for k, v in dict(d.get("per_joint_mm", {})).items()}),
-                   copy_per_joint_mm=MappingProxyType({k: _float(v) for k, v in dict(copy_d.get("per_joint_mm", {})).items()}))
+                   per_joint_mm={k: _float(v) for k, v in dict(d.get("per_joint_mm", {})).items()},
+                   copy_per_joint_mm={k: _float(v) for k, v in dict(copy_d.get("per_joint_mm", {})).items()})
 
 
 @dataclass(frozen=True)
@@ -111,7 +110,7 @@ class RunSummary:
                    warnings=tuple(doc.get("warnings", ())),
                    ik=IKFigures.from_dict(doc["ik"]),
                    cameras=cams, ground_truth=TruthFigures.from_dict(gt) if gt else None,
-                   document=MappingProxyType(copy.deepcopy(dict(doc))))
+                   document=copy.deepcopy(dict(doc)))
 
     def camera(self, name: str) -> CameraFigures:
         """The figures of camera ``name`` (``KeyError`` naming the cameras there are)."""
