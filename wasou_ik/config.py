@@ -675,7 +675,8 @@ def render_docs() -> str:
         "| `timings.json` | wall time per stage, seconds |",
         "| `actor.urdf` | the actor used by the IK |",
         "| `correspondence.npz` | the matching result (`kimono_to_suit`: fractional suit frame per kimono frame) |",
-        "| `reconstruction.npz` / `.csv` / `.bvh` / `.c3d` | every rig joint of every kimono frame, mm (the NPZ also "
+        "| `reconstruction.npz` / `.csv` / `.bvh` / `.c3d` | every rig joint of every kimono frame, mm (the NPZ in the "
+        "one layout of `wasou_ik.io.npz_format`: also `frames`, `filled` where a visible joint was gap-filled, "
         "`suit_positions`, `measured_positions`, `truth_positions` and `sigma_mm` when known, for `wasou-ik view`) |",
         "| `figures/*.png` | the correspondence figure per visible joint and the time map |",
         "| `cameras/<name>/camera.json` | the camera used (a synthetic one is written out too) |",
