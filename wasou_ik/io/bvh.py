@@ -207,6 +207,15 @@ def _parse_hierarchy(text: str, source: str) -> BvhHierarchy:
     pending: int | None = None  # joint declared, waiting for "{"
     i = 1  # skip HIERARCHY
 
+    def declare(name: str, parent: int, is_end: bool) -> int:
+        """A new joint (or End Site) with zero offset and no channels yet; its index."""
+        names.append(name)
+        parents.append(parent)
+        offsets.append([0.0, 0.0, 0.0])
+        channels.append(())
+        end_site.append(is_end)
+        return len(names) - 1
+
     def need(k: int, what: str) -> None:
         if i + k > len(toks):
             line = toks[-1][1] if toks else 1
@@ -222,24 +231,13 @@ def _parse_hierarchy(text: str, source: str) -> BvhHierarchy:
             name = toks[i + 1][0]
             if name in names:
                 raise InputError(source, f"HIERARCHY line {line}", f"joint {name!r} declared twice")
-            names.append(name)
-            parents.append(stack[-1] if stack else -1)
-            offsets.append([0.0, 0.0, 0.0])
-            channels.append(())
-            end_site.append(False)
-            pending = len(names) - 1
+            pending = declare(name, stack[-1] if stack else -1, False)
             i += 2
         elif word == "END":
             need(1, "Site")
             if not stack:
                 raise InputError(source, f"HIERARCHY line {line}", "End Site outside a joint")
-            parent = stack[-1]
-            names.append(unique_name(f"{names[parent]}_End", names))
-            parents.append(parent)
-            offsets.append([0.0, 0.0, 0.0])
-            channels.append(())
-            end_site.append(True)
-            pending = len(names) - 1
+            pending = declare(unique_name(f"{names[stack[-1]]}_End", names), stack[-1], True)
             i += 2
         elif tok == "{":
             if pending is None:
