@@ -10,15 +10,16 @@ as ground truth), ``wasou-ik evaluate``'s path runs three times on the same fram
   frames (at the second take's rate, seeded, gaps apart by at least one frame), frames with a
   missing joint solved without it (``partial``);
 * **filled**: the same drops, filled by :mod:`wasou_ik.gap_filling` with the take-file defaults
-  (``[gaps]``, ``[ik] d_filled_mm``) or the values given here.
+  (``[gaps]``) or the values given here; the IK holds the filled samples as soft targets with
+  their cross-validated σ.
 
 It prints the occluded MPJPE of each, the rise over the full run (%), the filling's own error on
-the dropped samples (filled position against the dropped truth, mm) and the samples filled per
-method. Usage::
+the dropped samples (filled position against the dropped truth, mm), the median σ given to the
+filled samples and their z (RMS of error / σ: 1 = honest σ) and the samples filled per method. Usage::
 
     python scripts/bench_gaps.py [--pairs walk sword dance dribble slowwalk] [--seed 0]
                                  [--fraction 0.2] [--min 5] [--max 60]
-                                 [--spline-max N] [--pattern-max N] [--d-filled MM]
+                                 [--spline-max N] [--pattern-max N]
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from wasou_ik import steps  # noqa: E402
-from wasou_ik.config import GapsSection, IKSection  # noqa: E402
+from wasou_ik.config import GapsSection  # noqa: E402
 from wasou_ik.evaluation.evaluate import evaluate_pair, prepare_pair  # noqa: E402
 from wasou_ik.gap_filling import GapLimits  # noqa: E402
 from wasou_ik.rig import load_rig  # noqa: E402
@@ -72,7 +73,7 @@ def with_drops(take: Take, joints: tuple[str, ...], seed: int, fraction: float, 
 
 
 def main() -> int:
-    gaps_default, ik_default = GapsSection(), IKSection()
+    gaps_default = GapsSection()
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--pairs", nargs="+", choices=sorted(PAIRS), default=list(PAIRS))
     ap.add_argument("--data", default=str(ROOT.parent / "shared" / "data"))
@@ -82,16 +83,14 @@ def main() -> int:
     ap.add_argument("--max", type=int, default=60)
     ap.add_argument("--spline-max", type=int, default=gaps_default.spline_max_frames)
     ap.add_argument("--pattern-max", type=int, default=gaps_default.pattern_max_frames)  # 0 = off (default)
-    ap.add_argument("--d-filled", type=float, default=ik_default.d_filled_mm)
     args = ap.parse_args()
     limits = GapLimits(args.spline_max, args.pattern_max)
     rig = load_rig()
     data = Path(args.data)
     print(f"drop {args.fraction:.0%} of each visible joint's samples in gaps of {args.min}-{args.max} frames "
-          f"(seed {args.seed}); fill: spline <= {limits.spline_max_frames}, pattern <= {limits.pattern_max_frames} "
-          f"frames, d_filled {args.d_filled:g} mm")
+          f"(seed {args.seed}); fill: spline <= {limits.spline_max_frames}, pattern <= {limits.pattern_max_frames} frames")
     head = (f"{'pair':<9} {'frames':>6} {'fps':>4} {'full':>7} {'no fill':>8} {'rise':>7} {'filled':>8} {'rise':>7} "
-            f"{'fill err':>9} {'spline':>7} {'pattern':>8} {'left':>5} {'sec':>5}")
+            f"{'fill err':>9} {'sigma':>7} {'z':>5} {'spline':>7} {'pattern':>8} {'left':>5} {'sec':>5}")
     print(head)
     worst = -np.inf
     for k, name in enumerate(args.pairs):
@@ -103,16 +102,20 @@ def main() -> int:
         dropped = with_drops(second, rig.visible, args.seed * 1000 + k, args.fraction, args.min, args.max)
         nofill, _, _ = evaluate_pair(suit, dropped, rig)
         ctx = prepare_pair(suit, dropped, rig, gaps=limits)
-        filled, _, _ = evaluate_pair(suit, dropped, rig, ctx=ctx, d_filled_mm=args.d_filled)
+        filled, _, _ = evaluate_pair(suit, dropped, rig, ctx=ctx)
         f0, f1, f2 = (e.ik.occluded_mpjpe_mm for e in (full, nofill, filled))
         vis = [ctx.second.index(j) for j in rig.visible]
         got = ctx.ik.filled if ctx.ik.filled is not None else np.zeros((second.n_frames, len(vis)), bool)
         err = np.linalg.norm(ctx.ik.targets_mm - second.select(list(rig.visible)).positions, axis=2)[got]
+        sig = ctx.ik.filled_sigma_mm[got] if ctx.ik.filled_sigma_mm is not None else np.full(err.shape, np.nan)
+        has = np.isfinite(sig)
+        z = float(np.sqrt(np.mean((err[has] / sig[has]) ** 2))) if has.any() else float("nan")
         g = ctx.gaps.summary() if ctx.gaps is not None else {}
         rise = 100.0 * (f2 / f0 - 1.0)
         worst = max(worst, rise)
         print(f"{name:<9} {second.n_frames:>6} {second.fps:>4.0f} {f0:>7.1f} {f1:>8.1f} {100 * (f1 / f0 - 1):>+6.1f}% "
               f"{f2:>8.1f} {rise:>+6.1f}% {np.mean(err) if err.size else float('nan'):>7.1f}mm "
+              f"{np.nanmedian(sig) if has.any() else float('nan'):>5.1f}mm {z:>5.2f} "
               f"{g.get('spline_samples', 0):>7} {g.get('pattern_samples', 0):>8} {g.get('missing_samples', 0):>5} "
               f"{time.perf_counter() - t0:>5.0f}", flush=True)
     print(f"largest rise with filling: {worst:+.1f}% (target <= +10%)")

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from wasou_ik.errors import InputError
-from wasou_ik.gap_filling import GapLimits, fill_gaps, find_gaps, matched_suit_donor, pattern_fill, spline_fill
+from wasou_ik.gap_filling import (GapLimits, fill_gaps, fill_sigma_mm, find_gaps, matched_suit_donor, pattern_fill,
+                                  spline_fill)
 from wasou_ik.take import Take
 
 
@@ -26,6 +27,47 @@ def test_spline_recovers_a_cubic_exactly():
     g = np.array(x)
     g[20:32] = np.nan
     np.testing.assert_allclose(spline_fill(g, 20, 32), x[20:32], atol=1e-8)
+
+
+def _circle(n: int, period: float = 90.0, radius: float = 300.0) -> np.ndarray:
+    t = np.arange(n, dtype=float)
+    return np.stack([radius * np.cos(2 * np.pi * t / period), radius * np.sin(2 * np.pi * t / period), 0 * t + 900],
+                    axis=1)
+
+
+def test_fill_sigma_is_the_error_of_the_same_fill_on_the_same_take():
+    """On uniform circular motion the spline's error of a gap does not depend on where the gap is
+    (a time shift is a rotation, and the spline turns with its points): the cross-validated σ of
+    a 30-frame gap is exactly the error of the real 30-frame gap at every position k, it grows
+    from the edges to the middle, and a cubic trajectory gets σ = 0."""
+    x = _circle(400)
+    g = np.array(x)
+    g[200:230] = np.nan
+    err = np.linalg.norm(spline_fill(g, 200, 230) - x[200:230], axis=1)
+    measured = np.isfinite(g).all(axis=1)
+    sig = fill_sigma_mm(g, measured, 30, spline_fill)
+    np.testing.assert_allclose(sig, err, rtol=1e-6, atol=1e-9)
+    assert sig[15] > 5 * sig[0] > 0 and np.all(np.diff(sig[:15]) > 0)
+    c = _cubic(200)
+    assert np.nanmax(fill_sigma_mm(c, np.ones(200, bool), 20, spline_fill)) < 1e-6
+    few = np.zeros(400, bool)
+    few[190:226] = True  # room for 5 placements only (< CV_MIN_PLACEMENTS): σ unknown
+    assert np.isnan(fill_sigma_mm(x, few, 30, spline_fill)).all()
+
+
+def test_fill_gaps_gives_every_filled_sample_its_sigma():
+    x = _circle(400)
+    g = np.array(x)
+    g[100:130] = np.nan
+    g[250:258] = np.nan
+    out = fill_gaps(_take({"w": g, "h": x + 1.0}), ("w",), GapLimits(60, 0))
+    s = out.sigma_of(["w", "h"])
+    f = out.take.filled_mask[:, 0]
+    assert np.isfinite(s[f, 0]).all() and np.isnan(s[~f, 0]).all() and np.isnan(s[:, 1]).all()
+    err = np.linalg.norm(out.take.joint("w") - x, axis=1)
+    np.testing.assert_allclose(s[100:130, 0], err[100:130], rtol=1e-6, atol=1e-9)
+    assert s[100:130, 0].max() > s[250:258, 0].max()  # longer gap, larger σ
+    assert fill_gaps(_take({"w": x}), ("w",), GapLimits(60, 0)).sigma_mm is None
 
 
 def test_pattern_fill_carries_a_smooth_misfit():
@@ -144,8 +186,7 @@ def test_limits_are_checked():
 def test_evaluation_fills_marks_and_reports_gaps(shared_data):
     """cmu_slowwalk 007_05 (frames 0-150) with two wrist gaps: one of 8 frames (spline, before the
     matching) and one of 40 (matched suit motion, after it). The filled targets are marked in the
-    IK's result and status, counted in the evaluation, and the hidden joints come out closer to
-    the truth than without filling (same frames, same run)."""
+    IK's result and status, counted in the evaluation, held as soft targets with their σ."""
     from wasou_ik.evaluation.evaluate import evaluate_pair
     from wasou_ik.ik.result import FILLED
     from wasou_ik.io import load_take
@@ -160,16 +201,22 @@ def test_evaluation_fills_marks_and_reports_gaps(shared_data):
     pos[80:120, w] = np.nan
     dropped = Take(joints=second.joints, positions=pos, fps=second.fps, source="dropped", first_frame=1)
     nofill, rec0, _ = evaluate_pair(suit, dropped, rig)
-    ev, rec, ctx = evaluate_pair(suit, dropped, rig, gaps=GapLimits(spline_max_frames=10, pattern_max_frames=60),
-                                 d_filled_mm=10.0)
+    ev, rec, ctx = evaluate_pair(suit, dropped, rig, gaps=GapLimits(spline_max_frames=10, pattern_max_frames=60))
     assert ev.gaps == {"gaps": 2, "spline_samples": 8, "pattern_samples": 40, "missing_samples": 0,
                        "longest_unfilled_gap": 0}
     v = rig.visible.index("right_wrist")
     assert rec.filled[:, v].sum() == 48 and rec.filled.sum() == 48
     assert (rec.status[rec.filled[:, v]] == FILLED).all() and ev.status_counts["filled"] == 48
     assert rec0.filled is None and nofill.status_counts.get("partial") == 48
-    assert rec.d_filled_mm == 10.0 and rec.within_bound().all()
+    assert rec.within_bound().all() and np.isinf(rec.bound_mm[rec.filled]).all()  # soft targets, no bound
+    sig = rec.filled_sigma_mm[:, v]
+    assert np.isnan(rec.filled_sigma_mm[~rec.filled]).all()
+    assert np.isfinite(sig[30:38]).all() and (sig[30:38] > 0).all()  # the 8-frame gap
+    # the 40-frame gap: the 150-frame take has no 40 measured frames in a row to cross-validate it,
+    # so its σ is unknown and the IK gives it no weight (it stays marked filled)
+    assert np.isnan(sig[80:120]).all()
     # the fill against the dropped truth, and what it buys the hidden joints
     err = np.linalg.norm(ctx.ik.targets_mm[:, v] - second.joint("right_wrist"), axis=1)[rec.filled[:, v]]
     assert err.max() < 150.0
-    assert ev.ik.occluded_mpjpe_mm < nofill.ik.occluded_mpjpe_mm
+    # with no weight on the 40 pattern-filled samples the IK is the unfilled one but for 8 frames
+    assert abs(ev.ik.occluded_mpjpe_mm - nofill.ik.occluded_mpjpe_mm) < 0.1

@@ -235,9 +235,6 @@ class IKSection:
                                "matched suit pose) relative to the visible-joint objective; 1 = the IK's tuned weights. "
                                "The paper has no explicit term (COBYLA stops near its start).",
                                minimum=0.0, exclusive=True)
-    d_filled_mm: float = _f(5.0, "Bound on a gap-filled visible joint (`[gaps]`), which also weighs "
-                            "(d / d_filled)² as much as a measured one in the objective; = d_mm: filled samples are "
-                            "treated as measured (but still marked).", minimum=0.0, exclusive=True)
     mode: str = _f("frame", "`frame`: one NLP per kimono frame (the paper); `trajectory`: windows of frames with a "
                    "smoothness term.", paper="per frame, COBYLA (§8.3)", choices=("frame", "trajectory"))
 
@@ -248,7 +245,9 @@ class GapsSection:
     (:mod:`wasou_ik.gap_filling`; not in the paper). Lengths are frames at the rate the IK runs at."""
 
     spline_max_frames: int = _f(60, "Gaps up to this many frames are filled by a cubic spline through the measured "
-                                "samples on both sides (before matching); 0 = none.", minimum=0)
+                                "samples on both sides (before matching); 0 = none. Every filled sample gets a σ cross-validated on "
+                                "the take's measured stretches and is a soft target in the IK, not a measurement.",
+                                minimum=0)
     pattern_max_frames: int = _f(0, "Longer gaps (and gaps at either end of the take) up to this many frames are "
                                  "filled from the matched suit motion of the joint, blended to the gap's edges "
                                  "(after matching); 0 = none (the default: on 21-60-frame gaps its mean error was "

@@ -30,7 +30,25 @@ take's rate) against the limits of :class:`GapLimits`:
 Longer gaps, and samples whose donor is missing, stay missing (and the IK solves those frames
 without the joint, flagged ``partial``). Nothing is filled silently: the filled samples are
 marked in :attr:`wasou_ik.take.Take.filled`, counted per method in :class:`GapFill`, and the
-IK reports them (status ``filled``; it may hold them to a looser bound, ``[ik] d_filled_mm``).
+IK reports them (status ``filled``).
+
+**A filled sample is not a measurement: its uncertainty.** Every filled sample gets a σ (mm),
+cross-validated on the same take (:func:`fill_sigma_mm`): for a gap of length ``L`` of joint
+``j`` filled by method ``M``, up to ``CV_PLACEMENTS`` artificial gaps of the same length are cut
+into the joint's *measured* stretches of the take (evenly spread over every possible place,
+each with the fill's full context of measured samples on both sides),
+filled by ``M`` exactly as the real gap was, and compared with the samples they hid:
+
+.. math::
+
+    σ_{j,L}(k) = \\sqrt{\\tfrac12 \\left(\\overline{e^2}(k) + \\overline{e^2}(L − 1 − k)\\right)},
+    \\qquad k = 0 … L − 1,
+
+the root-mean-square 3-D error at position ``k`` of the gap (made symmetric: both edges are
+alike), which grows from the edges to the middle and with ``L``. Nothing is tuned: the only
+numbers are the count of placements and the fewest accepted (``CV_MIN_PLACEMENTS``; with fewer, the
+samples stay filled but their σ is NaN and the IK gives them no weight). The IK treats a filled
+sample as a soft target with this σ (:mod:`wasou_ik.ik.problem`), not as a measurement.
 """
 
 from __future__ import annotations
@@ -48,6 +66,12 @@ from .take import Take
 SPLINE_CONTEXT = 8
 
 SPLINE, PATTERN = "spline", "pattern"
+
+#: Artificial gaps per (joint, gap length, method) in the cross-validation of a fill's σ.
+CV_PLACEMENTS = 32
+
+#: Fewest artificial gaps accepted for a σ (fewer: σ = NaN, the IK gives the samples no weight).
+CV_MIN_PLACEMENTS = 6
 
 
 @dataclass(frozen=True)
@@ -101,11 +125,21 @@ class GapFill:
         Every gap found in the joints that were filled, in joint then frame order.
     limits:
         The limits used.
+    sigma_mm:
+        ``(F, J)`` (the take's joints) cross-validated σ of every filled sample (module
+        docstring), NaN elsewhere; ``None`` when nothing was filled.
     """
 
     take: Take
     gaps: tuple[Gap, ...]
     limits: GapLimits
+    sigma_mm: np.ndarray | None = None
+
+    def sigma_of(self, joints: tuple[str, ...] | list[str]) -> np.ndarray | None:
+        """``(F, len(joints))`` :attr:`sigma_mm` of some joints (``None`` when nothing was filled)."""
+        if self.sigma_mm is None:
+            return None
+        return self.sigma_mm[:, [self.take.index(j) for j in joints]]
 
     def count(self, method: str) -> int:
         """Samples filled by ``method`` (``"spline"`` or ``"pattern"``); ``""`` = samples left missing."""
@@ -116,14 +150,22 @@ class GapFill:
     def then(self, later: "GapFill") -> "GapFill":
         """This fill followed by ``later`` (run on this one's take): the gaps this one filled and
         every gap of ``later``, ``later``'s take and limits."""
+        sigma = merge_sigma(self.sigma_mm, later.sigma_mm)
         return GapFill(take=later.take, gaps=tuple(g for g in self.gaps if g.method) + later.gaps,
-                       limits=later.limits)
+                       limits=later.limits, sigma_mm=sigma)
 
     def summary(self) -> dict[str, int]:
         """Counts for a run summary: gaps, filled samples per method, samples left missing."""
         return {"gaps": len(self.gaps), "spline_samples": self.count(SPLINE), "pattern_samples": self.count(PATTERN),
                 "missing_samples": self.count(""),
                 "longest_unfilled_gap": max((g.length for g in self.gaps if g.filled < g.length), default=0)}
+
+
+def merge_sigma(a: np.ndarray | None, b: np.ndarray | None) -> np.ndarray | None:
+    """σ of two fills of the same take, ``b`` where it has one."""
+    if a is None or b is None:
+        return a if b is None else b
+    return np.where(np.isfinite(b), b, a)
 
 
 def find_gaps(valid: np.ndarray) -> list[tuple[int, int]]:
@@ -199,6 +241,60 @@ def matched_suit_donor(suit: Take, suit_time: np.ndarray, joints: tuple[str, ...
     return np.where(use_ref[..., None], carried, mapped)
 
 
+FillFn = Callable[[np.ndarray, int, int], np.ndarray]
+
+
+def fill_sigma_mm(x: np.ndarray, measured: np.ndarray, length: int, fill: FillFn,
+                  placements: int = CV_PLACEMENTS, min_placements: int = CV_MIN_PLACEMENTS,
+                  context: int = SPLINE_CONTEXT) -> np.ndarray:
+    """``(length,)`` cross-validated σ (mm) of ``fill`` on a gap of ``length`` frames (module docstring).
+
+    ``x`` ``(F, 3)`` is the joint's trajectory as the real fill saw it (NaN = missing), ``measured``
+    ``(F,)`` its measured samples (present and not filled); ``fill(x, start, stop)`` fills rows
+    ``start:stop`` of a copy of ``x`` (:func:`spline_fill`, a bound :func:`pattern_fill`). The
+    artificial gaps lie in measured samples with ``context`` measured samples on each side (the
+    fill's own context; where fewer than ``min_placements`` such places exist, any with a measured
+    sample before and after); NaN everywhere when fewer than ``min_placements`` fit.
+    """
+    x = np.asarray(x, float)
+    m = np.asarray(measured, bool)
+    n, out = len(m), np.full(length, np.nan)
+    if length < 1 or n < length + 2:
+        return out
+    def places(margin: int) -> np.ndarray:
+        """Starts of windows of ``length`` measured samples with ``margin`` measured ones on each side."""
+        w = length + 2 * margin
+        if w > n:
+            return np.zeros(0, np.int64)
+        run = np.convolve(m.astype(np.int64), np.ones(w, np.int64), mode="valid")
+        return np.flatnonzero(run == w) + margin
+
+    starts = places(context)  # the artificial gap with a full context, like a real gap among measured samples
+    if len(starts) < min_placements:  # a take with little measured track: any measured sample either side
+        starts = places(0)
+        before = np.cumsum(m)
+        starts = starts[(starts > 0) & (starts + length < n)]
+        starts = starts[(before[starts - 1] > 0) & (before[-1] - before[starts + length - 1] > 0)]
+    if len(starts) < min_placements:
+        return out
+    pick = starts[np.unique(np.linspace(0, len(starts) - 1, min(placements, len(starts))).round().astype(int))]
+    sq = []
+    for s0 in pick:
+        xx = np.array(x)
+        xx[s0:s0 + length] = np.nan
+        try:
+            got = fill(xx, int(s0), int(s0) + length)
+        except ValueError:
+            continue
+        e2 = np.sum((np.asarray(got, float) - x[s0:s0 + length]) ** 2, axis=1)
+        if np.isfinite(e2).all():
+            sq.append(e2)
+    if len(sq) < min_placements:
+        return out
+    ms = np.mean(sq, axis=0)
+    return np.sqrt(0.5 * (ms + ms[::-1]))
+
+
 def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.ndarray | None = None) -> GapFill:
     """Fill the gaps of ``joints`` in ``take`` (module docstring); ``donor`` ``(F, len(joints), 3)``
     is the pattern for every frame (:func:`matched_suit_donor`), ``None`` = spline only.
@@ -210,6 +306,7 @@ def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.
         raise InputError("gap filling", "donor", f"shape {np.shape(donor)} != {(take.n_frames, len(joints), 3)}")
     pos = np.array(take.positions)
     filled = np.array(take.filled_mask)
+    sigma = np.full(take.positions.shape[:2], np.nan)
     gaps: list[Gap] = []
     for v, joint in enumerate(joints):
         c = take.index(joint)
@@ -217,6 +314,8 @@ def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.
         ok = np.isfinite(x).all(axis=1)
         if not ok.any():
             continue
+        measured = take.measured[:, c]
+        cv: dict[tuple[str, int], np.ndarray] = {}
         for start, stop in find_gaps(ok):
             n = stop - start
             interior = start > 0 and stop < take.n_frames
@@ -232,5 +331,13 @@ def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.
                 pos[start:stop, c][good] = values[good]
                 filled[start:stop, c] |= good
                 got = int(good.sum())
+                if got and (method, n) not in cv:
+                    fn: FillFn = spline_fill if method == SPLINE else (
+                        lambda xx, a, b, d=donor[:, v]: pattern_fill(xx, d, a, b))
+                    cv[method, n] = fill_sigma_mm(x, measured, n, fn)
+                if got:
+                    sigma[start:stop, c][good] = cv[method, n][good]
             gaps.append(Gap(joint=joint, start=start, stop=stop, method=method if got else "", filled=got))
-    return GapFill(take=replace(take, positions=pos, filled=filled), gaps=tuple(gaps), limits=limits)
+    any_filled = bool(np.isfinite(sigma).any() or any(g.filled for g in gaps))
+    return GapFill(take=replace(take, positions=pos, filled=filled), gaps=tuple(gaps), limits=limits,
+                   sigma_mm=sigma if any_filled else None)

@@ -301,10 +301,9 @@ def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: boo
     t0 = time.perf_counter()
     with progress.stage("IK", total=kimono.n_frames, unit="frame") as st:
         ik = steps.prepare_ik(actor, suit, suit_fit, steps.require_joints(filled.take, rig.joints, "kimono"), corr,
-                              rig)
+                              rig, gaps=filled)
         rec = steps.solve_ik(ik, d_mm=cfg.ik.d_mm, mode=cfg.ik.mode,
-                             weights=steps.posture_weights(rig, cfg.ik.posture_weight), progress=st.callback,
-                             d_filled_mm=cfg.ik.d_filled_mm)
+                             weights=steps.posture_weights(rig, cfg.ik.posture_weight), progress=st.callback)
     timed("ik", t0)
 
     # the suit pose at each kimono frame's matched time (copy baseline, green overlay layer)
@@ -388,7 +387,8 @@ def build_summary(cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: Act
             "visible_max_mm": float(np.nanmax(worst)) if solved.any() else float("nan"),
             "visible_median_mm": float(np.nanmedian(err)) if present.any() else float("nan"),
             "filled_frames": int(rec.filled_frames.sum()),
-            "d_filled_mm": rec.d_filled_mm,
+            "filled_sigma_mm_median": (float(np.nanmedian(rec.filled_sigma_mm)) if rec.filled_sigma_mm is not None
+                                       and np.isfinite(rec.filled_sigma_mm).any() else None),
         },
         "gaps": dict(gaps or {}),
         "cameras": {c.name: {"video_fps": c.video_fps, "image_size": list(c.camera.image_size),

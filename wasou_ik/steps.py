@@ -198,7 +198,9 @@ class IKInput:
     onto the visible joints, or the copy pose itself with ``align=False``); ``copy`` the copy
     baseline of §7.1 (suit pose at the matched time, head-aligned); ``targets_mm``
     ``(F, |J'|, 3)`` the kimono's visible joints (NaN = missing); ``frames``/``fps`` the kimono
-    frames the IK solves; ``doubtful`` ``(F,)`` bool, the frames whose time map the matching
+    frames the IK solves; ``filled`` ``(F, |J'|)`` the gap-filled targets and ``filled_sigma_mm``
+    their cross-validated σ (:class:`wasou_ik.gap_filling.GapFill`; soft targets in the IK);
+    ``doubtful`` ``(F,)`` bool, the frames whose time map the matching
     flagged (their IK status becomes ``doubtful_ref``); ``prior`` the pose model's prediction of
     the hidden joints (``None``: the IK uses the matched pose alone).
     """
@@ -213,6 +215,7 @@ class IKInput:
     frames: np.ndarray
     fps: float
     filled: np.ndarray | None = None
+    filled_sigma_mm: np.ndarray | None = None
     doubtful: np.ndarray | None = None
     prior: PosePrior | None = None
 
@@ -235,6 +238,7 @@ def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = Non
     """
     from .gap_filling import GapFill as GapFillResult
     from .gap_filling import GapLimits as _Limits
+    from .gap_filling import merge_sigma as _merge_sigma
     from .gap_filling import fill_gaps as _fill
     from .gap_filling import matched_suit_donor
 
@@ -245,7 +249,8 @@ def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = Non
         if rig.reference in joints:  # the carrier of the pattern: its gaps up to either limit by spline
             ref_limit = max(limits.spline_max_frames, limits.pattern_max_frames)
             head = _fill(out.take, (rig.reference,), _Limits(ref_limit, 0))
-            out = GapFillResult(take=head.take, gaps=out.gaps + head.gaps, limits=limits)
+            out = GapFillResult(take=head.take, gaps=out.gaps + head.gaps, limits=limits,
+                                sigma_mm=_merge_sigma(out.sigma_mm, head.sigma_mm))
     else:
         others = tuple(j for j in joints if j != rig.reference)
         donor = matched_suit_donor(suit, corr.suit_time(kimono.frames), others, rig.reference,
@@ -260,9 +265,11 @@ def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = Non
 
 
 def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, corr: Correspondence, rig: Rig,
-               *, align: bool = True, pose_model: bool = True) -> IKInput:
+               *, align: bool = True, pose_model: bool = True, gaps: GapFill | None = None) -> IKInput:
     """The one IK preparation: copy poses at the matched suit times, re-oriented (``align``), and
     (``pose_model``) the suit-take pose model's prediction of every kimono frame's hidden joints.
+    ``gaps``: the gap filling that made ``kimono`` (:func:`fill_gaps`), whose σ turns the filled
+    targets into soft ones (without it, filled targets are held like measured ones).
 
     A rig without its IK tables gets one warning line naming the joints and the defaults used."""
     from .actor.casadi_fk import casadi_fk
@@ -297,9 +304,11 @@ def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, c
                                                            rig.children(rig.root)))
         except InputError as exc:  # e.g. a suit take too short to learn from: the matched pose alone
             log.warning("no pose model (%s): the IK uses the matched pose alone", exc)
+    filled = kimono.select(list(rig.visible)).filled
+    fill_sigma = None if gaps is None or filled is None else gaps.sigma_of(rig.visible)
     return IKInput(rig=rig, actor=actor, fk=fk, layout=layout, reference=ref, copy=copy, targets_mm=targets,
                    frames=np.asarray(kimono.frames, dtype=np.int64), fps=float(kimono.fps),
-                   filled=kimono.select(list(rig.visible)).filled,
+                   filled=filled, filled_sigma_mm=fill_sigma,
                    doubtful=np.asarray(corr.flagged(kimono.frames), bool), prior=prior)
 
 
@@ -315,14 +324,15 @@ def posture_weights(rig: Rig, posture_weight: float | None = None) -> PostureWei
 
 def solve_ik(ik: IKInput, *, d_mm: float = 5.0, mode: str = "frame", weights: PostureWeights | None = None,
              settings: IpoptSettings | None = None, window: int = 20, overlap: int = 6,
-             progress: ProgressFn | None = None, d_filled_mm: float | None = None, prior: bool = True,
+             progress: ProgressFn | None = None, prior: bool = True,
              prior_tau: float | None = None, match_sigma_per_mm: float | None = None) -> Reconstruction:
     """STEP 3 on a prepared take: every rig joint of every kimono frame, visible joints within ``d``.
 
     ``mode`` names the solver of :mod:`wasou_ik.ik.solver` (``"frame"``: IPOPT per frame;
     ``"trajectory"``: IPOPT over windows of ``window`` frames overlapping by ``overlap``);
     ``weights`` default to the rig's (:func:`posture_weights`); gap-filled targets (``ik.filled``)
-    are held within ``d_filled_mm`` (default ``d_mm``) and marked in the result. With ``ik.prior``
+    are soft targets with their σ (``ik.filled_sigma_mm``, :func:`wasou_ik.ik.solution.target_weights`)
+    and marked in the result. With ``ik.prior``
     the pose-model term of :mod:`wasou_ik.ik.prior_term` joins the objective (``prior=False``: the
     matched pose alone) at scale ``prior_tau`` (default ``PRIOR_TAU``), and the reconstruction
     carries ``sigma_mm``: the fused σ of the hidden joints (``κ = match_sigma_per_mm``, default
@@ -338,7 +348,7 @@ def solve_ik(ik: IKInput, *, d_mm: float = 5.0, mode: str = "frame", weights: Po
     use_prior = ik.prior is not None and prior
     tau = PRIOR_TAU if prior_tau is None else prior_tau
     problem = IKProblem(ik.reference.q, ik.reference.positions_mm, ik.targets_mm, ik.frames, ik.fps, d_mm,
-                        filled=ik.filled, d_filled_mm=d_filled_mm, prior_mm=ik.prior.mean_mm if use_prior else None,
+                        filled=ik.filled, filled_sigma_mm=ik.filled_sigma_mm, prior_mm=ik.prior.mean_mm if use_prior else None,
                         prior_inv_s=ik.prior.inv_scales(float(tau)) if use_prior else None)
     rec = mark_doubtful(solver.reconstruct(problem), ik.doubtful)
     if not use_prior:

@@ -90,7 +90,8 @@ def cobyla_comparison(ik: IKInput, rec: Reconstruction, truth_mm: np.ndarray, n:
     idx = sample_indices(rec.n_frames, n)
     solver = make_solver("cobyla", ik.fk, ik.layout, tuple(rig.joints), tuple(rig.visible),
                          weights if weights is not None else posture_weights(rig), settings=settings)
-    problem = IKProblem(ik.copy.q, ik.copy.positions_mm, ik.targets_mm, ik.frames, ik.fps, d).subset(idx)
+    problem = IKProblem(ik.copy.q, ik.copy.positions_mm, ik.targets_mm, ik.frames, ik.fps, d, filled=ik.filled,
+                        filled_sigma_mm=ik.filled_sigma_mm).subset(idx)
     cr = solver.reconstruct(problem)
     fig = figures(cr.positions, truth_mm[idx], rig.joints, rig.hidden, rig.visible, d, cr.visible_error_mm,
                   ik_flagged_frames=int(cr.ik_flagged.sum()),

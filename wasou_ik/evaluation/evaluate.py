@@ -158,7 +158,7 @@ def prepare_pair(suit: Take, second: Take, rig: Rig, *, match_fps: float | None 
         kimono = filled.take
         secs["gaps"] += time.perf_counter() - t0
     t0 = time.perf_counter()
-    ik = steps.prepare_ik(actor, suit, fit, kimono, corr, rig, align=align)
+    ik = steps.prepare_ik(actor, suit, fit, kimono, corr, rig, align=align, gaps=filled)
     secs["reference"] = time.perf_counter() - t0
     return PairContext(rig=rig, suit=suit, second=second, q_suit=fit.q, correspondence=corr, ik=ik,
                        truth_mm=np.array(second.positions), seconds=secs, gaps=filled)
@@ -208,10 +208,10 @@ class Evaluation:
 def evaluate_pair(suit: Take, second: Take, rig: Rig, *, d_mm: float = 5.0, mode: str = "frame", cobyla: int = 0,
                   weights: PostureWeights | None = None, settings: IpoptSettings | None = None,
                   match_fps: float | None = None, solver: str = "trws", window: int = 20, overlap: int = 6,
-                  ctx: PairContext | None = None, gaps: GapLimits | None = None,
-                  d_filled_mm: float | None = None) -> tuple[Evaluation, Reconstruction, PairContext]:
+                  ctx: PairContext | None = None,
+                  gaps: GapLimits | None = None) -> tuple[Evaluation, Reconstruction, PairContext]:
     """The whole evaluation (see the module docstring); ``gaps`` fills the kimono take's visible
-    gaps (:func:`wasou_ik.steps.fill_gaps`), held within ``d_filled_mm`` by the IK."""
+    gaps (:func:`wasou_ik.steps.fill_gaps`; soft targets with their σ in the IK)."""
     if cobyla < 0:
         raise InputError("evaluation", "cobyla", f"number of frames must be >= 0, got {cobyla}")
     require_truth(second if ctx is None else ctx.second, rig)
@@ -220,7 +220,7 @@ def evaluate_pair(suit: Take, second: Take, rig: Rig, *, d_mm: float = 5.0, mode
     secs = dict(ctx.seconds)
     t0 = time.perf_counter()
     rec = steps.solve_ik(ctx.ik, d_mm=d_mm, mode=mode, weights=weights, settings=settings, window=window,
-                         overlap=overlap, d_filled_mm=d_filled_mm)
+                         overlap=overlap)
     secs["ik"] = time.perf_counter() - t0
     d = rec.d_mm
     joints = rig.joints

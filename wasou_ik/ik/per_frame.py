@@ -28,7 +28,7 @@ from .layout import QLayout
 from .posture import PostureWeights
 from .problem import FrameModel
 from .result import FILLED, INFEASIBLE, NO_TARGETS, OK, PARTIAL, SOLVER_FAILED, Reconstruction, within_d
-from .solution import FrameSolution, IKProblem, assemble, check_d
+from .solution import FrameSolution, IKProblem, assemble, check_d, target_weights
 
 log = logging.getLogger(__name__)
 
@@ -85,19 +85,6 @@ class IpoptSettings:
             "bound_push": self.bound_push, "bound_frac": self.bound_push,
         }
         return {"ipopt": ipopt, "print_time": False, "expand": True, "error_on_fail": False}
-
-
-def target_bounds(n_visible: int, d_mm: float, filled: np.ndarray | None,
-                  d_filled_mm: float | None) -> tuple[np.ndarray, np.ndarray]:
-    """Per-target bound ``d_j`` (mm) and mask weight ``m_j`` (:mod:`.problem`): ``(d, 1)`` for a
-    measured target, ``(d_f, d / d_f)`` for a filled one."""
-    bound = np.full(n_visible, float(d_mm))
-    weight = np.ones(n_visible)
-    if filled is not None and d_filled_mm is not None:
-        f = np.asarray(filled, bool)
-        bound[f] = float(d_filled_mm)
-        weight[f] = float(d_mm) / float(d_filled_mm)
-    return bound, weight
 
 
 class FrameSolver:
@@ -193,20 +180,21 @@ class FrameSolver:
 
     def solve_frame(self, q_ref: np.ndarray, x_ref_mm: np.ndarray, targets_mm: np.ndarray, d_mm: float,
                     x0: np.ndarray | None = None, filled: np.ndarray | None = None,
-                    d_filled_mm: float | None = None, prior_mm: np.ndarray | None = None,
+                    filled_sigma_mm: np.ndarray | None = None, prior_mm: np.ndarray | None = None,
                     prior_inv_s: np.ndarray | None = None) -> FrameSolution:
         """Solve one frame (``seconds`` is left 0: :meth:`solve` times the call).
 
-        ``filled`` ``(|J'|,)`` marks gap-filled targets: held within ``d_filled_mm`` (default
-        ``d_mm``) and weighted ``(d_mm / d_filled_mm)²`` in the objective (:mod:`.problem`);
+        ``filled`` ``(|J'|,)`` marks gap-filled targets, ``filled_sigma_mm`` their σ: soft
+        targets without a bound (:func:`.solution.target_weights`);
         ``prior_*``: the pose-model prior of the frame (:class:`.solver.IKProblem`).
         """
-        bound, weight = target_bounds(len(targets_mm), d_mm, filled, d_filled_mm)
+        weight, bound = target_weights(len(targets_mm), d_mm, filled, filled_sigma_mm)
         p, present = self.model.pack(q_ref, x_ref_mm, targets_mm, prior_mm, prior_inv_s, target_weight=weight)
         if not present.any():
             return FrameSolution(q=np.full(self.model.layout.nq, np.nan), status=NO_TARGETS,
                                  error_mm=np.full(len(self.visible), np.nan))
-        ubg = np.where(present, weight * bound**2, np.inf)
+        bounded = present & np.isfinite(bound)  # a soft (filled) target has no bound
+        ubg = np.where(bounded, weight * np.where(bounded, bound, 0.0) ** 2, np.inf)
         start = self.reference_x(q_ref) if x0 is None else x0
         if self.settings.lm_iterations > 0:
             start = self.predict(start, p)
@@ -215,7 +203,7 @@ class FrameSolver:
         statuses = [str(st.get("return_status", ""))]
 
         def within(e: np.ndarray) -> bool:
-            return bool(within_d(e[present], bound[present]))
+            return bool(within_d(e[bounded], bound[bounded])) if bounded.any() else True
 
         status = OK if present.all() else PARTIAL
         if status == OK and filled is not None and np.any(np.asarray(filled, bool) & present):
@@ -225,7 +213,7 @@ class FrameSolver:
             x2, st2, err2 = self._run(self.solver, start2, p, ubg)
             iters += int(st2.get("iter_count", 0))
             statuses.append("retry:" + str(st2.get("return_status", "")))
-            if within(err2) or np.nanmax(err2[present]) < np.nanmax(err[present]):
+            if within(err2) or np.nanmax(err2[bounded]) < np.nanmax(err[bounded]):
                 x, st, err = x2, st2, err2
         if not within(err):
             x, st, err = self._run(self.solver, x, p, np.full_like(ubg, np.inf))
@@ -246,7 +234,9 @@ class FrameSolver:
                 x0 = self.model.x_from_q(prev_q, problem.q_ref[i])
             t0 = time.perf_counter()
             r = self.solve_frame(problem.q_ref[i], problem.x_ref_mm[i], problem.targets_mm[i], problem.d_mm, x0,
-                                 problem.filled_row(i), problem.d_filled_mm, *problem.prior_at(i))
+                                 problem.filled_row(i),
+                                 None if problem.filled_sigma_mm is None else problem.filled_sigma_mm[i],
+                                 *problem.prior_at(i))
             out.append(dataclasses.replace(r, seconds=time.perf_counter() - t0))
             prev_q = r.q if r.status in (OK, PARTIAL, FILLED) else None
             if self.progress is not None:
@@ -264,12 +254,13 @@ class FrameSolver:
 
 def solve_frames(solver: FrameSolver, q_ref: np.ndarray, x_ref_mm: np.ndarray, targets_mm: np.ndarray,
                  frames: np.ndarray, fps: float, d_mm: float = 5.0, filled: np.ndarray | None = None,
-                 d_filled_mm: float | None = None) -> Reconstruction:
+                 filled_sigma_mm: np.ndarray | None = None) -> Reconstruction:
     """Per-frame IK over ``K`` frames: :meth:`FrameSolver.reconstruct` of an :class:`IKProblem`.
 
     ``q_ref`` ``(K, nq)`` reference configurations, ``x_ref_mm`` ``(K, J, 3)`` their positions,
     ``targets_mm`` ``(K, V, 3)`` visible targets (NaN = missing) in the order of
-    ``solver.model.visible``; ``filled`` ``(K, V)`` marks gap-filled targets (:meth:`FrameSolver.solve_frame`).
+    ``solver.model.visible``; ``filled`` ``(K, V)`` marks gap-filled targets, ``filled_sigma_mm`` their σ
+    (:meth:`FrameSolver.solve_frame`).
     """
     return solver.reconstruct(IKProblem(q_ref, x_ref_mm, targets_mm, np.asarray(frames), fps, d_mm, filled=filled,
-                                        d_filled_mm=d_filled_mm))
+                                        filled_sigma_mm=filled_sigma_mm))

@@ -11,7 +11,8 @@ Unknowns ``x = (t, δ, θ)``:
 Parameters ``p`` (so the NLP is built and compiled once and every frame only changes numbers):
 the reference configuration ``q_ref``, its joint positions ``X^ref`` (mm), the visible targets
 ``X^c_j`` (mm), a mask ``m_j ∈ [0, 1]`` (1 for a measured target, 0 for one missing in that
-frame, ``d / d_f`` for a gap-filled one, :mod:`wasou_ik.gap_filling`), and the pose
+frame, ``min(1, σ_v / σ_j)`` for a gap-filled one with its cross-validated σ_j,
+:func:`.solution.target_weights`), and the pose
 model's prior on the hidden joints: means ``μ_h`` (mm) and inverse scales ``1/s_h`` (per mm; 0
 switches the term off, the default).
 
@@ -35,9 +36,9 @@ subject to the hard bound of §7.2 for every visible joint present in the frame,
 
     g_j(x) = m_j ‖X_j(x) − X^c_j‖^2 ≤ m_j d_j^2 \\quad (mm^2)
 
-with ``d_j = d`` for a measured target and the looser ``d_f`` (``[ik] d_filled_mm``) for a filled
-one, which also counts ``(d / d_f)^2`` as much in the objective: a target known to within ``d_f``
-weighs like a measured one known to within ``d``. A missing joint gets the upper bound ``+∞``
+with ``d_j = d`` for a measured target. A gap-filled target is not a measurement: it has no
+bound (``+∞``) and is a soft target, ``‖X_j − X^c_j‖² / σ_j^2`` in the objective (σ_v = σ
+above), so where the fill is unsure the priors carry the joint. A missing joint gets the upper bound ``+∞``
 (and ``m_j = 0``), and a re-solve "without the bound" sets every upper bound to ``+∞``. ``P`` is the posture term of :mod:`.posture` (the
 matched suit pose's prior), the last sum the pose-model prior of :mod:`.prior_term` (weights from
 the two priors' uncertainties).

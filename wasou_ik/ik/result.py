@@ -11,7 +11,7 @@ code  name                meaning
 3     ``no_targets``      every visible joint missing: not solved, positions NaN
 4     ``solver_failed``   IPOPT failed even without the bound; positions are its last iterate
 5     ``filled``          solved and within the bounds, every visible joint present, but some
-                          of them gap-filled (:mod:`wasou_ik.gap_filling`; held within ``d_f``)
+                          of them gap-filled (:mod:`wasou_ik.gap_filling`; soft targets, no bound)
 6     ``doubtful_ref``    solved and within the bounds, but the matching flagged this frame's time
                           map (plateau, jump or low confidence, :mod:`matching.diagnostics`):
                           the suit pose it started from may be the wrong moment
@@ -94,8 +94,10 @@ class Reconstruction:
         ``"frame"`` or ``"trajectory"``.
     filled:
         ``(F, |J'|)`` bool: the target was gap-filled, not measured (``None``: none was).
-    d_filled_mm:
-        The bound the filled targets were held to (``None``: ``d_mm``).
+    filled_sigma_mm:
+        ``(F, |J'|)`` the cross-validated σ (mm) of each filled target, which the IK held as a soft
+        target without a bound (:func:`.solution.target_weights`); NaN elsewhere; ``None``: the
+        filled targets (if any) were held like measured ones.
     sigma_mm:
         ``(F, J)`` uncertainty of every joint in mm (:mod:`.prior_term`: the fused σ of the
         pose model and the matched pose for hidden joints, 0 for measured visible joints, NaN
@@ -117,7 +119,7 @@ class Reconstruction:
     mode: str = "frame"
     sigma_mm: np.ndarray | None = None
     filled: np.ndarray | None = None
-    d_filled_mm: float | None = None
+    filled_sigma_mm: np.ndarray | None = None
 
     @property
     def n_frames(self) -> int:
@@ -154,10 +156,10 @@ class Reconstruction:
 
     @property
     def bound_mm(self) -> np.ndarray:
-        """``(F, |J'|)`` the bound each target was held to: ``d_mm``, ``d_filled_mm`` where filled."""
+        """``(F, |J'|)`` the bound each target was held to: ``d_mm``, ``+∞`` for a soft (filled, with a σ) one."""
         d = np.full(np.shape(self.visible_error_mm), float(self.d_mm))
-        if self.filled is not None and self.d_filled_mm is not None:
-            d[np.asarray(self.filled, bool)] = float(self.d_filled_mm)
+        if self.filled is not None and self.filled_sigma_mm is not None:
+            d[np.asarray(self.filled, bool)] = np.inf
         return d
 
     @property

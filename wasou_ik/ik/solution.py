@@ -44,9 +44,10 @@ class IKProblem:
     """``K`` frames to solve: ``q_ref`` ``(K, nq)`` reference configurations, ``x_ref_mm``
     ``(K, J, 3)`` their joint positions, ``targets_mm`` ``(K, |J'|, 3)`` visible targets (NaN =
     missing), ``frames`` ``(K,)`` frame numbers at ``fps``, and the bound ``d_mm``; ``filled``
-    ``(K, |J'|)`` marks gap-filled targets (:mod:`wasou_ik.gap_filling`), held within ``d_filled_mm``
-    (default ``d_mm``) and weighted ``(d_mm / d_filled_mm)²`` (:mod:`.problem`; the per-frame
-    solver; the others treat them as measured and still mark them); optionally the pose-model
+    ``(K, |J'|)`` marks gap-filled targets (:mod:`wasou_ik.gap_filling`) and ``filled_sigma_mm``
+    ``(K, |J'|)`` their cross-validated σ: every solver treats a filled target with a σ as a soft
+    target (no bound, weight :func:`target_weights`), one without a σ (``None``) as measured
+    (still marked); optionally the pose-model
     prior of :mod:`.prior_term` on the hidden joints: ``prior_mm`` ``(K, H, 3)`` means and
     ``prior_inv_s`` ``(K, H)`` inverse scales (per mm; ``None``: no prior term)."""
 
@@ -57,24 +58,41 @@ class IKProblem:
     fps: float
     d_mm: float = 5.0
     filled: np.ndarray | None = None
-    d_filled_mm: float | None = None
+    filled_sigma_mm: np.ndarray | None = None
     prior_mm: np.ndarray | None = None
     prior_inv_s: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "d_mm", check_d(self.d_mm))
-        if self.d_filled_mm is not None:
-            object.__setattr__(self, "d_filled_mm", check_d(self.d_filled_mm))
+        shape = np.shape(self.targets_mm)[:2]
         if self.filled is not None:
             f = np.asarray(self.filled, dtype=bool)
-            if f.shape != np.shape(self.targets_mm)[:2]:
-                raise InputError("IK", "filled", f"mask shape {f.shape} does not match the targets' "
-                                 f"{np.shape(self.targets_mm)[:2]}")
+            if f.shape != shape:
+                raise InputError("IK", "filled", f"mask shape {f.shape} does not match the targets' {shape}")
             object.__setattr__(self, "filled", f if f.any() else None)
+        if self.filled_sigma_mm is not None:
+            sg = np.asarray(self.filled_sigma_mm, dtype=float)
+            if sg.shape != shape:
+                raise InputError("IK", "filled_sigma_mm", f"shape {sg.shape} does not match the targets' {shape}")
+            if (sg[np.isfinite(sg)] <= 0).any():
+                raise InputError("IK", "filled_sigma_mm", "a filled target's σ must be positive (NaN = unknown)")
+            object.__setattr__(self, "filled_sigma_mm", None if self.filled is None else sg)
 
     def filled_row(self, i: int) -> np.ndarray | None:
         """``(|J'|,)`` filled marks of frame ``i`` (``None`` when nothing is filled)."""
         return None if self.filled is None else self.filled[i]
+
+    def target_weights(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(m, d_j)`` of frame row ``i``: each target's weight and bound (:func:`target_weights`)."""
+        return target_weights(self.targets_mm.shape[1], self.d_mm, self.filled_row(i),
+                              None if self.filled_sigma_mm is None else self.filled_sigma_mm[i])
+
+    @property
+    def soft(self) -> np.ndarray | None:
+        """``(K, |J'|)`` bool: targets held softly (filled, with a σ), not bounded (``None``: none)."""
+        if self.filled is None or self.filled_sigma_mm is None:
+            return None
+        return self.filled
 
     @property
     def n_frames(self) -> int:
@@ -87,6 +105,7 @@ class IKProblem:
         return replace(self, q_ref=self.q_ref[rows], x_ref_mm=self.x_ref_mm[rows], targets_mm=self.targets_mm[rows],
                        frames=np.asarray(self.frames)[rows],
                        filled=None if self.filled is None else self.filled[rows],
+                       filled_sigma_mm=None if self.filled_sigma_mm is None else self.filled_sigma_mm[rows],
                        prior_mm=None if self.prior_mm is None else self.prior_mm[rows],
                        prior_inv_s=None if self.prior_inv_s is None else self.prior_inv_s[rows])
 
@@ -95,6 +114,39 @@ class IKProblem:
         if self.prior_mm is None or self.prior_inv_s is None:
             return None, None
         return self.prior_mm[i], self.prior_inv_s[i]
+
+
+def target_weights(n_visible: int, d_mm: float, filled: np.ndarray | None,
+                   sigma_mm: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """Per-target weight ``m_j`` and bound ``d_j`` (mm) of one frame (:mod:`.problem`), the one rule
+    every solver uses for gap-filled targets.
+
+    A measured target: ``(1, d)``. A filled one with a cross-validated σ (``sigma_mm``,
+    :func:`wasou_ik.gap_filling.fill_sigma_mm`) is not a measurement but a soft target: no bound
+    (``d_j = +∞``) and the residual ``‖X_j − X̂_j‖ / σ_j`` in the objective, i.e.
+
+    .. math::
+
+        m_j = \\min\\left(1, \\frac{σ_v}{σ_j}\\right)
+
+    with ``σ_v`` the visible term's length scale (:data:`.posture.SIGMA_MM`): never more than a
+    measured target, and 0 (no pull at all) where σ is unknown (NaN). Filled without ``sigma_mm``
+    (``None``): as measured. (A scale ``τ σ_j`` like the pose-model prior's was tried, τ in
+    {0.5, 1, 2, 3}: leave-one-pair-out on the five shared pairs picks τ = 1 in four folds and 2 in
+    the dance fold, by 0.02 points of mean rise; so there is no scale: README, gaps section.)
+    """
+    from .posture import SIGMA_MM
+
+    weight = np.ones(n_visible)
+    bound = np.full(n_visible, float(d_mm))
+    if filled is not None and sigma_mm is not None:
+        f = np.asarray(filled, bool)
+        sg = np.asarray(sigma_mm, float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            m = np.where(np.isfinite(sg) & (sg > 0), np.minimum(1.0, SIGMA_MM / sg), 0.0)
+        weight[f] = m[f]
+        bound[f] = np.inf
+    return weight, bound
 
 
 def check_d(d_mm: float) -> float:
@@ -134,4 +186,5 @@ def assemble(solver: IKSolver, problem: IKProblem, solutions: Sequence[FrameSolu
                           iterations=np.array([s.iterations for s in solutions], dtype=np.int64),
                           seconds=np.array([s.seconds for s in solutions], dtype=float), mode=solver.name,
                           filled=None if problem.filled is None else problem.filled & np.isfinite(err),
-                          d_filled_mm=problem.d_filled_mm if problem.filled is not None else None)
+                          filled_sigma_mm=None if problem.soft is None else
+                          np.where(problem.filled & np.isfinite(err), problem.filled_sigma_mm, np.nan))

@@ -9,7 +9,8 @@ with unknowns ``x_1 … x_W`` (each as in :mod:`.problem`):
         + s \\sum_{n=2}^{W-1} ‖θ_{n+1} − 2θ_n + θ_{n−1}‖^2
 
 subject to the same hard bounds ``m_{n,j} ‖X_j(x_n) − X^c_{n,j}‖² ≤ d²`` for every frame and every
-visible joint present, and the joint limits. ``f`` is the per-frame objective (visible term +
+visible joint present, and the joint limits; gap-filled targets are soft, as in the per-frame
+solver (:func:`.solution.target_weights`). ``f`` is the per-frame objective (visible term +
 posture term) and ``θ`` the revolute angles (rad). (A term on the root translation's acceleration
 was tried and dropped: combined with the angle term it made IPOPT's inertia correction diverge on
 this badly scaled problem; the root follows the smoothed limbs through the visible targets.)
@@ -32,7 +33,7 @@ import casadi as ca
 import numpy as np
 
 from .per_frame import FrameSolver
-from .result import INFEASIBLE, NO_TARGETS, OK, PARTIAL, Reconstruction, within_d
+from .result import FILLED, INFEASIBLE, NO_TARGETS, OK, PARTIAL, Reconstruction, within_d
 from .solution import FrameSolution, IKProblem, assemble
 
 from .buffered import raise_if_interrupted
@@ -106,7 +107,8 @@ def solve_trajectory(ts: TrajectorySolver, q_ref: np.ndarray, x_ref_mm: np.ndarr
 
 
 def _solve_windows(ts: TrajectorySolver, problem: IKProblem) -> list[FrameSolution]:
-    q_ref, x_ref_mm, targets_mm, d = problem.q_ref, problem.x_ref_mm, problem.targets_mm, problem.d_mm
+    q_ref, x_ref_mm, targets_mm = problem.q_ref, problem.x_ref_mm, problem.targets_mm
+    filled = problem.filled
     overlap = ts.overlap
     fs = ts.fs
     m = fs.model
@@ -120,10 +122,14 @@ def _solve_windows(ts: TrajectorySolver, problem: IKProblem) -> list[FrameSoluti
     ist = [""] * k
     params = []
     present = np.zeros((k, v), dtype=bool)
-    for i in range(k):
-        p, pr = m.pack(q_ref[i], x_ref_mm[i], targets_mm[i], *problem.prior_at(i))
+    bound = np.zeros((k, v))
+    for i in range(k):  # the one rule for filled targets (solution.target_weights): soft, no bound
+        weight, bound[i] = problem.target_weights(i)
+        p, pr = m.pack(q_ref[i], x_ref_mm[i], targets_mm[i], *problem.prior_at(i), target_weight=weight)
         params.append(p)
         present[i] = pr
+    bounded = present & np.isfinite(bound)
+    ubg_all = np.where(bounded, np.where(bounded, bound, 0.0) ** 2, np.inf)  # weight 1 on every bounded target
     params = np.array(params)
     # start every window from the per-frame solutions (feasible, near the optimum): the window
     # NLP then only trades the per-frame optimum against smoothness
@@ -144,7 +150,7 @@ def _solve_windows(ts: TrajectorySolver, problem: IKProblem) -> list[FrameSoluti
                 x0[n] = m.x_from_q(start_q[i], q_ref[i])
             else:
                 x0[n] = fs.reference_x(q_ref[i])
-        ubg = np.where(present[a:b], d**2, np.inf)
+        ubg = ubg_all[a:b].copy()
         solver = ts.nlp_solver(w)
         released = np.zeros(w, dtype=bool)
         tot_it = 0
@@ -158,7 +164,7 @@ def _solve_windows(ts: TrajectorySolver, problem: IKProblem) -> list[FrameSoluti
             names.append(str(st.get("return_status", "")))
             xw = np.array(sol["x"]).reshape(w, m.nx)
             err = np.array([np.array(fs.dist(xw[n], params[a + n])).ravel() for n in range(w)])
-            viol = present[a:b].any(axis=1) & ~within_d(np.where(present[a:b], err, np.nan), d) & ~released
+            viol = bounded[a:b].any(axis=1) & ~within_d(np.where(bounded[a:b], err, np.nan), bound[a:b]) & ~released
             if not viol.any():
                 break
             released |= viol
@@ -186,8 +192,10 @@ def _solve_windows(ts: TrajectorySolver, problem: IKProblem) -> list[FrameSoluti
                 status[i] = start_status[i]
             elif released[n]:
                 status[i] = INFEASIBLE
+            elif not present[i].all():
+                status[i] = PARTIAL
             else:
-                status[i] = OK if present[i].all() else PARTIAL
+                status[i] = FILLED if filled is not None and filled[i].any() else OK
         prev_sol = {i: x for i, x in prev_sol.items() if i >= b - overlap}
     out = []
     for i in range(k):
