@@ -69,6 +69,31 @@ def add_take_arguments(parser: argparse.ArgumentParser, fps: bool = True) -> Non
         parser.add_argument("--fps", type=float, default=None, help="frame rate of the file when it does not state it")
 
 
+def add_gap_arguments(parser: argparse.ArgumentParser) -> None:
+    """The take file's ``[gaps]`` settings as options (same names, same defaults: ``wasou_ik.config.GapsSection``)."""
+    from ..config import GapsSection
+
+    d = GapsSection()
+    parser.add_argument("--spline-max-frames", type=int, default=d.spline_max_frames, metavar="N",
+                        help="[gaps] fill gaps of the visible joints up to N frames by spline, each filled sample a "
+                             "soft target with its cross-validated sigma; 0 = none (default %(default)s)")
+    parser.add_argument("--pattern-max-frames", type=int, default=d.pattern_max_frames, metavar="N",
+                        help="[gaps] longer gaps up to N frames from the matched suit motion; 0 = none "
+                             "(default %(default)s)")
+
+
+def gap_limits(args: argparse.Namespace):
+    """The :class:`~wasou_ik.gap_filling.GapLimits` of :func:`add_gap_arguments` (``None`` = no filling)."""
+    from ..gap_filling import GapLimits
+
+    for opt in ("spline_max_frames", "pattern_max_frames"):
+        if getattr(args, opt) < 0:
+            raise InputError("--" + opt.replace("_", "-"), opt, f"must be >= 0 frames, got {getattr(args, opt)}")
+    if not args.spline_max_frames and not args.pattern_max_frames:
+        return None
+    return GapLimits(args.spline_max_frames, args.pattern_max_frames)
+
+
 def take_options(args: argparse.Namespace, frames: str | None = None, option: str = "--frames",
                  drop_tpose: bool = True) -> TakeOptions:
     """The :class:`~wasou_ik.steps.TakeOptions` of :func:`add_take_arguments` (+ a crop ``A:B``)."""

@@ -5,13 +5,16 @@
     wasou-ik evaluate SUIT SECOND [--rig R] [--map M] [--unit U] [--up-axis A] [--fps F]
                       [--suit-frames a:b] [--second-frames a:b]
                       [--d 5] [--mode frame|trajectory] [--cobyla N] [--match-fps F]
-                      [--solver trws|dp] [--window 20] [--overlap 6] [--out DIR [--force]] [--json]
+                      [--solver trws|dp] [--window 20] [--overlap 6]
+                      [--spline-max-frames 60] [--pattern-max-frames 0] [--out DIR [--force]] [--json]
 
 SECOND must carry every rig joint: every joint the kimono hides is removed from it, the takes are
 matched on the visible joints, the hidden joints are reconstructed by IK (hard bound ``d`` mm on
 the visible joints) and compared with the hidden truth. Frame ranges are the files' own frame
 numbers (``a`` inclusive, ``b`` exclusive); without a range a leading T-pose that the reader
-detected is cropped. ``--json`` prints one object with ``occluded_mpjpe_mm``, ``per_joint_mm``,
+detected is cropped. Gaps in the visible joints are filled as in ``wasou-ik run`` (the take file's
+``[gaps]`` settings, same names and defaults; both 0 = no filling) and reported in the ``gaps`` block.
+``--json`` prints one object with ``occluded_mpjpe_mm``, ``per_joint_mm``,
 ``visible_max_mm``, ``frames``, ``infeasible_frames``, ``ik_flagged_frames`` (frames the IK flags:
 partial, infeasible, not solved), ``match_doubtful_frames`` (solved, but the matching flagged the
 reference: ``doubtful_ref``), ``seconds`` (per stage) and ``baselines``
@@ -28,7 +31,7 @@ from pathlib import Path
 
 from ..atomic import atomic_dir, claim_output
 from ..errors import InputError
-from ._common import add_take_arguments, help_text, read_take
+from ._common import add_gap_arguments, add_take_arguments, gap_limits, help_text, read_take
 
 
 
@@ -49,6 +52,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--solver", choices=("trws", "dp"), default="trws", help="matching solver (default %(default)s)")
     p.add_argument("--window", type=int, default=20, help="trajectory window in frames (default %(default)s)")
     p.add_argument("--overlap", type=int, default=6, help="trajectory window overlap (default %(default)s)")
+    add_gap_arguments(p)
     p.add_argument("--out", help="write the reconstruction and evaluation.json into this folder")
     p.add_argument("--force", action="store_true", help="replace an existing --out folder")
     p.add_argument("--json", action="store_true", help="print the figures as one JSON object on stdout")
@@ -68,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--window", "window", f"must be at least 3 frames, got {args.window}")
     if args.match_fps < 0:
         raise InputError("--match-fps", "fps", f"must be >= 0, got {args.match_fps}")
+    gaps = gap_limits(args)
     inputs = [args.suit, args.second, args.rig, args.name_map]
     claim = claim_output(args.out, inputs=inputs, force=args.force) if args.out else None  # before any work
     rig = rig_of(args.rig)
@@ -75,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
     second = read_take(args, args.second, args.second_frames, "--second-frames", drop_tpose=True)
     ev, rec, ctx = evaluate_pair(suit, second, rig, d_mm=args.d, mode=args.mode, cobyla=args.cobyla,
                                  match_fps=args.match_fps or None, solver=args.solver, window=args.window,
-                                 overlap=args.overlap)
+                                 overlap=args.overlap, gaps=gaps)
     out = ev.to_dict()
     if args.out:
         from ..ik.export import write_bvh, write_c3d, write_csv, write_npz
