@@ -13,7 +13,7 @@ from wasou_ik.rig import load_rig
 
 def test_evaluate_fills_gaps_like_run(shared_data, capsys, tmp_path):
     """A 30-frame right-wrist gap in a copy of cmu_slowwalk 007_05 (frames 1-200, NPZ): by default
-    ``evaluate`` fills it by spline like ``run`` (30 samples, status ``filled``, soft targets);
+    ``evaluate`` fills it like ``run`` (30 samples, status ``filled``, soft targets);
     with both limits 0 it is left missing (30 ``partial`` frames)."""
     rig = load_rig()
     suit = shared_data / "cmu_slowwalk" / "007_04.bvh"
@@ -25,8 +25,8 @@ def test_evaluate_fills_gaps_like_run(shared_data, capsys, tmp_path):
     args = ["evaluate", str(suit), str(path), "--json"]
     assert main(args) == 0
     filled = json.loads(capsys.readouterr().out)
-    assert filled["gaps"] == {"gaps": 1, "spline_samples": 30, "pattern_samples": 0, "missing_samples": 0,
-                              "longest_unfilled_gap": 0}
+    g = filled["gaps"]
+    assert g["gaps"] == 1 and g["spline_samples"] + g["pattern_samples"] == 30 and g["missing_samples"] == 0
     assert filled["status_counts"]["filled"] == 30 and not filled["status_counts"].get("partial")
     assert main(args + ["--spline-max-frames", "0", "--pattern-max-frames", "0"]) == 0
     bare = json.loads(capsys.readouterr().out)

@@ -55,6 +55,23 @@ def test_fill_sigma_is_the_error_of_the_same_fill_on_the_same_take():
     assert np.isnan(fill_sigma_mm(x, few, 30, spline_fill)).all()
 
 
+def test_the_cross_validation_picks_the_fill_that_is_exact():
+    """A cubic trajectory: the cubic spline is exact (σ 0) and chosen; a sine whose donor is the
+    truth plus a constant: the pattern fill is exact and beats every interpolant; without a donor
+    the best interpolant, with a σ > 0."""
+    from wasou_ik.gap_filling import best_interpolant
+
+    c = _cubic(200)
+    kind, sig = best_interpolant(c, np.ones(200, bool), 20)
+    assert kind == "cubic" and sig.max() < 1e-6
+    t = np.arange(300, dtype=float)
+    x = np.stack([300 * np.sin(t / 6.0), 100 * np.cos(t / 4.0), 900 + 0 * t], axis=1)
+    kind, sig = best_interpolant(x, np.ones(300, bool), 25, donor=x - [40.0, -10.0, 5.0])
+    assert kind == "pattern" and sig.max() < 1e-6
+    kind, sig = best_interpolant(x, np.ones(300, bool), 25)
+    assert kind in ("cubic", "akima", "pchip", "linear") and sig.min() > 0
+
+
 def test_fill_gaps_gives_every_filled_sample_its_sigma():
     x = _circle(400)
     g = np.array(x)
@@ -112,9 +129,10 @@ def test_fill_gaps_limits_methods_and_marks():
     f = got.filled_mask
     assert f[10:18, 0].all() and f[100:150, 0].all() and not f[:, 1].any()
     assert f.sum() == 8 + 50 and (got.measured[:, 0] == np.isfinite(x[:, 0])).all()
-    assert [g.method for g in out.gaps] == ["spline", "pattern", ""]
-    assert out.summary() == {"gaps": 3, "spline_samples": 8, "pattern_samples": 50, "missing_samples": 90,
-                             "longest_unfilled_gap": 90}
+    # the donor is the truth: the cross-validation picks it for the short gap too (σ 0, as the cubic's)
+    assert [g.method for g in out.gaps] in (["spline", "pattern", ""], ["pattern", "pattern", ""])
+    assert out.summary()["missing_samples"] == 90 and out.summary()["longest_unfilled_gap"] == 90
+    assert np.nanmax(out.sigma_mm) < 1e-6
     # without a donor only the spline fills
     sp = fill_gaps(take, ("w",), GapLimits(10, 60))
     assert sp.summary()["spline_samples"] == 8 and sp.summary()["pattern_samples"] == 0

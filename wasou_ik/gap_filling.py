@@ -4,9 +4,13 @@ Sleeves and props hide the wrist markers for a while; a visible joint then has *
 missing samples. A gap is filled in one of two ways, chosen by its length ``L`` (frames at the
 take's rate) against the limits of :class:`GapLimits`:
 
-* **spline** (``L ≤ spline_max_frames``, interior gaps only): a cubic spline (not-a-knot)
-  through the ``SPLINE_CONTEXT`` nearest measured samples on each side,
-  ``x(k) = S(k)`` for the missing frames ``k``.
+* **spline** (``L ≤ spline_max_frames``, interior gaps only): an interpolant ``S`` through the
+  ``SPLINE_CONTEXT`` nearest measured samples on each side, ``x(k) = S(k)`` for the missing
+  frames ``k``: the one of :data:`INTERPOLANTS` (not-a-knot cubic spline, Akima, monotone PCHIP
+  cubic, straight line) with the smallest cross-validated error on gaps of this length of this
+  joint in this take (:func:`best_interpolant`, the same cross-validation as the σ below), and
+  once the matching is known also the pattern fill below competes (a fast limb's one-second
+  gap may be better followed by the matched suit motion than by any interpolant).
 * **pattern** (``spline_max_frames < L ≤ pattern_max_frames``, or a gap at either end of the
   take): the suit's motion of the same joint over the matched suit times (the correspondence
   ``s(k)``), carried by the kimono's reference joint where it is measured,
@@ -18,7 +22,7 @@ take's rate) against the limits of :class:`GapLimits`:
   with ``T`` the matching's rigid map of the suit onto the kimono space (turn about the vertical
   and offset: the limb vectors turn with it); else, and for the reference joint itself,
   ``P_j(k) = T(X^m_j(s(k)))``, blended to the gap's edges: the misfit
-  ``r(k) = X^c_j(k) − P_j(k)``, measured around the gap, is carried across it by the same spline,
+  ``r(k) = X^c_j(k) − P_j(k)``, measured around the gap, is carried across it by the cubic spline,
 
   .. math::
 
@@ -45,9 +49,10 @@ filled by ``M`` exactly as the real gap was, and compared with the samples they 
     \\qquad k = 0 … L − 1,
 
 the root-mean-square 3-D error at position ``k`` of the gap (made symmetric: both edges are
-alike), which grows from the edges to the middle and with ``L``. Nothing is tuned: the only
-numbers are the count of placements and the fewest accepted (``CV_MIN_PLACEMENTS``; with fewer, the
-samples stay filled but their σ is NaN and the IK gives them no weight). The IK treats a filled
+alike), which grows from the edges to the middle and with ``L``. The method with the smallest
+mean ``σ²`` fills the gap. Nothing is tuned: the only numbers are the count of placements and
+the fewest accepted (``CV_MIN_PLACEMENTS``; with fewer, the samples stay filled but their σ is
+NaN and the IK gives them no weight). The IK treats a filled
 sample as a soft target with this σ (:mod:`wasou_ik.ik.problem`), not as a measurement.
 """
 
@@ -57,7 +62,7 @@ from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolator
 
 from .errors import InputError
 from .take import Take
@@ -106,6 +111,7 @@ class Gap:
     stop: int
     method: str  # "spline", "pattern" or "" (left missing)
     filled: int  # samples filled (a pattern fill skips frames whose donor is missing)
+    interpolant: str = ""  # the spline's interpolant (INTERPOLANTS), chosen by cross-validation
 
     @property
     def length(self) -> int:
@@ -148,11 +154,18 @@ class GapFill:
         return sum(g.length - g.filled for g in self.gaps)
 
     def then(self, later: "GapFill") -> "GapFill":
-        """This fill followed by ``later`` (run on this one's take): the gaps this one filled and
-        every gap of ``later``, ``later``'s take and limits."""
+        """This fill followed by ``later`` (run on this one's take, or on it with some joints'
+        fills undone and done again): every gap of ``later``, and the gaps this one filled in the
+        joints ``later`` has no gap in; ``later``'s take and limits; each joint's σ from the fill
+        that made its samples."""
+        redone = {g.joint for g in later.gaps}
         sigma = merge_sigma(self.sigma_mm, later.sigma_mm)
-        return GapFill(take=later.take, gaps=tuple(g for g in self.gaps if g.method) + later.gaps,
-                       limits=later.limits, sigma_mm=sigma)
+        if sigma is not None and self.sigma_mm is not None:
+            for j in redone:
+                c = later.take.index(j)
+                sigma[:, c] = np.nan if later.sigma_mm is None else later.sigma_mm[:, c]
+        return GapFill(take=later.take, gaps=tuple(g for g in self.gaps if g.method and g.joint not in redone)
+                       + later.gaps, limits=later.limits, sigma_mm=sigma)
 
     def summary(self) -> dict[str, int]:
         """Counts for a run summary: gaps, filled samples per method, samples left missing."""
@@ -177,20 +190,42 @@ def find_gaps(valid: np.ndarray) -> list[tuple[int, int]]:
     return [(int(a), int(b)) for a, b in zip(starts, stops)]
 
 
-def spline_fill(x: np.ndarray, start: int, stop: int, context: int = SPLINE_CONTEXT) -> np.ndarray:
-    """``(stop − start, 3)``: a cubic spline through the ``context`` nearest measured samples on each
-    side of the interior gap ``start:stop`` of the ``(F, 3)`` trajectory ``x``."""
-    ok = np.isfinite(x).all(axis=1)
+def _context_rows(ok: np.ndarray, start: int, stop: int, context: int) -> tuple[np.ndarray, np.ndarray]:
     before = np.flatnonzero(ok[:start])[-context:]
-    after = start + (stop - start) + np.flatnonzero(ok[stop:])[:context]
+    after = stop + np.flatnonzero(ok[stop:])[:context]
     if len(before) == 0 or len(after) == 0:
-        raise ValueError("spline_fill needs measured samples on both sides of the gap")
-    rows = np.concatenate([before, after])
-    if len(rows) < 4:
-        # too few points for a cubic: linear between the edges
-        t = (np.arange(start, stop) - before[-1]) / (after[0] - before[-1])
-        return x[before[-1]] * (1.0 - t[:, None]) + x[after[0]] * t[:, None]
-    return CubicSpline(rows.astype(float), x[rows], axis=0)(np.arange(start, stop, dtype=float))
+        raise ValueError("a spline fill needs measured samples on both sides of the gap")
+    return before, after
+
+
+def _linear(x: np.ndarray, before: np.ndarray, after: np.ndarray, start: int, stop: int) -> np.ndarray:
+    t = (np.arange(start, stop) - before[-1]) / (after[0] - before[-1])
+    return x[before[-1]] * (1.0 - t[:, None]) + x[after[0]] * t[:, None]
+
+
+def _interpolant_fill(kind: str) -> Callable[..., np.ndarray]:
+    def fill(x: np.ndarray, start: int, stop: int, context: int = SPLINE_CONTEXT) -> np.ndarray:
+        ok = np.isfinite(x).all(axis=1)
+        before, after = _context_rows(ok, start, stop, context)
+        rows = np.concatenate([before, after])
+        if kind == "linear" or len(rows) < 4:  # too few points for a cubic: linear between the edges
+            return _linear(x, before, after, start, stop)
+        cls = {"cubic": CubicSpline, "akima": Akima1DInterpolator, "pchip": PchipInterpolator}[kind]
+        return cls(rows.astype(float), x[rows], axis=0)(np.arange(start, stop, dtype=float))
+
+    fill.__name__ = f"{kind}_fill"
+    fill.__doc__ = f"``(stop − start, 3)``: the {kind} interpolant through the ``context`` nearest measured " \
+                   "samples on each side of the interior gap ``start:stop`` of the ``(F, 3)`` trajectory ``x``."
+    return fill
+
+
+#: The interpolants a spline-filled gap chooses from, by cross-validation (module docstring): the
+#: not-a-knot cubic spline, Akima's and the monotone (PCHIP) cubic, and the straight line.
+INTERPOLANTS: dict[str, Callable[..., np.ndarray]] = {k: _interpolant_fill(k) for k in ("cubic", "akima", "pchip",
+                                                                                         "linear")}
+
+#: The cubic spline (not-a-knot) fill; ``spline_fill(x, start, stop, context)``.
+spline_fill = INTERPOLANTS["cubic"]
 
 
 def pattern_fill(x: np.ndarray, donor: np.ndarray, start: int, stop: int, context: int = SPLINE_CONTEXT) -> np.ndarray:
@@ -295,6 +330,27 @@ def fill_sigma_mm(x: np.ndarray, measured: np.ndarray, length: int, fill: FillFn
     return np.sqrt(0.5 * (ms + ms[::-1]))
 
 
+def _pattern(donor: np.ndarray) -> FillFn:
+    return lambda xx, a, b: pattern_fill(xx, donor, a, b)
+
+
+def best_interpolant(x: np.ndarray, measured: np.ndarray, length: int,
+                     donor: np.ndarray | None = None) -> tuple[str, np.ndarray]:
+    """The interpolant of :data:`INTERPOLANTS` (or, given the joint's ``donor`` ``(F, 3)``, the
+    pattern fill, ``"pattern"``) with the smallest cross-validated mean square error on gaps of
+    ``length`` frames of this trajectory (:func:`fill_sigma_mm`), and its σ; the cubic spline with
+    σ = NaN when none can be cross-validated."""
+    best: tuple[float, str, np.ndarray] | None = None
+    cands: dict[str, FillFn] = dict(INTERPOLANTS)
+    if donor is not None:
+        cands[PATTERN] = _pattern(donor)
+    for kind, fn in cands.items():
+        sig = fill_sigma_mm(x, measured, length, fn)
+        if np.isfinite(sig).all() and (best is None or float(np.mean(sig**2)) < best[0]):
+            best = (float(np.mean(sig**2)), kind, sig)
+    return ("cubic", np.full(length, np.nan)) if best is None else (best[1], best[2])
+
+
 def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.ndarray | None = None) -> GapFill:
     """Fill the gaps of ``joints`` in ``take`` (module docstring); ``donor`` ``(F, len(joints), 3)``
     is the pattern for every frame (:func:`matched_suit_donor`), ``None`` = spline only.
@@ -315,29 +371,34 @@ def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.
         if not ok.any():
             continue
         measured = take.measured[:, c]
-        cv: dict[tuple[str, int], np.ndarray] = {}
+        cv: dict[tuple[str, int], tuple[str, np.ndarray]] = {}
         for start, stop in find_gaps(ok):
             n = stop - start
             interior = start > 0 and stop < take.n_frames
-            values = None
-            method = ""
-            if interior and n <= limits.spline_max_frames:
-                values, method = spline_fill(x, start, stop), SPLINE
+            kind, sig = "", np.full(n, np.nan)
+            if interior and n <= limits.spline_max_frames:  # the best of the interpolants (and the pattern)
+                if (SPLINE, n) not in cv:
+                    cv[SPLINE, n] = best_interpolant(x, measured, n, None if donor is None else donor[:, v])
+                kind, sig = cv[SPLINE, n]
             elif n <= limits.pattern_max_frames and donor is not None:
-                values, method = pattern_fill(x, donor[:, v], start, stop), PATTERN
+                if (PATTERN, n) not in cv:
+                    cv[PATTERN, n] = (PATTERN, fill_sigma_mm(x, measured, n, _pattern(donor[:, v])))
+                kind, sig = cv[PATTERN, n]
+            values = None
+            if kind == PATTERN:
+                values = pattern_fill(x, donor[:, v], start, stop)
+            elif kind:
+                values = INTERPOLANTS[kind](x, start, stop)
             got = 0
             if values is not None:
                 good = np.isfinite(values).all(axis=1)
                 pos[start:stop, c][good] = values[good]
                 filled[start:stop, c] |= good
+                sigma[start:stop, c][good] = sig[good]
                 got = int(good.sum())
-                if got and (method, n) not in cv:
-                    fn: FillFn = spline_fill if method == SPLINE else (
-                        lambda xx, a, b, d=donor[:, v]: pattern_fill(xx, d, a, b))
-                    cv[method, n] = fill_sigma_mm(x, measured, n, fn)
-                if got:
-                    sigma[start:stop, c][good] = cv[method, n][good]
-            gaps.append(Gap(joint=joint, start=start, stop=stop, method=method if got else "", filled=got))
+            method = "" if not got else PATTERN if kind == PATTERN else SPLINE
+            gaps.append(Gap(joint=joint, start=start, stop=stop, method=method, filled=got,
+                            interpolant=kind if method == SPLINE else ""))
     any_filled = bool(np.isfinite(sigma).any() or any(g.filled for g in gaps))
     return GapFill(take=replace(take, positions=pos, filled=filled), gaps=tuple(gaps), limits=limits,
                    sigma_mm=sigma if any_filled else None)

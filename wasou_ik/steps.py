@@ -225,9 +225,13 @@ def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = Non
     """Gap filling of the kimono take's visible joints (:mod:`wasou_ik.gap_filling`), in two calls:
 
     * before matching (no ``corr``): the gaps up to ``limits.spline_max_frames`` by spline, so
-      that the matching sees whole trajectories;
-    * after matching (``suit`` and ``corr``): the longer ones up to ``limits.pattern_max_frames``
-      from the matched suit motion, carried by the kimono's reference joint. The reference joint
+      that the matching sees whole trajectories (matching on the gapped take instead cost +8 % on
+      the slow walk and +25 % on the dance, README);
+    * after matching (``suit`` and ``corr``, ``kimono`` the first call's take): the first call's
+      fills of the joints other than the reference are undone and every gap is filled again, now
+      with the matched suit motion (carried by the kimono's reference joint) among the
+      cross-validated candidates of the short gaps, and as the fill of the longer ones up to
+      ``limits.pattern_max_frames`` (:func:`wasou_ik.gap_filling.fill_gaps`). The reference joint
       itself is filled by spline only: carried by the matching's rigid map instead, its fill was
       350-530 mm off on ``cmu_slowwalk`` (the two walks take different paths), and a wrong head
       misplaces the whole reference pose and every carried pattern; so its gaps up to either limit
@@ -241,6 +245,7 @@ def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = Non
     from .gap_filling import merge_sigma as _merge_sigma
     from .gap_filling import fill_gaps as _fill
     from .gap_filling import matched_suit_donor
+    from dataclasses import replace
 
     joints = tuple(j for j in rig.visible if j in kimono.joints)
     if corr is None or suit is None:
@@ -255,7 +260,14 @@ def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = Non
         others = tuple(j for j in joints if j != rig.reference)
         donor = matched_suit_donor(suit, corr.suit_time(kimono.frames), others, rig.reference,
                                    kimono.joint(rig.reference), to_kimono=corr.to_kimono_space)
-        out = _fill(kimono, others, limits, donor)
+        # the first call's fills of these joints are undone: each gap now chooses, by the same
+        # cross-validation, among the interpolants and the matched suit motion
+        cols = [kimono.index(j) for j in others]
+        pos, fill = np.array(kimono.positions), np.array(kimono.filled_mask)
+        undo = np.zeros_like(fill)
+        undo[:, cols] = fill[:, cols]
+        pos[undo] = np.nan
+        out = _fill(replace(kimono, positions=pos, filled=fill & ~undo), others, limits, donor)
     if out.gaps:
         s = out.summary()
         log.info("%s: gap filling: %d spline and %d pattern samples filled, %d left missing (longest gap %d frames)",
