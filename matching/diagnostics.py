@@ -38,7 +38,10 @@ time for this purpose). ``s(c)`` is the dense map's suit time of kimono frame ``
   take, the shape map compares shapes frame by frame; where they disagree by more than the
   flags' time scale, at least one of them is wrong, and the map is doubtful. On the five shared
   pairs the MRF's frames more than 0.5 s off the whole-body oracle are 99-100 % flagged this way,
-  the others 0 % (``scripts/bench_matching.py --case pairs``).
+  the others 0 % (``scripts/bench_matching.py --case pairs``). Where the shape map holds one suit
+  moment for seconds (a pose close to every frame: ``131_01``'s standing start, ``005_19``'s end),
+  the flag says that the body shapes do not confirm the MRF's progression, not that the shape map
+  is right.
 """
 
 from __future__ import annotations

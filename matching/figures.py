@@ -69,7 +69,7 @@ def plot_time_map(corr: Correspondence, path: str | Path, truth: np.ndarray | No
     """Kimono frame -> suit frame: the dense map, every joint's labels, and the true map if given.
 
     Kimono frames whose map is flagged (:mod:`matching.diagnostics`: plateau, jump, low
-    confidence) are shaded: their reference pose is doubtful.
+    confidence, disagree) are shaded: their reference pose is doubtful.
     """
     import matplotlib
 
