@@ -10,15 +10,23 @@ kept only as ground truth; takes loaded as ``wasou-ik evaluate`` does, leading T
 * **fused**: the IK with both priors (the default), at the ``τ`` chosen leave-one-pair-out.
 
 Columns: occluded MPJPE (mm) overall and per joint group (legs, arms, torso), ratio to copy, and
-for the fused IK the share of frames with every visible joint within d, flagged frames, IK median
-ms per frame (matched IK and fused in the same run), and the σ calibration: the share of
+for the IK the share of frames with every visible joint within d, the frames the IK flags
+(``ik_flagged``: partial, infeasible, unsolved) and those with a doubtful reference (the
+matching's flags, ``doubtful_ref``), and for the fused IK the σ calibration: the share of
 hidden-joint errors below 2σ.
+
+**Speed**, matched IK against fused IK (shipped ``τ``) on the same frames: the two are solved
+alternately :data:`TIMING_REPEATS` times per pair and each keeps the smallest of its per-frame
+medians (the least disturbed by other processes on a shared machine); printed with the mean
+IPOPT iterations per frame and the ratio.
 
 **Leave-one-pair-out.** The two numbers set on these pairs, ``τ`` (the pose-model term's scale)
 and ``κ`` (the matched pose's σ per mm of visible-limb misfit), are chosen for each pair on the
-other four only: ``τ`` minimises their mean ratio to copy, ``κ`` brings their mean 2σ coverage
-closest to :data:`COVERAGE_AIM`. The table prints the held-out choice next to each pair's figures;
-the shipped defaults (``PRIOR_TAU``, ``MATCH_SIGMA_PER_MM``) are printed with the all-pairs choice.
+other four only (:func:`held_out`): ``τ`` minimises their mean ratio to copy; ``κ`` minimises the
+largest distance of their 2σ coverages from :data:`COVERAGE_AIM` (the 85-99 % band is asked of
+every pair, so the choice must suit each, not their mean). The table prints the held-out choice
+next to each pair's figures; the shipped defaults (``PRIOR_TAU``, ``MATCH_SIGMA_PER_MM``) are
+printed with the all-pairs choice.
 
 Usage::
 
@@ -32,6 +40,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -51,6 +60,32 @@ KAPPAS = (0.15, 0.2, 0.25, 0.3, 0.4, 0.5, 0.6, 0.8)
 
 GROUPS = ("legs", "arms", "torso")
 
+#: Alternate matched / fused solves per pair for the speed comparison.
+TIMING_REPEATS = 3
+
+
+def held_out(names: list[str], candidates: Sequence[float], score: Callable[[list[str], float], float]) -> dict[str, float]:
+    """Leave-one-pair-out choice: for each pair the candidate minimising ``score(other pairs, c)``
+    (all pairs when there is only one); the first candidate wins a tie."""
+    out = {}
+    for n in names:
+        pool = [m for m in names if m != n] or list(names)
+        out[n] = min(candidates, key=lambda c: score(pool, c))
+    return out
+
+
+def paired_timing(ik, tau: float, repeats: int = TIMING_REPEATS) -> tuple[float, float, float, float]:
+    """``(matched ms, fused ms, matched iterations, fused iterations)``: per-frame median wall time
+    (smallest over ``repeats`` alternate solves) and mean IPOPT iterations per frame."""
+    best = {False: float("inf"), True: float("inf")}
+    iters = {}
+    for _ in range(repeats):
+        for prior in (False, True):
+            rec = steps.solve_ik(ik, prior=prior, prior_tau=tau)
+            best[prior] = min(best[prior], 1e3 * float(np.median(rec.seconds)))
+            iters[prior] = float(np.mean(rec.iterations))
+    return best[False], best[True], iters[False], iters[True]
+
 
 def joint_group(joint: str) -> str:
     """legs (pelvis, knee, toes), arms (clavicle, shoulder, elbow) or torso (hip, spine, neck, head top)."""
@@ -68,7 +103,7 @@ class Row:
     err: np.ndarray
     within: float = float("nan")
     flagged: int = 0
-    ms: float = float("nan")
+    doubtful: int = 0
 
 
 def main() -> int:
@@ -86,6 +121,7 @@ def main() -> int:
     res: dict[str, dict[str, Row]] = {}
     fused_by_tau: dict[str, dict[float, Row]] = {}
     sig_parts: dict[str, dict[float, tuple[np.ndarray, np.ndarray]]] = {}
+    timing: dict[str, tuple[float, float, float, float]] = {}
     t_all = time.perf_counter()
     for name in names:
         s_path, k_path = PAIRS[name]
@@ -101,16 +137,17 @@ def main() -> int:
         rows = {"copy": Row(err(ctx.copy_poses.positions_mm))}
         matched = steps.solve_ik(ik, prior=False)
         rows["matched IK"] = Row(err(matched.positions), float(matched.within_bound().mean()),
-                                 int(matched.ik_flagged.sum()), 1e3 * float(np.median(matched.seconds)))
+                                 int(matched.ik_flagged.sum()), int(matched.match_doubtful.sum()))
         rows["pose model"] = Row(np.linalg.norm(ik.prior.mean_mm - truth, axis=2))
         fused_by_tau[name] = {}
         sig_parts[name] = {}
         for tau in taus:
             rec = steps.solve_ik(ik, prior_tau=tau)
             fused_by_tau[name][tau] = Row(err(rec.positions), float(rec.within_bound().mean()),
-                                          int(rec.ik_flagged.sum()), 1e3 * float(np.median(rec.seconds)))
+                                          int(rec.ik_flagged.sum()), int(rec.match_doubtful.sum()))
             sig_parts[name][tau] = (ik.prior.sigma_mm, ik.prior.misfit_mm)
         res[name] = rows
+        timing[name] = paired_timing(ik, PRIOR_TAU)
         print(f"# {name}: {second.n_frames} frames at {second.fps:g} fps; pose model: "
               f"λ {ik.prior.model.ridge:g}, heading λ {ik.prior.model.ridge_heading:g}, "
               f"lags {ik.prior.model.features.lags_s}, suit CV {min(c.mpjpe_mm for c in ik.prior.model.cv):.1f} mm",
@@ -126,14 +163,14 @@ def main() -> int:
         ok = np.isfinite(e) & np.isfinite(sig)
         return float(np.mean(e[ok] < 2 * sig[ok]))
 
-    def pick_tau(pool: list[str]) -> float:
-        return min(taus, key=lambda t: np.mean([ratio(n, fused_by_tau[n][t].err) for n in pool]))
+    def tau_score(pool: list[str], t: float) -> float:
+        return float(np.mean([ratio(n, fused_by_tau[n][t].err) for n in pool]))
 
-    def pick_kappa(pool: list[str], tau_of: dict[str, float]) -> float:
-        return min(KAPPAS, key=lambda k: abs(np.mean([coverage(n, tau_of[n], k) for n in pool]) - COVERAGE_AIM))
+    def kappa_score(tau_of: dict[str, float]) -> Callable[[list[str], float], float]:
+        return lambda pool, k: max(abs(coverage(n, tau_of[n], k) - COVERAGE_AIM) for n in pool)
 
-    held_tau = {n: pick_tau([m for m in names if m != n] or names) for n in names}
-    held_kappa = {n: pick_kappa([m for m in names if m != n] or names, held_tau) for n in names}
+    held_tau = held_out(names, taus, tau_score)
+    held_kappa = held_out(names, KAPPAS, kappa_score(held_tau))
     for n in names:
         res[n]["fused"] = fused_by_tau[n][held_tau[n]]
 
@@ -141,7 +178,7 @@ def main() -> int:
           f"σ coverage = share of hidden-joint errors below 2σ at the held-out κ. One run, "
           f"{time.perf_counter() - t_all:.0f} s.\n")
     head = f"{'pair':9s} {'method':11s} {'all':>6s} {'ratio':>6s} " + " ".join(f"{g:>6s} {'/copy':>5s}" for g in GROUPS)
-    print(head + f" {'within d':>8s} {'flag':>4s} {'ms/fr':>6s} {'τ':>4s} {'κ':>5s} {'<2σ':>6s}")
+    print(head + f" {'within d':>8s} {'IKflag':>6s} {'doubt':>5s} {'τ':>4s} {'κ':>5s} {'<2σ':>6s}")
     ratios: dict[str, list[float]] = {m: [] for m in ("copy", "matched IK", "pose model", "fused")}
     worst_group = []
     for n in names:
@@ -158,23 +195,26 @@ def main() -> int:
             ratios[m].append(q)
             extra = ""
             if m in ("matched IK", "fused"):
-                extra = f" {100 * r.within:7.2f}% {r.flagged:4d} {r.ms:6.2f}"
+                extra = f" {100 * r.within:7.2f}% {r.flagged:6d} {r.doubtful:5d}"
             if m == "fused":
                 extra += f" {held_tau[n]:4g} {held_kappa[n]:5g} {100 * coverage(n, held_tau[n], held_kappa[n]):5.1f}%"
             print(f"{n:9s} {m:11s} {np.nanmean(r.err):6.1f} {q:6.3f} " + " ".join(g_txt) + extra)
     print("\nmean ratio to copy: " + ", ".join(f"{m} {np.mean(v):.3f}" for m, v in ratios.items()))
     w = max(worst_group)
     print(f"worst fused joint group against copy: {w[1]} {w[2]} {w[0]:.2f}")
-    all_tau = pick_tau(names)
-    all_kappa = pick_kappa(names, {n: all_tau for n in names})
+    all_tau = min(taus, key=lambda t: tau_score(names, t))
+    all_kappa = min(KAPPAS, key=lambda k: kappa_score({n: all_tau for n in names})(names, k))
     print(f"all-pairs choice: τ {all_tau:g} (shipped PRIOR_TAU {PRIOR_TAU:g}), κ {all_kappa:g} "
           f"(shipped MATCH_SIGMA_PER_MM {MATCH_SIGMA_PER_MM:g})")
     print("per τ (mean ratio over the pairs): " + ", ".join(
         f"{t:g}: {np.mean([ratio(n, fused_by_tau[n][t].err) for n in names]):.3f}" for t in taus))
-    ms_m = np.median([res[n]["matched IK"].ms for n in names])
-    ms_f = np.median([res[n]["fused"].ms for n in names])
-    print(f"IK median ms/frame over the pairs (same run): matched IK {ms_m:.2f}, fused {ms_f:.2f} "
-          f"(ratio {ms_f / ms_m:.2f})")
+    print(f"\nIK speed, matched IK against fused (τ {PRIOR_TAU:g}), the same frames solved alternately "
+          f"{TIMING_REPEATS}×, smallest per-frame median (ms) and mean IPOPT iterations per frame:")
+    for n in names:
+        mm, mf, im, itf = timing[n]
+        print(f"  {n:9s} matched {mm:5.2f} ms ({im:5.2f} it)  fused {mf:5.2f} ms ({itf:5.2f} it)  ratio {mf / mm:.2f}")
+    rat = [timing[n][1] / timing[n][0] for n in names]
+    print(f"  median ratio fused / matched over the pairs: {np.median(rat):.2f} (max {max(rat):.2f})")
     return 0
 
 

@@ -42,7 +42,12 @@ class IpoptSettings:
 
     ``mu_init`` is small because the start point (previous frame + Levenberg-Marquardt predictor)
     is already close to the solution: a large initial barrier would first push the iterate away.
-    ``lm_iterations`` bounds the predictor (0 disables it: IPOPT then starts from the warm start).
+    ``lm_iterations`` bounds the predictor (0 disables it: IPOPT then starts from the warm start);
+    6 rather than 2 (issue 10): each Gauss-Newton step costs tens of µs, an IPOPT iteration ten
+    times more, and the longer predictor saved IPOPT iterations on every shared pair (mean per
+    frame, matched / fused IK: walk 5.2 / 4.6 → 4.1 / 3.9, sword 6.3 / 9.2 → 4.2 / 5.3, dribble
+    23.3 / 12.1 → 6.2 / 4.3; CPU ms per frame walk 4.1 / 3.8 → 4.2 / 3.9, sword 5.0 / 6.8 → 4.5 /
+    5.0, dribble 16.9 / 9.8 → 6.1 / 4.7; occluded MPJPE within 0.1 mm, dance 72.2 → 71.2).
     ``max_soc = 0`` (no second-order corrections) cuts the slow tail (sword, 300 frames: p90
     34 → 7 ms, median unchanged). ``acceptable_iter = 1`` (stop at the first acceptable iterate)
     saved one iteration of four (about 8 %) but left 0.15 mm on an exact start: rejected. Measured with
@@ -57,7 +62,7 @@ class IpoptSettings:
     mu_init: float = 1e-6
     mu_strategy: str = "monotone"
     linear_solver: str = "mumps"
-    lm_iterations: int = 2
+    lm_iterations: int = 6
     bound_push: float = 1e-8
     constr_mult_init_max: float = 0.0
     max_soc: int = 0
