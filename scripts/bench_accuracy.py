@@ -206,6 +206,9 @@ def main() -> int:
     all_kappa = min(KAPPAS, key=lambda k: kappa_score({n: all_tau for n in names})(names, k))
     print(f"all-pairs choice: τ {all_tau:g} (shipped PRIOR_TAU {PRIOR_TAU:g}), κ {all_kappa:g} "
           f"(shipped MATCH_SIGMA_PER_MM {MATCH_SIGMA_PER_MM:g})")
+    if PRIOR_TAU in taus:
+        print(f"σ coverage (<2σ) at the shipped τ {PRIOR_TAU:g}, κ {MATCH_SIGMA_PER_MM:g} (what evaluate and run use): "
+              + ", ".join(f"{n} {100 * coverage(n, PRIOR_TAU, MATCH_SIGMA_PER_MM):.1f} %" for n in names))
     print("per τ (mean ratio over the pairs): " + ", ".join(
         f"{t:g}: {np.mean([ratio(n, fused_by_tau[n][t].err) for n in names]):.3f}" for t in taus))
     print(f"\nIK speed, matched IK against fused (τ {PRIOR_TAU:g}), the same frames solved alternately "
