@@ -66,11 +66,14 @@ def test_reconstruction_npz_keeps_filled_targets_and_sigma(tmp_path):
     filled[1, 2] = True
     rec = Reconstruction(joints=rig.joints, positions=pos, frames=np.arange(200, 204), fps=60.0, q=np.zeros((4, 7)),
                          status=np.array([0, 5, 0, 0]), visible_joints=rig.visible, visible_error_mm=np.zeros((4, v)),
-                         d_mm=5.0, sigma_mm=np.full((4, j), 7.5), filled=filled)
+                         d_mm=5.0, sigma_mm=np.full((4, j), 7.5), filled=filled,
+                         filled_sigma_mm=np.where(filled, 12.5, np.nan))
     path = write_npz(rec, tmp_path / "r.npz", truth_positions=pos + 1.0)
     back = read_npz(path)
     np.testing.assert_array_equal(back.filled, filled)
     np.testing.assert_array_equal(back.sigma_mm, rec.sigma_mm)
+    np.testing.assert_array_equal(back.filled_sigma_mm, rec.filled_sigma_mm)  # NaN where not filled
+    assert back.bound_mm[1, 2] == np.inf and back.bound_mm[0, 2] == 5.0  # the soft target reads back soft
     assert back.status.tolist() == [0, 5, 0, 0] and back.frames.tolist() == [200, 201, 202, 203]
     motion = load_motion(path)  # the same file through the generic reader: (F, J) over all joints
     assert motion.filled[1, rig.joints.index(rig.visible[2])] and motion.filled.sum() == 1

@@ -8,7 +8,7 @@ Every writer goes through :mod:`wasou_ik.atomic`, so a file appears whole or not
   for review, the run adds ``suit_positions``, ``measured_positions`` and ``truth_positions``
   (F, J, 3)) plus the reconstruction's own keys ``status`` (F,) int, ``status_legend`` (JSON
   ``{code: name}``), ``visible_joints``, ``visible_error_mm`` (F, |J'|), ``q`` (F, nq), ``d_mm``,
-  ``mode``.
+  ``mode``, and ``filled_sigma_mm`` (F, |J'|; NaN where not filled) when targets were gap-filled.
 * **CSV**: the take layout of :mod:`wasou_ik.io.csv_format` (``# fps:``, ``# unit: mm``,
   ``# up_axis: z`` comment lines) with a ``status`` column: one row per frame,
   ``frame, status, <joint>_x, <joint>_y, <joint>_z, …`` in mm, then (with the pose model) one
@@ -49,7 +49,7 @@ def write_npz(rec: Reconstruction, path: str | Path, **layers: np.ndarray | None
                             sigma_mm=rec.sigma_mm, status=rec.status, status_legend=np.array(json.dumps(STATUS_LEGEND)),
                             visible_joints=np.array(rec.visible_joints, dtype=str),
                             visible_error_mm=rec.visible_error_mm, q=rec.q, d_mm=np.float64(rec.d_mm),
-                            mode=np.array(rec.mode), **layers)
+                            mode=np.array(rec.mode), filled_sigma_mm=rec.filled_sigma_mm, **layers)
 
 
 def read_npz(path: str | Path) -> Reconstruction:
@@ -74,10 +74,14 @@ def read_npz(path: str | Path) -> Reconstruction:
     if m.filled is not None:
         filled = m.filled[:, [m.joints.index(j) for j in visible]]
         filled = filled if filled.any() else None
+    fsig = m.arrays.get("filled_sigma_mm")
+    if fsig is not None and np.shape(fsig) != error.shape:
+        raise InputError(m.source, "filled_sigma_mm", f"shape {np.shape(fsig)}, expected {error.shape}")
     return Reconstruction(joints=m.joints, positions=m.positions, frames=m.frames, fps=m.fps, q=q,
                           status=status.astype(np.int64), visible_joints=visible, visible_error_mm=error,
                           d_mm=float(d_mm.reshape(())), mode=str(m.arrays.get("mode", "frame")),
-                          sigma_mm=m.sigma_mm, filled=filled)
+                          sigma_mm=m.sigma_mm, filled=filled,
+                          filled_sigma_mm=None if fsig is None else np.asarray(fsig, float))
 
 
 def write_csv(rec: Reconstruction, path: str | Path) -> Path:
