@@ -94,3 +94,23 @@ def test_sigterm_during_matching_cleans_up(tmp_path):
     assert code == 143, err
     assert [ln for ln in err.splitlines() if ln.startswith("wasou-ik:")] == ["wasou-ik: terminated; no output was written"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["long.toml"]
+
+
+def test_casadi_runtime_error_keyboard_interrupt_is_an_interrupt(monkeypatch):
+    """A Ctrl-C during a CasADi evaluation can come back as RuntimeError("KeyboardInterrupt")
+    (seen once in the full suite: exit 1 with a traceback instead of 130); it is an interrupt."""
+    f = BufferedFunction(ca.Function("f", [ca.SX.sym("x")], [ca.SX.sym("x") * 0 + 1]))
+
+    def boom() -> None:
+        raise RuntimeError("KeyboardInterrupt")
+
+    monkeypatch.setattr(f, "_eval", boom)
+    with pytest.raises(KeyboardInterrupt):
+        f.call(1.0)
+
+    def other() -> None:
+        raise RuntimeError("some other CasADi failure")
+
+    monkeypatch.setattr(f, "_eval", other)
+    with pytest.raises(RuntimeError, match="other"):
+        f.call(1.0)

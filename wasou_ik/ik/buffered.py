@@ -42,9 +42,10 @@ class BufferedFunction:
             dst[...] = src
         try:
             self._eval()
-        except SystemError as exc:  # Ctrl-C seen by CasADi's interrupt check comes back wrapped
-            if _wraps_interrupt(exc):
-                raise KeyboardInterrupt() from None
+        except (SystemError, RuntimeError) as exc:  # Ctrl-C seen by CasADi's interrupt check comes back
+            if _wraps_interrupt(exc):                # wrapped: a SystemError caused by KeyboardInterrupt, or
+                interrupts.check()                   # (inside its evaluation) RuntimeError("KeyboardInterrupt")
+                raise KeyboardInterrupt() from None  # SIGTERM stays SIGTERM
             raise
         return self.outputs
 
@@ -57,12 +58,13 @@ class BufferedFunction:
 
 
 def _wraps_interrupt(exc: BaseException) -> bool:
-    """Whether ``exc`` was caused by a :class:`KeyboardInterrupt` (CasADi's ``_function_buffer_eval``)."""
+    """Whether ``exc`` was caused by a :class:`KeyboardInterrupt` (CasADi's ``_function_buffer_eval``),
+    or is CasADi's ``RuntimeError("KeyboardInterrupt")`` (a Ctrl-C during an evaluation)."""
     e: BaseException | None = exc
     for _ in range(8):
         if e is None:
             return False
-        if isinstance(e, KeyboardInterrupt):
+        if isinstance(e, KeyboardInterrupt) or (isinstance(e, RuntimeError) and str(e).strip() == "KeyboardInterrupt"):
             return True
         e = e.__cause__ or e.__context__
     return False
