@@ -8,6 +8,7 @@ caller did), the suit's at :attr:`Correspondence.fps` and the kimono's at
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -15,6 +16,60 @@ import numpy as np
 
 from .diagnostics import FLAG_NAMES, flag_ranges
 
+
+
+#: Share of flagged frames above which a summary line says that the time map is doubtful almost everywhere.
+MOSTLY_FLAGGED = 0.5
+
+
+@dataclass(frozen=True)
+class FlagSummary:
+    """The doubt flags of a correspondence (:mod:`matching.diagnostics`) in plain numbers.
+
+    Attributes
+    ----------
+    count:
+        Flagged kimono frames.
+    frames:
+        Kimono frames in all.
+    ranges:
+        ``[start, stop)`` runs of flagged frames, in kimono frame numbers.
+    by_kind:
+        Frames carrying each kind of flag (a frame may carry several), by the names of
+        :data:`~matching.diagnostics.FLAG_NAMES`.
+    """
+
+    count: int
+    frames: int
+    ranges: tuple[tuple[int, int], ...]
+    by_kind: Mapping[str, int]
+
+    @property
+    def fraction(self) -> float:
+        """Share of the kimono frames that are flagged (0 for an empty take)."""
+        return self.count / self.frames if self.frames else 0.0
+
+    def as_dict(self) -> dict[str, object]:
+        """``{"count", "ranges", "by_kind"}`` (plain JSON types; the layout of ``match --json``,
+        ``summary.json`` and ``evaluate --json``)."""
+        return {"count": int(self.count), "ranges": [[int(a), int(b)] for a, b in self.ranges],
+                "by_kind": {k: int(v) for k, v in self.by_kind.items()}}
+
+    def line(self) -> str:
+        """``flagged N frames (a:b ...)``, and a plain warning when most frames are flagged."""
+        ranges = " ".join(f"{a}:{b}" for a, b in self.ranges[:4]) + (" ..." if len(self.ranges) > 4 else "")
+        out = f"flagged {self.count} frames" + (f" ({ranges})" if self.count else "")
+        w = self.warning()
+        return out + (f"; {w}" if w else "")
+
+    def warning(self) -> str | None:
+        """A plain warning when more than :data:`MOSTLY_FLAGGED` of the frames are flagged (the
+        ranges then tell a user little), else ``None``."""
+        if self.fraction <= MOSTLY_FLAGGED:
+            return None
+        kinds = ", ".join(f"{k} {v}" for k, v in self.by_kind.items() if v)
+        return (f"the time map is doubtful on {100 * self.fraction:.0f} % of the kimono frames ({kinds}): "
+                "the two takes may not repeat one act in one order; the matched suit pose is a weak prior there")
 
 @dataclass(frozen=True)
 class Correspondence:
@@ -113,14 +168,14 @@ class Correspondence:
         i = np.clip(np.rint(np.asarray(kimono_frame, float) - self.kimono_frames[0]), 0, len(self.kimono_frames) - 1)
         return np.asarray(self.flags)[i.astype(np.int64)] != 0
 
-    def flag_summary(self) -> dict[str, object]:
-        """``{"count", "ranges", "by_kind"}``: flagged kimono frames, their ``[start, stop)`` ranges
-        in kimono frame numbers, and the count of each kind (:data:`~matching.diagnostics.FLAGS`)."""
+    def flag_summary(self) -> FlagSummary:
+        """The flagged kimono frames, their ``[start, stop)`` ranges in kimono frame numbers, and
+        the count of each kind (:data:`~matching.diagnostics.FLAG_NAMES`)."""
         f = np.asarray(self.flags)
         k0 = int(self.kimono_frames[0]) if len(self.kimono_frames) else 0
-        return {"count": int(np.count_nonzero(f)),
-                "ranges": [[a + k0, b + k0] for a, b in flag_ranges(f != 0)],
-                "by_kind": {name: int(np.count_nonzero(f & bit)) for bit, name in FLAG_NAMES.items()}}
+        return FlagSummary(count=int(np.count_nonzero(f)), frames=len(self.kimono_frames),
+                           ranges=tuple((a + k0, b + k0) for a, b in flag_ranges(f != 0)),
+                           by_kind={name: int(np.count_nonzero(f & bit)) for bit, name in FLAG_NAMES.items()})
 
     def to_suit_space(self, kimono_points: np.ndarray) -> np.ndarray:
         """Kimono-frame points ``(..., 3)`` mm in the suit's frame: ``R^T (x - offset)``."""
@@ -143,19 +198,17 @@ class Correspondence:
             "solver": self.solver, "energy": dict(self.energy), "lower_bound": float(self.lower_bound),
             "crossings": int(self.crossings), "iterations": int(self.iterations), "match_fps": float(self.match_fps),
             "yaw_deg": float(self.yaw_deg), "offset_mm": np.asarray(self.offset_mm, float).tolist(),
-            "flags": self.flag_summary(),
+            "flags": self.flag_summary().as_dict(),
             "confidence_median": float(np.nanmedian(conf)) if conf is not None and np.isfinite(conf).any() else None,
         }
 
     def summary_line(self) -> str:
         """One line for a human: frames, energy, yaw, offset, flags."""
-        f = self.flag_summary()
         off = ", ".join(f"{v:.0f}" for v in np.asarray(self.offset_mm, float))
-        ranges = " ".join(f"{a}:{b}" for a, b in f["ranges"][:4]) + (" ..." if len(f["ranges"]) > 4 else "")
         return (f"matched {len(self.kimono_frames)} kimono frames to {len(self.suit_frames)} suit frames "
                 f"at {self.match_fps:g} fps: energy {self.energy.get('total', float('nan')):.0f}, "
                 f"crossings {self.crossings}, yaw {self.yaw_deg:.1f} deg, offset ({off}) mm, "
-                f"flagged {f['count']} frames" + (f" ({ranges})" if f["count"] else ""))
+                + self.flag_summary().line())
 
     def save(self, path: str | Path) -> None:
         """Write as ``.npz`` (arrays as arrays, dicts as JSON strings)."""

@@ -78,7 +78,7 @@ def plot_time_map(corr: Correspondence, path: str | Path, truth: np.ndarray | No
 
     fig, ax = plt.subplots(figsize=(6, 4.5), dpi=110)
     first = True
-    for a, b in corr.flag_summary()["ranges"]:
+    for a, b in corr.flag_summary().ranges:
         ax.axvspan(a - 0.5, b - 0.5, color="tab:red", alpha=0.15, lw=0,
                    label="flagged (doubtful map)" if first else None)
         first = False
@@ -88,7 +88,7 @@ def plot_time_map(corr: Correspondence, path: str | Path, truth: np.ndarray | No
     if truth is not None:
         ax.plot(corr.kimono_frames, truth, "--", color="red", lw=1.0, label="truth")
     ax.set_xlabel("kimono frame")
-    ax.set_title(f"yaw {corr.yaw_deg:.1f} deg, flagged {corr.flag_summary()['count']} of {len(corr.kimono_frames)} frames",
+    ax.set_title(f"yaw {corr.yaw_deg:.1f} deg, flagged {corr.flag_summary().count} of {len(corr.kimono_frames)} frames",
                  fontsize=9)
     ax.set_ylabel("suit frame")
     ax.legend(fontsize=7, markerscale=4)

@@ -252,7 +252,7 @@ def hard_table(seed_base: int = 0) -> None:
                 dy = (c.yaw_deg - yaw + 180) % 360 - 180
                 ok = np.median(e) <= 0.5 and np.mean(e <= 2) >= 0.99 and c.crossings == 0 and abs(dy) <= 3
                 print(f"{solver:6} {yaw:5d} {kfps:7.0f} {np.median(e):7.3f} {100 * np.mean(e <= 2):7.1f} {e.max():6.1f} "
-                      f"{c.crossings:5d} {dy:7.2f} {c.flag_summary()['count']:7d} {c.seconds:6.2f}  {'yes' if ok else 'NO'}",
+                      f"{c.crossings:5d} {dy:7.2f} {c.flag_summary().count:7d} {c.seconds:6.2f}  {'yes' if ok else 'NO'}",
                       flush=True)
     kim, truth, npre = hard_pair(suit, fps, 120.0, yaw_deg=90, shift_mm=shift, prefix_s=2.0,
                                  rng=np.random.default_rng(seed_base + 90 + 120))
@@ -307,7 +307,7 @@ def pairs_table() -> None:
         tot["near_flagged"] += int((near & flagged).sum())
         sm = shape_map(k_m.positions[:, vis_idx], s_m.positions[:, vis_idx], up)
         err = [float(hidden_error(s_m.positions, k_m.positions, t, vis_idx, up).mean()) for t in (tau, orc.tau, sm)]
-        k = c.flag_summary()["by_kind"]
+        k = c.flag_summary().by_kind
         pct = lambda x: f"{100 * x:.1f}" if np.isfinite(x) else "-"  # noqa: E731
         print(f"{name:20} {len(tau):6d} {c.yaw_deg:6.1f} {a.median_frames:6.1f} {a.p95_frames:6.1f} "
               f"{pct(a.far_fraction):>7} {pct(a.far_flagged):>9} {pct(a.near_flagged):>12} "

@@ -12,7 +12,7 @@ import pytest
 from matching import Correspondence, match
 from matching.costs import energy_terms
 from matching.decode import monotone_chains
-from matching.diagnostics import JUMP, LOW_CONFIDENCE, PLATEAU, diagnose, flag_ranges
+from matching.diagnostics import DISAGREE, JUMP, LOW_CONFIDENCE, PLATEAU, diagnose, flag_ranges
 from matching.icm import icm
 from matching.warp import smooth_warp, warp_take
 from matching_data import RATE, VISIBLE, real_visible
@@ -103,7 +103,7 @@ def test_monotone_warp_with_small_shift_has_no_crossings(walk, seed):
     corr = match(walk, kim, joints=VISIBLE, fps=RATE)
     assert corr.crossings == 0 and corr.energy["crossing"] == 0.0
     assert np.median(np.abs(corr.kimono_to_suit - w)) <= 0.5
-    assert corr.flag_summary()["count"] == 0
+    assert corr.flag_summary().count == 0
 
 
 def test_correspondence_round_trip_with_diagnostics(walk, tmp_path):
@@ -120,11 +120,20 @@ def test_correspondence_round_trip_with_diagnostics(walk, tmp_path):
     back = Correspondence.load(tmp_path / "c.npz")
     assert back.yaw_deg == 12.5 and back.match_fps == pytest.approx(RATE) and back.kimono_fps == pytest.approx(RATE)
     assert np.array_equal(back.flags, flags) and np.allclose(back.confidence, corr.confidence)
-    s = back.flag_summary()
+    s = back.flag_summary().as_dict()
     assert s == {"count": 11, "ranges": [[15, 25], [35, 36]], "by_kind": {"plateau": 10, "jump": 1, "low_confidence": 1,
                                                                    "disagree": 0}}
     line = back.summary_line()
     assert "yaw 12.5 deg" in line and "flagged 11 frames (15:25 35:36)" in line
+    assert back.flag_summary().warning() is None and "doubtful" not in line  # 11 of the frames: ranges say it
+    mostly = np.full(len(kim), DISAGREE, np.uint8)
+    mostly[: len(kim) // 4] = 0
+    f = replace(corr, flags=mostly).flag_summary()
+    assert f.fraction == pytest.approx(1 - (len(kim) // 4) / len(kim))
+    assert f.warning() == (f"the time map is doubtful on {100 * f.fraction:.0f} % of the kimono frames "
+                           f"(disagree {f.count}): the two takes may not repeat one act in one order; "
+                           "the matched suit pose is a weak prior there")
+    assert f.warning() in replace(corr, flags=mostly).summary_line()
     assert back.flagged(np.array([14, 15, 24, 25])).tolist() == [False, True, True, False]
     p = np.array([[100.0, 200.0, 300.0]])
     assert np.allclose(back.to_suit_space(back.to_kimono_space(p)), p)

@@ -12,7 +12,7 @@ from wasou_ik import batch
 from wasou_ik.run_summary import CameraFigures, IKFigures, OutcomeFigures, RunSummary, TruthFigures
 
 #: Dict-typed fields still left in the public results (each owned by another piece of work).
-LEFT = {("Evaluation", "match_flags")}  # matching's Correspondence.flag_summary() dict
+LEFT: set[tuple[str, str]] = set()
 
 
 UNTYPED = re.compile(r"\b(?:typing\.)?Any\b|\b(?:dict|list|Dict|List)\b(?!\[)")

@@ -37,6 +37,7 @@ if TYPE_CHECKING:
     from ..gap_filling import GapFill, GapLimits
     from ..ik.per_frame import IpoptSettings
     from ..ik.posture import PostureWeights
+    from matching.correspondence import FlagSummary
 from .baselines import CobylaComparison, cobyla_comparison, copy_figures, pose_model_figures
 from .match_oracle import OracleAgreement, correspondence_agreement
 from .metrics import Figures, figures
@@ -179,7 +180,7 @@ class Evaluation:
     cobyla: CobylaComparison | None = None
     warnings: tuple[str, ...] = ()
     gaps: dict[str, int] = field(default_factory=dict)
-    match_flags: dict = field(default_factory=dict)
+    match_flags: FlagSummary | None = None
     match_oracle: OracleAgreement | None = None
     prior: Figures | None = None
 
@@ -198,7 +199,7 @@ class Evaluation:
             "seconds": dict(self.seconds), "mode": self.mode, "d_mm": self.d_mm,
             "ratio_to_copy": self.ratio_to_copy, "ik_ms_per_frame_median": self.ik_ms_per_frame_median,
             "status_counts": dict(self.status_counts), "cobyla_vs_ipopt": self.cobyla.as_dict() if self.cobyla is not None else {},
-            "warnings": list(self.warnings), "gaps": dict(self.gaps), "match_flags": dict(self.match_flags),
+            "warnings": list(self.warnings), "gaps": dict(self.gaps), "match_flags": self.match_flags.as_dict() if self.match_flags is not None else {},
             "match_oracle": self.match_oracle.as_dict() if self.match_oracle is not None else {},
             "prior": None if self.prior is None else {**self.prior.to_dict(), "ratio_to_copy": self.prior_ratio},
         })
@@ -243,7 +244,8 @@ def evaluate_pair(suit: Take, second: Take, rig: Rig, *, d_mm: float = 5.0, mode
     secs["match_oracle"] = time.perf_counter() - t0
     ev = Evaluation(ik=ik_fig, baselines=baselines, seconds=secs, mode=mode, d_mm=d, ratio_to_copy=float(ratio),
                     ik_ms_per_frame_median=1000.0 * ik_fig.seconds_per_frame_median, status_counts=counts, cobyla=cob,
-                    warnings=tuple(w for w in (rig.ik_defaults_warning(), suit.map_warning(), second.map_warning()) if w),
+                    warnings=tuple(w for w in (rig.ik_defaults_warning(), suit.map_warning(), second.map_warning(),
+                                               ctx.correspondence.flag_summary().warning()) if w),
                     gaps=ctx.gaps.summary() if ctx.gaps is not None else {},
                     match_flags=ctx.correspondence.flag_summary(), match_oracle=oracle,
                     prior=pose_model_figures(ctx.ik, ctx.truth_mm, d))
