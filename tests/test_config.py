@@ -173,3 +173,26 @@ def test_matching_keys_are_the_match_params_fields(tmp_path):
     f.write_text('[synthetic]\n[matching]\nfirst_pass_k = 2.5\n')
     with pytest.raises(InputError, match=r"t\.toml: matching\.first_pass_k: must be an integer"):
         load_config(f)
+
+
+def test_every_toml_file_is_read_by_one_rule(tmp_path):
+    """Take files and rig / map / joint-set tables share one reader: missing, not UTF-8 and not TOML
+    each give one line naming the file and the field."""
+    from wasou_ik.data_files import read_toml_file
+    from wasou_ik.errors import InputError
+    from wasou_ik.rig import load_rig
+
+    bad = tmp_path / "bad.toml"
+    bad.write_bytes(b"\xff\xfe[ik]\n")
+    broken = tmp_path / "broken.toml"
+    broken.write_text("[ik\n", encoding="utf-8")
+    for loader, field in ((load_config, "toml"), (load_rig, "toml"), (lambda p: read_toml_file(p, "x"), "toml")):
+        for p in (bad, broken):
+            with pytest.raises(InputError) as e:
+                loader(p)
+            assert str(e.value).startswith(f"{p}: {field}: "), str(e.value)
+    with pytest.raises(InputError, match=r"missing\.toml: take file: file not found"):
+        load_config(tmp_path / "missing.toml")
+    ok = tmp_path / "ok.toml"
+    ok.write_text("a = 1\n", encoding="utf-8")
+    assert read_toml_file(ok, "x") == {"a": 1}

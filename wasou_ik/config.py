@@ -38,15 +38,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from .data_files import read_toml_file
 from .errors import InputError
 
 if TYPE_CHECKING:
     from matching import MatchParams
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 
 def _f(default: Any = dataclasses.MISSING, doc: str = "", paper: str = "", factory: Any = None,
@@ -490,12 +486,7 @@ def parse_config(data: dict, source: str = "<memory>", base: str | Path = ".", c
 def load_config(path: str | Path, check_files: bool = True) -> TakeConfig:
     """Read and validate a take file (see :func:`parse_config`)."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError(path, "take file", "file not found")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(path, "toml", str(exc)) from None
+    data = read_toml_file(path, "take file")
     return parse_config(data, str(path), path.resolve().parent, check_files)
 
 

@@ -44,21 +44,37 @@ def shipped(kind: TableKind) -> tuple[str, ...]:
     return tuple(sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml")))
 
 
+def parse_toml(text: str, source: str) -> dict:
+    """``text`` parsed as TOML; a :class:`InputError` on ``source``'s ``toml`` field when it is not TOML."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(source, "toml", str(exc)) from None
+
+
+def read_toml_file(path: str | Path, field: str) -> dict:
+    """The parsed TOML file at ``path`` (the one rule of every TOML file wasou-ik reads): a
+    :class:`InputError` ``path: field: file not found`` when it is not a file, ``path: toml: …``
+    when it is not UTF-8 TOML."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(path, field, "file not found")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(path, "toml", str(exc)) from None
+    return parse_toml(text, str(path))
+
+
 def read_table(name_or_path: str | Path, kind: TableKind) -> tuple[dict, str]:
     """The parsed TOML of a shipped table by name or of a file by path, and its source label."""
     path = Path(name_or_path)
     if path.suffix == ".toml" or path.exists():
-        if not path.is_file():
-            raise InputError(path, kind.field, "file not found")
-        text, source = path.read_text(encoding="utf-8"), str(path)
-    else:
-        name = str(name_or_path)
-        res = resources.files("wasou_ik") / "data" / kind.folder / f"{name}.toml"
-        if not res.is_file():
-            raise InputError(kind.unknown_source, kind.unknown_field,
-                             f"unknown {kind.what} {name!r}; shipped: {', '.join(shipped(kind))}, or give a .toml path")
-        text, source = res.read_text(encoding="utf-8"), f"{kind.prefix}:{name}"
-    try:
-        return tomllib.loads(text), source
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(source, "toml", str(exc)) from None
+        return read_toml_file(path, kind.field), str(path)
+    name = str(name_or_path)
+    res = resources.files("wasou_ik") / "data" / kind.folder / f"{name}.toml"
+    if not res.is_file():
+        raise InputError(kind.unknown_source, kind.unknown_field,
+                         f"unknown {kind.what} {name!r}; shipped: {', '.join(shipped(kind))}, or give a .toml path")
+    source = f"{kind.prefix}:{name}"
+    return parse_toml(res.read_text(encoding="utf-8"), source), source
