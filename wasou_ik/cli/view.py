@@ -18,13 +18,14 @@ def run(args: argparse.Namespace) -> int:
     except ModuleNotFoundError:
         raise InputError("wasou-ik view", "rerun-sdk", "not installed: pip install 'wasou-ik[view]'") from None
     from ..atomic import atomic_file
+    from ..rig import load_rig
     from ..viewer import write_recording
 
     target = args.out if args.out is not None else args.out_dir / "review.rrd"
     if not args.out_dir.is_dir():
         raise InputError(args.out_dir, "OUT_DIR", "folder not found")
     with atomic_file(target) as tmp:
-        res = write_recording(args.out_dir, tmp, rig=None if args.rig is None else _rig(args.rig))
+        res = write_recording(args.out_dir, tmp, rig=None if args.rig is None else load_rig(args.rig))
     sys.stdout.write(f"wrote {target}: {res.frames} frames, {len(res.entities)} entities "
                      f"({', '.join(sorted({e.split('/')[1] if e.count('/') else e for e in res.entities}))})\n")
     if args.open:
@@ -33,12 +34,6 @@ def run(args: argparse.Namespace) -> int:
             raise InputError("--open", "rerun", "the rerun viewer is not on PATH (it comes with rerun-sdk)")
         subprocess.Popen([exe, str(target)])
     return 0
-
-
-def _rig(name: str):
-    from ..rig import load_rig
-
-    return load_rig(name)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -242,12 +242,13 @@ def evaluate_pair(suit: Take, second: Take, rig: Rig, *, d_mm: float = 5.0, mode
     t0 = time.perf_counter()
     oracle = correspondence_agreement(ctx.correspondence, ctx.suit, ctx.second)
     secs["match_oracle"] = time.perf_counter() - t0
+    flags = ctx.correspondence.flag_summary()
     ev = Evaluation(ik=ik_fig, baselines=baselines, seconds=secs, mode=mode, d_mm=d, ratio_to_copy=float(ratio),
                     ik_ms_per_frame_median=1000.0 * ik_fig.seconds_per_frame_median, status_counts=counts, cobyla=cob,
                     warnings=tuple(w for w in (rig.ik_defaults_warning(), suit.map_warning(), second.map_warning(),
-                                               ctx.correspondence.flag_summary().warning()) if w),
+                                               flags.warning()) if w),
                     gaps=ctx.gaps.summary() if ctx.gaps is not None else {},
-                    match_flags=ctx.correspondence.flag_summary(), match_oracle=oracle,
+                    match_flags=flags, match_oracle=oracle,
                     prior=pose_model_figures(ctx.ik, ctx.truth_mm, d))
     return ev, rec, ctx
 
