@@ -88,7 +88,8 @@ def _pins(at_rate: Sequence[Anchor], given: Sequence[Anchor], joints: Sequence[s
 
 def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: float, suit_first_frame: int = 0,
           kimono_first_frame: int = 0, params: MatchParams | None = None, anchors: Sequence[Anchor] = (),
-          solver: str = "trws", kimono_fps: float | None = None, up_axis: str = "z") -> Correspondence:
+          solver: str = "trws", kimono_fps: float | None = None, up_axis: str = "z",
+          reference: str | None = None) -> Correspondence:
     """Match two performances of the same act on their visible joints (the paper's STEP 2).
 
     Parameters
@@ -112,6 +113,10 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
     up_axis:
         The vertical axis of both takes (``"x"``, ``"y"`` or ``"z"``): the turn of the rigid
         alignment (:mod:`matching.alignment`) is about it.
+    reference:
+        The joint onto which the IK translates the matched suit pose (the rig's reference, the
+        head), one of ``joints``; the disagree flag (:mod:`matching.diagnostics`) judges the map
+        by the posture seen from it. ``None``: the frame's mean joint stands in.
 
     Raises
     ------
@@ -128,6 +133,9 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
     if up_axis not in ("x", "y", "z"):
         raise MatchingInputError("up_axis", "up_axis", f"must be x, y or z, got {up_axis!r}")
     up = "xyz".index(up_axis)
+    if reference is not None and reference not in joints:
+        raise MatchingInputError("reference", "reference", f"{reference!r} is not one of the joints {list(joints)}")
+    ref = None if reference is None else list(joints).index(reference)
     P = MatchParams.default() if params is None else params
     P.validate()
     rate = float(P.rate)
@@ -207,7 +215,7 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
     energy["gap"] = float(energy["total"] - lower_bound)
     crossings = int((np.diff(labels, axis=1) < 0).sum())
     k2s, s2k = dense_maps(labels, nc, int(P.smooth_frames) if P.time_map == "dp" else 1)
-    diag = diagnose(suit, kim, k2s, rate, up)
+    diag = diagnose(suit, kim, k2s, rate, up, ref)
 
     # back to each take's own frames: suit frames at fps, kimono frames at kimono_fps
     S = np.arange(s_in0, s_in0 + suit_in.shape[0])
@@ -225,6 +233,7 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
     rec = P.as_dict()
     rec["anchors"] = [[a.joint, int(a.suit_frame), int(a.kimono_frame)] for a in anchors]
     rec["time_map"] = P.time_map
+    rec["reference"] = reference
     return Correspondence(
         joints=tuple(joints), suit_frames=S, kimono_frames=K, labels=lab_out, kimono_to_suit=k2s_out,
         suit_to_kimono=s2k_out, fps=float(fps), kimono_fps=kfps, match_fps=rate, offset_mm=rigid.offset_mm,

@@ -31,17 +31,16 @@ time for this purpose). ``s(c)`` is the dense map's suit time of kimono frame ``
   ``006_02 → 006_03`` pair it fired on the first 40 frames, where the map is within 0.5 s of the
   whole-body oracle); a better moment elsewhere is what the next flag tests, with the whole
   visible body instead of one frame's distance.
-* **disagree** (:data:`DISAGREE`): a second, independent estimate of the map, the shape map of
-  :mod:`matching.shape_map` (DTW over the per-frame-pair aligned body shape of the visible
-  joints, blind to where the actor stands or faces), places the kimono frame more than ``W``
-  (0.5 s) away from ``s(c)``. The MRF compares positions after one rigid alignment of the whole
-  take, the shape map compares shapes frame by frame; where they disagree by more than the
-  flags' time scale, at least one of them is wrong, and the map is doubtful. On the five shared
-  pairs the MRF's frames more than 0.5 s off the whole-body oracle are 99-100 % flagged this way,
-  the others 0 % (``scripts/bench_matching.py --case pairs``). Where the shape map holds one suit
-  moment for seconds (a pose close to every frame: ``131_01``'s standing start, ``005_19``'s end),
-  the flag says that the body shapes do not confirm the MRF's progression, not that the shape map
-  is right.
+* **disagree** (:data:`DISAGREE`): a second estimate of the map, the posture map of
+  :mod:`matching.posture_map` (DTW over the visible joints seen from the reference joint, in the
+  aligned heading: the placement the IK gives the matched suit pose), places the kimono frame
+  more than ``W`` (0.5 s) away from ``s(c)``. The MRF compares positions after one rigid alignment
+  of the whole take (it follows the place on the floor where the takes cover different ground),
+  the posture map compares the reference pose as the IK will use it; where they disagree by more
+  than the flags' time scale, the MRF's suit pose is not the best posture the suit take offers,
+  and the map is doubtful as an IK prior. Figures against the whole-body posture oracle, and where
+  this flag is not honest (the dance and dribble pairs, where the visible joints' posture map is
+  itself far from the whole-body one): ``scripts/bench_matching.py --case pairs`` and the README.
 """
 
 from __future__ import annotations
@@ -51,7 +50,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.distance import cdist
 
-from .shape_map import shape_map
+from .posture_map import posture_map
 
 PLATEAU = 1
 JUMP = 2
@@ -145,8 +144,9 @@ def _else_distance(suit: np.ndarray, kim: np.ndarray, s: np.ndarray, W: int) -> 
 
 
 def diagnose(suit: np.ndarray, kimono_aligned: np.ndarray, kimono_to_suit: np.ndarray, rate: float,
-             up: int = 2) -> Diagnostics:
-    """Confidence and flags of the dense map ``kimono_to_suit`` (crop rows at ``rate``; see the module)."""
+             up: int = 2, reference: int | None = None) -> Diagnostics:
+    """Confidence and flags of the dense map ``kimono_to_suit`` (crop rows at ``rate``; see the module);
+    ``reference`` is the column of the reference joint (the head; ``None``: the joints' mean)."""
     suit = _filled(suit)
     kim = _filled(kimono_aligned)
     s = np.asarray(kimono_to_suit, float)
@@ -176,5 +176,5 @@ def diagnose(suit: np.ndarray, kimono_aligned: np.ndarray, kimono_to_suit: np.nd
             hit[c:last[c] + 1] = True
         flags[hit & keep] |= bit
     flags[d_map >= typical] |= LOW_CONFIDENCE
-    flags[np.abs(shape_map(kim, suit, up) - s) > W] |= DISAGREE
+    flags[np.abs(posture_map(kim, suit, reference) - s) > W] |= DISAGREE
     return Diagnostics(conf, flags, rho)

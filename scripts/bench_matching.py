@@ -26,14 +26,16 @@ Two accuracy tables follow (issue 11):
   matching rate, non-prefix frames), crossings, yaw error; and the rate policy (the 90° pair at
   120 fps and decimated to 60 fps: median map difference in 60-fps frames).
 * ``pairs``: the five shared pairs against the whole-body oracle
-  (:mod:`wasou_ik.evaluation.match_oracle`: shape-distance DTW on all joints of the hidden truth):
-  median and p95 ``|τ − τ_oracle|`` (frames at the matching rate), the share of frames more than
-  0.5 s off, the share of those flagged, the share of the others flagged (neither far nor
-  without a counterpart), the frames without a counterpart and their flagged share, the median
-  excess whole-body fit, and the hidden-joint error (mm) of the matching's map, the oracle's and
-  the visible-joint shape map (:func:`~wasou_ik.evaluation.match_oracle.hidden_error`). Nothing
-  in the matching is tuned on these pairs (the flags' constants are the issue's 0.5 s, the
-  plateau's factor 2 and the textbook outlier rule), so there is no leave-one-pair-out split.
+  (:mod:`wasou_ik.evaluation.match_oracle`: DTW on all joints of the hidden truth, placed as the IK
+  places the suit pose: turned by the matching's yaw, heads together): median and p95
+  ``|τ − τ_oracle|`` (frames at the matching rate); the issue's figures (share of frames more than
+  0.5 s off, the share of those flagged, the share of the others flagged: neither far nor without a
+  counterpart); frames without a counterpart and their flagged share; the same for frames far *and*
+  worse than the oracle (copy error above the oracle's by more than its spread within ±2 frames);
+  the copy error (hidden joints, mm) of the matching's map, of the three candidate oracles
+  (head-relative = the oracle, world positions, per-frame shape) and of the visible-joint posture map;
+  how often the world and shape oracles are more than 0.5 s from the head-relative one. Nothing in the
+  matching is tuned on these pairs, so there is no leave-one-pair-out split.
 
 Run::
 
@@ -49,6 +51,7 @@ default preset uses k = 64 (same labels on these cases, a third of the memory on
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 import json
 import resource
 import subprocess
@@ -272,51 +275,69 @@ PAIRS = {f"{Path(s).parent.name} {Path(s).stem.rsplit('_', 1)[-1]}->{Path(k).ste
 def pairs_table() -> None:
     """The five shared pairs against the whole-body oracle (hidden truth of the second take)."""
     from matching import match
-    from matching.shape_map import shape_map
-    from wasou_ik.evaluation.match_oracle import agreement, hidden_error, oracle
+    from matching.posture_map import posture_map
+    from wasou_ik.evaluation.match_oracle import PLACEMENTS, agreement, copy_error, copy_table, oracle, placement_of
     from wasou_ik.io import load_take
     from wasou_ik.rig import load_rig
 
     rig = load_rig()
     vis = list(rig.visible)
     vis_idx = np.array([rig.joints.index(j) for j in vis])
+    hid_idx = np.array([rig.joints.index(j) for j in rig.hidden])
+    ref = vis.index(rig.reference)
+    pct = lambda x: f"{100 * x:.1f}" if np.isfinite(x) else "-"  # noqa: E731
     print()
-    print("five shared pairs vs the whole-body oracle (all joints of the second take); frames at the matching rate")
-    print(f"{'pair':20} {'frames':>6} {'yaw':>6} {'med':>6} {'p95':>6} {'>0.5s %':>7} {'flagged %':>9} "
-          f"{'others fl. %':>12} {'unmatched %':>11} {'flagged %':>9} {'excess mm':>9} "
-          f"{'hidden mm: map':>14} {'oracle':>6} {'shape map':>9}  flags (plateau/jump/low conf./disagree)")
-    tot = {"far": 0, "far_flagged": 0, "near": 0, "near_flagged": 0}
+    print("five shared pairs vs the whole-body oracle (DTW on all joints placed as the IK places the suit pose: "
+          "turned by the yaw, heads together); frames at the matching rate")
+    print(f"{'':20} {'':6} {'':6} {'':13} {'issue: >0.5 s off':>28} {'no counterpart':>20} "
+          f"{'far and worse than the oracle':>30}  copy error, hidden joints (mm)")
+    print(f"{'pair':20} {'frames':>6} {'yaw':>6} {'med':>6} {'p95':>6} {'far %':>7} {'flagged %':>9} "
+          f"{'others fl. %':>12} {'unmatched %':>11} {'flagged %':>9} {'worse %':>7} {'flagged %':>9} "
+          f"{'others fl. %':>12}  {'map':>5} " + " ".join(f"{k:>6}" for k in PLACEMENTS)
+          + f" {'vis map':>7}  {'world/shape far from head %':>27}  flags (plateau/jump/low conf./disagree)")
+    tot = {k: 0 for k in ("far", "far_fl", "near", "near_fl", "worse", "worse_fl", "nw", "nw_fl")}
     for name, (sp, kp) in PAIRS.items():
         suit = load_take(shared_data() / sp, rig=rig)
         second = load_take(shared_data() / kp, rig=rig)
         rate = RATE
         s_m, k_m = suit.resample(rate), second.resample(rate)
-        up = "xyz".index(suit.up_axis)
         c = match(suit.select(vis).positions, second.select(vis).positions, joints=tuple(vis), fps=suit.fps,
-                  kimono_fps=second.fps, up_axis=suit.up_axis)
+                  kimono_fps=second.fps, up_axis=suit.up_axis, reference=rig.reference)
         k_own = k_m.frames * (second.fps / rate)
         tau = c.suit_time(k_own) * (rate / suit.fps) - s_m.first_frame
         flagged = c.flagged(k_own)
-        orc = oracle(s_m.positions, k_m.positions, up, rate)
-        a = agreement(tau, orc, flagged, rate)
+        pl = placement_of(c, tuple(rig.joints))
+        table = copy_table(s_m.positions, k_m.positions, hid_idx, pl)
+        orcs = {kind: oracle(s_m.positions, k_m.positions, pl.up, rate, replace(pl, kind=kind)) for kind in PLACEMENTS}
+        orc = orcs[PLACEMENTS[0]]
+        a = agreement(tau, orc, flagged, rate, table)
         far = np.abs(tau - orc.tau) > 0.5 * rate
         near = ~far & ~orc.unmatched
-        tot["far"] += int(far.sum())
-        tot["far_flagged"] += int((far & flagged).sum())
-        tot["near"] += int(near.sum())
-        tot["near_flagged"] += int((near & flagged).sum())
-        sm = shape_map(k_m.positions[:, vis_idx], s_m.positions[:, vis_idx], up)
-        err = [float(hidden_error(s_m.positions, k_m.positions, t, vis_idx, up).mean()) for t in (tau, orc.tau, sm)]
+        e_orc, e_map = copy_error(s_m.positions, k_m.positions, orc.tau, hid_idx, pl), \
+            copy_error(s_m.positions, k_m.positions, tau, hid_idx, pl)
+        spread = np.max([copy_error(s_m.positions, k_m.positions, orc.tau + d, hid_idx, pl)
+                         for d in range(-2, 3)], axis=0) - e_orc
+        worse = far & (e_map - e_orc > spread)
+        nw = ~worse & ~orc.unmatched
+        for key, m in (("far", far), ("near", near), ("worse", worse), ("nw", nw)):
+            tot[key] += int(m.sum())
+            tot[key + "_fl"] += int((m & flagged).sum())
+        from matching.alignment import turn
+        vm = posture_map(k_m.positions[:, vis_idx], turn(s_m.positions[:, vis_idx], pl.yaw_deg, pl.up), ref)
+        copies = [float(copy_error(s_m.positions, k_m.positions, o.tau, hid_idx, pl).mean()) for o in orcs.values()]
+        vis_copy = float(copy_error(s_m.positions, k_m.positions, vm, hid_idx, pl).mean())
+        apart = [100 * float(np.mean(np.abs(orcs[k].tau - orc.tau) > 0.5 * rate)) for k in PLACEMENTS[1:]]
         k = c.flag_summary().by_kind
-        pct = lambda x: f"{100 * x:.1f}" if np.isfinite(x) else "-"  # noqa: E731
         print(f"{name:20} {len(tau):6d} {c.yaw_deg:6.1f} {a.median_frames:6.1f} {a.p95_frames:6.1f} "
               f"{pct(a.far_fraction):>7} {pct(a.far_flagged):>9} {pct(a.near_flagged):>12} "
-              f"{pct(a.unmatched_fraction):>11} {pct(a.unmatched_flagged):>9} {a.excess_mm:9.1f} "
-              f"{err[0]:14.0f} {err[1]:6.0f} {err[2]:9.0f}  "
+              f"{pct(a.unmatched_fraction):>11} {pct(a.unmatched_flagged):>9} {pct(a.worse_fraction):>7} "
+              f"{pct(a.worse_flagged):>9} {pct(a.not_worse_flagged):>12}  {a.copy_mm:5.0f} "
+              + " ".join(f"{e:6.0f}" for e in copies) + f" {vis_copy:7.0f}  "
+              + f"{'/'.join(f'{x:.0f}' for x in apart):>27}  "
               f"{k['plateau']}/{k['jump']}/{k['low_confidence']}/{k.get('disagree', 0)}", flush=True)
-    n = tot["far"] + tot["near"]
-    print(f"{'all five (pooled)':20} {'':6} {'':6} {'':6} {'':6} {'':7} "
-          f"{100 * tot['far_flagged'] / max(tot['far'], 1):9.1f} {100 * tot['near_flagged'] / max(tot['near'], 1):12.1f}")
+    sh = lambda a, b: f"{100 * tot[a] / max(tot[b], 1):.1f}"  # noqa: E731
+    print(f"{'all five (pooled)':20} {'':6} {'':6} {'':6} {'':6} {'':7} {sh('far_fl', 'far'):>9} {sh('near_fl', 'near'):>12} "
+          f"{'':11} {'':9} {'':7} {sh('worse_fl', 'worse'):>9} {sh('nw_fl', 'nw'):>12}")
 
 
 def curve(sweeps: tuple[int, ...] = (1, 2, 5, 10, 20, 50, 100, 200)) -> None:

@@ -1,4 +1,4 @@
-"""The shape distance, the shape map, the DISAGREE flag and the whole-body oracle (issue 11).
+"""The shape distance, the posture map, the DISAGREE flag and the whole-body oracle (issue 11).
 
 Known answers: turned and shifted copies (distance 0), a brute-force search over the turn, and
 kimono takes made from ``131_01`` with a known warp that slide across the floor (cover different
@@ -15,10 +15,11 @@ import pytest
 from matching import match
 from matching.alignment import turn
 from matching.diagnostics import DISAGREE, diagnose
-from matching.shape_map import shape_distance, shape_map, shape_pairs
+from matching.posture_map import posture_map
+from matching.shape_map import shape_distance, shape_pairs
 from matching.warp import smooth_warp, warp_take
 from matching_data import RATE, VISIBLE
-from wasou_ik.evaluation.match_oracle import hidden_error, oracle, oracle_agreement
+from wasou_ik.evaluation.match_oracle import Placement, copy_error, oracle, oracle_agreement
 
 
 @lru_cache(maxsize=4)
@@ -57,10 +58,11 @@ def _sliding_copy(suit: np.ndarray, w: np.ndarray, seed: int) -> np.ndarray:
     return turn(kim, 40.0, 2) + slide + np.array([300.0, -500.0, 0.0])
 
 
-def test_oracle_recovers_a_known_warp_on_a_take_that_covers_other_ground(shared_data):
-    suit, _ = _all_joints(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
+@pytest.mark.parametrize("kind", ["head", "shape"])
+def test_oracle_recovers_a_known_warp_on_a_take_that_covers_other_ground(shared_data, kind):
+    suit, joints = _all_joints(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
     w = smooth_warp(len(suit), amplitude=0.2, period=150.0, phase=0.5)
-    orc = oracle(suit, _sliding_copy(suit, w, 0))
+    orc = oracle(suit, _sliding_copy(suit, w, 0), placement=Placement(kind, 2, 40.0, reference=joints.index("head")))
     e = np.abs(orc.tau - w)
     assert np.median(e) <= 0.5 and np.mean(e <= 2.0) >= 0.99
     assert orc.unmatched.mean() <= 0.05
@@ -68,18 +70,29 @@ def test_oracle_recovers_a_known_warp_on_a_take_that_covers_other_ground(shared_
     assert agree.far_fraction == 0.0 and agree.near_flagged == 0.0
 
 
-def test_shape_map_follows_a_sliding_take_and_disagree_stays_quiet_on_the_right_map(shared_data):
+def test_world_oracle_follows_the_floor_on_a_sliding_take(shared_data):
+    """Why the oracle is not a DTW on world positions: one rigid fit cannot follow a take that slides."""
+    suit, joints = _all_joints(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
+    w = smooth_warp(len(suit), amplitude=0.2, period=150.0, phase=0.5)
+    kim = _sliding_copy(suit, w, 0)
+    world = oracle(suit, kim, placement=Placement("world", 2, 40.0, (300.0 + 350.0, -500.0 + 105.0, 0.0)))
+    head = oracle(suit, kim, placement=Placement("head", 2, 40.0, reference=joints.index("head")))
+    assert np.median(np.abs(world.tau - w)) > 3 * np.median(np.abs(head.tau - w))
+
+
+def test_posture_map_follows_a_sliding_take_and_disagree_stays_quiet_on_the_right_map(shared_data):
     suit, joints = _all_joints(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
     vis = [joints.index(j) for j in VISIBLE]
+    ref = list(VISIBLE).index("head")
     w = smooth_warp(len(suit), amplitude=0.2, period=150.0, phase=0.5)
-    kim = _sliding_copy(suit, w, 1)[:, vis]
-    sm = shape_map(kim, suit[:, vis])
-    assert np.median(np.abs(sm - w)) <= 2.0 and np.abs(sm - w).max() <= 0.5 * RATE
-    d = diagnose(suit[:, vis], kim, w, RATE)
+    kim = turn(_sliding_copy(suit, w, 1)[:, vis], -40.0, 2)  # in the suit's heading, as diagnose gets it
+    pm = posture_map(kim, suit[:, vis], ref)
+    assert np.median(np.abs(pm - w)) <= 2.0 and np.abs(pm - w).max() <= 0.5 * RATE
+    d = diagnose(suit[:, vis], kim, w, RATE, reference=ref)
     assert not (d.flags & DISAGREE).any()
     wrong = np.array(w)
     wrong[100:160] = np.maximum(w[100:160] - 60.0, 0.0)  # one second behind for one second
-    d = diagnose(suit[:, vis], kim, wrong, RATE)
+    d = diagnose(suit[:, vis], kim, wrong, RATE, reference=ref)
     flagged = (d.flags & DISAGREE) != 0
     assert flagged[105:155].all() and not flagged[:95].any() and not flagged[165:].any()
 
@@ -93,20 +106,23 @@ def test_a_prefix_with_no_counterpart_is_unmatched_in_the_oracle_and_flagged_by_
     hop = hop - hop[-1:, :1] + body[:1, :1] * np.array([1.0, 1.0, 0.0])  # the hop ends where the walk starts
     kim = np.concatenate([hop, body])
     n = len(hop)
-    orc = oracle(suit, kim)
+    orc = oracle(suit, kim, placement=Placement(reference=joints.index("head")))
     assert orc.unmatched[:n].mean() >= 0.8 and orc.unmatched[n:].mean() <= 0.05
     assert np.median(np.abs(orc.tau[n:] - w)) <= 0.5
     vis = [joints.index(j) for j in VISIBLE]
-    corr = match(suit[:, vis], kim[:, vis], joints=VISIBLE, fps=RATE)
+    corr = match(suit[:, vis], kim[:, vis], joints=VISIBLE, fps=RATE, reference="head")
     fl = corr.flagged(corr.kimono_frames)
     assert fl[:n].mean() >= 0.8 and fl[n + 30:].mean() <= 0.05  # the flags' 0.5 s windows may reach past the prefix
     assert np.median(np.abs(corr.kimono_to_suit[n:] - w)) <= 0.5
 
 
-def test_hidden_error_is_zero_for_the_true_map_and_grows_off_it(shared_data):
+def test_copy_error_is_zero_for_the_true_map_and_grows_off_it(shared_data):
     suit, joints = _all_joints(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
-    vis = np.array([joints.index(j) for j in VISIBLE])
-    kim = turn(suit, 25.0, 2) + np.array([100.0, 200.0, 0.0])
+    hid = np.array([i for i, j in enumerate(joints) if j not in VISIBLE])
+    slide = np.linspace(0.0, 700.0, len(suit))[:, None, None] * np.array([1.0, 0.3, 0.0])
+    kim = turn(suit, 25.0, 2) + np.array([100.0, 200.0, 0.0]) + slide  # heads together: the slide does not matter
     t = np.arange(len(suit), dtype=float)
-    assert hidden_error(suit, kim, t, vis).max() < 1e-6
-    assert hidden_error(suit, kim, t + 15.0, vis)[:-15].mean() > 20.0
+    pl = Placement("head", 2, 25.0, reference=joints.index("head"))
+    assert copy_error(suit, kim, t, hid, pl).max() < 1e-6
+    assert copy_error(suit, kim, t + 15.0, hid, pl)[:-15].mean() > 20.0
+    assert copy_error(suit, kim, t, hid, Placement("head", 2, 0.0, reference=joints.index("head"))).mean() > 20.0

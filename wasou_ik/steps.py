@@ -168,7 +168,8 @@ def match_takes(suit: Take, kimono: Take, rig: Rig | str | None = None, params: 
         return matching.match(s_m.positions, k_m.positions, joints=tuple(joints), fps=float(suit.fps),
                               kimono_fps=float(kimono.fps), suit_first_frame=s_m.first_frame,
                               kimono_first_frame=k_m.first_frame, params=params, anchors=tuple(anchors),
-                              solver=solver, up_axis=suit.up_axis)
+                              solver=solver, up_axis=suit.up_axis,
+                              reference=r.reference if r.reference in joints else None)
     except matching.MatchingInputError as exc:
         src = {"suit": suit.source or "suit", "kimono": kimono.source or "kimono"}.get(exc.source, exc.source)
         raise InputError(src, exc.field, exc.problem) from None

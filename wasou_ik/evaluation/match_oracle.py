@@ -4,34 +4,41 @@ In an evaluation the second take carries every joint, so the time map can be com
 whole body instead of the visible joints alone. For second-take frame ``k`` and suit frame ``n``
 (both at the matching rate) the oracle
 
-1. scores every pair by the **shape distance** of :mod:`matching.shape_map` on *all* joints of
-   the rig: the RMS joint distance after the best turn about the vertical axis and the best shift
-   for that pair of frames, ``C(k, n)`` (mm);
+1. scores every pair by the **posture distance** on *all* joints of the rig, placed as the IK
+   places the matched suit pose (paper §7.1, :mod:`wasou_ik.ik.reference`): turned by the
+   matching's yaw and translated so that the reference joints (the head) coincide,
+   ``C(k, n) = (1/J) Σ_j ‖(x_j(k) − x_ref(k)) − R_z(ψ)(s_j(n) − s_ref(n))‖`` (mm,
+   :func:`matching.posture_map.posture_distance`);
 2. runs a DTW through ``C`` with no step cost (monotone; every second-take frame on the path; free
-   start and end in the suit): the monotone map that makes the whole body fit best;
+   start and end in the suit): the monotone map whose placed suit poses fit the whole body best;
 3. smooths the path by the matching's 9-frame moving average and makes it non-decreasing:
    ``τ_oracle(k)``;
 4. marks the second-take frames that have **no counterpart**: the oracle's own fit
    ``f(k) = C(k, τ_oracle(k))`` is an outlier of the pair, above ``median + 3 · 1.4826 · MAD`` of
    ``f`` over the take (the textbook outlier rule), and either worse than the second take's own
-   change over 0.5 s (``f(k) > max(d(k, k − W), d(k, k + W))``, shape distances, ``W`` = 0.5 s: a
+   change over 0.5 s (``f(k) > max(d(k, k − W), d(k, k + W))``, the same distance, ``W`` = 0.5 s: a
    match worse than being 0.5 s off would be), or where the path holds one suit moment (it
    advances by less than half a suit frame per frame, the plateau rule of
-   :mod:`matching.diagnostics`) while the second take moves on: e.g. the last 0.5 s of
-   ``007_05``, which walks on after ``007_04`` ends, or a second of another act before the take
-   (``tests/test_matching_shape_oracle.py``). No tuned value: the 0.5 s and the 1/2 are the
-   issue's, the outlier rule the textbook one. The honest answer there is a flag, not a suit time.
+   :mod:`matching.diagnostics`) while the second take moves on. No tuned value: the 0.5 s and the
+   1/2 are the issue's, the outlier rule the textbook one.
 
-Why not world positions after one rigid alignment (the oracle before session 3): the two takes of a
-pair cover different ground (``131_02`` walks 1.7 m at a quarter of ``131_01``'s speed,
-``006_03`` 0.9 m less than ``006_02``, ``007_05`` 0.6 m more than ``007_04``), so no rigid
-alignment makes the same moments coincide, and that DTW followed the place on the floor instead of
-the pose. Judged by the hidden joints (the error of the suit pose at the map's time, turned and
-shifted onto the kimono's visible joints; ``scripts/bench_matching.py --case pairs`` prints it),
-its map was worse than the matching's own on four of the five shared pairs (mean mm, old oracle /
-matching / this oracle: walk 140 / 118 / 106, dance 245 / 233 / 195, dribble 89 / 76 / 70, slow walk
-64 / 54 / 39; sword 117 / 149 / 117). A truth that fits the hidden joints worse than the method it
-judges is no truth; this one fits them best on all five.
+Which oracle (``PLACEMENTS``; ``scripts/bench_matching.py --case pairs`` prints the evidence): an
+oracle must give a better prior than the map it judges, on every pair. Judged by the **copy
+error** (:func:`copy_error`: mean error on the hidden joints of the suit pose at the map's time,
+placed as in step 1; the copy baseline of ``evaluate``), of three whole-body DTWs
+
+* ``"world"``, positions after the matching's one rigid fit (yaw and offset): worse than the
+  matching's own map on four of five pairs (the takes cover different ground, and it follows the
+  place on the floor);
+* ``"shape"``, :mod:`matching.shape_map` (a best turn and shift per frame pair, RMS): better than
+  the matching on all five, but a turn per frame pair is not one the IK makes;
+* ``"head"``, step 1: better than the matching on all five and better than the other two on all
+  five, within 1.2 mm of a DTW on the copy error itself;
+
+``"head"`` is the oracle. A caveat measured with the IK itself (the matching's map replaced by an
+oracle's): on the dance pair every whole-body DTW gives a worse occluded MPJPE than the matching's
+map (the mean over joints is dominated by the legs, which the IK fixes from the visible ankles,
+while the matching's map has the torso right); see the README.
 
 It knows the truth, so it is evaluation code, never part of the method. Its figures
 (:func:`oracle_agreement`) are ``|τ − τ_oracle|`` in frames at the matching rate.
@@ -39,11 +46,13 @@ It knows the truth, so it is evaluation code, never part of the method. Its figu
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from matching.alignment import turn
 from matching.invariant import dtw_rows
+from matching.posture_map import mean_distance, relative
 from matching.shape_map import filled, shape_distance, shape_pairs
 from matching.timemap import smooth_monotone
 
@@ -54,6 +63,50 @@ FAR_S = 0.5
 #: Outlier rule of step 4: median + OUTLIER_MADS · MAD_SIGMA · MAD.
 OUTLIER_MADS = 3.0
 MAD_SIGMA = 1.4826
+#: The candidate oracles (module docstring); the first is the oracle.
+PLACEMENTS = ("head", "world", "shape")
+#: A map within this many frames of the oracle is right (the issue's hard-pair tolerance): the
+#: copy error's spread over it is the noise of "as good as the oracle".
+RIGHT_FRAMES = 2
+
+
+@dataclass(frozen=True)
+class Placement:
+    """How a suit frame is put onto a second-take frame: ``yaw_deg`` about axis ``up``, then
+    ``offset_mm`` (``"world"``) or the ``reference`` joints put together (``"head"``), or a best
+    turn and shift per frame pair (``"shape"``)."""
+
+    kind: str = "head"
+    up: int = 2
+    yaw_deg: float = 0.0
+    offset_mm: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    reference: int = 0
+
+    def table(self, suit: np.ndarray, second: np.ndarray) -> np.ndarray:
+        """``(K, N)`` distance (mm) of every second-take frame to every placed suit frame, all joints."""
+        s, k = filled(suit), filled(second)
+        if self.kind == "shape":
+            return shape_distance(k, s, self.up)
+        st = turn(s, self.yaw_deg, self.up)
+        if self.kind == "world":
+            return mean_distance(k, st + np.asarray(self.offset_mm, float))
+        if self.kind == "head":
+            return mean_distance(relative(k, self.reference), relative(st, self.reference))
+        raise ValueError(f"placement must be one of {PLACEMENTS}, got {self.kind!r}")
+
+    def own_change(self, second: np.ndarray, w: int) -> np.ndarray:
+        """``(K,)`` the second take's own change over ``w`` frames, ``max(d(k, k − w), d(k, k + w))``."""
+        k = filled(second)
+        n = np.arange(k.shape[0])
+        fwd, back = k[np.minimum(n + w, n[-1])], k[np.maximum(n - w, 0)]
+        if self.kind == "shape":
+            return np.maximum(shape_pairs(k, fwd, self.up), shape_pairs(k, back, self.up))
+        if self.kind == "world":
+            d = lambda a, b: np.linalg.norm(a - b, axis=-1).mean(axis=-1)  # noqa: E731
+        else:
+            d = lambda a, b: np.linalg.norm(relative(a, self.reference) - relative(b, self.reference),  # noqa: E731
+                                            axis=-1).mean(axis=-1)
+        return np.maximum(d(k, fwd), d(k, back))
 
 
 @dataclass(frozen=True)
@@ -72,18 +125,18 @@ class OracleMap:
         return self.cost[np.arange(self.cost.shape[0]), i]
 
 
-def oracle(suit: np.ndarray, second: np.ndarray, up: int = 2, rate: float = 60000 / 1001) -> OracleMap:
-    """The whole-body oracle (see the module) of ``second`` ``(K, J, 3)`` against ``suit`` ``(N, J, 3)``, mm, one rate."""
-    cost = shape_distance(filled(second), filled(suit), up)
+def oracle(suit: np.ndarray, second: np.ndarray, up: int = 2, rate: float = 60000 / 1001,
+           placement: Placement | None = None) -> OracleMap:
+    """The whole-body oracle (see the module) of ``second`` ``(K, J, 3)`` against ``suit`` ``(N, J, 3)``, mm, one rate;
+    ``placement`` default: ``"head"`` with joint 0 as the reference, no turn, about ``up``."""
+    pl = Placement(up=up) if placement is None else placement
+    cost = pl.table(suit, second)
     tau = smooth_monotone(dtw_rows(cost), SMOOTH_FRAMES)
     i = np.clip(np.rint(tau).astype(np.int64), 0, cost.shape[1] - 1)
     fit = cost[np.arange(cost.shape[0]), i]
     med = float(np.median(fit))
     mad = float(np.median(np.abs(fit - med)))
-    k = filled(second)
-    n = np.arange(k.shape[0])
-    w = max(1, int(round(FAR_S * rate)))
-    change = np.maximum(shape_pairs(k, k[np.minimum(n + w, n[-1])], up), shape_pairs(k, k[np.maximum(n - w, 0)], up))
+    change = pl.own_change(second, max(1, int(round(FAR_S * rate))))
     step = np.diff(tau)
     held = np.zeros(tau.shape, bool)  # the path holds a suit moment: less than half a frame per frame
     held[1:] |= step < 0.5
@@ -92,9 +145,9 @@ def oracle(suit: np.ndarray, second: np.ndarray, up: int = 2, rate: float = 6000
     return OracleMap(tau, fit, unmatched, cost)
 
 
-def oracle_map(suit: np.ndarray, second: np.ndarray, up: int = 2) -> np.ndarray:
+def oracle_map(suit: np.ndarray, second: np.ndarray, up: int = 2, placement: Placement | None = None) -> np.ndarray:
     """``τ_oracle``: ``(K,)`` fractional suit row of every second-take row (both ``(N, J, 3)`` mm at one rate)."""
-    return oracle(suit, second, up).tau
+    return oracle(suit, second, up, placement=placement).tau
 
 
 @dataclass(frozen=True)
@@ -116,7 +169,17 @@ class OracleAgreement:
         flagged (``nan`` when there is none).
     excess_mm:
         Median over the frames of how much worse the matching's suit moment fits the whole body
-        than the oracle's (shape distance, mm): about 0 when the two maps are equally good.
+        than the oracle's (the oracle's distance, mm): about 0 when the two maps are equally good.
+    copy_mm, oracle_copy_mm:
+        Mean copy error (:func:`copy_error`, hidden joints, mm) of the map and of the oracle's map
+        (``nan`` when not measured): an oracle worth the name has the smaller one.
+    worse_fraction:
+        Fraction of frames that are far *and* whose copy error exceeds the oracle's by more than
+        the oracle's own spread within ±2 frames (a map within 2 frames is right, so a pose that
+        fits the hidden joints as well is as good as the oracle's: a step a gait cycle away in a
+        walk). ``nan`` when not measured.
+    worse_flagged, not_worse_flagged:
+        Share of those frames flagged, and of the others (neither far-and-worse nor unmatched).
     """
 
     median_frames: float
@@ -127,13 +190,21 @@ class OracleAgreement:
     unmatched_fraction: float = 0.0
     unmatched_flagged: float = float("nan")
     excess_mm: float = 0.0
+    copy_mm: float = float("nan")
+    oracle_copy_mm: float = float("nan")
+    worse_fraction: float = float("nan")
+    worse_flagged: float = float("nan")
+    not_worse_flagged: float = float("nan")
 
     def as_dict(self) -> dict[str, float]:
         """Plain numbers for JSON."""
         return {"median_frames": self.median_frames, "p95_frames": self.p95_frames,
                 "far_fraction": self.far_fraction, "far_flagged": self.far_flagged,
                 "near_flagged": self.near_flagged, "unmatched_fraction": self.unmatched_fraction,
-                "unmatched_flagged": self.unmatched_flagged, "excess_mm": self.excess_mm}
+                "unmatched_flagged": self.unmatched_flagged, "excess_mm": self.excess_mm,
+                "copy_mm": self.copy_mm, "oracle_copy_mm": self.oracle_copy_mm,
+                "worse_fraction": self.worse_fraction, "worse_flagged": self.worse_flagged,
+                "not_worse_flagged": self.not_worse_flagged}
 
 
 def _share(mask: np.ndarray, of: np.ndarray) -> float:
@@ -153,37 +224,42 @@ def oracle_agreement(tau: np.ndarray, tau_oracle: np.ndarray, flagged: np.ndarra
                            _share(fl, near), float(um.mean()), _share(fl, um), float(excess_mm))
 
 
-def agreement(tau: np.ndarray, orc: OracleMap, flagged: np.ndarray, rate: float) -> OracleAgreement:
-    """:func:`oracle_agreement` of the map ``tau`` (suit rows of the oracle's table) against ``orc``."""
+def _at(table: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    i = np.clip(np.rint(np.asarray(tau, float)).astype(np.int64), 0, table.shape[1] - 1)
+    return table[np.arange(table.shape[0]), i]
+
+
+def copy_table(suit: np.ndarray, second: np.ndarray, hidden: np.ndarray, placement: Placement) -> np.ndarray:
+    """``(K, N)`` mean error (mm) on the ``hidden`` joints (indices) of every suit frame placed on every
+    second-take frame as the IK places its reference pose: turned by ``placement.yaw_deg``, the
+    reference joints put together (the copy baseline of ``evaluate``)."""
+    st = turn(filled(suit), placement.yaw_deg, placement.up)
+    hid = np.asarray(hidden, np.int64)
+    return mean_distance(relative(filled(second), placement.reference)[:, hid], relative(st, placement.reference)[:, hid])
+
+
+def copy_error(suit: np.ndarray, second: np.ndarray, tau: np.ndarray, hidden: np.ndarray,
+               placement: Placement) -> np.ndarray:
+    """``(K,)`` copy error (mm) of the map ``tau`` (suit rows, nearest frame): :func:`copy_table` along it."""
+    return _at(copy_table(suit, second, hidden, placement), tau)
+
+
+def agreement(tau: np.ndarray, orc: OracleMap, flagged: np.ndarray, rate: float,
+              copy: np.ndarray | None = None) -> OracleAgreement:
+    """:func:`oracle_agreement` of the map ``tau`` (suit rows of the oracle's table) against ``orc``; with
+    ``copy`` (:func:`copy_table`) also the copy errors and the far-and-worse share."""
     excess = float(np.median(orc.fit_at(tau) - orc.fit_mm))
-    return oracle_agreement(tau, orc.tau, flagged, rate, unmatched=orc.unmatched, excess_mm=excess)
-
-
-def hidden_error(suit: np.ndarray, second: np.ndarray, tau: np.ndarray, visible: np.ndarray, up: int = 2) -> np.ndarray:
-    """``(K,)`` mean error (mm) on the hidden joints of the suit pose at the map's time, placed on the kimono.
-
-    The suit frame nearest ``tau(k)`` is turned about the vertical and shifted so that its ``visible``
-    joints (indices) fit frame ``k``'s visible joints best (least squares; the copy baseline's
-    placement in spirit); the error is the mean distance of the other joints to the truth. This
-    judges a map by what the IK takes from it, the matched suit pose of the hidden joints.
-    """
-    a, b = [(1, 2), (2, 0), (0, 1)][up]
-    s_all = filled(suit)
-    k_all = filled(second)
-    i = np.clip(np.rint(np.asarray(tau, float)).astype(np.int64), 0, s_all.shape[0] - 1)
-    P, Q = s_all[i], k_all
-    vis = np.asarray(visible, np.int64)
-    pm, qm = P[:, vis].mean(axis=1, keepdims=True), Q[:, vis].mean(axis=1, keepdims=True)
-    pc, qc = P[:, vis] - pm, Q[:, vis] - qm
-    ang = np.arctan2((pc[..., a] * qc[..., b] - pc[..., b] * qc[..., a]).sum(axis=1),
-                     (pc[..., a] * qc[..., a] + pc[..., b] * qc[..., b]).sum(axis=1))[:, None]
-    X = P - pm
-    out = np.array(X)
-    out[..., a] = np.cos(ang) * X[..., a] - np.sin(ang) * X[..., b]
-    out[..., b] = np.sin(ang) * X[..., a] + np.cos(ang) * X[..., b]
-    out += qm
-    hid = np.setdiff1d(np.arange(P.shape[1]), vis)
-    return np.linalg.norm(out[:, hid] - Q[:, hid], axis=-1).mean(axis=1)
+    a = oracle_agreement(tau, orc.tau, flagged, rate, unmatched=orc.unmatched, excess_mm=excess)
+    if copy is None:
+        return a
+    e_map, e_orc = _at(copy, tau), _at(copy, orc.tau)
+    spread = np.max([_at(copy, orc.tau + d) for d in range(-RIGHT_FRAMES, RIGHT_FRAMES + 1)], axis=0) - e_orc
+    far = np.abs(np.asarray(tau, float) - orc.tau) > FAR_S * rate
+    worse = far & (e_map - e_orc > spread)
+    fl = np.asarray(flagged, bool)
+    return replace(a, copy_mm=float(e_map.mean()), oracle_copy_mm=float(e_orc.mean()),
+                   worse_fraction=float(worse.mean()), worse_flagged=_share(fl, worse),
+                   not_worse_flagged=_share(fl, ~worse & ~orc.unmatched))
 
 
 def correspondence_agreement(corr: "Correspondence", suit: "Take", second: "Take") -> OracleAgreement:  # noqa: F821
@@ -195,5 +271,16 @@ def correspondence_agreement(corr: "Correspondence", suit: "Take", second: "Take
     k_m = second if abs(second.fps - rate) < 1e-9 else second.resample(rate)
     k_own = k_m.frames * (second.fps / rate)  # the second take's frame numbers of the matching-rate frames
     tau = corr.suit_time(k_own) * (rate / corr.fps) - s_m.first_frame
-    orc = oracle(s_m.positions, k_m.positions, up="xyz".index(corr.up_axis), rate=rate)
-    return agreement(tau, orc, corr.flagged(k_own), rate)
+    pl = placement_of(corr, tuple(suit.joints))
+    orc = oracle(s_m.positions, k_m.positions, rate=rate, placement=pl)
+    hidden = np.array([i for i, j in enumerate(suit.joints) if j not in corr.joints])
+    copy = copy_table(s_m.positions, k_m.positions, hidden, pl) if hidden.size else None
+    return agreement(tau, orc, corr.flagged(k_own), rate, copy)
+
+
+def placement_of(corr: "Correspondence", joints: tuple[str, ...], kind: str = "head") -> Placement:  # noqa: F821
+    """The IK's placement of the matched suit pose for ``corr`` on takes with ``joints``: its yaw and
+    offset, and its reference joint (the matching's ``reference``; else its first joint)."""
+    ref = corr.params.get("reference") or corr.joints[0]
+    return Placement(kind, "xyz".index(corr.up_axis), float(corr.yaw_deg),
+                     tuple(float(v) for v in np.asarray(corr.offset_mm, float)), joints.index(ref))

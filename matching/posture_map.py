@@ -1,0 +1,67 @@
+"""Posture time map: which suit moment puts the visible joints where the kimono's are, seen from the reference joint.
+
+The IK takes from the matching the suit pose at the matched time, turned by the matching's yaw and
+translated so that its reference joint (the head) lands on the kimono's (paper §7.1,
+:mod:`wasou_ik.ik.reference`). The map that makes that placement fit best is the one to judge the
+MRF's map by. This module estimates it from the visible joints alone:
+
+* the **posture distance** of kimono frame ``c`` and suit frame ``n`` (both after the rigid
+  alignment, :mod:`matching.alignment`, so in one heading) is the mean joint distance after the
+  translation that puts the two reference joints together,
+
+      d(c, n) = (1/J) Σ_j ‖(k_j(c) − k_ref(c)) − (s_j(n) − s_ref(n))‖;
+
+  without a reference joint, the frame's mean over its joints stands in for it;
+* the **posture map** is the DTW (:func:`matching.invariant.dtw_rows`) through that table with no
+  step cost (the only prior is that time runs forward in both takes; start and end in the suit are
+  free), on every :data:`STEP`-th frame of both takes (15 fps at 59.94 fps) and interpolated back.
+
+Unlike :mod:`matching.shape_map` there is no per-frame turn: the IK's reference pose has none
+either, and a frame pair that fits only after a turn of its own is not one the IK can use as it is.
+On the five shared pairs the posture map of the visible joints lands within 0.5 s of the
+whole-body posture oracle (:mod:`wasou_ik.evaluation.match_oracle`) on every frame of the walk,
+the sword play and the slow walk (``scripts/bench_matching.py --case pairs``). Missing samples are
+interpolated linearly in time for this estimate only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .invariant import STEP, _filled, dtw_rows
+
+#: Kimono rows per block of the distance table (bounds the ``(rows, N, J, 3)`` temporary).
+_BLOCK = 64
+
+
+def relative(x: np.ndarray, reference: int | None) -> np.ndarray:
+    """``(N, J, 3)`` joints minus the frame's reference joint (``None``: minus the frame's mean joint)."""
+    x = np.asarray(x, float)
+    ref = x.mean(axis=1, keepdims=True) if reference is None else x[:, reference:reference + 1]
+    return x - ref
+
+
+def mean_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``(Na, Nb)`` mean joint distance (mm) between the frames of ``a`` ``(Na, J, 3)`` and ``b`` ``(Nb, J, 3)``."""
+    a = np.asarray(a, float)
+    b = np.asarray(b, float)
+    out = np.empty((a.shape[0], b.shape[0]))
+    for i in range(0, a.shape[0], _BLOCK):
+        out[i:i + _BLOCK] = np.linalg.norm(a[i:i + _BLOCK, None] - b[None], axis=-1).mean(axis=-1)
+    return out
+
+
+def posture_distance(kimono: np.ndarray, suit: np.ndarray, reference: int | None) -> np.ndarray:
+    """``(Nc, Ns)`` posture distance (mm, see the module) of kimono and suit frames in one heading."""
+    return mean_distance(relative(kimono, reference), relative(suit, reference))
+
+
+def posture_map(kimono: np.ndarray, suit: np.ndarray, reference: int | None, step: int = STEP) -> np.ndarray:
+    """``(Nc,)`` fractional suit row of every kimono row by the posture DTW (see the module); one rate, one heading."""
+    k = _filled(kimono)
+    s = _filled(suit)
+    nc = k.shape[0]
+    rows = np.arange(0, nc, step)
+    cols = np.arange(0, s.shape[0], step)
+    path = dtw_rows(posture_distance(k[rows], s[cols], reference))
+    return np.interp(np.arange(nc, dtype=float), rows.astype(float), path * step)
