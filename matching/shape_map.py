@@ -1,11 +1,11 @@
-"""Shape time map: which suit moment shows the same body shape, judged frame pair by frame pair.
+"""Shape distance: how alike two body shapes are, whatever the place and heading of each frame.
 
 The MRF (eq. 1, eq. 10) compares positions after *one* rigid alignment of the whole take
 (:mod:`matching.alignment`). Two takes that cover different ground (``131_01`` walks 2.6 m,
 ``131_02`` 1.7 m at a quarter of the speed; ``007_05`` walks 0.8 m further than ``007_04``) have no
 single alignment under which the same moments coincide, and the map then follows the place on
-the floor instead of the pose. This module gives a second, independent estimate that does not
-care where the actor stands or faces in either take:
+the floor instead of the pose. The distance of this module does not
+care where the actor stands or faces in either frame:
 
 * the **shape distance** of two frames ``a`` and ``b`` (``(J, 3)`` mm, the same joints) is the
   root-mean-square joint distance after the best turn ``ψ`` about the vertical axis and the best
@@ -18,23 +18,19 @@ care where the actor stands or faces in either take:
   problem): ``J d² = Σ|ā_h|² + Σ|b̄_h|² − 2 sqrt(P² + Q²) + Σ(ā_u − b̄_u)²`` with
   ``P = Σ ā_h · b̄_h`` and ``Q = Σ ā_h × b̄_h``; every term is a matrix product, so the whole
   ``(Na, Nb)`` table costs a few BLAS calls;
-* the **shape map** is the dynamic time warping (:func:`matching.invariant.dtw_rows`) through that
-  table with no step cost (the only prior is that time runs forward in both takes): every kimono
-  frame is on the path, its start and end in the suit are free. ``k2s(c)`` is the mean suit frame
-  the path pairs with kimono frame ``c``. It runs on every :data:`STEP`-th frame of both takes
-  (15 fps at 59.94 fps, 16 times fewer cells) and is interpolated back; it is used to judge the
-  MRF map at the 0.5 s scale of the flags (:mod:`matching.diagnostics`), far coarser than 4 frames.
+* it is one of the evaluation's candidate oracles (:mod:`wasou_ik.evaluation.match_oracle`,
+  placement ``"shape"``): a DTW through the table of all joints. It fits the hidden joints better
+  than the matching's map on the five shared pairs, but worse than the head-relative posture of
+  :mod:`matching.posture_map`, which is how the IK places the suit pose (no turn per frame pair).
 
 Missing samples are interpolated linearly in time for this estimate only.
-The evaluation's oracle (:mod:`wasou_ik.evaluation.match_oracle`) uses the same distance on
-every joint of the hidden truth; here it sees the visible joints only.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .invariant import STEP, _filled, dtw_rows
+from .invariant import _filled
 
 
 def filled(x: np.ndarray) -> np.ndarray:
@@ -73,14 +69,3 @@ def shape_pairs(a: np.ndarray, b: np.ndarray, up: int = 2) -> np.ndarray:
     horiz = (ac[..., h1] ** 2 + ac[..., h2] ** 2 + bc[..., h1] ** 2 + bc[..., h2] ** 2).sum(axis=1) - 2.0 * np.hypot(P, Q)
     vert = ((ac[..., up] - bc[..., up]) ** 2).sum(axis=1)
     return np.sqrt(np.maximum(horiz + vert, 0.0) / ac.shape[1])
-
-
-def shape_map(kimono: np.ndarray, suit: np.ndarray, up: int = 2, step: int = STEP) -> np.ndarray:
-    """``(Nc,)`` fractional suit row of every kimono row by the shape DTW (see the module); both at one rate."""
-    k = filled(kimono)
-    s = filled(suit)
-    nc = k.shape[0]
-    rows = np.arange(0, nc, step)
-    cols = np.arange(0, s.shape[0], step)
-    path = dtw_rows(shape_distance(k[rows], s[cols], up))
-    return np.interp(np.arange(nc, dtype=float), rows.astype(float), path * step)
