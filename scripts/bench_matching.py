@@ -42,6 +42,7 @@ Run::
     python scripts/bench_matching.py            # all cases, a table on stdout
     python scripts/bench_matching.py --case paper
     python scripts/bench_matching.py --case hard     # or pairs
+    python scripts/bench_matching.py --case oracle-ik   # candidate oracles as the IK's time map (~4 min)
     python scripts/bench_matching.py --curve    # paper case: TRW-S sweeps vs bound vs energy
 
 The paper case also runs the default preset with the paper's k = 200 (``default k200``), since the
@@ -189,7 +190,7 @@ def child(args: list[str]) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--case", choices=("paper", "long", "hard", "pairs", "all"), default="all")
+    ap.add_argument("--case", choices=("paper", "long", "hard", "pairs", "oracle-ik", "all"), default="all")
     ap.add_argument("--curve", action="store_true",
                     help="paper case, TRW-S + ICM: lower bound and energy against the number of sweeps")
     ap.add_argument("--child", nargs="*", help=argparse.SUPPRESS)
@@ -208,6 +209,8 @@ def main() -> None:
         hard_table()
     if a.case in ("pairs", "all"):
         pairs_table()
+    if a.case == "oracle-ik":
+        oracle_ik_table()
 
 
 def speed_table(cases: tuple[str, ...]) -> None:
@@ -277,8 +280,8 @@ def pairs_table() -> None:
     from matching import match
     from matching.posture_map import posture_map
     from wasou_ik.evaluation.match_oracle import PLACEMENTS, agreement, copy_error, copy_table, oracle, placement_of
-    from wasou_ik.io import load_take
     from wasou_ik.rig import load_rig
+    from wasou_ik.steps import load_side
 
     rig = load_rig()
     vis = list(rig.visible)
@@ -297,8 +300,8 @@ def pairs_table() -> None:
           + f" {'vis map':>7}  {'world/shape far from head %':>27}  flags (plateau/jump/low conf./disagree)")
     tot = {k: 0 for k in ("far", "far_fl", "near", "near_fl", "worse", "worse_fl", "nw", "nw_fl")}
     for name, (sp, kp) in PAIRS.items():
-        suit = load_take(shared_data() / sp, rig=rig)
-        second = load_take(shared_data() / kp, rig=rig)
+        suit = load_side(shared_data() / sp, rig)  # as evaluate reads them (a leading T-pose dropped)
+        second = load_side(shared_data() / kp, rig)
         rate = RATE
         s_m, k_m = suit.resample(rate), second.resample(rate)
         c = match(suit.select(vis).positions, second.select(vis).positions, joints=tuple(vis), fps=suit.fps,
@@ -338,6 +341,49 @@ def pairs_table() -> None:
     sh = lambda a, b: f"{100 * tot[a] / max(tot[b], 1):.1f}"  # noqa: E731
     print(f"{'all five (pooled)':20} {'':6} {'':6} {'':6} {'':6} {'':7} {sh('far_fl', 'far'):>9} {sh('near_fl', 'near'):>12} "
           f"{'':11} {'':9} {'':7} {sh('worse_fl', 'worse'):>9} {sh('nw_fl', 'nw'):>12}")
+
+
+def oracle_ik_table() -> None:
+    """Each candidate oracle's map as the IK's time map: default ``evaluate`` with the matching's map replaced.
+
+    This judges an oracle by what the IK makes of its pairing (occluded MPJPE, mm), beside the copy
+    error (hidden joints of the placed suit pose). The replacement is done here, by wrapping
+    :func:`wasou_ik.steps.match_takes` for the run: the oracle knows the hidden truth, so the
+    library has no option for it.
+    """
+    import wasou_ik.steps as steps
+    from wasou_ik.evaluation.evaluate import evaluate_pair
+    from wasou_ik.evaluation.match_oracle import PLACEMENTS, oracle, placement_of
+    from wasou_ik.rig import load_rig
+
+    rig = load_rig()
+    original = steps.match_takes
+    kinds = ("matching",) + PLACEMENTS
+    print()
+    print("candidate oracles as the IK's time map (default evaluate; occluded MPJPE mm / copy mm)")
+    print(f"{'pair':20} " + " ".join(f"{k:>15}" for k in kinds))
+    for name, (sp, kp) in PAIRS.items():
+        suit = steps.load_side(shared_data() / sp, rig)
+        second = steps.load_side(shared_data() / kp, rig)
+        s_m, k_m = suit.resample(RATE), second.resample(RATE)
+        cells = []
+        for kind in kinds:
+            def match_takes(s, k, r, **kw):
+                corr = original(s, k, r, **kw)
+                if kind == "matching":
+                    return corr
+                pl = replace(placement_of(corr, tuple(rig.joints)), kind=kind)
+                tau = oracle(s_m.positions, k_m.positions, pl.up, RATE, pl).tau
+                own = np.interp(corr.kimono_frames.astype(float), k_m.frames * (second.fps / RATE),
+                                (tau + s_m.first_frame) * (suit.fps / RATE))
+                return replace(corr, kimono_to_suit=own)
+            steps.match_takes = match_takes
+            try:
+                ev, _, _ = evaluate_pair(suit, second, rig)
+            finally:
+                steps.match_takes = original
+            cells.append(f"{ev.ik.occluded_mpjpe_mm:6.1f} / {ev.baselines['copy'].occluded_mpjpe_mm:5.0f}")
+        print(f"{name:20} " + " ".join(f"{c:>15}" for c in cells), flush=True)
 
 
 def curve(sweeps: tuple[int, ...] = (1, 2, 5, 10, 20, 50, 100, 200)) -> None:
