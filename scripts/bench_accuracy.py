@@ -24,7 +24,9 @@ IPOPT iterations per frame and the ratio.
 and ``κ`` (the matched pose's σ per mm of visible-limb misfit), are chosen for each pair on the
 other four only (:func:`held_out`): ``τ`` minimises their mean ratio to copy; ``κ`` minimises the
 largest distance of their 2σ coverages from :data:`COVERAGE_AIM` (the 85-99 % band is asked of
-every pair, so the choice must suit each, not their mean). The table prints the held-out choice
+every pair, so the choice must suit each, not their mean), with their IK run at the held-out
+pair's ``τ`` (``κ`` calibrates the σ of the IK that runs at that ``τ``: a larger ``τ`` leans on
+the matched pose more, and its errors grow). The table prints the held-out choice
 next to each pair's figures; the shipped defaults (``PRIOR_TAU``, ``MATCH_SIGMA_PER_MM``) are
 printed with the all-pairs choice.
 
@@ -74,6 +76,18 @@ def held_out(names: list[str], candidates: Sequence[float], score: Callable[[lis
     return out
 
 
+def held_out_kappa(names: list[str], held_tau: dict[str, float], kappas: Sequence[float],
+                   coverage: Callable[[str, float, float], float]) -> dict[str, float]:
+    """Leave-one-pair-out κ: for pair ``n`` the κ whose worst distance from :data:`COVERAGE_AIM`
+    over the other pairs is smallest, their coverage ``coverage(pair, τ, κ)`` taken at ``n``'s own
+    held-out ``τ`` (κ calibrates the IK that runs at that τ)."""
+    out = {}
+    for n in names:
+        pool = [m for m in names if m != n] or list(names)
+        out[n] = min(kappas, key=lambda k: max(abs(coverage(m, held_tau[n], k) - COVERAGE_AIM) for m in pool))
+    return out
+
+
 def paired_timing(ik, tau: float, repeats: int = TIMING_REPEATS) -> tuple[float, float, float, float]:
     """``(matched ms, fused ms, matched iterations, fused iterations)``: per-frame median wall time
     (smallest over ``repeats`` alternate solves) and mean IPOPT iterations per frame."""
@@ -111,6 +125,7 @@ def main() -> int:
     ap.add_argument("--data", default=str(ROOT.parent / "shared" / "data"))
     ap.add_argument("--pairs", default=",".join(PAIRS))
     ap.add_argument("--taus", default="1.5,2,3,4", help="grid of the pose-model term's scale τ")
+    ap.add_argument("--no-timing", action="store_true", help="skip the matched/fused speed comparison")
     args = ap.parse_args()
     names = [n for n in args.pairs.split(",") if n]
     taus = [float(t) for t in args.taus.split(",")]
@@ -147,7 +162,8 @@ def main() -> int:
                                           int(rec.ik_flagged.sum()), int(rec.match_doubtful.sum()))
             sig_parts[name][tau] = (ik.prior.sigma_mm, ik.prior.misfit_mm)
         res[name] = rows
-        timing[name] = paired_timing(ik, PRIOR_TAU)
+        if not args.no_timing:
+            timing[name] = paired_timing(ik, PRIOR_TAU)
         print(f"# {name}: {second.n_frames} frames at {second.fps:g} fps; pose model: "
               f"λ {ik.prior.model.ridge:g}, heading λ {ik.prior.model.ridge_heading:g}, "
               f"lags {ik.prior.model.features.lags_s}, suit CV {min(c.mpjpe_mm for c in ik.prior.model.cv):.1f} mm",
@@ -158,7 +174,7 @@ def main() -> int:
 
     def coverage(name: str, tau: float, kappa: float) -> float:
         s_pm, mis = sig_parts[name][tau]
-        sig = fused_sigma_mm(s_pm, mis, kappa)
+        sig = fused_sigma_mm(s_pm, mis, kappa, tau)
         e = fused_by_tau[name][tau].err
         ok = np.isfinite(e) & np.isfinite(sig)
         return float(np.mean(e[ok] < 2 * sig[ok]))
@@ -166,11 +182,8 @@ def main() -> int:
     def tau_score(pool: list[str], t: float) -> float:
         return float(np.mean([ratio(n, fused_by_tau[n][t].err) for n in pool]))
 
-    def kappa_score(tau_of: dict[str, float]) -> Callable[[list[str], float], float]:
-        return lambda pool, k: max(abs(coverage(n, tau_of[n], k) - COVERAGE_AIM) for n in pool)
-
     held_tau = held_out(names, taus, tau_score)
-    held_kappa = held_out(names, KAPPAS, kappa_score(held_tau))
+    held_kappa = held_out_kappa(names, held_tau, KAPPAS, coverage)
     for n in names:
         res[n]["fused"] = fused_by_tau[n][held_tau[n]]
 
@@ -203,7 +216,7 @@ def main() -> int:
     w = max(worst_group)
     print(f"worst fused joint group against copy: {w[1]} {w[2]} {w[0]:.2f}")
     all_tau = min(taus, key=lambda t: tau_score(names, t))
-    all_kappa = min(KAPPAS, key=lambda k: kappa_score({n: all_tau for n in names})(names, k))
+    all_kappa = min(KAPPAS, key=lambda k: max(abs(coverage(n, all_tau, k) - COVERAGE_AIM) for n in names))
     print(f"all-pairs choice: τ {all_tau:g} (shipped PRIOR_TAU {PRIOR_TAU:g}), κ {all_kappa:g} "
           f"(shipped MATCH_SIGMA_PER_MM {MATCH_SIGMA_PER_MM:g})")
     if PRIOR_TAU in taus:
@@ -211,6 +224,8 @@ def main() -> int:
               + ", ".join(f"{n} {100 * coverage(n, PRIOR_TAU, MATCH_SIGMA_PER_MM):.1f} %" for n in names))
     print("per τ (mean ratio over the pairs): " + ", ".join(
         f"{t:g}: {np.mean([ratio(n, fused_by_tau[n][t].err) for n in names]):.3f}" for t in taus))
+    if args.no_timing:
+        return 0
     print(f"\nIK speed, matched IK against fused (τ {PRIOR_TAU:g}), the same frames solved alternately "
           f"{TIMING_REPEATS}×, smallest per-frame median (ms) and mean IPOPT iterations per frame:")
     for n in names:

@@ -37,3 +37,13 @@ def test_held_out_choice_never_looks_at_the_held_pair():
     assert held_max == {"a": 3, "b": 2, "c": 2, "d": 2}
     # a single pair falls back to itself
     assert bench.held_out(["a"], (1, 2, 3), mean_score) == {"a": 1}
+
+
+def test_held_out_kappa_is_chosen_at_the_held_pairs_tau():
+    bench = _bench()
+    # coverage(pair, τ, κ): at τ 3 κ 0.3 suits "b" and "c"; at τ 4 the IK leans on the matched pose
+    # and κ 0.5 is needed; "a" (held-out τ 4) must get the τ-4 choice from b and c only
+    cov = {(3, 0.3): 0.92, (3, 0.5): 0.99, (4, 0.3): 0.80, (4, 0.5): 0.91}
+    held = bench.held_out_kappa(["a", "b", "c"], {"a": 4, "b": 3, "c": 3}, (0.3, 0.5),
+                                lambda n, t, k: 0.0 if n == "a" else cov[(t, k)])
+    assert held == {"a": 0.5, "b": 0.3, "c": 0.3}

@@ -24,8 +24,10 @@ def test_inverse_scales_follow_both_uncertainties():
 def test_fused_sigma_is_the_product_of_gaussians():
     sigma = np.array([[30.0, np.nan]])
     misfit = np.array([100.0])
-    out = fused_sigma_mm(sigma, misfit, kappa=0.4)  # matched pose σ = 40 mm
+    out = fused_sigma_mm(sigma, misfit, kappa=0.4, tau=1.0)  # matched pose σ = 40 mm
     np.testing.assert_allclose(out, [[24.0, 40.0]])  # 1/√(1/30² + 1/40²) = 24; no pose model: 40
+    # the pose model as the objective weighs it, τ σ^pm: 1/√(1/45² + 1/60²) = 36
+    np.testing.assert_allclose(fused_sigma_mm(sigma, np.array([150.0]), kappa=0.4, tau=1.5), [[36.0, 60.0]])
 
 
 def test_misfit_and_heading_pair():

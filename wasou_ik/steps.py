@@ -348,8 +348,8 @@ def solve_ik(ik: IKInput, *, d_mm: float = 5.0, mode: str = "frame", weights: Po
     and marked in the result. With ``ik.prior``
     the pose-model term of :mod:`wasou_ik.ik.prior_term` joins the objective (``prior=False``: the
     matched pose alone) at scale ``prior_tau`` (default ``PRIOR_TAU``), and the reconstruction
-    carries ``sigma_mm``: the fused σ of the hidden joints (``κ = match_sigma_per_mm``, default
-    ``MATCH_SIGMA_PER_MM``), 0 on the measured visible joints.
+    carries ``sigma_mm``: the fused σ of the hidden joints at that ``τ`` (``κ = match_sigma_per_mm``,
+    default ``MATCH_SIGMA_PER_MM``), 0 on the measured visible joints.
     """
     from .ik.prior_term import MATCH_SIGMA_PER_MM, PRIOR_TAU
     from .ik.solver import IKProblem, make_solver
@@ -370,7 +370,7 @@ def solve_ik(ik: IKInput, *, d_mm: float = 5.0, mode: str = "frame", weights: Po
 
     kappa = MATCH_SIGMA_PER_MM if match_sigma_per_mm is None else float(match_sigma_per_mm)
     sigma = np.full(rec.positions.shape[:2], np.nan)
-    sigma[:, [rig.index(j) for j in rig.hidden]] = ik.prior.fused_sigma_mm(kappa)
+    sigma[:, [rig.index(j) for j in rig.hidden]] = ik.prior.fused_sigma_mm(kappa, float(tau))
     sigma[:, [rig.index(j) for j in rig.visible]] = np.where(np.isfinite(ik.targets_mm).all(axis=2), 0.0, np.nan)
     sigma[~np.isfinite(rec.positions).all(axis=2)] = np.nan
     return replace(rec, sigma_mm=sigma)

@@ -28,9 +28,17 @@ A joint or frame without a prediction (a visible joint missing) gets weight 0: t
 frame is exactly the matched-pose IK.
 
 **Output uncertainty.** The reconstructed hidden joint's σ is the product-of-Gaussians fusion of
-the two priors, ``σ_h(n) = (σ^{pm}_h(n)^{-2} + σ^{mp}_h(n)^{-2})^{-1/2}``, with the matched pose's
-σ in mm ``σ^{mp}_h(n) = κ · σ^{mp}(n)`` (κ: one global number chosen leave-one-pair-out like
-``τ``); 0 for the measured visible joints.
+the two priors *as the objective weighs them*: the pose model enters ``Q`` with the scale
+``τ σ^{pm}_h(n)``, so
+
+.. math::
+
+    σ_h(n) = \\big((τ σ^{pm}_h(n))^{-2} + σ^{mp}_h(n)^{-2}\\big)^{-1/2}, \\qquad σ^{mp}_h(n) = κ · σ^{mp}(n),
+
+with ``κ`` (mm of matched-pose σ per mm of visible-limb misfit) one global number chosen
+leave-one-pair-out like ``τ``, at the same ``τ``; 0 for the measured visible joints. A larger
+``τ`` leans on the matched pose more, and σ grows with it (with the pose model's own σ in place of
+``τ σ^{pm}`` the 2σ coverage fell below 85 % on the sword pair whenever its held-out ``τ`` was 4).
 """
 
 from __future__ import annotations
@@ -48,7 +56,7 @@ from .pose_model import PoseModel, PoseModelSettings, fit_pose_model
 PRIOR_TAU = 3.0
 
 #: ``κ``: the matched pose's σ in mm per mm of visible-limb misfit (leave-one-pair-out, bench_accuracy.py).
-MATCH_SIGMA_PER_MM = 0.4
+MATCH_SIGMA_PER_MM = 0.25
 
 
 def prior_residuals(x_hidden_mm: ca.SX, mu_mm: ca.SX, inv_s: ca.SX) -> ca.SX:
@@ -97,9 +105,9 @@ class PosePrior:
         """``(K, H)`` ``1/s_h(n)`` per mm (module docstring); 0 where there is no prediction."""
         return prior_inv_scales(self.mean_mm, self.sigma_mm, self.misfit_mm, tau)
 
-    def fused_sigma_mm(self, kappa: float = MATCH_SIGMA_PER_MM) -> np.ndarray:
-        """``(K, H)`` σ of the fused hidden joints (module docstring)."""
-        return fused_sigma_mm(self.sigma_mm, self.misfit_mm, kappa)
+    def fused_sigma_mm(self, kappa: float = MATCH_SIGMA_PER_MM, tau: float = PRIOR_TAU) -> np.ndarray:
+        """``(K, H)`` σ of the fused hidden joints of the IK at ``τ`` (module docstring)."""
+        return fused_sigma_mm(self.sigma_mm, self.misfit_mm, kappa, tau)
 
 
 def prior_inv_scales(mean_mm: np.ndarray, sigma_pm_mm: np.ndarray, misfit_mm: np.ndarray,
@@ -115,9 +123,10 @@ def prior_inv_scales(mean_mm: np.ndarray, sigma_pm_mm: np.ndarray, misfit_mm: np
     return np.where(ok, rel[:, None] / (tau * np.where(ok, sig, 1.0)), 0.0)
 
 
-def fused_sigma_mm(sigma_pm_mm: np.ndarray, misfit_mm: np.ndarray, kappa: float = MATCH_SIGMA_PER_MM) -> np.ndarray:
-    """``(σ^{pm}_h(n)^{-2} + (κ σ^{mp}(n))^{-2})^{-1/2}``; the matched pose's σ alone where the pose model has none."""
-    sig = np.asarray(sigma_pm_mm, float)
+def fused_sigma_mm(sigma_pm_mm: np.ndarray, misfit_mm: np.ndarray, kappa: float = MATCH_SIGMA_PER_MM,
+                   tau: float = PRIOR_TAU) -> np.ndarray:
+    """``((τ σ^{pm}_h(n))^{-2} + (κ σ^{mp}(n))^{-2})^{-1/2}``; the matched pose's σ alone where the pose model has none."""
+    sig = tau * np.asarray(sigma_pm_mm, float)
     s_mp = kappa * np.asarray(misfit_mm, float)[:, None] * np.ones_like(sig)
     ok = np.isfinite(sig) & (sig > 0)
     with np.errstate(divide="ignore", invalid="ignore"):
