@@ -1,6 +1,14 @@
 #!/usr/bin/env python
-"""Benchmark of the IK stage (issue 5): every figure next to a baseline measured in the same run.
+"""Benchmark of the IK stage (issues 5 and 10): every figure next to a baseline measured in the same run.
 
+0. IK time per frame over all frames (issue 10: no slower than the first build): the shipped IK
+   (fused with the pose model, as ``evaluate`` and ``run`` solve it; and matched-pose only)
+   against, in the same run and alternating in rounds, (a) the shipped code with the settings of
+   the session-4 start (``IpoptSettings(lm_iterations=6, lm_tol=0)``: IPOPT on every frame) and
+   (b) the code of earlier commits, each run by its own ``scripts/bench_ik.py`` from a ``git
+   archive`` of the commit (:data:`BASELINE_REVS`: the first build, whose per-frame median was
+   2.25 ms on the walk, and the session-4 start; skipped with a note when git or the commit is
+   missing). Ratios are to (a) and to the first build in the same round.
 1. IK time per frame: the tuned per-frame IPOPT (LM predictor + small barrier, warm start) against
    IPOPT with its own default options (``IpoptSettings.untuned()``), on the same frames.
 2. COBYLA (the paper's solver) against IPOPT on N sampled frames: time per frame, constraint
@@ -10,7 +18,7 @@
 
 Usage::
 
-    python scripts/bench_ik.py [--pair walk|sword] [--frames 300] [--cobyla 2] [--untuned 150]
+    python scripts/bench_ik.py [--pair walk|sword] [--rounds 2] [--no-revs] [--frames 300] [--cobyla 2] [--untuned 150]
 
 Timings on a shared machine are noisy: read the ratios and medians, not single numbers.
 """
@@ -18,7 +26,13 @@ Timings on a shared machine are noisy: read the ratios and medians, not single n
 from __future__ import annotations
 
 import argparse
+import io
+import os
+import re
+import subprocess
 import sys
+import tarfile
+import tempfile
 import time
 from pathlib import Path
 
@@ -27,13 +41,98 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from wasou_ik import steps  # noqa: E402
 from wasou_ik.evaluation import figures, jitter_mm, prepare_pair  # noqa: E402
 from wasou_ik.evaluation.baselines import sample_indices  # noqa: E402
-from wasou_ik.ik.per_frame import FrameSolver, IpoptSettings, solve_frames  # noqa: E402
+from wasou_ik.ik.per_frame import PREDICTOR_STATUS, FrameSolver, IpoptSettings, solve_frames  # noqa: E402
 from wasou_ik.ik.posture import PostureWeights  # noqa: E402
 from wasou_ik.ik.solver import IKProblem, make_solver  # noqa: E402
 from wasou_ik.ik.trajectory import TrajectorySolver, solve_trajectory  # noqa: E402
 from shared_pairs import PAIRS, load_pair  # noqa: E402  (scripts/shared_pairs.py)
+
+#: Earlier commits timed in the same run by their own bench_ik.py (matched-pose IK, all frames).
+BASELINE_REVS: dict[str, str] = {
+    "first build": "db29f66",      # 2026-12-13, per-frame IK 2.25 ms (walk) / 2.60 ms (sword) quiet
+    "session-4 start": "35e27cf",  # 2026-12-15, 3.3-4.0 ms (walk) / 3.35 ms (sword) quiet
+}
+
+#: The settings at the start of session 4: 6 predictor steps, IPOPT on every frame.
+SESSION4_START = IpoptSettings(lm_iterations=6, lm_tol=0.0)
+
+_MEDIAN_LINE = re.compile(r"all (\d+) frames \(tuned\): median ([0-9.]+) ms")
+
+
+def extract_rev(rev: str, into: Path) -> str | None:
+    """``git archive`` of ``rev`` unpacked into ``into``; the reason as text when that is impossible."""
+    try:
+        out = subprocess.run(["git", "-C", str(ROOT), "archive", rev], capture_output=True, timeout=120)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return f"git not usable ({exc})"
+    if out.returncode != 0:
+        return out.stderr.decode(errors="replace").strip().splitlines()[-1] if out.stderr else "git archive failed"
+    with tarfile.open(fileobj=io.BytesIO(out.stdout)) as tar:
+        tar.extractall(into, filter="data")
+    return None
+
+
+def rev_median_ms(tree: Path, pair: str, data: str) -> tuple[float | None, str]:
+    """Per-frame median (ms) of the tuned matched-pose IK over all frames, printed by ``tree``'s own
+    ``scripts/bench_ik.py`` (its other sections made as short as its options allow)."""
+    cmd = [sys.executable, str(tree / "scripts" / "bench_ik.py"), "--pair", pair, "--data", data,
+           "--untuned", "1", "--cobyla", "0", "--frames", "25", "--rounds", "0"]
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    out = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=1800)
+    if out.returncode != 0 and "unrecognized arguments" in out.stderr:  # a script before --rounds
+        out = subprocess.run(cmd[:-2], capture_output=True, text=True, env=env, timeout=1800)
+    m = _MEDIAN_LINE.search(out.stdout)
+    if m is None:
+        return None, f"no median line (exit {out.returncode}: {out.stderr.strip().splitlines()[-1:] or ''})"
+    return float(m.group(2)), f"{m.group(1)} frames"
+
+
+def speed_rounds(ctx, rig, args) -> None:
+    """Section 0 (module docstring)."""
+    rows: dict[str, list[float]] = {}
+    notes: dict[str, str] = {}
+    shipped = None
+    with tempfile.TemporaryDirectory() as tmp:
+        trees: dict[str, Path] = {}
+        if not args.no_revs:
+            for name, rev in BASELINE_REVS.items():
+                tree = Path(tmp) / rev
+                why = extract_rev(rev, tree)
+                if why is None:
+                    trees[f"{name} {rev} (matched, own pipeline)"] = tree
+                else:
+                    notes[f"{name} {rev}"] = why
+        for _ in range(args.rounds):
+            for label, tree in trees.items():
+                ms, note = rev_median_ms(tree, args.pair, args.data)
+                if ms is None:
+                    notes[label] = note
+                else:
+                    rows.setdefault(label, []).append(ms)
+            for label, settings, prior in (("session-4 start settings, fused (IPOPT every frame)", SESSION4_START, True),
+                                           ("shipped, matched", None, False), ("shipped, fused (evaluate, run)", None, True)):
+                rec = steps.solve_ik(ctx.ik, settings=settings, prior=prior)
+                rows.setdefault(label, []).append(1e3 * float(np.median(rec.seconds)))
+                if settings is None and prior:
+                    shipped = rec
+    base = rows.get("session-4 start settings, fused (IPOPT every frame)")
+    first = next((v for k, v in rows.items() if k.startswith("first build")), None)
+    print(f"\n0. IK time per frame, all frames (median ms per round; {args.rounds} rounds alternating)")
+    print(f"   {'':54s}{'rounds':>{8 * args.rounds}s}  median  /session-4 settings  /first build")
+    for label, v in rows.items():
+        r_base = np.median(np.array(v) / np.array(base)) if base else float("nan")
+        r_first = np.median(np.array(v) / np.array(first)) if first else float("nan")
+        print(f"   {label:54s}" + "".join(f"{x:8.2f}" for x in v) + f"  {np.median(v):6.2f}  {r_base:19.2f}  {r_first:12.2f}")
+    for label, note in notes.items():
+        print(f"   {label}: not measured ({note})")
+    if shipped is not None:
+        alone = np.array([s == PREDICTOR_STATUS for s in shipped.ipopt_status])
+        print(f"   shipped fused: {alone.mean() * 100:.0f} % of frames solved by the predictor alone (no IPOPT call), "
+              f"IPOPT iterations mean {shipped.iterations.mean():.2f}, mean {1e3 * shipped.seconds.mean():.2f} ms, "
+              f"p90 {1e3 * np.percentile(shipped.seconds, 90):.2f} ms, flagged {int(shipped.ik_flagged.sum())}")
 
 
 
@@ -44,6 +143,8 @@ def main() -> int:
     ap.add_argument("--frames", type=int, default=300, help="frames for the trajectory comparison")
     ap.add_argument("--untuned", type=int, default=150, help="frames for the tuned-vs-untuned timing")
     ap.add_argument("--cobyla", type=int, default=2, help="frames for COBYLA vs IPOPT (seconds each)")
+    ap.add_argument("--rounds", type=int, default=2, help="alternating rounds of section 0 (0: skip it)")
+    ap.add_argument("--no-revs", action="store_true", help="section 0 without the earlier commits' own runs")
     args = ap.parse_args()
     rig, suit, second = load_pair(args.pair, args.data)
     t0 = time.perf_counter()
@@ -52,6 +153,8 @@ def main() -> int:
           f"prepare {time.perf_counter() - t0:.1f} s {ctx.seconds}")
     ref, tg, truth = ctx.reference, ctx.targets_mm, ctx.truth_mm
     hid = (rig.hidden, rig.visible)
+    if args.rounds > 0:
+        speed_rounds(ctx, rig, args)
 
     def run(settings, sl):
         fs = FrameSolver(ctx.fk, ctx.layout, rig.joints, rig.visible, PostureWeights.for_rig(rig), settings)

@@ -165,3 +165,47 @@ def test_within_d_is_one_rule():
     err = np.array([[1.0, 5.0], [1.0, 5.0 + BOUND_TOL_MM / 2], [1.0, 5.0 + 2 * BOUND_TOL_MM], [np.nan, 4.0],
                     [np.nan, np.nan]])
     assert within_d(err, 5.0).tolist() == [True, True, False, True, False]
+
+
+def test_predictor_solution_is_ipopts_and_an_active_bound_goes_to_ipopt(setup):
+    """A frame the Levenberg-Marquardt predictor solves (bound inactive) skips IPOPT; its answer is
+    the optimum IPOPT finds on the same NLP at a tight tolerance (``lm_tol = 0``: IPOPT on every
+    frame): same objective to 1e-6, joints as close to it as the shipped IPOPT's. A frame whose
+    least-squares optimum leaves a visible joint beyond d must be IPOPT's and end within d."""
+    from wasou_ik.ik.per_frame import PREDICTOR_STATUS, IpoptSettings
+
+    actor, fk, layout, rig, solver, truth_q, truth, vis = setup
+    q_ref, x_ref = _perturbed(setup)
+    head = rig.joints.index("head")
+    shift = truth[:, head] - x_ref[:, head]
+    q_ref[:, 0:3] += shift / 1000.0
+    x_ref = x_ref + shift[:, None, :]
+    w = PostureWeights.for_rig(rig)
+    every = FrameSolver(fk, layout, rig.joints, rig.visible, w, IpoptSettings(lm_iterations=6, lm_tol=0.0))
+    tight = FrameSolver(fk, layout, rig.joints, rig.visible, w,
+                        IpoptSettings(lm_iterations=6, lm_tol=0.0, tol=1e-10, acceptable_tol=1e-9))
+    m = solver.model
+
+    def objective(rec, i):
+        p, _ = m.pack(q_ref[i], x_ref[i], truth[i, vis])
+        r, _ = solver._residuals(m.x_from_q(rec.q[i], q_ref[i]), p)
+        return float(r @ r)
+
+    for d in (D, 0.3):  # 0.3 mm: the posture term holds most frames' optimum beyond the bound
+        fast, ipopt, exact = (solve_frames(s, q_ref, x_ref, truth[:, vis], np.arange(30), 120.0, d)
+                              for s in (solver, every, tight))
+        by_predictor = np.array([s == PREDICTOR_STATUS for s in fast.ipopt_status])
+        assert not any(s == PREDICTOR_STATUS for s in ipopt.ipopt_status + exact.ipopt_status)
+        assert (fast.status == OK).all() and (exact.status == OK).all()
+        assert np.nanmax(fast.visible_error_mm) <= d + 1e-3
+        assert np.all(fast.iterations[by_predictor] == 0)
+        for i in np.flatnonzero(by_predictor):
+            assert objective(fast, i) <= objective(exact, i) * (1 + 1e-6)
+        dist = np.linalg.norm(fast.positions - exact.positions, axis=2)
+        assert dist.max() < 0.15  # mm
+        assert dist.max() <= np.linalg.norm(ipopt.positions - exact.positions, axis=2).max() + 0.01
+        if d == D:
+            assert by_predictor.mean() >= 0.8
+        else:  # the bound is active on most frames: IPOPT there
+            active = np.nanmax(exact.visible_error_mm, axis=1) > d - 1e-3
+            assert active.sum() >= 10 and not np.any(by_predictor & active)

@@ -22,6 +22,7 @@ from typing import Callable
 
 import casadi as ca
 import numpy as np
+from scipy.linalg import lapack
 
 from .buffered import BufferedFunction
 from .layout import QLayout
@@ -35,6 +36,9 @@ log = logging.getLogger(__name__)
 #: Levenberg-Marquardt iterations of the retry from the reference.
 RETRY_LM_ITERATIONS = 40
 
+#: ``FrameSolution.ipopt_status`` of a frame solved by the predictor alone (no IPOPT call).
+PREDICTOR_STATUS = "predictor"
+
 
 @dataclass(frozen=True)
 class IpoptSettings:
@@ -42,12 +46,18 @@ class IpoptSettings:
 
     ``mu_init`` is small because the start point (previous frame + Levenberg-Marquardt predictor)
     is already close to the solution: a large initial barrier would first push the iterate away.
-    ``lm_iterations`` bounds the predictor (0 disables it: IPOPT then starts from the warm start);
-    6 rather than 2 (issue 10): each Gauss-Newton step costs tens of µs, an IPOPT iteration ten
-    times more, and the longer predictor saved IPOPT iterations on every shared pair (mean per
+    ``lm_iterations`` bounds the predictor (0 disables it: IPOPT then starts from the warm start),
+    ``lm_tol`` is its convergence test (:meth:`FrameSolver.predict`; 0: never converged, so IPOPT
+    runs on every frame). A frame whose predictor converges with the bound inactive needs no
+    IPOPT call (issue 10): an IPOPT solve costs about 2 ms whatever its iterations (per-solve
+    set-up, MUMPS, a 68 000-instruction Hessian per iteration), a Gauss-Newton step about 0.1 ms.
+    30 steps at ``lm_tol`` 1e-8 solve 70-93 % of the frames of the five shared pairs without
+    IPOPT, the returned joints within 0.3 mm of IPOPT's (occluded MPJPE within 0.12 mm, all five;
+    ``scripts/bench_ik.py`` prints the per-frame median against IPOPT on every frame in the same
+    run). ``lm_tol`` 1e-7 was faster still but moved joints by up to 0.4 mm; 1e-9 was slower.
+    Before: 6 steps rather than 2 (issue 10) saved IPOPT iterations on every shared pair (mean per
     frame, matched / fused IK: walk 5.2 / 4.6 → 4.1 / 3.9, sword 6.3 / 9.2 → 4.2 / 5.3, dribble
-    23.3 / 12.1 → 6.2 / 4.3; CPU ms per frame walk 4.1 / 3.8 → 4.2 / 3.9, sword 5.0 / 6.8 → 4.5 /
-    5.0, dribble 16.9 / 9.8 → 6.1 / 4.7; occluded MPJPE within 0.1 mm, dance 72.2 → 71.2).
+    23.3 / 12.1 → 6.2 / 4.3; occluded MPJPE within 0.1 mm, dance 72.2 → 71.2).
     ``max_soc = 0`` (no second-order corrections) cuts the slow tail (sword, 300 frames: p90
     34 → 7 ms, median unchanged). ``acceptable_iter = 1`` (stop at the first acceptable iterate)
     saved one iteration of four (about 8 %) but left 0.15 mm on an exact start: rejected. Measured with
@@ -62,7 +72,8 @@ class IpoptSettings:
     mu_init: float = 1e-6
     mu_strategy: str = "monotone"
     linear_solver: str = "mumps"
-    lm_iterations: int = 6
+    lm_iterations: int = 30
+    lm_tol: float = 1e-8
     bound_push: float = 1e-8
     constr_mult_init_max: float = 0.0
     max_soc: int = 0
@@ -92,15 +103,33 @@ class IpoptSettings:
         return {"ipopt": ipopt, "print_time": False, "expand": True, "error_on_fail": False}
 
 
+def damped_step(h: np.ndarray, grad: np.ndarray, lam: float) -> np.ndarray | None:
+    """The Levenberg-Marquardt step ``s = −(JᵀJ + λ (diag JᵀJ + 10⁻⁹ I))⁻¹ g`` (``h = JᵀJ``,
+    ``g = Jᵀr = ½ ∇f``), or ``None`` if that matrix is not numerically positive definite.
+
+    Only the upper triangle of ``h`` is read, and ``h`` is not modified. By Cholesky (LAPACK
+    ``dposv``: about half the time of ``numpy.linalg.solve`` at this size).
+    """
+    a = h.copy()
+    d = np.diag_indices(len(grad))
+    a[d] += lam * (np.abs(a[d]) + 1e-9)
+    _, step, info = lapack.dposv(a, -grad, lower=0, overwrite_a=1, overwrite_b=0)
+    return step if info == 0 else None
+
+
 class FrameSolver:
     """The per-frame NLP compiled once, solved for many frames (solver ``"frame"`` of :mod:`.solver`).
 
-    Each solve: (1) a Levenberg-Marquardt predictor on ``f = ‖r‖²`` (projected on the variable
-    bounds) from the warm start, a handful of Gauss-Newton steps costing a few tens of µs each;
-    (2) IPOPT on the full NLP with the hard bound, exact Hessian, small initial barrier, from the
-    predictor's point; (3) if the returned point violates the bound: a longer predictor run from
-    the reference and IPOPT again; (4) if still violated: IPOPT without the bound from the best
-    point, flagged ``infeasible`` (``solver_failed`` if that fails too).
+    Each solve: (1) a Levenberg-Marquardt predictor on ``f = ‖r‖²`` over the variable bounds
+    from the warm start (:meth:`predict`), Gauss-Newton steps of about 0.1 ms each; (2) if it
+    converged to a stationary point of ``f`` on the box and every bounded visible joint is within
+    its ``d`` there, that point is the NLP's solution (the bound is inactive, so its KKT
+    conditions are those of the box-constrained least squares): no IPOPT call, status
+    ``ipopt_status = "predictor"``, ``iterations = 0``; (3) otherwise IPOPT on the full NLP with
+    the hard bound, exact Hessian, small initial barrier, from the predictor's point; (4) if the
+    returned point violates the bound: a longer predictor run from the reference and IPOPT again;
+    (5) if still violated: IPOPT without the bound from the best point, flagged ``infeasible``
+    (``solver_failed`` if that fails too). The bound is always checked on the returned point.
 
     ``weights`` are the posture term's (:meth:`PostureWeights.for_rig` for the rig's own).
 
@@ -146,34 +175,54 @@ class FrameSolver:
         x0 = np.concatenate([q_ref[0:3], np.zeros(3), q_ref[7:]])
         return np.clip(x0, self.model.lbx, self.model.ubx)
 
-    def predict(self, x0: np.ndarray, p: np.ndarray, iterations: int | None = None) -> np.ndarray:
-        """Levenberg-Marquardt on ``min ‖r(x)‖²`` from ``x0``, projected on the bounds."""
+    def predict(self, x0: np.ndarray, p: np.ndarray, iterations: int | None = None) -> tuple[np.ndarray, bool]:
+        """Levenberg-Marquardt on ``min ‖r(x)‖²`` over the box ``lbx ≤ x ≤ ubx`` from ``x0``.
+
+        Each step solves ``(JᵀJ + λ (diag JᵀJ + 10⁻⁹ I))_{FF} s_F = −(Jᵀr)_F`` on the *free*
+        variables ``F``: those not held at a bound by a gradient pointing out of the box
+        (``x_i = l_i`` with ``(Jᵀr)_i > 0`` or ``x_i = u_i`` with ``(Jᵀr)_i < 0``; a plain
+        projected step would push them out again and stall); the step is projected on the box.
+
+        Returns ``(x, converged)``: ``converged`` when the Gauss-Newton step at ``x`` (``λ`` below
+        10⁻²) promises a decrease ``−(Jᵀr)·s < lm_tol (1 + ‖r‖²)``, i.e. ``x`` is a stationary
+        point of the box-constrained least squares to that tolerance (``lm_tol = 0``: never).
+        """
         lo, hi = self.model.lbx, self.model.ubx
+        tol = self.settings.lm_tol
         x = np.clip(x0, lo, hi)
         r, jac = self._residuals(x, p)
         cost = r @ r
         lam = 1e-3
-        diag = np.diag_indices(len(x))
+        jtj, grad = jac.T @ jac, r @ jac
         for _ in range(self.settings.lm_iterations if iterations is None else iterations):
-            jtj = jac.T @ jac
-            grad = jac.T @ r
-            # J^T J + λ (diag(J^T J) + 1e-9 I), the damping added in place on the diagonal
-            jtj[diag] += lam * (jtj[diag] + 1e-9)
-            step = np.linalg.solve(jtj, -grad)
+            held = ((x <= lo) & (grad > 0)) | ((x >= hi) & (grad < 0))
+            if held.any():
+                free = ~held
+                sf = damped_step(jtj[np.ix_(free, free)], grad[free], lam)
+                step = None if sf is None else np.zeros_like(x)
+                if step is not None:
+                    step[free] = sf
+            else:
+                step = damped_step(jtj, grad, lam)
+            if step is None:  # not positive definite at this damping (rounding: JᵀJ is semi-definite)
+                lam *= 8.0
+                if lam > 1e6:
+                    break
+                continue
+            if lam < 1e-2 and -(grad @ step) < tol * (1.0 + cost):
+                return x, True
             xn = np.clip(x + step, lo, hi)
             rn, jn = self._residuals(xn, p)
             cn = rn @ rn
             if cn < cost:
-                x, r, jac, small = xn, rn, jn, cost - cn < 1e-10 * (1.0 + cost)
-                cost = cn
+                x, r, cost = xn, rn, cn
+                jtj, grad = jn.T @ jn, rn @ jn
                 lam = max(lam / 5.0, 1e-7)
-                if small or np.max(np.abs(step)) < 1e-8:
-                    break
             else:
                 lam *= 8.0
                 if lam > 1e6:
                     break
-        return x
+        return x, False
 
     def _run(self, solver, x0, p, ubg) -> tuple[np.ndarray, dict, np.ndarray]:
         buf = self._solver_bufs.get(id(solver))
@@ -201,20 +250,28 @@ class FrameSolver:
         bounded = present & np.isfinite(bound)  # a soft (filled) target has no bound
         ubg = np.where(bounded, weight * np.where(bounded, bound, 0.0) ** 2, np.inf)
         start = self.reference_x(q_ref) if x0 is None else x0
-        if self.settings.lm_iterations > 0:
-            start = self.predict(start, p)
-        x, st, err = self._run(self.solver, start, p, ubg)
-        iters = int(st.get("iter_count", 0))
-        statuses = [str(st.get("return_status", ""))]
 
         def within(e: np.ndarray) -> bool:
             return bool(within_d(e[bounded], bound[bounded])) if bounded.any() else True
+
+        converged = False
+        if self.settings.lm_iterations > 0:
+            start, converged = self.predict(start, p)
+        if converged:  # the box-constrained optimum of f: the NLP's KKT point if no bound is active
+            err = self._dist_buf.call(start, p)[0].copy()
+            converged = within(err)
+        if converged:
+            x, iters, statuses = start, 0, [PREDICTOR_STATUS]
+        else:
+            x, st, err = self._run(self.solver, start, p, ubg)
+            iters = int(st.get("iter_count", 0))
+            statuses = [str(st.get("return_status", ""))]
 
         status = OK if present.all() else PARTIAL
         if status == OK and filled is not None and np.any(np.asarray(filled, bool) & present):
             status = FILLED
         if not within(err):
-            start2 = self.predict(self.reference_x(q_ref), p, iterations=RETRY_LM_ITERATIONS)
+            start2, _ = self.predict(self.reference_x(q_ref), p, iterations=RETRY_LM_ITERATIONS)
             x2, st2, err2 = self._run(self.solver, start2, p, ubg)
             iters += int(st2.get("iter_count", 0))
             statuses.append("retry:" + str(st2.get("return_status", "")))
