@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from .costs import pair_cost, pair_terms
-from .dp import solve_chain
+from .dp import chain_plan, solve_chain
 from .graph import MatchGraph
 
 
@@ -60,24 +60,48 @@ def _chain_energy(lab: np.ndarray, un: np.ndarray, idx: np.ndarray, sigma: np.nd
     return float(un[np.arange(lab.shape[0]), idx].sum() + cont.sum() + cross.sum())
 
 
+#: Memory the chain moves may keep for the joints' chain look-ups (bytes; beyond it they are rebuilt each time).
+PLAN_BYTES = 64 * 2**20
+
+
 def monotone_chains(g: MatchGraph, choice: np.ndarray, max_rounds: int = 50) -> tuple[np.ndarray, int]:
-    """Improve ``choice`` by exact per-joint chain moves until no joint changes; returns it and the rounds."""
+    """Improve ``choice`` by exact per-joint chain moves until no joint changes; returns it and the rounds.
+
+    Joints are visited in order, round after round; a joint whose chain problem has not changed
+    since it was last solved without improvement (no joint coupled to it by a cross-joint edge
+    changed since) is skipped: its exact minimum is the labelling it has. The result is the same as
+    re-solving every joint every round. Each joint's chain look-ups (:class:`~matching.dp.ChainPlan`)
+    are built once when they fit in :data:`PLAN_BYTES`.
+    """
     choice = np.asarray(choice).copy()
     J, nm = g.n_joints, g.n_suit
     if nm < 2:
         return choice, 0
+    other = g.kind == 1
+    coupled = np.zeros((J, J), bool)
+    coupled[g.eu[other] % J, g.ev[other] % J] = True
+    coupled |= coupled.T
+    settled = np.zeros(J, bool)  # solved, no improvement, nothing coupled changed since
+    plans: dict[int, object] = {}  # each joint's chain look-ups (its labels and σ never change), when small
+    keep = g.labels.size * 8 * (2 + 4) <= PLAN_BYTES
     rounds = 0
     for rounds in range(1, max_rounds + 1):
         changed = False
         for j in range(J):
+            if settled[j]:
+                continue
             lab, un, sigma, a1, a2 = _chain_of(g, j, choice)
             nodes = np.arange(nm) * J + j
             current = _chain_energy(lab, un, choice[nodes], sigma, a1, a2)
-            res = solve_chain(lab, un, a1=a1, a2=a2, sigma=sigma)
+            if keep and j not in plans:
+                plans[j] = chain_plan(lab, a1=a1, a2=a2, sigma=sigma)
+            res = solve_chain(lab, un, a1=a1, a2=a2, sigma=sigma, plan=plans.get(j))
             if res.energy < current - 1e-9 * max(1.0, abs(current)):
                 # candidate index of the chosen label (the first real copy of that frame)
                 choice[nodes] = np.argmax((lab == res.labels[:, None]) & g.real[nodes], axis=1)
                 changed = True
+                settled[coupled[j]] = False
+            settled[j] = True
         if not changed:
             break
     return choice, rounds

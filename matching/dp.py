@@ -52,21 +52,30 @@ def chain_labels(frames: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     return np.where(real, allf, last), real
 
 
-def solve_chain(labels: np.ndarray, unary: np.ndarray, *, a1: float, a2: float, sigma: np.ndarray) -> ChainResult:
-    """Minimise the chain energy exactly.
+@dataclass(frozen=True)
+class ChainPlan:
+    """The look-ups of :func:`solve_chain` for one chain's labels and pairwise weights (they do not
+    depend on the unary costs, so a chain solved again with other unaries reuses them).
 
-    ``labels`` ``(Nm, L)`` sorted kimono indices (padding as a repeated last label with unary
-    :data:`PAD_COST`), ``unary`` ``(Nm, L)``, pairwise ``a1 |Δ - σ_n| + a2 max(0, -Δ)``.
-    """
+    ``chunks`` holds, per run of up to 1024 frames ``a .. b-1 -> a+1 .. b``: ``(a, idx, const, ax0,
+    ax1)``, the indices into the ``[prefix-min(F − α_P x), suffix-min(F + α_S x) reversed, F]`` buffer,
+    the constants added to them and the two ``α x`` terms."""
+
+    chunks: tuple[tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray], ...]
+
+
+def chain_plan(labels: np.ndarray, *, a1: float, a2: float, sigma: np.ndarray) -> ChainPlan:
+    """:class:`ChainPlan` of a chain with ``labels`` ``(Nm, L)`` and pairwise ``a1 |Δ - σ_n| + a2 max(0, -Δ)``
+    (about ``Nm · L · (2 + W) · 16`` bytes, ``W`` the window width of :mod:`matching.distance_transform`)."""
+    return ChainPlan(tuple(_chunks(labels, a1, a2, sigma)))
+
+
+def _chunks(labels: np.ndarray, a1: float, a2: float, sigma: np.ndarray):
+    """The chunks of :class:`ChainPlan`, one at a time (a chain solved once holds one chunk only)."""
     nm, L = labels.shape
     xs_all = labels.astype(float)
-    F = np.empty((nm, L))
-    F[0] = unary[0]
     sigma = np.asarray(sigma, float)
     W = dtf.window_width(sigma)
-    buf = np.empty((3, L + 1))
-    buf[:, L] = np.inf
-    flat = buf.reshape(-1)
     chunk = 1024
     for a in range(0, nm - 1, chunk):
         b = min(a + chunk, nm - 1)
@@ -87,7 +96,27 @@ def solve_chain(labels: np.ndarray, unary: np.ndarray, *, a1: float, a2: float, 
         const[:, 2:] = p.cw[:, :, None]
         ax0 = p.alpha_p[:, None] * xs
         ax1 = (p.alpha_s[:, None] * xs)[:, ::-1]
-        for i in range(n):
+        yield a, idx, const, ax0, ax1
+
+
+def solve_chain(labels: np.ndarray, unary: np.ndarray, *, a1: float, a2: float, sigma: np.ndarray,
+                plan: ChainPlan | None = None) -> ChainResult:
+    """Minimise the chain energy exactly.
+
+    ``labels`` ``(Nm, L)`` sorted kimono indices (padding as a repeated last label with unary
+    :data:`PAD_COST`), ``unary`` ``(Nm, L)``, pairwise ``a1 |Δ - σ_n| + a2 max(0, -Δ)``; ``plan``:
+    :func:`chain_plan` of the same labels and weights, when the chain is solved more than once.
+    """
+    nm, L = labels.shape
+    xs_all = labels.astype(float)
+    F = np.empty((nm, L))
+    F[0] = unary[0]
+    sigma = np.asarray(sigma, float)
+    buf = np.empty((3, L + 1))
+    buf[:, L] = np.inf
+    flat = buf.reshape(-1)
+    for a, idx, const, ax0, ax1 in (_chunks(labels, a1, a2, sigma) if plan is None else plan.chunks):
+        for i in range(idx.shape[0]):
             h = F[a + i]
             np.subtract(h, ax0[i], out=buf[0, :L])
             np.add(h[::-1], ax1[i], out=buf[1, :L])

@@ -36,7 +36,8 @@ CASES = [(s, y, k) for s in ("trws", "dp") for y in (0, 30, 90, 180) for k in (1
 
 @pytest.mark.parametrize("solver,yaw,kfps", [
     pytest.param(s, y, k, marks=pytest.mark.xfail(strict=True, reason="TRW-S + ICM leaves a 16-frame block 3-5 "
-                                                  "frames off (97.5 % within 2); the MRF energy prefers it"))
+                                                  "frames off (97.5 % within 2); the MRF energy prefers it (the "
+                                                  "true frames are missing on some joints; README)"))
     if (s, y, k) == ("trws", 30, 120.0) else (s, y, k) for s, y, k in CASES])
 def test_hard_pair(suit, solver, yaw, kfps):
     pos, fps, kim, truth, npre = _case(suit, yaw, kfps)

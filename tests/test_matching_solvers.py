@@ -170,3 +170,42 @@ def test_messages_with_constants_on_the_fly_equal_cached(monkeypatch):
         fly.sweep()
     assert np.allclose(cached.msg, fly.msg, rtol=0, atol=1e-9)
     assert cached.lower_bound() == pytest.approx(fly.lower_bound(), abs=1e-8)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_chain_moves_skip_settled_joints_and_reuse_plans_with_the_same_result(seed, monkeypatch):
+    """Chain moves that skip joints nothing changed for, with cached chain look-ups, against the plain
+    loop (every joint re-solved every round, look-ups rebuilt): same labelling, same energy."""
+    from matching import decode
+
+    rng = np.random.default_rng(40 + seed)
+    J, nm, K = 4, 80, 20
+    frames = [np.array([np.sort(rng.choice(150, K, replace=False)) for _ in range(nm)]) for _ in range(J)]
+    costs = [rng.uniform(0, 400, (nm, K)) for _ in range(J)]
+    g = build_graph(frames, costs, w_c1=30.0, w_c2=20.0, w_o=8.0, sigma=rng.uniform(0.5, 1.5, nm - 1))
+    start, _ = icm(g, trws(g, iterations=3).choice)
+
+    def plain(choice):
+        choice = choice.copy()
+        for _ in range(50):
+            changed = False
+            for j in range(J):
+                lab, un, sigma, a1, a2 = decode._chain_of(g, j, choice)
+                nodes = np.arange(nm) * J + j
+                res = solve_chain(lab, un, a1=a1, a2=a2, sigma=sigma)
+                if res.energy < decode._chain_energy(lab, un, choice[nodes], sigma, a1, a2) - 1e-9 * max(1.0, res.energy):
+                    choice[nodes] = np.argmax((lab == res.labels[:, None]) & g.real[nodes], axis=1)
+                    changed = True
+            if not changed:
+                return choice
+
+    want = plain(start)
+    solves = []
+    real_solve = decode.solve_chain
+    monkeypatch.setattr(decode, "solve_chain", lambda *a, **k: solves.append(k.get("plan")) or real_solve(*a, **k))
+    got, _ = decode.monotone_chains(g, start)
+    assert np.array_equal(got, want)
+    assert energy_terms(g, got)["total"] <= energy_terms(g, start)["total"]
+    assert all(p is not None for p in solves) and len({id(p) for p in solves}) == J  # one plan per joint
+    monkeypatch.setattr(decode, "PLAN_BYTES", 0)  # no room for plans: rebuilt, same answer
+    assert np.array_equal(decode.monotone_chains(g, start)[0], want)
