@@ -43,6 +43,7 @@ Run::
     python scripts/bench_matching.py --case paper
     python scripts/bench_matching.py --case hard     # or pairs
     python scripts/bench_matching.py --case oracle-ik   # candidate oracles as the IK's time map (~4 min)
+    python scripts/bench_matching.py --case chains      # chain moves against the plain loop, same process
     python scripts/bench_matching.py --curve    # paper case: TRW-S sweeps vs bound vs energy
 
 The paper case also runs the default preset with the paper's k = 200 (``default k200``), since the
@@ -190,7 +191,8 @@ def child(args: list[str]) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--case", choices=("paper", "long", "hard", "pairs", "oracle-ik", "all"), default="all")
+    ap.add_argument("--case", choices=("paper", "long", "hard", "pairs", "oracle-ik", "chains", "all"),
+                    default="all")
     ap.add_argument("--curve", action="store_true",
                     help="paper case, TRW-S + ICM: lower bound and energy against the number of sweeps")
     ap.add_argument("--child", nargs="*", help=argparse.SUPPRESS)
@@ -211,6 +213,8 @@ def main() -> None:
         pairs_table()
     if a.case == "oracle-ik":
         oracle_ik_table()
+    if a.case == "chains":
+        chains_table()
 
 
 def speed_table(cases: tuple[str, ...]) -> None:
@@ -384,6 +388,59 @@ def oracle_ik_table() -> None:
                 steps.match_takes = original
             cells.append(f"{ev.ik.occluded_mpjpe_mm:6.1f} / {ev.baselines['copy'].occluded_mpjpe_mm:5.0f}")
         print(f"{name:20} " + " ".join(f"{c:>15}" for c in cells), flush=True)
+
+
+def plain_chain_moves(g, choice: np.ndarray, max_rounds: int = 50) -> np.ndarray:
+    """The chain moves before session 4: every joint re-solved every round, its look-ups rebuilt each time."""
+    from matching import decode
+    from matching.dp import solve_chain
+
+    choice = np.asarray(choice).copy()
+    J, nm = g.n_joints, g.n_suit
+    for _ in range(max_rounds):
+        changed = False
+        for j in range(J):
+            lab, un, sigma, a1, a2 = decode._chain_of(g, j, choice)
+            nodes = np.arange(nm) * J + j
+            current = decode._chain_energy(lab, un, choice[nodes], sigma, a1, a2)
+            res = solve_chain(lab, un, a1=a1, a2=a2, sigma=sigma)
+            if res.energy < current - 1e-9 * max(1.0, abs(current)):
+                choice[nodes] = np.argmax((lab == res.labels[:, None]) & g.real[nodes], axis=1)
+                changed = True
+        if not changed:
+            break
+    return choice
+
+
+def chains_table(repeats: int = 5) -> None:
+    """Paper case: the chain moves (matching.decode.monotone_chains) against :func:`plain_chain_moves` on the
+    same graphs, alternating in one process (same labels asserted); medians of ``repeats``."""
+    import matching.api as api
+    from matching import decode
+
+    suit, kim, _ = paper_case()
+    grabbed = {}
+    original = api.monotone_chains
+    api.monotone_chains = lambda g, c: (grabbed.update(g=g, c=c), original(g, c))[1]
+    print()
+    print("chain moves on the paper case: shipped / plain loop (same process, alternating)")
+    try:
+        for preset in ("paper", "default k200", "default"):
+            api.match(suit, kim, joints=VISIBLE, fps=RATE, params=preset_params(preset))
+            g, c = grabbed["g"], grabbed["c"]
+            t_new, t_old = [], []
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                new = decode.monotone_chains(g, c)[0]
+                t_new.append(time.perf_counter() - t0)
+                t0 = time.perf_counter()
+                old = plain_chain_moves(g, c)
+                t_old.append(time.perf_counter() - t0)
+                assert np.array_equal(new, old)
+            a, b = float(np.median(t_new)), float(np.median(t_old))
+            print(f"{preset:14} {a:6.3f} s / {b:6.3f} s = {a / b:.2f}", flush=True)
+    finally:
+        api.monotone_chains = original
 
 
 def curve(sweeps: tuple[int, ...] = (1, 2, 5, 10, 20, 50, 100, 200)) -> None:
