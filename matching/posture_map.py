@@ -30,10 +30,6 @@ import numpy as np
 
 from .invariant import STEP, _filled, dtw_rows
 
-#: Kimono rows per block of the distance table (bounds the ``(rows, N, J, 3)`` temporary).
-_BLOCK = 64
-
-
 def relative(x: np.ndarray, reference: int | None) -> np.ndarray:
     """``(N, J, 3)`` joints minus the frame's reference joint (``None``: minus the frame's mean joint)."""
     x = np.asarray(x, float)
@@ -42,13 +38,22 @@ def relative(x: np.ndarray, reference: int | None) -> np.ndarray:
 
 
 def mean_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``(Na, Nb)`` mean joint distance (mm) between the frames of ``a`` ``(Na, J, 3)`` and ``b`` ``(Nb, J, 3)``."""
+    """``(Na, Nb)`` mean joint distance (mm) between the frames of ``a`` ``(Na, J, 3)`` and ``b`` ``(Nb, J, 3)``.
+
+    Per joint ``‖a_j − b_j‖² = ‖a_j‖² + ‖b_j‖² − 2 a_j · b_j``, a matrix product (``a`` and ``b``
+    are first centred on their common mean, which keeps the cancellation small).
+    """
     a = np.asarray(a, float)
     b = np.asarray(b, float)
-    out = np.empty((a.shape[0], b.shape[0]))
-    for i in range(0, a.shape[0], _BLOCK):
-        out[i:i + _BLOCK] = np.linalg.norm(a[i:i + _BLOCK, None] - b[None], axis=-1).mean(axis=-1)
-    return out
+    c = np.concatenate([a.reshape(-1, 3), b.reshape(-1, 3)]).mean(axis=0)
+    a = a - c
+    b = b - c
+    out = np.zeros((a.shape[0], b.shape[0]))
+    for j in range(a.shape[1]):
+        aj, bj = a[:, j], b[:, j]
+        sq = (aj ** 2).sum(axis=1)[:, None] + (bj ** 2).sum(axis=1)[None, :] - 2.0 * (aj @ bj.T)
+        out += np.sqrt(np.maximum(sq, 0.0))
+    return out / a.shape[1]
 
 
 def posture_distance(kimono: np.ndarray, suit: np.ndarray, reference: int | None) -> np.ndarray:

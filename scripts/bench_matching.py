@@ -257,7 +257,7 @@ def hard_table(seed_base: int = 0) -> None:
             for kfps in (120.0, 60.0):
                 kim, truth, npre = hard_pair(suit, fps, kfps, yaw_deg=yaw, shift_mm=shift, prefix_s=2.0,
                                              rng=np.random.default_rng(seed_base + yaw + int(kfps)))
-                c = match(suit, kim, joints=VISIBLE, fps=fps, kimono_fps=kfps, solver=solver)
+                c = match(suit, kim, joints=VISIBLE, fps=fps, kimono_fps=kfps, solver=solver, reference="head")
                 e = np.abs(c.kimono_to_suit - truth)[npre:] * c.match_fps / fps
                 dy = (c.yaw_deg - yaw + 180) % 360 - 180
                 ok = np.median(e) <= 0.5 and np.mean(e <= 2) >= 0.99 and c.crossings == 0 and abs(dy) <= 3

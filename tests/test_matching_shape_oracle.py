@@ -123,6 +123,6 @@ def test_copy_error_is_zero_for_the_true_map_and_grows_off_it(shared_data):
     kim = turn(suit, 25.0, 2) + np.array([100.0, 200.0, 0.0]) + slide  # heads together: the slide does not matter
     t = np.arange(len(suit), dtype=float)
     pl = Placement("head", 2, 25.0, reference=joints.index("head"))
-    assert copy_error(suit, kim, t, hid, pl).max() < 1e-6
+    assert copy_error(suit, kim, t, hid, pl).max() < 1e-4  # the table's Gram form rounds at ~1e-6 mm
     assert copy_error(suit, kim, t + 15.0, hid, pl)[:-15].mean() > 20.0
     assert copy_error(suit, kim, t, hid, Placement("head", 2, 0.0, reference=joints.index("head"))).mean() > 20.0
