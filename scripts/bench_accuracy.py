@@ -32,7 +32,7 @@ printed with the all-pairs choice.
 
 Usage::
 
-    python scripts/bench_accuracy.py [--data ../shared/data] [--pairs walk,sword,...] [--taus 1.5,2,3,4]
+    python scripts/bench_accuracy.py [--data ../shared/data] [--pairs walk,sword,...] [--taus 1.5,2,3,4] [--no-timing]
 """
 
 from __future__ import annotations
