@@ -26,6 +26,9 @@ FILES: dict[str, tuple[str, str]] = {
 PAIRS: dict[str, tuple[str, str, int]] = {
     "walk": (*FILES["walk"], 0),
     "sword": (*FILES["sword"], 1),
+    "dance": (*FILES["dance"], 0),
+    "dribble": (*FILES["dribble"], 0),
+    "slowwalk": (*FILES["slowwalk"], 0),
 }
 
 

@@ -209,3 +209,14 @@ def test_predictor_solution_is_ipopts_and_an_active_bound_goes_to_ipopt(setup):
         else:  # the bound is active on most frames: IPOPT there
             active = np.nanmax(exact.visible_error_mm, axis=1) > d - 1e-3
             assert active.sum() >= 10 and not np.any(by_predictor & active)
+
+
+def test_predictor_normal_matrix_is_jtj(setup):
+    """The predictor's ``JᵀJ`` (one-nonzero rows added on the diagonal) equals the dense product."""
+    actor, fk, layout, rig, solver, truth_q, truth, vis = setup
+    m = solver.model
+    p, _ = m.pack(truth_q[3], truth[3], truth[3, vis] + 7.0)
+    x = solver.reference_x(truth_q[3]) + np.random.default_rng(5).normal(0.0, 0.05, m.nx)
+    _, jac = solver._residuals(x, p)
+    assert len(solver._multi_rows) < jac.shape[0]  # some rows do take the short cut
+    np.testing.assert_allclose(solver._normal_matrix(jac), jac.T @ jac, rtol=1e-12, atol=1e-9)

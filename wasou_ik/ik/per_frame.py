@@ -157,6 +157,11 @@ class FrameSolver:
         sp = self.res_jac.sparsity_out(1)
         self._jac_shape = (sp.size1(), sp.size2())
         self._jac_rc = (np.array(sp.row(), dtype=np.int64), np.array(sp.get_col(), dtype=np.int64))
+        # rows of J with one structural nonzero (the angle residuals) add only to the diagonal of JᵀJ
+        per_row = np.bincount(self._jac_rc[0], minlength=self._jac_shape[0])
+        self._multi_rows = np.flatnonzero(per_row != 1)
+        one = per_row[self._jac_rc[0]] == 1
+        self._one_rc = (self._jac_rc[0][one], self._jac_rc[1][one])
         # buffered calls (buffered.py): no DM conversion per call
         self._res_jac_buf = BufferedFunction(self.res_jac)
         self._dist_buf = BufferedFunction(self.dist)
@@ -169,6 +174,14 @@ class FrameSolver:
         dense = np.zeros(self._jac_shape)
         dense[self._jac_rc] = jac
         return r.copy(), dense
+
+    def _normal_matrix(self, jac: np.ndarray) -> np.ndarray:
+        """``JᵀJ``: the rows with one nonzero go straight onto the diagonal (half the product's work)."""
+        jm = jac[self._multi_rows]
+        jtj = jm.T @ jm
+        d = jtj.reshape(-1)[:: len(jtj) + 1]  # view of the diagonal
+        np.add.at(d, self._one_rc[1], jac[self._one_rc] ** 2)
+        return jtj
 
     def reference_x(self, q_ref: np.ndarray) -> np.ndarray:
         """Unknowns of the reference pose itself (``t = t_ref``, ``δ = 0``, ``θ = θ_ref``)."""
@@ -193,7 +206,7 @@ class FrameSolver:
         r, jac = self._residuals(x, p)
         cost = r @ r
         lam = 1e-3
-        jtj, grad = jac.T @ jac, r @ jac
+        jtj, grad = self._normal_matrix(jac), r @ jac
         for _ in range(self.settings.lm_iterations if iterations is None else iterations):
             held = ((x <= lo) & (grad > 0)) | ((x >= hi) & (grad < 0))
             if held.any():
@@ -216,7 +229,7 @@ class FrameSolver:
             cn = rn @ rn
             if cn < cost:
                 x, r, cost = xn, rn, cn
-                jtj, grad = jn.T @ jn, rn @ jn
+                jtj, grad = self._normal_matrix(jn), rn @ jn
                 lam = max(lam / 5.0, 1e-7)
             else:
                 lam *= 8.0
