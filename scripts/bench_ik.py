@@ -90,6 +90,29 @@ def rev_median_ms(tree: Path, pair: str, data: str) -> tuple[float | None, str]:
     return float(m.group(2)), f"{m.group(1)} frames"
 
 
+def paired_medians(ctx, rig) -> tuple[dict[str, float], object]:
+    """Per-frame medians (ms) of the in-process configurations, solved alternately frame by frame
+    (each warm-started from its own previous frame), so that every frame of each sees the same load."""
+    fused, matched = steps.ik_problem(ctx.ik, prior=True), steps.ik_problem(ctx.ik, prior=False)
+    runs = {label: FrameSolver(ctx.fk, ctx.layout, rig.joints, rig.visible, steps.posture_weights(rig), settings)
+            .frames(problem) for label, settings, problem in in_process_runs(fused, matched)}
+    sols: dict[str, list] = {label: [] for label in runs}
+    for _ in range(fused.n_frames):
+        for label, it in runs.items():
+            sols[label].append(next(it))
+    return ({label: 1e3 * float(np.median([s.seconds for s in v])) for label, v in sols.items()},
+            sols[SHIPPED])
+
+
+SHIPPED = "shipped, fused (evaluate, run)"
+BASE = "session-4 start settings, fused (IPOPT every frame)"
+
+
+def in_process_runs(fused, matched):
+    """The in-process configurations of section 0: (label, settings, problem)."""
+    return ((BASE, SESSION4_START, fused), ("shipped, matched", None, matched), (SHIPPED, None, fused))
+
+
 def speed_rounds(ctx, rig, args) -> None:
     """Section 0 (module docstring)."""
     rows: dict[str, list[float]] = {}
@@ -112,28 +135,23 @@ def speed_rounds(ctx, rig, args) -> None:
                     notes[label] = note
                 else:
                     rows.setdefault(label, []).append(ms)
-            for label, settings, prior in (("session-4 start settings, fused (IPOPT every frame)", SESSION4_START, True),
-                                           ("shipped, matched", None, False), ("shipped, fused (evaluate, run)", None, True)):
-                rec = steps.solve_ik(ctx.ik, settings=settings, prior=prior)
-                rows.setdefault(label, []).append(1e3 * float(np.median(rec.seconds)))
-                if settings is None and prior:
-                    shipped = rec
-    base = rows.get("session-4 start settings, fused (IPOPT every frame)")
-    first = next((v for k, v in rows.items() if k.startswith("first build")), None)
-    print(f"\n0. IK time per frame, all frames (median ms per round; {args.rounds} rounds alternating)")
-    print(f"   {'':54s}{'rounds':>{8 * args.rounds}s}  median  /session-4 settings  /first build")
+            medians, shipped = paired_medians(ctx, rig)
+            for label, ms in medians.items():
+                rows.setdefault(label, []).append(ms)
+    print(f"\n0. IK time per frame, all frames (median ms per round; {args.rounds} rounds; the last three rows "
+          f"solved alternately frame by frame, the commits in their own processes before them)")
+    print(f"   {'':54s}{'rounds':>{8 * args.rounds}s}  median  shipped fused / row")
     for label, v in rows.items():
-        r_base = np.median(np.array(v) / np.array(base)) if base else float("nan")
-        r_first = np.median(np.array(v) / np.array(first)) if first else float("nan")
-        print(f"   {label:54s}" + "".join(f"{x:8.2f}" for x in v) + f"  {np.median(v):6.2f}  {r_base:19.2f}  {r_first:12.2f}")
+        ratio = np.median(np.array(rows[SHIPPED]) / np.array(v)) if len(v) == len(rows[SHIPPED]) else float("nan")
+        print(f"   {label:54s}" + "".join(f"{x:8.2f}" for x in v) + f"  {np.median(v):6.2f}  {ratio:19.2f}")
     for label, note in notes.items():
         print(f"   {label}: not measured ({note})")
     if shipped is not None:
-        alone = np.array([s == PREDICTOR_STATUS for s in shipped.ipopt_status])
-        print(f"   shipped fused: {alone.mean() * 100:.0f} % of frames solved by the predictor alone (no IPOPT call), "
-              f"IPOPT iterations mean {shipped.iterations.mean():.2f}, mean {1e3 * shipped.seconds.mean():.2f} ms, "
-              f"p90 {1e3 * np.percentile(shipped.seconds, 90):.2f} ms, flagged {int(shipped.ik_flagged.sum())}")
-
+        alone = np.array([s.ipopt_status == PREDICTOR_STATUS for s in shipped])
+        sec = np.array([s.seconds for s in shipped])
+        print(f"   shipped fused, last round: {alone.mean() * 100:.0f} % of frames solved by the predictor alone "
+              f"(no IPOPT call), IPOPT iterations mean {np.mean([s.iterations for s in shipped]):.2f}, "
+              f"mean {1e3 * sec.mean():.2f} ms, p90 {1e3 * np.percentile(sec, 90):.2f} ms")
 
 
 def main() -> int:

@@ -54,6 +54,7 @@ if TYPE_CHECKING:  # the step packages are imported lazily (fast CLI start)
     from .ik.prior_term import PosePrior
     from .ik.reference import ReferencePoses
     from .ik.result import Reconstruction
+    from .ik.solution import IKProblem
 
 log = logging.getLogger(__name__)
 
@@ -352,7 +353,7 @@ def solve_ik(ik: IKInput, *, d_mm: float = 5.0, mode: str = "frame", weights: Po
     default ``MATCH_SIGMA_PER_MM``), 0 on the measured visible joints.
     """
     from .ik.prior_term import MATCH_SIGMA_PER_MM, PRIOR_TAU
-    from .ik.solver import IKProblem, make_solver
+    from .ik.solver import make_solver
 
     rig = ik.rig
     weights = weights if weights is not None else posture_weights(rig)
@@ -360,10 +361,7 @@ def solve_ik(ik: IKInput, *, d_mm: float = 5.0, mode: str = "frame", weights: Po
                          settings=settings, window=window, overlap=overlap, progress=progress)
     use_prior = ik.prior is not None and prior
     tau = PRIOR_TAU if prior_tau is None else prior_tau
-    problem = IKProblem(ik.reference.q, ik.reference.positions_mm, ik.targets_mm, ik.frames, ik.fps, d_mm,
-                        filled=ik.filled, filled_sigma_mm=ik.filled_sigma_mm, prior_mm=ik.prior.mean_mm if use_prior else None,
-                        prior_inv_s=ik.prior.inv_scales(float(tau)) if use_prior else None)
-    rec = mark_doubtful(solver.reconstruct(problem), ik.doubtful)
+    rec = mark_doubtful(solver.reconstruct(ik_problem(ik, d_mm, prior=prior, prior_tau=prior_tau)), ik.doubtful)
     if not use_prior:
         return rec
     from dataclasses import replace
@@ -374,6 +372,20 @@ def solve_ik(ik: IKInput, *, d_mm: float = 5.0, mode: str = "frame", weights: Po
     sigma[:, [rig.index(j) for j in rig.visible]] = np.where(np.isfinite(ik.targets_mm).all(axis=2), 0.0, np.nan)
     sigma[~np.isfinite(rec.positions).all(axis=2)] = np.nan
     return replace(rec, sigma_mm=sigma)
+
+
+def ik_problem(ik: IKInput, d_mm: float = 5.0, *, prior: bool = True, prior_tau: float | None = None) -> IKProblem:
+    """The :class:`~wasou_ik.ik.solution.IKProblem` that :func:`solve_ik` solves (``prior``:
+    with the pose-model term at scale ``prior_tau``, default ``PRIOR_TAU``, when ``ik.prior`` exists)."""
+    from .ik.prior_term import PRIOR_TAU
+    from .ik.solution import IKProblem
+
+    use_prior = ik.prior is not None and prior
+    tau = PRIOR_TAU if prior_tau is None else prior_tau
+    return IKProblem(ik.reference.q, ik.reference.positions_mm, ik.targets_mm, ik.frames, ik.fps, d_mm,
+                     filled=ik.filled, filled_sigma_mm=ik.filled_sigma_mm,
+                     prior_mm=ik.prior.mean_mm if use_prior else None,
+                     prior_inv_s=ik.prior.inv_scales(float(tau)) if use_prior else None)
 
 
 def mark_doubtful(rec: Reconstruction, doubtful: np.ndarray | None) -> Reconstruction:

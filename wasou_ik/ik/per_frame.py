@@ -18,7 +18,7 @@ import dataclasses
 import logging
 import time
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Iterator
 
 import casadi as ca
 import numpy as np
@@ -301,7 +301,16 @@ class FrameSolver:
 
     def solve(self, problem: IKProblem) -> list[FrameSolution]:
         """Every frame of ``problem`` in order, warm-started from the previous frame's solution."""
-        out: list[FrameSolution] = []
+        out = list(self.frames(problem))
+        n_inf = sum(r.status == INFEASIBLE for r in out)
+        if n_inf:
+            log.info("%d of %d frames infeasible at d = %g mm (re-solved without the bound, flagged)", n_inf,
+                     problem.n_frames, problem.d_mm)
+        return out
+
+    def frames(self, problem: IKProblem) -> Iterator[FrameSolution]:
+        """:meth:`solve` one frame at a time (each timed in ``seconds``; a benchmark can alternate
+        two solvers frame by frame, so both see the same machine load)."""
         prev_q = None
         for i in range(problem.n_frames):
             x0 = None
@@ -312,15 +321,11 @@ class FrameSolver:
                                  problem.filled_row(i),
                                  None if problem.filled_sigma_mm is None else problem.filled_sigma_mm[i],
                                  *problem.prior_at(i))
-            out.append(dataclasses.replace(r, seconds=time.perf_counter() - t0))
+            r = dataclasses.replace(r, seconds=time.perf_counter() - t0)
             prev_q = r.q if r.status in (OK, PARTIAL, FILLED) else None
             if self.progress is not None:
                 self.progress(i + 1)
-        n_inf = sum(r.status == INFEASIBLE for r in out)
-        if n_inf:
-            log.info("%d of %d frames infeasible at d = %g mm (re-solved without the bound, flagged)", n_inf,
-                     problem.n_frames, problem.d_mm)
-        return out
+            yield r
 
     def reconstruct(self, problem: IKProblem) -> Reconstruction:
         """:meth:`solve` assembled into a :class:`Reconstruction`."""
