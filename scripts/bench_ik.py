@@ -3,12 +3,13 @@
 
 0. IK time per frame over all frames (issue 10: no slower than the first build): the shipped IK
    (fused with the pose model, as ``evaluate`` and ``run`` solve it; and matched-pose only)
-   against, in the same run and alternating in rounds, (a) the shipped code with the settings of
-   the session-4 start (``IpoptSettings(lm_iterations=6, lm_tol=0)``: IPOPT on every frame) and
-   (b) the code of earlier commits, each run by its own ``scripts/bench_ik.py`` from a ``git
+   against, in the same run and in ``--rounds`` rounds, (a) the shipped code with the settings of
+   the session-4 start (``IpoptSettings(lm_iterations=6, lm_tol=0)``: IPOPT on every frame),
+   solved alternately with the shipped configurations frame by frame (same load for all three),
+   and (b) the code of earlier commits, each run by its own ``scripts/bench_ik.py`` from a ``git
    archive`` of the commit (:data:`BASELINE_REVS`: the first build, whose per-frame median was
    2.25 ms on the walk, and the session-4 start; skipped with a note when git or the commit is
-   missing). Ratios are to (a) and to the first build in the same round.
+   missing). The last column is the shipped fused median over the row's (median over rounds).
 1. IK time per frame: the tuned per-frame IPOPT (LM predictor + small barrier, warm start) against
    IPOPT with its own default options (``IpoptSettings.untuned()``), on the same frames.
 2. COBYLA (the paper's solver) against IPOPT on N sampled frames: time per frame, constraint
