@@ -34,14 +34,10 @@ def _case(suit, yaw, kfps):
 CASES = [(s, y, k) for s in ("trws", "dp") for y in (0, 30, 90, 180) for k in (120.0, 60.0)]
 
 
-@pytest.mark.parametrize("solver,yaw,kfps", [
-    pytest.param(s, y, k, marks=pytest.mark.xfail(strict=True, reason="TRW-S + ICM leaves a 16-frame block 3-5 "
-                                                  "frames off (97.5 % within 2); the MRF energy prefers it (the "
-                                                  "true frames are missing on some joints; README)"))
-    if (s, y, k) == ("trws", 30, 120.0) else (s, y, k) for s, y, k in CASES])
+@pytest.mark.parametrize("solver,yaw,kfps", CASES)
 def test_hard_pair(suit, solver, yaw, kfps):
     pos, fps, kim, truth, npre = _case(suit, yaw, kfps)
-    corr = match(pos, kim, joints=VISIBLE, fps=fps, kimono_fps=kfps, solver=solver)
+    corr = match(pos, kim, joints=VISIBLE, fps=fps, kimono_fps=kfps, solver=solver, reference="head")
     assert corr.fps == fps and corr.kimono_fps == kfps and corr.match_fps == pytest.approx(RATE)
     err = np.abs(corr.kimono_to_suit - truth)[npre:] * RATE / fps
     assert np.median(err) <= 0.5
