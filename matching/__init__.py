@@ -11,8 +11,8 @@ kinematics, actors or cameras::
 
 from .anchors import Anchor
 from .api import match
-from .correspondence import Correspondence
+from .correspondence import Correspondence, Energy, FlagSummary, MatchRecord
 from .errors import MatchingInputError
 from .params import MatchParams
 
-__all__ = ["match", "MatchParams", "Anchor", "Correspondence", "MatchingInputError"]
+__all__ = ["match", "MatchParams", "Anchor", "Correspondence", "Energy", "FlagSummary", "MatchRecord", "MatchingInputError"]

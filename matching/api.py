@@ -26,7 +26,7 @@ import numpy as np
 
 from .alignment import Rigid, rigid_fit
 from .anchors import Anchor
-from .correspondence import Correspondence
+from .correspondence import Correspondence, Energy, MatchRecord
 from .costs import energy_terms, pair_terms
 from .dense import dense_maps
 from .dp import solve_chain
@@ -196,8 +196,8 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
                     start, best = alt, e_alt
         choice, sweeps = icm(g, start, table=table)
         choice, rounds = monotone_chains(g, choice)
-        energy = energy_terms(g, choice)
-        energy["trws_decoded"] = decoded
+        terms = energy_terms(g, choice)
+        trws_decoded: float | None = float(decoded)
         labels = g.labels[np.arange(g.n_nodes), choice].reshape(nm, J).T.copy()
         lower_bound = float(res.lower_bound)
         iterations = int(res.iterations + sweeps + rounds)
@@ -208,11 +208,13 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
         unit_cont, unit_cross = pair_terms(np.diff(y), 1.0, 1.0, sigma)  # the weights are shared by the chain
         cont, cross = float(J * P.w_c1 * unit_cont.sum()), float(J * P.w_c2 * unit_cross.sum())
         data = ch.energy - cont - cross
-        energy = {"data": data, "continuity": cont, "crossing": cross, "cross_joint": 0.0, "total": ch.energy}
+        terms = {"data": data, "continuity": cont, "crossing": cross, "cross_joint": 0.0, "total": ch.energy}
+        trws_decoded = None
         labels = np.repeat(ch.labels[None, :], J, axis=0)
         lower_bound = float(ch.energy)  # exact for the shared-warp model
         iterations = 1
-    energy["gap"] = float(energy["total"] - lower_bound)
+    energy = Energy(**terms, gap=float(terms["total"] - lower_bound),
+                    trws_decoded=trws_decoded)
     crossings = int((np.diff(labels, axis=1) < 0).sum())
     k2s, s2k = dense_maps(labels, nc, int(P.smooth_frames) if P.time_map == "dp" else 1)
     diag = diagnose(suit, kim, k2s, rate, up, ref)
@@ -230,10 +232,8 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
     lab_out = np.where(lab >= 0, np.rint(convert(lab + k0, rate, kfps)), -1).astype(np.int64)
     for a in anchors:  # a pin is exact in the caller's frames
         lab_out[list(joints).index(a.joint), int(a.suit_frame) - s_in0] = int(a.kimono_frame)
-    rec = P.as_dict()
-    rec["anchors"] = [[a.joint, int(a.suit_frame), int(a.kimono_frame)] for a in anchors]
-    rec["time_map"] = P.time_map
-    rec["reference"] = reference
+    rec = MatchRecord(params=P, anchors=tuple((a.joint, int(a.suit_frame), int(a.kimono_frame)) for a in anchors),
+                      reference=reference)
     return Correspondence(
         joints=tuple(joints), suit_frames=S, kimono_frames=K, labels=lab_out, kimono_to_suit=k2s_out,
         suit_to_kimono=s2k_out, fps=float(fps), kimono_fps=kfps, match_fps=rate, offset_mm=rigid.offset_mm,

@@ -9,13 +9,93 @@ caller did), the suit's at :attr:`Correspondence.fps` and the kimono's at
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+import math
 from pathlib import Path
 
 import numpy as np
 
 from .diagnostics import FLAG_NAMES, flag_ranges
+from .params import MatchParams
 
+
+@dataclass(frozen=True)
+class Energy:
+    """The MRF energy (eq. 19) of the returned labelling, by term.
+
+    Attributes
+    ----------
+    data:
+        Σ of the node costs (eq. 1-10).
+    continuity, crossing:
+        The pairwise terms between a joint's neighbouring suit frames (eq. 11, eq. 12).
+    cross_joint:
+        The pairwise term between joints at one suit frame (eq. 13); 0 for the ``dp`` solver.
+    total:
+        ``data + continuity + crossing + cross_joint``.
+    gap:
+        ``total`` minus the solver's lower bound (NaN when none was recorded).
+    trws_decoded:
+        Energy of TRW-S's own decoded labelling before ICM and the chain moves (``trws`` only).
+    """
+
+    data: float = math.nan
+    continuity: float = math.nan
+    crossing: float = math.nan
+    cross_joint: float = math.nan
+    total: float = math.nan
+    gap: float = math.nan
+    trws_decoded: float | None = None
+
+    def as_dict(self) -> dict[str, float]:
+        """``{"data", "continuity", "crossing", "cross_joint", "total"[, "trws_decoded"], "gap"}``: the
+        layout of ``summary.json``, ``match --json`` and ``correspondence.npz``."""
+        out = {"data": float(self.data), "continuity": float(self.continuity), "crossing": float(self.crossing),
+               "cross_joint": float(self.cross_joint), "total": float(self.total)}
+        if self.trws_decoded is not None:
+            out["trws_decoded"] = float(self.trws_decoded)
+        out["gap"] = float(self.gap)
+        return out
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, float]) -> "Energy":
+        """Read :meth:`as_dict` (missing terms NaN, as in files written before a term existed)."""
+        known = {f.name for f in fields(cls)}
+        return cls(**{k: (None if v is None else float(v)) for k, v in d.items() if k in known})
+
+
+@dataclass(frozen=True)
+class MatchRecord:
+    """The settings a correspondence was made with, for the record.
+
+    Attributes
+    ----------
+    params:
+        The :class:`~matching.params.MatchParams` used (weights, ``k``, thresholds, rate).
+    anchors:
+        Known pairs ``(joint, suit frame, kimono frame)``, each take's own frame numbers.
+    reference:
+        The joint the disagree flag judged the posture from (``None``: the frame's mean joint).
+    """
+
+    params: MatchParams = field(default_factory=MatchParams)
+    anchors: tuple[tuple[str, int, int], ...] = ()
+    reference: str | None = None
+
+    def as_dict(self) -> dict[str, object]:
+        """Every :class:`MatchParams` field, then ``anchors`` (``[[joint, suit, kimono], ...]``) and
+        ``reference``: the ``params`` layout of ``correspondence.npz``."""
+        return {**self.params.as_dict(), "anchors": [[str(j), int(a), int(b)] for j, a, b in self.anchors],
+                "reference": self.reference}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, object]) -> "MatchRecord":
+        """Read :meth:`as_dict` (a field missing from an older file takes its default)."""
+        known = {f.name for f in fields(MatchParams)}
+        params = MatchParams(**{k: v for k, v in d.items() if k in known})
+        anchors = tuple((str(j), int(a), int(b)) for j, a, b in d.get("anchors", ()))  # type: ignore[union-attr]
+        ref = d.get("reference")
+        return cls(params=params, anchors=anchors, reference=None if ref is None else str(ref))
 
 
 #: Share of flagged frames above which a summary line says that the time map is doubtful almost everywhere.
@@ -112,8 +192,8 @@ class Correspondence:
         ``(Nc,)`` uint8 bit set per kimono frame (:data:`matching.diagnostics.FLAGS`): plateau,
         jump, low confidence. A flagged frame's reference is doubtful.
     energy:
-        Energy of the returned labelling split by term (``data``, ``continuity``, ``crossing``,
-        ``cross_joint``) plus ``total``.
+        :class:`Energy` of the returned labelling by term (``data``, ``continuity``, ``crossing``,
+        ``cross_joint``), ``total`` and ``gap`` to the lower bound.
     lower_bound:
         TRW-S lower bound on the energy (``-inf`` when the solver gives none).
     crossings:
@@ -125,7 +205,7 @@ class Correspondence:
     solver:
         ``"trws"`` or ``"dp"`` (or another registered solver name).
     params:
-        The settings used (weights, k, thresholds, anchors) for the record.
+        :class:`MatchRecord`: the settings used (weights, k, thresholds, anchors, reference).
     """
 
     joints: tuple[str, ...]
@@ -136,13 +216,13 @@ class Correspondence:
     suit_to_kimono: np.ndarray
     fps: float
     offset_mm: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    energy: dict = field(default_factory=dict)
+    energy: Energy = field(default_factory=Energy)
     lower_bound: float = float("-inf")
     crossings: int = 0
     iterations: int = 0
     seconds: float = 0.0
     solver: str = ""
-    params: dict = field(default_factory=dict)
+    params: MatchRecord = field(default_factory=MatchRecord)
     kimono_fps: float | None = None
     match_fps: float | None = None
     yaw_deg: float = 0.0
@@ -195,7 +275,7 @@ class Correspondence:
         median confidence."""
         conf = None if self.confidence is None else np.asarray(self.confidence, float)
         return {
-            "solver": self.solver, "energy": dict(self.energy), "lower_bound": float(self.lower_bound),
+            "solver": self.solver, "energy": self.energy.as_dict(), "lower_bound": float(self.lower_bound),
             "crossings": int(self.crossings), "iterations": int(self.iterations), "match_fps": float(self.match_fps),
             "yaw_deg": float(self.yaw_deg), "offset_mm": np.asarray(self.offset_mm, float).tolist(),
             "flags": self.flag_summary().as_dict(),
@@ -206,7 +286,7 @@ class Correspondence:
         """One line for a human: frames, energy, yaw, offset, flags."""
         off = ", ".join(f"{v:.0f}" for v in np.asarray(self.offset_mm, float))
         return (f"matched {len(self.kimono_frames)} kimono frames to {len(self.suit_frames)} suit frames "
-                f"at {self.match_fps:g} fps: energy {self.energy.get('total', float('nan')):.0f}, "
+                f"at {self.match_fps:g} fps: energy {self.energy.total:.0f}, "
                 f"crossings {self.crossings}, yaw {self.yaw_deg:.1f} deg, offset ({off}) mm, "
                 + self.flag_summary().line())
 
@@ -222,9 +302,9 @@ class Correspondence:
             fps=np.float64(self.fps), kimono_fps=np.float64(self.kimono_fps), match_fps=np.float64(self.match_fps),
             offset_mm=np.asarray(self.offset_mm, dtype=float), yaw_deg=np.float64(self.yaw_deg),
             up_axis=self.up_axis, confidence=conf, flags=np.asarray(self.flags, np.uint8),
-            energy=json.dumps(self.energy), lower_bound=np.float64(self.lower_bound),
+            energy=json.dumps(self.energy.as_dict()), lower_bound=np.float64(self.lower_bound),
             crossings=np.int64(self.crossings), iterations=np.int64(self.iterations),
-            seconds=np.float64(self.seconds), solver=self.solver, params=json.dumps(self.params, default=str),
+            seconds=np.float64(self.seconds), solver=self.solver, params=json.dumps(self.params.as_dict(), default=str),
         )
 
     @classmethod
@@ -239,9 +319,9 @@ class Correspondence:
                 joints=tuple(str(j) for j in z["joints"]), suit_frames=z["suit_frames"],
                 kimono_frames=z["kimono_frames"], labels=z["labels"], kimono_to_suit=z["kimono_to_suit"],
                 suit_to_kimono=z["suit_to_kimono"], fps=fps, offset_mm=z["offset_mm"],
-                energy=json.loads(str(z["energy"])), lower_bound=float(z["lower_bound"]),
+                energy=Energy.from_dict(json.loads(str(z["energy"]))), lower_bound=float(z["lower_bound"]),
                 crossings=int(z["crossings"]), iterations=int(z["iterations"]), seconds=float(z["seconds"]),
-                solver=str(z["solver"]), params=json.loads(str(z["params"])),
+                solver=str(z["solver"]), params=MatchRecord.from_dict(json.loads(str(z["params"]))),
                 kimono_fps=float(z["kimono_fps"]) if "kimono_fps" in has else fps,
                 match_fps=float(z["match_fps"]) if "match_fps" in has else fps,
                 yaw_deg=float(z["yaw_deg"]) if "yaw_deg" in has else 0.0,

@@ -154,6 +154,6 @@ class MatchParams:
         if int(self.smooth_frames) != self.smooth_frames or self.smooth_frames < 1:
             raise MatchingInputError("params", "smooth_frames", f"must be an integer >= 1, got {self.smooth_frames!r}")
 
-    def as_dict(self) -> dict:
-        """Plain dict for the result record."""
+    def as_dict(self) -> dict[str, object]:
+        """Every field by name (plain types), for the result record."""
         return asdict(self)

@@ -167,8 +167,8 @@ def run_one(case: str, preset: str, solver: str) -> dict:
         times.append(time.perf_counter() - t0)
     sec = float(np.median(times))
     out = {"case": case, "preset": preset, "solver": solver, "n_suit": len(suit), "n_kimono": len(kim),
-           "seconds": sec, "iterations": corr.iterations, "energy": corr.energy["total"],
-           "lower_bound": corr.lower_bound, "gap": corr.energy["total"] - corr.lower_bound,
+           "seconds": sec, "iterations": corr.iterations, "energy": corr.energy.total,
+           "lower_bound": corr.lower_bound, "gap": corr.energy.total - corr.lower_bound,
            "crossings": corr.crossings, "error": warp_error(corr.kimono_to_suit, w),
            "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
     return out
@@ -271,7 +271,7 @@ def hard_table(seed_base: int = 0) -> None:
     n = min(len(b.kimono_to_suit), len(a.kimono_to_suit[::2]))
     d = np.abs(a.kimono_to_suit[::2][:n] / 2.0 - b.kimono_to_suit[:n])
     print(f"rate policy: the 90° pair at 120 fps and decimated to 60 fps: map difference median {np.median(d):.3f}, "
-          f"max {d.max():.2f} frames at 60 fps; energies {a.energy['total']:.0f} / {b.energy['total']:.0f}")
+          f"max {d.max():.2f} frames at 60 fps; energies {a.energy.total:.0f} / {b.energy.total:.0f}")
 
 
 #: The five shared pairs (first = suit take), ``../shared/data``: one list, scripts/shared_pairs.py.
@@ -458,7 +458,7 @@ def curve(sweeps: tuple[int, ...] = (1, 2, 5, 10, 20, 50, 100, 200)) -> None:
             t0 = time.perf_counter()
             c = match(suit, kim, joints=VISIBLE, fps=RATE, params=p)
             sec = time.perf_counter() - t0
-            e = c.energy["total"]
+            e = c.energy.total
             print(f"{preset:8} {n:6d} {sec:7.2f} {c.lower_bound:12.0f} {e:12.0f} {100 * (e - c.lower_bound) / e:7.2f} "
                   f"{warp_error(c.kimono_to_suit, w)['median']:7.3f}", flush=True)
 

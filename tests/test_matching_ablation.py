@@ -23,8 +23,8 @@ def test_data_cost_only_crosses(pair):
     p = MatchParams.paper().with_(global_alignment=True, w_c1=0.0, w_c2=0.0, w_o=0.0)
     corr = match(a, b, joints=VISIBLE[:1], fps=RATE, params=p)
     assert corr.crossings > 0
-    assert corr.energy["continuity"] == 0.0 and corr.energy["crossing"] == 0.0
-    assert corr.energy["total"] == pytest.approx(corr.lower_bound)  # no pairwise terms: TRW-S is exact
+    assert corr.energy.continuity == 0.0 and corr.energy.crossing == 0.0
+    assert corr.energy.total == pytest.approx(corr.lower_bound)  # no pairwise terms: TRW-S is exact
 
 
 def test_continuity_and_crossing_penalty_remove_crossings(pair):
@@ -32,4 +32,4 @@ def test_continuity_and_crossing_penalty_remove_crossings(pair):
     p = MatchParams.paper().with_(global_alignment=True, w_o=0.0)
     corr = match(a, b, joints=VISIBLE[:1], fps=RATE, params=p)
     assert corr.crossings == 0
-    assert corr.lower_bound <= corr.energy["total"] * (1 + 1e-12)
+    assert corr.lower_bound <= corr.energy.total * (1 + 1e-12)

@@ -5,11 +5,13 @@ known warp), with maps that are right, frozen for a known second, or jump a know
 """
 
 import itertools
+import json
+import math
 
 import numpy as np
 import pytest
 
-from matching import Correspondence, match
+from matching import Correspondence, Energy, MatchParams, MatchRecord, match
 from matching.costs import energy_terms
 from matching.decode import monotone_chains
 from matching.diagnostics import DISAGREE, JUMP, LOW_CONFIDENCE, PLATEAU, diagnose, flag_ranges
@@ -101,7 +103,7 @@ def test_monotone_warp_with_small_shift_has_no_crossings(walk, seed):
     w = smooth_warp(len(walk), amplitude=0.2, period=150.0, phase=0.5)
     kim = warp_take(walk, w, noise_mm=2.0, drop=0.1, rng=np.random.default_rng(seed)) + np.array([50.0, 0.0, 0.0])
     corr = match(walk, kim, joints=VISIBLE, fps=RATE)
-    assert corr.crossings == 0 and corr.energy["crossing"] == 0.0
+    assert corr.crossings == 0 and corr.energy.crossing == 0.0
     assert np.median(np.abs(corr.kimono_to_suit - w)) <= 0.5
     assert corr.flag_summary().count == 0
 
@@ -120,6 +122,18 @@ def test_correspondence_round_trip_with_diagnostics(walk, tmp_path):
     back = Correspondence.load(tmp_path / "c.npz")
     assert back.yaw_deg == 12.5 and back.match_fps == pytest.approx(RATE) and back.kimono_fps == pytest.approx(RATE)
     assert np.array_equal(back.flags, flags) and np.allclose(back.confidence, corr.confidence)
+    # typed energy and settings round-trip; the NPZ keeps the JSON layout of the dicts they replaced
+    assert back.energy == corr.energy and back.params == corr.params and back.params.params == MatchParams.default()
+    with np.load(tmp_path / "c.npz") as z:
+        e, p = json.loads(str(z["energy"])), json.loads(str(z["params"]))
+    assert list(e) == ["data", "continuity", "crossing", "cross_joint", "total", "trws_decoded", "gap"]
+    assert e["total"] == corr.energy.total and e["gap"] == pytest.approx(corr.energy.total - corr.lower_bound)
+    assert list(p) == [*MatchParams.__dataclass_fields__, "anchors", "reference"]
+    assert p["k"] == 64 and p["time_map"] == "dp" and p["anchors"] == [] and p["reference"] is None
+    old = Energy.from_dict({k: e[k] for k in ("data", "continuity", "crossing", "cross_joint", "total")})
+    assert old.total == e["total"] and math.isnan(old.gap) and old.trws_decoded is None  # a file from before 'gap'
+    assert MatchRecord.from_dict({"k": 200, "anchors": [["head", 3, 4]]}) == MatchRecord(
+        MatchParams(k=200), (("head", 3, 4),), None)
     s = back.flag_summary().as_dict()
     assert s == {"count": 11, "ranges": [[15, 25], [35, 36]], "by_kind": {"plateau": 10, "jump": 1, "low_confidence": 1,
                                                                    "disagree": 0}}

@@ -73,4 +73,4 @@ def test_weights_mean_the_same_at_any_input_rate(suit):
     pos, fps, kim, truth, npre = _case(suit, 0, 120.0)
     a = match(pos, kim, joints=VISIBLE, fps=120.0)
     b = match(pos[::2], kim[::2], joints=VISIBLE, fps=60.0)
-    assert a.energy["total"] == pytest.approx(b.energy["total"], rel=0.1)
+    assert a.energy.total == pytest.approx(b.energy.total, rel=0.1)

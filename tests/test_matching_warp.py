@@ -52,10 +52,13 @@ def test_recovers_the_offset_and_reports_the_result(result):
     assert np.allclose(corr.offset_mm, OFFSET, atol=3.0)
     assert corr.crossings == 0
     assert np.all(np.diff(corr.kimono_to_suit) >= 0)
-    assert corr.lower_bound <= corr.energy["total"] + 1e-6
-    assert set(corr.energy) >= {"data", "continuity", "crossing", "cross_joint", "total"}
-    assert corr.energy["total"] == pytest.approx(sum(corr.energy[k] for k in
-                                                     ("data", "continuity", "crossing", "cross_joint")))
+    assert corr.lower_bound <= corr.energy.total + 1e-6
+    e = corr.energy
+    decoded = ["trws_decoded"] if corr.solver == "trws" else []
+    assert list(e.as_dict()) == ["data", "continuity", "crossing", "cross_joint", "total", *decoded, "gap"]
+    assert e.total == pytest.approx(e.data + e.continuity + e.crossing + e.cross_joint)
+    assert e.gap == pytest.approx(e.total - corr.lower_bound)
+    assert (e.trws_decoded >= e.total - 1e-6) if corr.solver == "trws" else e.trws_decoded is None
     assert corr.suit_frames[0] == 130 and corr.kimono_frames[0] == 7
     assert corr.iterations >= 1 and corr.seconds > 0
 
@@ -78,7 +81,8 @@ def test_anchor_pins_a_node(warped):
     for solver in ("trws", "dp"):
         corr = match(s, k, joints=VISIBLE, fps=RATE, anchors=[pin], solver=solver)
         assert corr.labels[0, 60] == truth + 3
-        assert corr.params["anchors"] == [["head", 60, truth + 3]]
+        assert corr.params.anchors == (("head", 60, truth + 3),)
+        assert corr.params.as_dict()["anchors"] == [["head", 60, truth + 3]]
 
 
 def test_missing_samples_on_both_sides(warped):

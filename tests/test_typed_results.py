@@ -7,6 +7,7 @@ import inspect
 import re
 import typing
 
+import matching
 import wasou_ik.api as api
 from wasou_ik import batch
 from wasou_ik.run_summary import CameraFigures, IKFigures, OutcomeFigures, RunSummary, TruthFigures
@@ -27,6 +28,7 @@ def _untyped(tp: object) -> bool:
 def _public() -> list[tuple[str, object]]:
     names = [(n, getattr(api, n)) for n in api.__all__]
     names += [(n, getattr(batch, n)) for n in ("run_one", "run_batch", "TakeOutcome")]
+    names += [(n, getattr(matching, n)) for n in matching.__all__]
     return names + [(c.__name__, c) for c in (RunSummary, IKFigures, TruthFigures, CameraFigures, OutcomeFigures)]
 
 

@@ -78,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
     suit, kimono = suit.select(joints), kimono.select(joints)
     summary = {
         "suit": str(args.suit), "kimono": str(args.kimono), "joints": list(joints), "fps": corr.match_fps,
-        "preset": args.preset, **corr.summary(), "gap": corr.energy.get("gap"), "seconds": corr.seconds,
+        "preset": args.preset, **corr.summary(), "gap": corr.energy.gap, "seconds": corr.seconds,
         "suit_frames": [int(corr.suit_frames[0]), int(corr.suit_frames[-1]) + 1],
         "kimono_frames": [int(corr.kimono_frames[0]), int(corr.kimono_frames[-1]) + 1],
     }

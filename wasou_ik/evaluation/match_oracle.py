@@ -281,6 +281,6 @@ def correspondence_agreement(corr: "Correspondence", suit: "Take", second: "Take
 def placement_of(corr: "Correspondence", joints: tuple[str, ...], kind: str = "head") -> Placement:  # noqa: F821
     """The IK's placement of the matched suit pose for ``corr`` on takes with ``joints``: its yaw and
     offset, and its reference joint (the matching's ``reference``; else its first joint)."""
-    ref = corr.params.get("reference") or corr.joints[0]
+    ref = corr.params.reference or corr.joints[0]
     return Placement(kind, "xyz".index(corr.up_axis), float(corr.yaw_deg),
                      tuple(float(v) for v in np.asarray(corr.offset_mm, float)), joints.index(ref))
