@@ -90,16 +90,17 @@ def main() -> int:
     print(f"drop {args.fraction:.0%} of each visible joint's samples in gaps of {args.min}-{args.max} frames "
           f"(seed {args.seed}); fill: spline <= {limits.spline_max_frames}, pattern <= {limits.pattern_max_frames} frames")
     head = (f"{'pair':<9} {'frames':>6} {'fps':>4} {'full':>7} {'no fill':>8} {'rise':>7} {'filled':>8} {'rise':>7} "
-            f"{'fill err':>9} {'sigma':>7} {'z':>5} {'spline':>7} {'pattern':>8} {'left':>5} {'sec':>5}")
+            f"{'fill err':>9} {'sigma':>7} {'z':>5} {'spline':>7} {'pattern':>8} {'window':>7} {'left':>5} {'sec':>5}")
     print(head)
     worst = -np.inf
-    for k, name in enumerate(args.pairs):
+    for name in args.pairs:
         t0 = time.perf_counter()
         s_path, k_path = PAIRS[name]
         suit = steps.load_side(data / s_path, rig)
         second = steps.load_side(data / k_path, rig)
         full, _, _ = evaluate_pair(suit, second, rig)
-        dropped = with_drops(second, rig.visible, args.seed * 1000 + k, args.fraction, args.min, args.max)
+        dropped = with_drops(second, rig.visible, args.seed * 1000 + list(PAIRS).index(name), args.fraction, args.min,
+                             args.max)  # the same drops whichever pairs are run
         nofill, _, _ = evaluate_pair(suit, dropped, rig)
         ctx = prepare_pair(suit, dropped, rig, gaps=limits)
         filled, _, _ = evaluate_pair(suit, dropped, rig, ctx=ctx)
@@ -116,7 +117,8 @@ def main() -> int:
         print(f"{name:<9} {second.n_frames:>6} {second.fps:>4.0f} {f0:>7.1f} {f1:>8.1f} {100 * (f1 / f0 - 1):>+6.1f}% "
               f"{f2:>8.1f} {rise:>+6.1f}% {np.mean(err) if err.size else float('nan'):>7.1f}mm "
               f"{np.nanmedian(sig) if has.any() else float('nan'):>5.1f}mm {z:>5.2f} "
-              f"{g.get('spline_samples', 0):>7} {g.get('pattern_samples', 0):>8} {g.get('missing_samples', 0):>5} "
+              f"{g.get('spline_samples', 0):>7} {g.get('pattern_samples', 0):>8} {g.get('window_samples', 0):>7} "
+              f"{g.get('missing_samples', 0):>5} "
               f"{time.perf_counter() - t0:>5.0f}", flush=True)
     print(f"largest rise with filling: {worst:+.1f}% (target <= +10%)")
     return 0

@@ -26,7 +26,7 @@ def test_evaluate_fills_gaps_like_run(shared_data, capsys, tmp_path):
     assert main(args) == 0
     filled = json.loads(capsys.readouterr().out)
     g = filled["gaps"]
-    assert g["gaps"] == 1 and g["spline_samples"] + g["pattern_samples"] == 30 and g["missing_samples"] == 0
+    assert g["gaps"] == 1 and g["spline_samples"] + g["pattern_samples"] + g["window_samples"] == 30 and g["missing_samples"] == 0
     assert filled["status_counts"]["filled"] == 30 and not filled["status_counts"].get("partial")
     assert main(args + ["--spline-max-frames", "0", "--pattern-max-frames", "0"]) == 0
     bare = json.loads(capsys.readouterr().out)

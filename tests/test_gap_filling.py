@@ -220,7 +220,7 @@ def test_evaluation_fills_marks_and_reports_gaps(shared_data):
     dropped = Take(joints=second.joints, positions=pos, fps=second.fps, source="dropped", first_frame=1)
     nofill, rec0, _ = evaluate_pair(suit, dropped, rig)
     ev, rec, ctx = evaluate_pair(suit, dropped, rig, gaps=GapLimits(spline_max_frames=10, pattern_max_frames=60))
-    assert ev.gaps == {"gaps": 2, "spline_samples": 8, "pattern_samples": 40, "missing_samples": 0,
+    assert ev.gaps == {"gaps": 2, "spline_samples": 8, "pattern_samples": 40, "window_samples": 0, "missing_samples": 0,
                        "longest_unfilled_gap": 0}
     v = rig.visible.index("right_wrist")
     assert rec.filled[:, v].sum() == 48 and rec.filled.sum() == 48

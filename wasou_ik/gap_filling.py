@@ -59,7 +59,7 @@ sample as a soft target with this σ (:mod:`wasou_ik.ik.problem`), not as a meas
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolator
@@ -67,10 +67,13 @@ from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolato
 from .errors import InputError
 from .take import Take
 
+if TYPE_CHECKING:
+    from .window_fill import MotionLibrary
+
 #: Measured samples used on each side of a gap by the spline.
 SPLINE_CONTEXT = 8
 
-SPLINE, PATTERN = "spline", "pattern"
+SPLINE, PATTERN, WINDOW = "spline", "pattern", "window"
 
 #: Artificial gaps per (joint, gap length, method) in the cross-validation of a fill's σ.
 CV_PLACEMENTS = 32
@@ -109,7 +112,7 @@ class Gap:
     joint: str
     start: int
     stop: int
-    method: str  # "spline", "pattern" or "" (left missing)
+    method: str  # "spline", "pattern", "window" or "" (left missing)
     filled: int  # samples filled (a pattern fill skips frames whose donor is missing)
     interpolant: str = ""  # the spline's interpolant (INTERPOLANTS), chosen by cross-validation
 
@@ -148,7 +151,7 @@ class GapFill:
         return self.sigma_mm[:, [self.take.index(j) for j in joints]]
 
     def count(self, method: str) -> int:
-        """Samples filled by ``method`` (``"spline"`` or ``"pattern"``); ``""`` = samples left missing."""
+        """Samples filled by ``method`` (``"spline"``, ``"pattern"`` or ``"window"``); ``""`` = samples left missing."""
         if method:
             return sum(g.filled for g in self.gaps if g.method == method)
         return sum(g.length - g.filled for g in self.gaps)
@@ -170,7 +173,7 @@ class GapFill:
     def summary(self) -> dict[str, int]:
         """Counts for a run summary: gaps, filled samples per method, samples left missing."""
         return {"gaps": len(self.gaps), "spline_samples": self.count(SPLINE), "pattern_samples": self.count(PATTERN),
-                "missing_samples": self.count(""),
+                "window_samples": self.count(WINDOW), "missing_samples": self.count(""),
                 "longest_unfilled_gap": max((g.length for g in self.gaps if g.filled < g.length), default=0)}
 
 
@@ -334,16 +337,32 @@ def _pattern(donor: np.ndarray) -> FillFn:
     return lambda xx, a, b: pattern_fill(xx, donor, a, b)
 
 
+def _window(donor_of: Callable[[np.ndarray, int, int], np.ndarray]) -> FillFn:
+    """The window fill: :func:`pattern_fill` with the gap's own donor (:mod:`wasou_ik.window_fill`),
+    the cubic spline on the samples it leaves NaN."""
+    def fill(xx: np.ndarray, a: int, b: int) -> np.ndarray:
+        out = pattern_fill(xx, donor_of(xx, a, b), a, b)
+        bad = ~np.isfinite(out).all(axis=1)
+        if bad.any():
+            out[bad] = spline_fill(xx, a, b)[bad]
+        return out
+
+    return fill
+
+
 def best_interpolant(x: np.ndarray, measured: np.ndarray, length: int,
-                     donor: np.ndarray | None = None) -> tuple[str, np.ndarray]:
+                     donor: np.ndarray | None = None,
+                     others: dict[str, FillFn] | None = None) -> tuple[str, np.ndarray]:
     """The interpolant of :data:`INTERPOLANTS` (or, given the joint's ``donor`` ``(F, 3)``, the
-    pattern fill, ``"pattern"``) with the smallest cross-validated mean square error on gaps of
-    ``length`` frames of this trajectory (:func:`fill_sigma_mm`), and its σ; the cubic spline with
-    σ = NaN when none can be cross-validated."""
+    pattern fill, ``"pattern"``; or one of ``others``, e.g. the window fill of
+    :mod:`wasou_ik.window_fill`, ``"window"``) with the smallest cross-validated mean square
+    error on gaps of ``length`` frames of this trajectory (:func:`fill_sigma_mm`), and its σ;
+    the cubic spline with σ = NaN when none can be cross-validated."""
     best: tuple[float, str, np.ndarray] | None = None
     cands: dict[str, FillFn] = dict(INTERPOLANTS)
     if donor is not None:
         cands[PATTERN] = _pattern(donor)
+    cands.update(others or {})
     for kind, fn in cands.items():
         sig = fill_sigma_mm(x, measured, length, fn)
         if np.isfinite(sig).all() and (best is None or float(np.mean(sig**2)) < best[0]):
@@ -351,9 +370,23 @@ def best_interpolant(x: np.ndarray, measured: np.ndarray, length: int,
     return ("cubic", np.full(length, np.nan)) if best is None else (best[1], best[2])
 
 
-def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.ndarray | None = None) -> GapFill:
+def interpolated(x: np.ndarray, max_frames: int) -> np.ndarray:
+    """``(F, 3)`` ``x`` with its interior gaps of up to ``max_frames`` frames filled by the cubic spline."""
+    out = np.array(x, float)
+    ok = np.isfinite(out).all(axis=1)
+    for start, stop in find_gaps(ok):
+        if 0 < start and stop < len(out) and stop - start <= max_frames:
+            out[start:stop] = spline_fill(out, start, stop)
+    return out
+
+
+def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.ndarray | None = None,
+              library: "MotionLibrary | None" = None) -> GapFill:
     """Fill the gaps of ``joints`` in ``take`` (module docstring); ``donor`` ``(F, len(joints), 3)``
-    is the pattern for every frame (:func:`matched_suit_donor`), ``None`` = spline only.
+    is the pattern for every frame (:func:`matched_suit_donor`), ``None`` = spline only;
+    ``library`` (:class:`wasou_ik.window_fill.MotionLibrary`, its joints a superset of ``joints``,
+    every one in ``take``) adds the window fill of :mod:`wasou_ik.window_fill` to the candidates
+    of the short gaps.
 
     A joint that is missing in every frame has no gap to fill (nothing to blend to) and is left
     as it is.
@@ -364,6 +397,13 @@ def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.
     filled = np.array(take.filled_mask)
     sigma = np.full(take.positions.shape[:2], np.nan)
     gaps: list[Gap] = []
+    context = None
+    if library is not None:
+        from .window_fill import window_donor_fn
+
+        if any(j not in library.joints for j in joints):
+            raise InputError("gap filling", "library", f"joints {list(library.joints)} do not cover {list(joints)}")
+        context = np.stack([interpolated(take.joint(j), limits.spline_max_frames) for j in library.joints], axis=1)
     for v, joint in enumerate(joints):
         c = take.index(joint)
         x = take.positions[:, c]
@@ -371,6 +411,10 @@ def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.
         if not ok.any():
             continue
         measured = take.measured[:, c]
+        others: dict[str, FillFn] = {}
+        if context is not None and limits.spline_max_frames > 0:
+            others[WINDOW] = _window(window_donor_fn(context, library.joints, library.joints.index(joint), library,
+                                                     SPLINE_CONTEXT))
         cv: dict[tuple[str, int], tuple[str, np.ndarray]] = {}
         for start, stop in find_gaps(ok):
             n = stop - start
@@ -378,7 +422,7 @@ def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.
             kind, sig = "", np.full(n, np.nan)
             if interior and n <= limits.spline_max_frames:  # the best of the interpolants (and the pattern)
                 if (SPLINE, n) not in cv:
-                    cv[SPLINE, n] = best_interpolant(x, measured, n, None if donor is None else donor[:, v])
+                    cv[SPLINE, n] = best_interpolant(x, measured, n, None if donor is None else donor[:, v], others)
                 kind, sig = cv[SPLINE, n]
             elif n <= limits.pattern_max_frames and donor is not None:
                 if (PATTERN, n) not in cv:
@@ -387,6 +431,8 @@ def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.
             values = None
             if kind == PATTERN:
                 values = pattern_fill(x, donor[:, v], start, stop)
+            elif kind in others:
+                values = others[kind](x, start, stop)
             elif kind:
                 values = INTERPOLANTS[kind](x, start, stop)
             got = 0
@@ -396,7 +442,7 @@ def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.
                 filled[start:stop, c] |= good
                 sigma[start:stop, c][good] = sig[good]
                 got = int(good.sum())
-            method = "" if not got else PATTERN if kind == PATTERN else SPLINE
+            method = "" if not got else kind if kind in (PATTERN, WINDOW) else SPLINE
             gaps.append(Gap(joint=joint, start=start, stop=stop, method=method, filled=got,
                             interpolant=kind if method == SPLINE else ""))
     any_filled = bool(np.isfinite(sigma).any() or any(g.filled for g in gaps))

@@ -292,7 +292,7 @@ def run_take(config: TakeConfig | str | Path, *, force: bool = False, quiet: boo
     limits = GapLimits(cfg.gaps.spline_max_frames, cfg.gaps.pattern_max_frames)
     t0 = time.perf_counter()
     with progress.stage("matching", total=params.iterations, unit="iter") as st:
-        filled = steps.fill_gaps(kimono, rig, limits)  # short gaps by spline before the matching
+        filled = steps.fill_gaps(kimono, rig, limits, suit)  # short gaps before the matching
         corr = steps.match_takes(suit, filled.take, rig, params=params, anchors=anchors, solver=cfg.matching.solver)
         st.set(int(corr.iterations), int(corr.iterations))  # the matcher reports no progress of its own
         filled = filled.then(steps.fill_gaps(filled.take, rig, limits, suit, corr))  # longer: matched suit motion

@@ -226,13 +226,15 @@ def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = Non
               corr: Correspondence | None = None) -> GapFill:
     """Gap filling of the kimono take's visible joints (:mod:`wasou_ik.gap_filling`), in two calls:
 
-    * before matching (no ``corr``): the gaps up to ``limits.spline_max_frames`` by spline, so
-      that the matching sees whole trajectories (matching on the gapped take instead cost +8 % on
-      the slow walk and +25 % on the dance, README);
+    * before matching (no ``corr``): the gaps up to ``limits.spline_max_frames`` by the best of
+      the interpolants and (given ``suit``) the window fill from similar moments of the suit take
+      and of the take itself (:mod:`wasou_ik.window_fill`), so that the matching sees whole
+      trajectories (matching on the gapped take instead cost +8 % on the slow walk and +25 % on
+      the dance, README);
     * after matching (``suit`` and ``corr``, ``kimono`` the first call's take): the first call's
       fills of the joints other than the reference are undone and every gap is filled again, now
-      with the matched suit motion (carried by the kimono's reference joint) among the
-      cross-validated candidates of the short gaps, and as the fill of the longer ones up to
+      with the matched suit motion (carried by the kimono's reference joint) and the window fill
+      among the cross-validated candidates of the short gaps, and as the fill of the longer ones up to
       ``limits.pattern_max_frames`` (:func:`wasou_ik.gap_filling.fill_gaps`). The reference joint
       itself is filled by spline only: carried by the matching's rigid map instead, its fill was
       350-530 mm off on ``cmu_slowwalk`` (the two walks take different paths), and a wrong head
@@ -249,13 +251,18 @@ def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = Non
     from .gap_filling import matched_suit_donor
     from dataclasses import replace
 
+    from .window_fill import MotionLibrary
+
     joints = tuple(j for j in rig.visible if j in kimono.joints)
+    library = None
+    if suit is not None and all(j in suit.joints for j in joints):
+        library = MotionLibrary(joints, (at_rate(suit, kimono.fps).select(list(joints)).positions,))
     if corr is None or suit is None:
         others = tuple(j for j in joints if j != rig.reference)
-        out = _fill(kimono, others, _Limits(limits.spline_max_frames, 0))
+        out = _fill(kimono, others, _Limits(limits.spline_max_frames, 0), library=library)
         if rig.reference in joints:  # the carrier of the pattern: its gaps up to either limit by spline
             ref_limit = max(limits.spline_max_frames, limits.pattern_max_frames)
-            head = _fill(out.take, (rig.reference,), _Limits(ref_limit, 0))
+            head = _fill(out.take, (rig.reference,), _Limits(ref_limit, 0), library=library)
             out = GapFillResult(take=head.take, gaps=out.gaps + head.gaps, limits=limits,
                                 sigma_mm=_merge_sigma(out.sigma_mm, head.sigma_mm))
     else:
@@ -269,11 +276,12 @@ def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = Non
         undo = np.zeros_like(fill)
         undo[:, cols] = fill[:, cols]
         pos[undo] = np.nan
-        out = _fill(replace(kimono, positions=pos, filled=fill & ~undo), others, limits, donor)
+        out = _fill(replace(kimono, positions=pos, filled=fill & ~undo), others, limits, donor, library=library)
     if out.gaps:
         s = out.summary()
-        log.info("%s: gap filling: %d spline and %d pattern samples filled, %d left missing (longest gap %d frames)",
-                 kimono.source or "kimono", s["spline_samples"], s["pattern_samples"], s["missing_samples"],
+        log.info("%s: gap filling: %d spline, %d pattern and %d window samples filled, %d left missing (longest gap "
+                 "%d frames)", kimono.source or "kimono", s["spline_samples"], s["pattern_samples"], s["window_samples"],
+                 s["missing_samples"],
                  s["longest_unfilled_gap"])
     return out
 

@@ -147,7 +147,7 @@ def prepare_pair(suit: Take, second: Take, rig: Rig, *, match_fps: float | None 
     filled = None
     if gaps is not None:  # short gaps before the matching, longer ones from the matched suit motion
         t0 = time.perf_counter()
-        filled = steps.fill_gaps(kimono, rig, gaps)
+        filled = steps.fill_gaps(kimono, rig, gaps, suit)
         kimono = filled.take
         secs["gaps"] = time.perf_counter() - t0
     t0 = time.perf_counter()
