@@ -9,7 +9,7 @@ import pytest
 from wasou_ik.errors import InputError
 from wasou_ik.gap_filling import GapLimits, fill_gaps, pattern_fill, spline_fill
 from wasou_ik.take import Take
-from wasou_ik.window_fill import MotionLibrary, _aligned_distances, window_donor_fn
+from wasou_ik.window_fill import MotionLibrary, _aligned_distances, search_stride, window_donor_fn
 
 JOINTS = ("head", "right_wrist", "left_wrist", "right_ankle", "left_ankle")
 
@@ -63,22 +63,39 @@ def test_aligned_distances_match_a_direct_least_squares_fit():
 def test_a_gap_is_copied_exactly_from_a_turned_shifted_repeat_in_the_library():
     """The library holds the same 300 frames turned by 40° and shifted by 1.5 m: a 50-frame gap of
     the right wrist is filled with the truth (within 1e-6 mm), where the spline is metres off; and
-    fill_gaps picks the window fill by cross-validation, marks it and gives it σ ≈ 0."""
+    fill_gaps picks the window fill by cross-validation, marks it and gives it σ ≈ 0 (every artificial
+    gap has its exact repeat too)."""
     x = _motion(300)
     lib = x @ _rz(np.radians(40)).T + np.array([1500.0, -700.0, 0.0])
     g = np.array(x)
     g[120:170, 1] = np.nan
-    donor = window_donor_fn(g, JOINTS, 1, MotionLibrary(JOINTS, (lib,)), context=8, neighbours=1)
-    got = pattern_fill(g[:, 1], donor(g[:, 1], 120, 170), 120, 170)
-    np.testing.assert_allclose(got, x[120:170, 1], atol=1e-6)
+    for stride in (1, 4):  # compared on every 4th frame: the repeat starts on such a frame, still exact
+        donor = window_donor_fn(g, JOINTS, 1, MotionLibrary(JOINTS, (lib,)), context=8, neighbours=1, stride=stride)
+        got = pattern_fill(g[:, 1], donor(g[:, 1], 120, 170), 120, 170)
+        np.testing.assert_allclose(got, x[120:170, 1], atol=1e-6)
     assert np.abs(spline_fill(g[:, 1], 120, 170) - x[120:170, 1]).max() > 100.0
-    take = Take(joints=JOINTS, positions=g, fps=60.0, source="synthetic")
+    take = Take(joints=JOINTS, positions=g, fps=30.0, source="synthetic")  # compared on every frame at 30 Hz
     out = fill_gaps(take, ("right_wrist",), GapLimits(60, 0), library=MotionLibrary(JOINTS, (lib,)))
     (gap,) = out.gaps
     assert gap.method == "window" and out.summary()["window_samples"] == 50
     assert out.take.filled[120:170, 1].all()
     np.testing.assert_allclose(out.take.positions[120:170, 1], x[120:170, 1], atol=1e-3)
     assert np.nanmax(out.sigma_mm) < 1e-3
+
+
+def test_library_of_a_take_holds_it_at_each_tempo():
+    """MotionLibrary.of_take: tempo 1 is the take itself, tempo 2 doubles the frames (every second
+    one exactly a source frame), tempo 0.5 keeps every second frame; the search stride at 120 Hz is 4."""
+    x = _motion(101)
+    take = Take(joints=JOINTS, positions=x, fps=60.0, source="synthetic")
+    lib = MotionLibrary.of_take(take, JOINTS, 60.0, tempi=(0.5, 1.0, 2.0))
+    half, same, double = lib.takes
+    np.testing.assert_array_equal(same, x)
+    np.testing.assert_allclose(half, x[::2], atol=1e-9)
+    assert len(double) == 201
+    np.testing.assert_allclose(double[::2], x, atol=1e-9)
+    np.testing.assert_allclose(double[1::2], 0.5 * (x[:-1] + x[1:]), atol=1e-9)
+    assert search_stride(120.0) == 4 and search_stride(60.0) == 2 and search_stride(24.0) == 1
 
 
 def test_library_joints_must_fit():

@@ -399,7 +399,7 @@ def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.
     gaps: list[Gap] = []
     context = None
     if library is not None:
-        from .window_fill import window_donor_fn
+        from .window_fill import search_stride, window_donor_fn
 
         if any(j not in library.joints for j in joints):
             raise InputError("gap filling", "library", f"joints {list(library.joints)} do not cover {list(joints)}")
@@ -414,7 +414,7 @@ def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.
         others: dict[str, FillFn] = {}
         if context is not None and limits.spline_max_frames > 0:
             others[WINDOW] = _window(window_donor_fn(context, library.joints, library.joints.index(joint), library,
-                                                     SPLINE_CONTEXT))
+                                                     SPLINE_CONTEXT, stride=search_stride(take.fps)))
         cv: dict[tuple[str, int], tuple[str, np.ndarray]] = {}
         for start, stop in find_gaps(ok):
             n = stop - start

@@ -256,7 +256,7 @@ def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = Non
     joints = tuple(j for j in rig.visible if j in kimono.joints)
     library = None
     if suit is not None and all(j in suit.joints for j in joints):
-        library = MotionLibrary(joints, (at_rate(suit, kimono.fps).select(list(joints)).positions,))
+        library = MotionLibrary.of_take(suit, joints, kimono.fps)
     if corr is None or suit is None:
         others = tuple(j for j in joints if j != rig.reference)
         out = _fill(kimono, others, _Limits(limits.spline_max_frames, 0), library=library)

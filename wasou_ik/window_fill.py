@@ -12,7 +12,7 @@ one marker from the others, but it keeps the actor's own non-linear coordination
   joint: the other joints through the whole window (their own gaps interpolated) and ``j`` on
   the measured part of it (the gap's edges);
 * **library**: every window of the same length in the library takes (the suit take at the same
-  rate) and in the take itself (not overlapping the query's window, ``j`` measured throughout);
+  rate, played at each of the ``TEMPI``: :meth:`MotionLibrary.of_take`) and in the take itself (not overlapping the query's window, ``j`` measured throughout);
   each is first brought onto the query by its best turn about the vertical and shift
   ``X ↦ R_z(θ) X + t`` (closed-form least squares over the points present in both, at least
   half of the query's: a moment is the same movement wherever the actor stands and faces), and
@@ -33,15 +33,22 @@ gaps of the same length of the same joint, an interpolant fills the gap. Samples
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 from scipy.signal import fftconvolve
 
 from .errors import InputError
 
+if TYPE_CHECKING:
+    from .take import Take
+
 #: Windows averaged into the donor.
 WINDOW_NEIGHBOURS = 4
+
+#: Tempi at which the suit take enters the library (1 = as recorded; 1.25 = played 25 % slower): the
+#: same movement made a little faster or slower is still the same movement.
+TEMPI = (0.8, 0.9, 1.0, 1.1, 1.25)
 
 
 @dataclass(frozen=True)
@@ -60,10 +67,29 @@ class MotionLibrary:
     joints: tuple[str, ...]
     takes: tuple[np.ndarray, ...] = ()
 
+    @classmethod
+    def of_take(cls, take: "Take", joints: tuple[str, ...], fps: float,
+                tempi: tuple[float, ...] = TEMPI) -> "MotionLibrary":
+        """``take``'s ``joints`` at each tempo ``f`` of ``tempi``: resampled to ``f · fps`` and read
+        at ``fps`` (``f > 1``: slower)."""
+        return cls(tuple(joints), tuple(take.resample(f * fps).select(list(joints)).positions
+                                        if abs(f * fps - take.fps) > 1e-9 else take.select(list(joints)).positions
+                                        for f in tempi))
+
     def __post_init__(self) -> None:
         for t in self.takes:
             if np.ndim(t) != 3 or np.shape(t)[1:] != (len(self.joints), 3):
                 raise InputError("gap filling", "library", f"take of shape {np.shape(t)}, expected (T, {len(self.joints)}, 3)")
+
+
+#: Rate (frames per second) at which windows are compared (:func:`search_stride`).
+SEARCH_FPS = 30.0
+
+
+def search_stride(fps: float) -> int:
+    """Frames between compared samples at ``fps``: ``round(fps / SEARCH_FPS)``, at least 1 (a
+    movement of 0.1-1 s is told apart at 30 Hz; 120 Hz takes compare every 4th frame)."""
+    return max(1, int(round(float(fps) / SEARCH_FPS)))
 
 
 def _aligned_distances(lib: np.ndarray, lib_ok: np.ndarray, query: np.ndarray, query_ok: np.ndarray
@@ -105,7 +131,8 @@ def _aligned_distances(lib: np.ndarray, lib_ok: np.ndarray, query: np.ndarray, q
 
 
 def window_donor_fn(context_mm: np.ndarray, joints: tuple[str, ...], j: int, library: MotionLibrary,
-                    context: int, neighbours: int = WINDOW_NEIGHBOURS) -> Callable[[np.ndarray, int, int], np.ndarray]:
+                    context: int, neighbours: int = WINDOW_NEIGHBOURS,
+                    stride: int = 1) -> Callable[[np.ndarray, int, int], np.ndarray]:
     """The donor ``D(x, start, stop) -> (F, 3)`` of joint ``joints[j]`` for the gap ``start:stop``
     (module docstring): ``j``'s motion in the nearest library windows turned and shifted onto the
     query window, NaN outside that window (or everywhere when no window has enough points). The
@@ -113,7 +140,9 @@ def window_donor_fn(context_mm: np.ndarray, joints: tuple[str, ...], j: int, lib
 
     ``context_mm`` ``(F, V, 3)`` is the take's visible joints with the other joints' gaps
     interpolated (column ``j`` unread: ``x`` ``(F, 3)`` is ``j``'s trajectory with its gaps);
-    ``context`` the measured frames on each side of the gap in the window.
+    ``context`` the measured frames on each side of the gap in the window; ``stride``: the
+    windows are compared on every ``stride``-th frame and start on such frames only
+    (:func:`search_stride`), the donor is copied at the full rate.
     """
     if tuple(joints) != tuple(library.joints):
         raise InputError("gap filling", "library", f"joints {list(library.joints)} != {list(joints)}")
@@ -134,7 +163,14 @@ def window_donor_fn(context_mm: np.ndarray, joints: tuple[str, ...], j: int, lib
             if len(pos) < width:
                 continue
             ok = np.isfinite(pos).all(axis=2)
-            d, theta, shift = _aligned_distances(pos, ok, query, q_ok)
+            d = np.full(len(pos) - width + 1, np.inf)
+            theta, shift = np.zeros(len(d)), np.zeros((len(d), 3))
+            coarse = pos[::stride]
+            if len(coarse) >= len(query[::stride]):
+                dc, tc, sc = _aligned_distances(coarse, ok[::stride], query[::stride], q_ok[::stride])
+                starts = np.arange(len(dc)) * stride
+                keep = starts < len(d)
+                d[starts[keep]], theta[starts[keep]], shift[starts[keep]] = dc[keep], tc[keep], sc[keep]
             whole = np.convolve(ok[:, j].astype(np.int64), np.ones(width, np.int64), mode="valid") == width
             d[~whole] = np.inf
             if exclude is not None:
