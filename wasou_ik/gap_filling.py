@@ -8,9 +8,12 @@ take's rate) against the limits of :class:`GapLimits`:
   ``SPLINE_CONTEXT`` nearest measured samples on each side, ``x(k) = S(k)`` for the missing
   frames ``k``: the one of :data:`INTERPOLANTS` (not-a-knot cubic spline, Akima, monotone PCHIP
   cubic, straight line) with the smallest cross-validated error on gaps of this length of this
-  joint in this take (:func:`best_interpolant`, the same cross-validation as the σ below), and
-  once the matching is known also the pattern fill below competes (a fast limb's one-second
-  gap may be better followed by the matched suit motion than by any interpolant).
+  joint in this take (:func:`best_interpolant`, the same cross-validation as the σ below). Two
+  fills that copy motion compete with them: given a library (the suit take), the **window
+  fill** of :mod:`wasou_ik.window_fill` (the joint's motion in the moments whose other visible
+  joints moved most alike, in the suit take and the take itself), and once the matching is
+  known the pattern fill below (a fast limb's one-second gap may be better followed by copied
+  motion than by any interpolant).
 * **pattern** (``spline_max_frames < L ≤ pattern_max_frames``, or a gap at either end of the
   take): the suit's motion of the same joint over the matched suit times (the correspondence
   ``s(k)``), carried by the kimono's reference joint where it is measured,

@@ -255,7 +255,8 @@ def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = Non
 
     joints = tuple(j for j in rig.visible if j in kimono.joints)
     library = None
-    if suit is not None and all(j in suit.joints for j in joints):
+    gappy = bool(joints) and not kimono.select(list(joints)).measured.all()  # missing or filled earlier
+    if gappy and suit is not None and all(j in suit.joints for j in joints):
         library = MotionLibrary.of_take(suit, joints, kimono.fps)
     if corr is None or suit is None:
         others = tuple(j for j in joints if j != rig.reference)
