@@ -240,10 +240,14 @@ class GapsSection:
     """``[gaps]``: gap filling of the kimono take's visible joints before the IK
     (:mod:`wasou_ik.gap_filling`; not in the paper). Lengths are frames at the rate the IK runs at."""
 
-    spline_max_frames: int = _f(60, "Gaps up to this many frames are filled by a cubic spline through the measured "
-                                "samples on both sides (before matching); 0 = none. Every filled sample gets a σ cross-validated on "
-                                "the take's measured stretches and is a soft target in the IK, not a measurement.",
-                                minimum=0)
+    spline_max_frames: int = _f(60, "Interior gaps up to this many frames are filled by whichever "
+                                "fill has the smallest cross-validated error on gaps of that length of that joint: "
+                                "an interpolant through the measured samples on both sides (cubic spline, Akima, "
+                                "PCHIP, line) or the window fill (the joint's motion in the moments of the suit take "
+                                "and the take itself whose other visible joints moved most alike) and, once matched, "
+                                "the matched suit motion; 0 = none. Every "
+                                "filled sample gets a σ cross-validated on the take's measured stretches and is a soft "
+                                "target in the IK, not a measurement.", minimum=0)
     pattern_max_frames: int = _f(0, "Longer gaps (and gaps at either end of the take) up to this many frames are "
                                  "filled from the matched suit motion of the joint, blended to the gap's edges "
                                  "(after matching); 0 = none (the default: on 21-60-frame gaps its mean error was "
