@@ -35,6 +35,16 @@ def _perturbed(setup, sigma=0.08, seed=3):
     return q, batch_positions_mm(fk, q)
 
 
+def _head_aligned(setup):
+    """The perturbed reference translated onto the truth at the head, as the pipeline places it."""
+    actor, fk, layout, rig, solver, truth_q, truth, vis = setup
+    q_ref, x_ref = _perturbed(setup)
+    head = rig.joints.index("head")
+    shift = truth[:, head] - x_ref[:, head]
+    q_ref[:, 0:3] += shift / 1000.0
+    return q_ref, x_ref + shift[:, None, :]
+
+
 def test_exact_reference_recovers_the_truth(setup):
     actor, fk, layout, rig, solver, truth_q, truth, vis = setup
     rec = solve_frames(solver, truth_q, truth, truth[:, vis], np.arange(30), 120.0, D)
@@ -45,12 +55,7 @@ def test_exact_reference_recovers_the_truth(setup):
 
 def test_perturbed_reference_lands_visible_within_d_and_improves_hidden(setup):
     actor, fk, layout, rig, solver, truth_q, truth, vis = setup
-    q_ref, x_ref = _perturbed(setup)
-    # the reference is head-aligned like the pipeline's
-    head = rig.joints.index("head")
-    shift = truth[:, head] - x_ref[:, head]
-    q_ref[:, 0:3] += shift / 1000.0
-    x_ref = x_ref + shift[:, None, :]
+    q_ref, x_ref = _head_aligned(setup)
     rec = solve_frames(solver, q_ref, x_ref, truth[:, vis], np.arange(30), 120.0, D)
     assert (rec.status == OK).all()
     assert np.nanmax(rec.visible_error_mm) <= D + 1e-3
@@ -175,11 +180,7 @@ def test_predictor_solution_is_ipopts_and_an_active_bound_goes_to_ipopt(setup):
     from wasou_ik.ik.per_frame import PREDICTOR_STATUS, IpoptSettings
 
     actor, fk, layout, rig, solver, truth_q, truth, vis = setup
-    q_ref, x_ref = _perturbed(setup)
-    head = rig.joints.index("head")
-    shift = truth[:, head] - x_ref[:, head]
-    q_ref[:, 0:3] += shift / 1000.0
-    x_ref = x_ref + shift[:, None, :]
+    q_ref, x_ref = _head_aligned(setup)
     w = PostureWeights.for_rig(rig)
     every = FrameSolver(fk, layout, rig.joints, rig.visible, w, IpoptSettings(lm_iterations=6, lm_tol=0.0))
     tight = FrameSolver(fk, layout, rig.joints, rig.visible, w,
