@@ -50,6 +50,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.distance import cdist
 
+from .invariant import filled
 from .posture_map import posture_map
 
 PLATEAU = 1
@@ -77,12 +78,6 @@ def flag_ranges(mask: np.ndarray) -> list[tuple[int, int]]:
     m = np.concatenate([[False], np.asarray(mask, bool), [False]])
     d = np.flatnonzero(np.diff(m.astype(np.int8)))
     return [(int(a), int(b)) for a, b in zip(d[::2], d[1::2])]
-
-
-def _filled(x: np.ndarray) -> np.ndarray:
-    from .invariant import _filled as filled
-
-    return filled(x)
 
 
 def _at(x: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -147,8 +142,8 @@ def diagnose(suit: np.ndarray, kimono_aligned: np.ndarray, kimono_to_suit: np.nd
              up: int = 2, reference: int | None = None) -> Diagnostics:
     """Confidence and flags of the dense map ``kimono_to_suit`` (crop rows at ``rate``; see the module);
     ``reference`` is the column of the reference joint (the head; ``None``: the joints' mean)."""
-    suit = _filled(suit)
-    kim = _filled(kimono_aligned)
+    suit = filled(suit)
+    kim = filled(kimono_aligned)
     s = np.asarray(kimono_to_suit, float)
     nc = kim.shape[0]
     W = max(1, int(round(WINDOW_S * rate)))

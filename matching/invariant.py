@@ -32,7 +32,7 @@ from scipy.spatial.distance import cdist
 STEP = 4
 
 
-def _filled(x: np.ndarray) -> np.ndarray:
+def filled(x: np.ndarray) -> np.ndarray:
     """Missing samples of ``(N, J, 3)`` interpolated linearly in time per joint (edges held)."""
     out = np.array(x, dtype=float)
     n = np.arange(out.shape[0])
@@ -46,7 +46,7 @@ def _filled(x: np.ndarray) -> np.ndarray:
 
 def features(positions: np.ndarray, speed: np.ndarray, up: int, w_d: float, w_v: float) -> np.ndarray:
     """``(N, F)`` weighted heading-invariant features (see the module docstring)."""
-    x = _filled(positions)
+    x = filled(positions)
     J = x.shape[1]
     h = x[:, :, up]
     iu, ju = np.triu_indices(J, 1)

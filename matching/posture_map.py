@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .invariant import STEP, _filled, dtw_rows
+from .invariant import STEP, dtw_rows, filled
 
 def relative(x: np.ndarray, reference: int | None) -> np.ndarray:
     """``(N, J, 3)`` joints minus the frame's reference joint (``None``: minus the frame's mean joint)."""
@@ -63,8 +63,8 @@ def posture_distance(kimono: np.ndarray, suit: np.ndarray, reference: int | None
 
 def posture_map(kimono: np.ndarray, suit: np.ndarray, reference: int | None, step: int = STEP) -> np.ndarray:
     """``(Nc,)`` fractional suit row of every kimono row by the posture DTW (see the module); one rate, one heading."""
-    k = _filled(kimono)
-    s = _filled(suit)
+    k = filled(kimono)
+    s = filled(suit)
     nc = k.shape[0]
     rows = np.arange(0, nc, step)
     cols = np.arange(0, s.shape[0], step)

@@ -23,19 +23,12 @@ care where the actor stands or faces in either frame:
   than the matching's map on the five shared pairs, but worse than the head-relative posture of
   :mod:`matching.posture_map`, which is how the IK places the suit pose (no turn per frame pair).
 
-Missing samples are interpolated linearly in time for this estimate only.
+Its callers interpolate missing samples first (:func:`matching.invariant.filled`, linear in time).
 """
 
 from __future__ import annotations
 
 import numpy as np
-
-from .invariant import _filled
-
-
-def filled(x: np.ndarray) -> np.ndarray:
-    """``(N, J, 3)`` with missing samples interpolated linearly in time per joint (edges held)."""
-    return _filled(x)
 
 
 def _axes(up: int) -> tuple[int, int]:

@@ -67,7 +67,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from shared_pairs import FILES  # noqa: E402  (scripts/shared_pairs.py: the five shared pairs)
 
-RATE = 60000 / 1001
+from matching.rate import PAPER_RATE  # noqa: E402
+
+RATE = PAPER_RATE
 VISIBLE = ("head", "right_wrist", "left_wrist", "right_ankle", "left_ankle")
 #: Runs per timing on the paper case (and for DTW); the median is printed (the first run is cold).
 REPEATS = 3
@@ -120,16 +122,9 @@ def warp_error(k2s: np.ndarray, w: np.ndarray) -> dict:
 def dtw_reference(suit: np.ndarray, kim: np.ndarray, w: np.ndarray, window: int | None) -> dict:
     from dtaidistance import dtw_ndim
 
-    def filled(a: np.ndarray) -> np.ndarray:
-        out = np.array(a, dtype=np.double)
-        n = np.arange(out.shape[0])
-        for j in range(out.shape[1]):
-            ok = ~np.isnan(out[:, j, 0])
-            for d in range(3):
-                out[:, j, d] = np.interp(n, n[ok], out[ok, j, d])
-        return out.reshape(out.shape[0], -1)
+    from matching.invariant import filled
 
-    s, k = filled(suit), filled(kim)
+    s, k = (filled(a).reshape(len(a), -1) for a in (suit, kim))
     s = s - s.mean(axis=0)  # DTW has no alignment: centre both (the offset is known to be rigid)
     k = k - k.mean(axis=0)
     kw = {"use_c": True}

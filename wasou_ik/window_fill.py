@@ -38,6 +38,7 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 from scipy.signal import fftconvolve
 
+from .actor.euler import rot_z
 from .errors import InputError
 
 if TYPE_CHECKING:
@@ -148,6 +149,7 @@ def window_donor_fn(context_mm: np.ndarray, joints: tuple[str, ...], j: int, lib
         raise InputError("gap filling", "library", f"joints {list(library.joints)} != {list(joints)}")
     ctx = np.asarray(context_mm, float)
     libs = [np.asarray(t, float) for t in library.takes]
+    lib_ok = [np.isfinite(t).all(axis=2) for t in libs]  # fixed: computed once, not per gap
 
     def donor(x: np.ndarray, start: int, stop: int) -> np.ndarray:
         x = np.asarray(x, float)
@@ -159,10 +161,9 @@ def window_donor_fn(context_mm: np.ndarray, joints: tuple[str, ...], j: int, lib
         query = own[w0:w1]
         q_ok = np.isfinite(query).all(axis=2)
         found: list[tuple[float, np.ndarray]] = []
-        for pos, exclude in [(t, None) for t in libs] + [(own, (w0, w1))]:
+        for pos, ok, exclude in [(t, o, None) for t, o in zip(libs, lib_ok)] + [(own, np.isfinite(own).all(axis=2), (w0, w1))]:
             if len(pos) < width:
                 continue
-            ok = np.isfinite(pos).all(axis=2)
             d = np.full(len(pos) - width + 1, np.inf)
             theta, shift = np.zeros(len(d)), np.zeros((len(d), 3))
             coarse = pos[::stride]
@@ -182,9 +183,7 @@ def window_donor_fn(context_mm: np.ndarray, joints: tuple[str, ...], j: int, lib
                     break
                 if all(abs(int(s0) - t) >= width // 2 for t in taken):
                     taken.append(int(s0))
-                    co, si = np.cos(theta[s0]), np.sin(theta[s0])
-                    rz = np.array([[co, -si, 0.0], [si, co, 0.0], [0.0, 0.0, 1.0]])
-                    found.append((float(d[s0]), pos[s0:s0 + width, j] @ rz.T + shift[s0]))
+                    found.append((float(d[s0]), pos[s0:s0 + width, j] @ rot_z(theta[s0]).T + shift[s0]))
         found.sort(key=lambda c: c[0])
         out = np.full((f, 3), np.nan)
         if found:  # inverse-distance weights: an exact repeat (distance 0) is copied as it is

@@ -52,8 +52,10 @@ import numpy as np
 
 from matching.alignment import turn
 from matching.invariant import dtw_rows
-from matching.posture_map import mean_distance, relative
-from matching.shape_map import filled, shape_distance, shape_pairs
+from matching.posture_map import mean_distance, posture_distance, relative
+from matching.rate import PAPER_RATE
+from matching.invariant import filled
+from matching.shape_map import shape_distance, shape_pairs
 from matching.timemap import smooth_monotone
 
 #: Width of the oracle's moving average (the matching's ``smooth_frames``).
@@ -91,7 +93,7 @@ class Placement:
         if self.kind == "world":
             return mean_distance(k, st + np.asarray(self.offset_mm, float))
         if self.kind == "head":
-            return mean_distance(relative(k, self.reference), relative(st, self.reference))
+            return posture_distance(k, st, self.reference)
         raise ValueError(f"placement must be one of {PLACEMENTS}, got {self.kind!r}")
 
     def own_change(self, second: np.ndarray, w: int) -> np.ndarray:
@@ -125,7 +127,7 @@ class OracleMap:
         return self.cost[np.arange(self.cost.shape[0]), i]
 
 
-def oracle(suit: np.ndarray, second: np.ndarray, up: int = 2, rate: float = 60000 / 1001,
+def oracle(suit: np.ndarray, second: np.ndarray, up: int = 2, rate: float = PAPER_RATE,
            placement: Placement | None = None) -> OracleMap:
     """The whole-body oracle (see the module) of ``second`` ``(K, J, 3)`` against ``suit`` ``(N, J, 3)``, mm, one rate;
     ``placement`` default: ``"head"`` with joint 0 as the reference, no turn, about ``up``."""
