@@ -16,6 +16,8 @@ from fractions import Fraction
 
 import numpy as np
 
+from matching.rate import resampling  # numpy only: the resampling rule's one home
+
 from .errors import InputError
 from .units import mm_per_unit
 
@@ -249,41 +251,25 @@ class Take:
         return replace(self, positions=self.positions[i0:i1], first_frame=lo, filled=fill)
 
     def resample(self, fps: float) -> "Take":
-        """The take at another rate, by linear interpolation in time.
+        """The take at another rate, by the project's one resampling rule (:mod:`matching.rate`).
 
         New frame ``k`` is at time ``t_k = k / fps'``; the source time axis is
-        ``t_i = (first_frame + i) / fps``. A new sample is interpolated from its two neighbours
-        and is missing (NaN) when either neighbour is missing or it lies outside the take; it is
-        never extrapolated, and it is filled (:attr:`filled`) when a neighbour it draws on is. At an integer ratio (119.88 → 59.94) every new frame lands exactly on
-        a source frame and the values are copied, not averaged.
+        ``t_i = (first_frame + i) / fps``; the new take holds the ``k`` with ``t_k`` inside the
+        source's span (never extrapolated beyond it). At source row ``s = lo + f``: a sample it
+        lands on (``f = 0``) is copied, so at an integer ratio (119.88 → 59.94) nothing is
+        averaged; between two present neighbours it is ``(1 - f) x_lo + f x_(lo+1)``; where one
+        neighbour is missing, the least-squares line through the present samples within 1.5
+        source frames (:data:`matching.rate.WINDOW`) evaluated at ``s``, missing (NaN) with fewer
+        than two of them; where both are missing, missing. A new sample is filled
+        (:attr:`filled`) when a sample it draws on is.
         """
         new_rate = exact_rate(fps)
-        old_rate = exact_rate(self.fps)
-        t0 = Fraction(self.first_frame) / old_rate
-        t1 = Fraction(self.first_frame + self.n_frames - 1) / old_rate
-        k0 = int(-((-t0 * new_rate) // 1))  # ceil
-        k1 = int((t1 * new_rate) // 1)  # floor
-        if k1 < k0:
+        plan = resampling(self.valid, float(exact_rate(self.fps)), self.first_frame, float(new_rate))
+        if plan.n_frames == 0:
             raise InputError(self.source or "take", "fps", f"take too short to resample to {fps} fps")
-        ks = np.arange(k0, k1 + 1)
-        # source row position of each new frame, exactly where the ratio is rational
-        ratio = old_rate / new_rate
-        src = np.array([float(Fraction(int(k)) * ratio - self.first_frame) for k in ks])
-        lo = np.floor(src + 1e-9).astype(np.int64)
-        lo = np.clip(lo, 0, self.n_frames - 1)
-        frac = src - lo
-        frac[np.abs(frac) < 1e-9] = 0.0
-        hi = np.minimum(lo + 1, self.n_frames - 1)
-        a = self.positions[lo]
-        b = self.positions[hi]
-        w = frac[:, None, None]
-        out = a * (1.0 - w) + b * w
-        exact = (frac == 0.0)
-        out[exact] = a[exact]
-        fill = None
-        if self.filled is not None:  # a new sample is filled when a neighbour it draws on is
-            fill = self.filled[lo] | (self.filled[hi] & ~exact[:, None])
-        return replace(self, positions=out, fps=float(new_rate), first_frame=int(k0), filled=fill)
+        fill = None if self.filled is None else plan.spread(self.filled)
+        return replace(self, positions=plan.apply(self.positions), fps=float(new_rate),
+                       first_frame=plan.first_frame, filled=fill)
 
     def with_up_axis(self, axis: str) -> "Take":
         """The take rotated (a proper rotation about the origin) so that ``axis`` points up."""
