@@ -13,12 +13,16 @@ as ground truth), ``wasou-ik evaluate``'s path runs three times on the same fram
   (``[gaps]``) or the values given here; the IK holds the filled samples as soft targets with
   their cross-validated σ.
 
-It prints the occluded MPJPE of each, the rise over the full run (%), the filling's own error on
-the dropped samples (filled position against the dropped truth, mm), the median σ given to the
-filled samples and their z (RMS of error / σ: 1 = honest σ) and the samples filled per method. Usage::
+The drops differ a lot from seed to seed (a few 45-60-frame gaps of a fast joint decide a short
+take's rise), so every pair runs at every seed of ``--seeds`` (the "full" run once per pair, the
+"no fill" run only with ``--no-fill``). It prints, per pair and seed, the occluded MPJPE of each,
+the rise over the full run (%), the filling's own error on the dropped samples (filled position
+against the dropped truth, mm), the median σ given to the filled samples and their z (RMS of
+error / σ: 1 = honest σ) and the samples filled per method; then each pair's rise per seed, its
+median over the seeds and its worst seed. Usage::
 
-    python scripts/bench_gaps.py [--pairs walk sword dance dribble slowwalk] [--seed 0]
-                                 [--fraction 0.2] [--min 5] [--max 60]
+    python scripts/bench_gaps.py [--pairs walk sword dance dribble slowwalk] [--seeds 0 1 2 3 4]
+                                 [--no-fill] [--fraction 0.2] [--min 5] [--max 60]
                                  [--spline-max N] [--pattern-max N]
 """
 
@@ -72,12 +76,46 @@ def with_drops(take: Take, joints: tuple[str, ...], seed: int, fraction: float, 
     return dataclasses.replace(take, positions=pos)
 
 
+@dataclasses.dataclass(frozen=True)
+class Row:
+    """One (pair, seed) run: occluded MPJPE without and with filling, and the fill's own figures."""
+
+    nofill_mm: float
+    filled_mm: float
+    fill_err_mm: float
+    sigma_mm: float
+    z: float
+    counts: dict[str, int]
+    seconds: float
+
+
+def run_seed(suit: Take, second: Take, rig, name: str, seed: int, args, limits: GapLimits) -> Row:
+    """Drop, fill and evaluate one pair at one seed (``no fill`` only with ``--no-fill``)."""
+    t0 = time.perf_counter()
+    dropped = with_drops(second, rig.visible, seed * 1000 + list(PAIRS).index(name), args.fraction, args.min,
+                         args.max)  # the same drops whichever pairs are run
+    f1 = evaluate_pair(suit, dropped, rig)[0].ik.occluded_mpjpe_mm if args.no_fill else float("nan")
+    ctx = prepare_pair(suit, dropped, rig, gaps=limits)
+    f2 = evaluate_pair(suit, dropped, rig, ctx=ctx)[0].ik.occluded_mpjpe_mm
+    vis = [ctx.second.index(j) for j in rig.visible]
+    got = ctx.ik.filled if ctx.ik.filled is not None else np.zeros((second.n_frames, len(vis)), bool)
+    err = np.linalg.norm(ctx.ik.targets_mm - second.select(list(rig.visible)).positions, axis=2)[got]
+    sig = ctx.ik.filled_sigma_mm[got] if ctx.ik.filled_sigma_mm is not None else np.full(err.shape, np.nan)
+    has = np.isfinite(sig)
+    z = float(np.sqrt(np.mean((err[has] / sig[has]) ** 2))) if has.any() else float("nan")
+    g = ctx.gaps.summary() if ctx.gaps is not None else {}
+    return Row(nofill_mm=float(f1), filled_mm=float(f2), fill_err_mm=float(np.mean(err)) if err.size else float("nan"),
+               sigma_mm=float(np.nanmedian(sig)) if has.any() else float("nan"), z=z, counts=g,
+               seconds=time.perf_counter() - t0)
+
+
 def main() -> int:
     gaps_default = GapsSection()
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--pairs", nargs="+", choices=sorted(PAIRS), default=list(PAIRS))
     ap.add_argument("--data", default=str(ROOT.parent / "shared" / "data"))
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
+    ap.add_argument("--no-fill", action="store_true", help="also run the drops without filling (one more IK each)")
     ap.add_argument("--fraction", type=float, default=0.2)
     ap.add_argument("--min", type=int, default=5)
     ap.add_argument("--max", type=int, default=60)
@@ -88,39 +126,38 @@ def main() -> int:
     rig = load_rig()
     data = Path(args.data)
     print(f"drop {args.fraction:.0%} of each visible joint's samples in gaps of {args.min}-{args.max} frames "
-          f"(seed {args.seed}); fill: spline <= {limits.spline_max_frames}, pattern <= {limits.pattern_max_frames} frames")
-    head = (f"{'pair':<9} {'frames':>6} {'fps':>4} {'full':>7} {'no fill':>8} {'rise':>7} {'filled':>8} {'rise':>7} "
-            f"{'fill err':>9} {'sigma':>7} {'z':>5} {'spline':>7} {'pattern':>8} {'window':>7} {'left':>5} {'sec':>5}")
-    print(head)
-    worst = -np.inf
+          f"(seeds {' '.join(map(str, args.seeds))}); fill: spline <= {limits.spline_max_frames}, "
+          f"pattern <= {limits.pattern_max_frames} frames")
+    print(f"{'pair':<9} {'seed':>4} {'frames':>6} {'fps':>4} {'full':>7} {'no fill':>8} {'rise':>7} {'filled':>8} "
+          f"{'rise':>7} {'fill err':>9} {'sigma':>7} {'z':>5} {'spline':>7} {'pattern':>8} {'window':>7} {'left':>5} "
+          f"{'sec':>5}")
+    rises: dict[str, list[float]] = {}
     for name in args.pairs:
-        t0 = time.perf_counter()
         s_path, k_path = PAIRS[name]
         suit = steps.load_side(data / s_path, rig)
         second = steps.load_side(data / k_path, rig)
-        full, _, _ = evaluate_pair(suit, second, rig)
-        dropped = with_drops(second, rig.visible, args.seed * 1000 + list(PAIRS).index(name), args.fraction, args.min,
-                             args.max)  # the same drops whichever pairs are run
-        nofill, _, _ = evaluate_pair(suit, dropped, rig)
-        ctx = prepare_pair(suit, dropped, rig, gaps=limits)
-        filled, _, _ = evaluate_pair(suit, dropped, rig, ctx=ctx)
-        f0, f1, f2 = (e.ik.occluded_mpjpe_mm for e in (full, nofill, filled))
-        vis = [ctx.second.index(j) for j in rig.visible]
-        got = ctx.ik.filled if ctx.ik.filled is not None else np.zeros((second.n_frames, len(vis)), bool)
-        err = np.linalg.norm(ctx.ik.targets_mm - second.select(list(rig.visible)).positions, axis=2)[got]
-        sig = ctx.ik.filled_sigma_mm[got] if ctx.ik.filled_sigma_mm is not None else np.full(err.shape, np.nan)
-        has = np.isfinite(sig)
-        z = float(np.sqrt(np.mean((err[has] / sig[has]) ** 2))) if has.any() else float("nan")
-        g = ctx.gaps.summary() if ctx.gaps is not None else {}
-        rise = 100.0 * (f2 / f0 - 1.0)
-        worst = max(worst, rise)
-        print(f"{name:<9} {second.n_frames:>6} {second.fps:>4.0f} {f0:>7.1f} {f1:>8.1f} {100 * (f1 / f0 - 1):>+6.1f}% "
-              f"{f2:>8.1f} {rise:>+6.1f}% {np.mean(err) if err.size else float('nan'):>7.1f}mm "
-              f"{np.nanmedian(sig) if has.any() else float('nan'):>5.1f}mm {z:>5.2f} "
-              f"{g.get('spline_samples', 0):>7} {g.get('pattern_samples', 0):>8} {g.get('window_samples', 0):>7} "
-              f"{g.get('missing_samples', 0):>5} "
-              f"{time.perf_counter() - t0:>5.0f}", flush=True)
-    print(f"largest rise with filling: {worst:+.1f}% (target <= +10%)")
+        f0 = evaluate_pair(suit, second, rig)[0].ik.occluded_mpjpe_mm
+        rises[name] = []
+        for seed in args.seeds:
+            r = run_seed(suit, second, rig, name, seed, args, limits)
+            rise = 100.0 * (r.filled_mm / f0 - 1.0)
+            rises[name].append(rise)
+            g = r.counts
+            nofill = (f"{r.nofill_mm:>8.1f} {100 * (r.nofill_mm / f0 - 1):>+6.1f}%" if args.no_fill
+                      else f"{'-':>8} {'-':>7}")
+            print(f"{name:<9} {seed:>4} {second.n_frames:>6} {second.fps:>4.0f} {f0:>7.1f} {nofill} "
+                  f"{r.filled_mm:>8.1f} {rise:>+6.1f}% {r.fill_err_mm:>7.1f}mm "
+                  f"{r.sigma_mm:>5.1f}mm {r.z:>5.2f} {g.get('spline_samples', 0):>7} {g.get('pattern_samples', 0):>8} "
+                  f"{g.get('window_samples', 0):>7} {g.get('missing_samples', 0):>5} {r.seconds:>5.0f}", flush=True)
+    print()
+    print(f"{'pair':<9} " + " ".join(f"{'seed ' + str(s):>8}" for s in args.seeds) + f" {'median':>8} {'worst':>8}")
+    for name, rs in rises.items():
+        print(f"{name:<9} " + " ".join(f"{r:>+7.1f}%" for r in rs)
+              + f" {np.median(rs):>+7.1f}% {max(rs):>+7.1f}%")
+    med = max(float(np.median(rs)) for rs in rises.values())
+    worst = max(max(rs) for rs in rises.values())
+    print(f"rise with filling, largest over the pairs: median over seeds {med:+.1f}% (target <= +10%), "
+          f"worst seed {worst:+.1f}%")
     return 0
 
 
