@@ -22,28 +22,45 @@ single-node move is a chain move.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .costs import pair_cost, pair_terms
-from .dp import chain_plan, solve_chain
+from .dp import back_track, chain_plan, chain_table
 from .graph import MatchGraph
 
 
-def _chain_of(g: MatchGraph, j: int, choice: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float]:
-    """Labels, unary (with the cross-joint terms to the other joints' current labels), σ, a1, a2 of joint ``j``."""
+@dataclass(frozen=True)
+class _Block:
+    """Joint ``j``'s chain in the graph: its nodes (one per suit frame), labels, the time edges' σ,
+    a1, a2, and its cross-joint edges in groups that touch each suit frame at most once (one group
+    per other joint and orientation), each ``(frames, their nodes, a1, a2, σ, sign)``."""
+
+    nodes: np.ndarray
+    labels: np.ndarray
+    labf: np.ndarray
+    sigma: np.ndarray
+    a1: float
+    a2: float
+    groups: tuple[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float], ...]
+
+
+def _block(g: MatchGraph, j: int) -> _Block:
     J, nm = g.n_joints, g.n_suit
     nodes = np.arange(nm) * J + j
     lab = g.labels[nodes]
-    un = g.unary[nodes].copy()
-    cur = g.labels[np.arange(g.n_nodes), choice].astype(float)
     other = g.kind == 1
+    groups = []
     for sign, mine, theirs in ((-1.0, g.eu, g.ev), (1.0, g.ev, g.eu)):  # Δ = x_v - x_u
-        sel = other & (mine % J == j)
-        if sel.any():
+        sel = np.flatnonzero(other & (mine % J == j))
+        while sel.size:  # split so that no group holds a frame twice (a fancy += adds a repeated row once)
             n = mine[sel] // J
-            x = cur[theirs[sel]]
-            delta = sign * (lab[n].astype(float) - x[:, None])
-            un[n] += pair_cost(delta, g.a1[sel][:, None], g.a2[sel][:, None], g.sigma[sel][:, None])
+            first = np.zeros(sel.size, bool)
+            first[np.unique(n, return_index=True)[1]] = True
+            e = sel[first]
+            groups.append((mine[e] // J, theirs[e], g.a1[e][:, None], g.a2[e][:, None], g.sigma[e][:, None], sign))
+            sel = sel[~first]
     time = (g.kind == 0) & (g.eu % J == j)
     sigma = np.ones(max(nm - 1, 0))
     a1 = a2 = 0.0
@@ -51,7 +68,23 @@ def _chain_of(g: MatchGraph, j: int, choice: np.ndarray) -> tuple[np.ndarray, np
         order = np.argsort(g.eu[time] // J)
         sigma = g.sigma[time][order]
         a1, a2 = float(g.a1[time][0]), float(g.a2[time][0])
-    return lab, un, sigma, a1, a2
+    return _Block(nodes, lab, lab.astype(float), sigma, a1, a2, tuple(groups))
+
+
+def _unary(g: MatchGraph, b: _Block, cur: np.ndarray) -> np.ndarray:
+    """The block's unary: data costs plus every cross-joint term to the other joints' current labels ``cur``."""
+    un = g.unary[b.nodes].copy()
+    for n, theirs, a1, a2, sg, sign in b.groups:
+        delta = sign * (b.labf[n] - cur[theirs][:, None])
+        un[n] += pair_cost(delta, a1, a2, sg)
+    return un
+
+
+def _chain_of(g: MatchGraph, j: int, choice: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float]:
+    """Labels, unary (with the cross-joint terms to the other joints' current labels), σ, a1, a2 of joint ``j``."""
+    b = _block(g, j)
+    cur = g.labels[np.arange(g.n_nodes), choice].astype(float)
+    return b.labels, _unary(g, b, cur), b.sigma, b.a1, b.a2
 
 
 def _chain_energy(lab: np.ndarray, un: np.ndarray, idx: np.ndarray, sigma: np.ndarray, a1: float, a2: float) -> float:
@@ -82,23 +115,29 @@ def monotone_chains(g: MatchGraph, choice: np.ndarray, max_rounds: int = 50) -> 
     coupled[g.eu[other] % J, g.ev[other] % J] = True
     coupled |= coupled.T
     settled = np.zeros(J, bool)  # solved, no improvement, nothing coupled changed since
+    blocks = [_block(g, j) for j in range(J)]
     plans: dict[int, object] = {}  # each joint's chain look-ups (its labels and σ never change), when small
     keep = g.labels.size * 8 * (2 + 4) <= PLAN_BYTES
+    rows = np.arange(g.n_nodes)
     rounds = 0
     for rounds in range(1, max_rounds + 1):
         changed = False
         for j in range(J):
             if settled[j]:
                 continue
-            lab, un, sigma, a1, a2 = _chain_of(g, j, choice)
-            nodes = np.arange(nm) * J + j
-            current = _chain_energy(lab, un, choice[nodes], sigma, a1, a2)
-            if keep and j not in plans:
-                plans[j] = chain_plan(lab, a1=a1, a2=a2, sigma=sigma)
-            res = solve_chain(lab, un, a1=a1, a2=a2, sigma=sigma, plan=plans.get(j))
-            if res.energy < current - 1e-9 * max(1.0, abs(current)):
+            b = blocks[j]
+            un = _unary(g, b, g.labels[rows, choice].astype(float))
+            current = _chain_energy(b.labels, un, choice[b.nodes], b.sigma, b.a1, b.a2)
+            plan = plans.get(j)
+            if plan is None:
+                plan = chain_plan(b.labels, a1=b.a1, a2=b.a2, sigma=b.sigma)
+                if keep:
+                    plans[j] = plan
+            F = chain_table(b.labels, un, a1=b.a1, a2=b.a2, sigma=b.sigma, plan=plan)
+            if F[-1].min() < current - 1e-9 * max(1.0, abs(current)):  # back-track only an improvement
+                res = back_track(F, b.labels, a1=b.a1, a2=b.a2, sigma=b.sigma)
                 # candidate index of the chosen label (the first real copy of that frame)
-                choice[nodes] = np.argmax((lab == res.labels[:, None]) & g.real[nodes], axis=1)
+                choice[b.nodes] = np.argmax((b.labels == res.labels[:, None]) & g.real[b.nodes], axis=1)
                 changed = True
                 settled[coupled[j]] = False
             settled[j] = True

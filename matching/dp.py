@@ -22,7 +22,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import distance_transform as dtf
-from .costs import pair_cost
 
 
 @dataclass
@@ -106,9 +105,17 @@ def solve_chain(labels: np.ndarray, unary: np.ndarray, *, a1: float, a2: float, 
     ``labels`` ``(Nm, L)`` sorted kimono indices (padding as a repeated last label with unary
     :data:`PAD_COST`), ``unary`` ``(Nm, L)``, pairwise ``a1 |Δ - σ_n| + a2 max(0, -Δ)``; ``plan``:
     :func:`chain_plan` of the same labels and weights, when the chain is solved more than once.
+    :func:`chain_table` (the forward recursion) then :func:`back_track`.
     """
+    F = chain_table(labels, unary, a1=a1, a2=a2, sigma=sigma, plan=plan)
+    return back_track(F, labels, a1=a1, a2=a2, sigma=sigma)
+
+
+def chain_table(labels: np.ndarray, unary: np.ndarray, *, a1: float, a2: float, sigma: np.ndarray,
+                plan: ChainPlan | None = None) -> np.ndarray:
+    """``(Nm, L)`` the forward recursion ``F_{n+1}(y) = U_{n+1}(y) + min_x [F_n(x) + f_n(y - x)]``,
+    ``F_0 = U_0`` (arguments as :func:`solve_chain`); the chain's minimum is ``F[-1].min()``."""
     nm, L = labels.shape
-    xs_all = labels.astype(float)
     F = np.empty((nm, L))
     F[0] = unary[0]
     sigma = np.asarray(sigma, float)
@@ -125,11 +132,29 @@ def solve_chain(labels: np.ndarray, unary: np.ndarray, *, a1: float, a2: float, 
             v = flat.take(idx[i])
             v += const[i]
             np.add(unary[a + i + 1], v.min(axis=0), out=F[a + i + 1])
+    return F
+
+
+def back_track(F: np.ndarray, labels: np.ndarray, *, a1: float, a2: float, sigma: np.ndarray) -> ChainResult:
+    """The labels of the chain's minimum from its :func:`chain_table` ``F``: the last frame's
+    ``argmin F``, then ``x_n = argmin_x F_n(x) + f_n(x_{n+1} - x)`` backwards (first index on ties)."""
+    nm, L = labels.shape
+    xs_all = labels.astype(float)
+    sigma = np.asarray(sigma, float)
     out = np.empty(nm, dtype=np.int64)
     out[-1] = int(np.argmin(F[-1]))
     energy = float(F[-1, out[-1]])
-    for n in range(nm - 2, -1, -1):
-        d = labels[n + 1, out[n + 1]] - xs_all[n]
-        f = pair_cost(d, a1, a2, sigma[n])
-        out[n] = int(np.argmin(F[n] + f))
+    d = np.empty(L)
+    c = np.empty(L)
+    for n in range(nm - 2, -1, -1):  # f = a1 |d - σ_n| + a2 max(0, -d), d = x_(n+1) - x (pair_cost, inlined)
+        np.subtract(labels[n + 1, out[n + 1]], xs_all[n], out=d)
+        np.subtract(d, sigma[n], out=c)
+        np.abs(c, out=c)
+        c *= a1
+        np.negative(d, out=d)
+        np.maximum(0.0, d, out=d)
+        d *= a2
+        c += d
+        c += F[n]
+        out[n] = int(c.argmin())
     return ChainResult(labels[np.arange(nm), out], energy)

@@ -200,12 +200,35 @@ def test_chain_moves_skip_settled_joints_and_reuse_plans_with_the_same_result(se
                 return choice
 
     want = plain(start)
-    solves = []
-    real_solve = decode.solve_chain
-    monkeypatch.setattr(decode, "solve_chain", lambda *a, **k: solves.append(k.get("plan")) or real_solve(*a, **k))
+    plans = []
+    real_plan = decode.chain_plan
+    monkeypatch.setattr(decode, "chain_plan", lambda *a, **k: plans.append(1) or real_plan(*a, **k))
     got, _ = decode.monotone_chains(g, start)
     assert np.array_equal(got, want)
     assert energy_terms(g, got)["total"] <= energy_terms(g, start)["total"]
-    assert all(p is not None for p in solves) and len({id(p) for p in solves}) == J  # one plan per joint
+    assert len(plans) == J  # one plan per joint, reused
     monkeypatch.setattr(decode, "PLAN_BYTES", 0)  # no room for plans: rebuilt, same answer
     assert np.array_equal(decode.monotone_chains(g, start)[0], want)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_chain_block_energy_is_the_full_energy_up_to_a_constant(seed):
+    """Known answer for the chain moves' block (every joint coupled to every other, as in the matching
+    graph): changing joint j's labels changes the MRF energy by exactly the change of j's chain energy
+    (data + time terms + every cross-joint term to the other joints' fixed labels)."""
+    from matching import decode
+
+    rng = np.random.default_rng(70 + seed)
+    J, nm, K = 4, 30, 10
+    frames = [np.array([np.sort(rng.choice(60, K, replace=False)) for _ in range(nm)]) for _ in range(J)]
+    costs = [rng.uniform(0, 300, (nm, K)) for _ in range(J)]
+    g = build_graph(frames, costs, w_c1=30.0, w_c2=20.0, w_o=8.0, sigma=rng.uniform(0.5, 1.5, nm - 1))
+    a = rng.integers(0, K, g.n_nodes)
+    for j in range(J):
+        nodes = np.arange(nm) * J + j
+        b = a.copy()
+        b[nodes] = rng.integers(0, K, nm)
+        lab, un, sigma, a1, a2 = decode._chain_of(g, j, a)
+        block = decode._chain_energy(lab, un, b[nodes], sigma, a1, a2) - decode._chain_energy(lab, un, a[nodes], sigma, a1, a2)
+        full = energy_terms(g, b)["total"] - energy_terms(g, a)["total"]
+        assert block == pytest.approx(full, rel=1e-9, abs=1e-6)
