@@ -2,6 +2,8 @@
 
 The actor comes from the actor package (``wasou_ik.actor``: URDF writer with the typical adult
 bone offsets, ``load_actor``, ``casadi_fk``); the motions are the hidden ground truth of the tests.
+Random draws go to the angles by joint name (:func:`by_name`), not by their index in ``q``, so a
+motion does not change when the actor lays out ``q`` in another order.
 """
 
 from __future__ import annotations
@@ -24,14 +26,31 @@ def make_actor(rig: Rig | None = None, offsets_mm: dict | None = None):
     return actor, casadi_fk(actor)
 
 
+def by_name(model, draws: np.ndarray) -> np.ndarray:
+    """``draws`` (last axis: one value per revolute angle, in a walk of the joint tree that visits
+    siblings by name) rearranged into the model's ``q[7:]`` order."""
+    names, parents = list(model.names), list(model.parents)
+    children = {j: sorted((k for k in range(2, model.njoints) if parents[k] == j), key=lambda k: names[k])
+                for j in range(model.njoints)}
+    walk, stack = [], [1]
+    while stack:
+        j = stack.pop()
+        if j > 1:
+            walk.append(int(model.idx_qs[j]) - 7)
+        stack.extend(reversed(children[j]))
+    out = np.empty_like(np.asarray(draws, dtype=float))
+    out[..., walk] = draws
+    return out
+
+
 def smooth_motion(model, n: int, rng: np.random.Generator, fps: float = 60.0, amp: float = 0.4,
                   speed: float = 1.0) -> np.ndarray:
     """``(n, nq)`` a smooth random motion: every angle a sum of two sinusoids, the root walking along x."""
     t = np.arange(n) / fps * speed
     nr = model.nq - 7
-    f1, f2 = rng.uniform(0.3, 1.2, nr), rng.uniform(1.0, 2.5, nr)
-    ph1, ph2 = rng.uniform(0, 2 * np.pi, nr), rng.uniform(0, 2 * np.pi, nr)
-    a0 = rng.normal(0, 0.2, nr)
+    f1, f2 = by_name(model, rng.uniform(0.3, 1.2, nr)), by_name(model, rng.uniform(1.0, 2.5, nr))
+    ph1, ph2 = by_name(model, rng.uniform(0, 2 * np.pi, nr)), by_name(model, rng.uniform(0, 2 * np.pi, nr))
+    a0 = by_name(model, rng.normal(0, 0.2, nr))
     q = np.zeros((n, model.nq))
     q[:, 7:] = a0 + amp * (0.7 * np.sin(2 * np.pi * f1 * t[:, None] + ph1) + 0.3 * np.sin(2 * np.pi * f2 * t[:, None] + ph2))
     lo, hi = np.array(model.lowerPositionLimit)[7:], np.array(model.upperPositionLimit)[7:]
@@ -53,7 +72,7 @@ def random_q(model, rng: np.random.Generator, scale: float = 0.3) -> np.ndarray:
     ang = rng.normal(0, 0.5)
     q[3:6] = np.sin(ang / 2) * ax
     q[6] = np.cos(ang / 2)
-    q[7:] = rng.normal(0, scale, model.nq - 7)
+    q[7:] = by_name(model, rng.normal(0, scale, model.nq - 7))
     lo, hi = np.array(model.lowerPositionLimit)[7:], np.array(model.upperPositionLimit)[7:]
     q[7:] = np.clip(q[7:], lo + 1e-3, hi - 1e-3)
     return q

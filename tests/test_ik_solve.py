@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from ik_toy import make_actor, smooth_motion
+from ik_toy import by_name, make_actor, smooth_motion
 from wasou_ik.errors import InputError
 from wasou_ik.ik.kinematics import batch_positions_mm
 from wasou_ik.ik.layout import q_layout
@@ -30,7 +30,7 @@ def setup():
 def _perturbed(setup, sigma=0.08, seed=3):
     actor, fk, layout, rig, solver, truth_q, truth, vis = setup
     q = truth_q.copy()
-    q[:, 7:] += np.random.default_rng(seed).normal(0.0, sigma, layout.n_rev)  # a consistent style offset
+    q[:, 7:] += by_name(actor.model, np.random.default_rng(seed).normal(0.0, sigma, layout.n_rev))  # a style offset
     q[:, 7:] = np.clip(q[:, 7:], layout.lower[7:] + 1e-3, layout.upper[7:] - 1e-3)
     return q, batch_positions_mm(fk, q)
 

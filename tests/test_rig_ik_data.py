@@ -24,12 +24,8 @@ from wasou_ik.io.npz_format import write_npz
 from wasou_ik.rig import load_rig, parse_rig
 
 #: paper25 joint -> the studio rig's name (Mixamo-like; note the clavicle is "Shoulder" here and
-#: paper25's shoulder is "Arm": a name-keyed table in code would silently mix them up). Pinocchio
-#: orders a URDF's joints by name; these names keep paper25's order among siblings (LeftUpLeg <
-#: LowerBack < RightUpLeg, LeftShoulder < Neck < RightShoulder), so the NLPs are the same up to
-#: the names and the figures must agree to rounding. (With another order the unknowns come in
-#: another order; the IK then agrees to IPOPT's tolerance except at ill-conditioned frames, where
-#: it may take another path: up to 0.5 mm of occluded MPJPE on the five pairs, README.)
+#: paper25's shoulder is "Arm": a name-keyed table in code would silently mix them up). These names
+#: happen to sort among siblings as paper25's do; :data:`REORDER` sorts differently.
 RENAME = {
     "hip": "Hips", "right_pelvis": "RightUpLeg", "right_knee": "RightLeg", "right_ankle": "RightFoot",
     "right_toe_base": "RightToeBase", "right_toe_end": "RightToe_End", "left_pelvis": "LeftUpLeg",
@@ -42,23 +38,34 @@ RENAME = {
 }
 
 
+#: The studio names with the spine and the neck renamed so that Pinocchio's name order differs from
+#: paper25's among siblings (hip: Abdomen < LeftUpLeg < RightUpLeg, paper25: left_pelvis <
+#: lower_spine < right_pelvis; upper spine: LeftShoulder < RightShoulder < UpperNeck, paper25:
+#: left_clavicle < neck < right_clavicle). Before the actor handed its joints to Pinocchio in rig
+#: order, this rig solved a permuted problem, and the suit fit (a damped Gauss-Newton started from
+#: the previous frame, restarted from a closed-form pose when it slid into a limit) chose other
+#: branches of the unobservable twists on some frames: on cmu_slowwalk copy poses up to 73 mm apart,
+#: the IK's joints up to 32 mm (0.04 mm median, 202 of 259 frames beyond 0.01 mm), occluded MPJPE
+#: 12.624 vs 12.617 mm.
+REORDER = {**RENAME, "lower_spine": "Abdomen", "neck": "UpperNeck"}
+
 def _paper25_text() -> str:
     return (resources.files("wasou_ik") / "data" / "rigs" / "paper25.toml").read_text(encoding="utf-8")
 
 
-def _renamed_rig_text(keep_ik: bool = True) -> str:
+def _renamed_rig_text(keep_ik: bool = True, rename: dict[str, str] = RENAME) -> str:
     """paper25.toml with every joint renamed (and, ``keep_ik=False``, without its IK tables)."""
     text = _paper25_text()
     if not keep_ik:
         text = text[:text.index("# IK data")] + text[text.index("[parents]"):text.index("# ------")]
-    pattern = re.compile(r"\b(" + "|".join(sorted(RENAME, key=len, reverse=True)) + r")\b")
-    text = pattern.sub(lambda m: RENAME[m.group(1)], text)
+    pattern = re.compile(r"\b(" + "|".join(sorted(rename, key=len, reverse=True)) + r")\b")
+    text = pattern.sub(lambda m: rename[m.group(1)], text)
     return text.replace('name = "paper25"', 'name = "studio25"')
 
 
-def _renamed_copy(take, path, rig_name):
+def _renamed_copy(take, path, rig_name, rename: dict[str, str] = RENAME):
     """The project's NPZ writer on ``take`` with the studio rig's joint names."""
-    copy = dataclasses.replace(take, joints=tuple(RENAME[j] for j in take.joints), rig=rig_name)
+    copy = dataclasses.replace(take, joints=tuple(rename[j] for j in take.joints), rig=rig_name)
     return write_npz(copy, path)
 
 
@@ -158,3 +165,50 @@ def test_renamed_rig_reaches_paper25_figures_on_a_renamed_pair(shared_data, tmp_
     # with the pose model of issue 10 in the IK the tables matter less (12.6 vs 12.9 mm here; the
     # matched pose alone: more than 1 mm apart), but the bare rig is still worse
     assert ev_bare.ik.occluded_mpjpe_mm > a.occluded_mpjpe_mm + 0.1
+
+
+def test_actor_q_layout_follows_the_rig_not_the_names(tmp_path):
+    """The URDF writer's actor of a rig renamed so that its names sort otherwise among siblings has
+    paper25's q layout joint for joint (same limits at the same index), in the rig's order."""
+    from wasou_ik.actor.generate import default_actor_urdf
+    from wasou_ik.actor.model import load_actor
+    from wasou_ik.ik.layout import q_layout
+
+    rig_path = tmp_path / "studio25.toml"
+    rig_path.write_text(_renamed_rig_text(rename=REORDER), encoding="utf-8")
+    studio, paper = load_rig(rig_path), load_rig("paper25")
+    a_paper = load_actor(None, paper, text=default_actor_urdf(paper))
+    a_studio = load_actor(None, studio, text=default_actor_urdf(studio))
+    lp, ls = q_layout(a_paper.model), q_layout(a_studio.model)
+    assert [t.joint for t in lp.triplets] == list(paper.rotating)
+    assert [REORDER[t.joint] for t in lp.triplets] == [t.joint for t in ls.triplets]
+    assert [t.q_index for t in lp.triplets] == [t.q_index for t in ls.triplets]
+    np.testing.assert_array_equal(lp.lower, ls.lower)
+    np.testing.assert_array_equal(lp.upper, ls.upper)
+    assert a_studio.q_index("RightLeg_ry") == a_paper.q_index("right_knee_ry")
+    lo = np.degrees(a_studio.lower[a_studio.q_index("RightLeg_ry")])
+    assert lo == pytest.approx(-10.0)  # the knee's limit, at the knee
+    # names are restored after the build (the rig-order prefixes never leak)
+    assert all("." not in n for n in a_studio.model.names)
+    assert all("." not in f.name for f in a_studio.model.frames)
+    q = a_paper.neutral()
+    q[7:] = np.linspace(-0.3, 0.4, len(q) - 7)
+    np.testing.assert_allclose(a_studio.positions_mm(q), a_paper.positions_mm(q), atol=1e-9)
+
+
+def test_renamed_rig_with_another_name_order_reconstructs_as_paper25(shared_data, tmp_path):
+    """cmu_slowwalk 007_04 -> 007_05 with :data:`REORDER`'s names: every reconstructed joint of
+    every frame within 0.01 mm of paper25's (was up to 32 mm apart, see :data:`REORDER`)."""
+    rig_path = tmp_path / "reorder25.toml"
+    rig_path.write_text(_renamed_rig_text(rename=REORDER), encoding="utf-8")
+    studio, paper = load_rig(rig_path), load_rig("paper25")
+    suit = load_take(shared_data / "cmu_slowwalk" / "007_04.bvh", rig=paper)
+    second = load_take(shared_data / "cmu_slowwalk" / "007_05.bvh", rig=paper)
+    s_copy = load_take(_renamed_copy(suit, tmp_path / "suit.npz", "studio25", REORDER), rig=rig_path)
+    k_copy = load_take(_renamed_copy(second, tmp_path / "second.npz", "studio25", REORDER), rig=rig_path)
+    ev_paper, rec_paper, _ = evaluate_pair(suit, second, paper)
+    ev_studio, rec_studio, _ = evaluate_pair(s_copy, k_copy, studio)
+    assert rec_studio.positions.shape == rec_paper.positions.shape
+    gap = np.linalg.norm(rec_studio.positions - rec_paper.positions, axis=-1)
+    assert np.isfinite(gap).all() and gap.max() <= 0.01
+    assert ev_studio.ik.occluded_mpjpe_mm == pytest.approx(ev_paper.ik.occluded_mpjpe_mm, abs=1e-3)

@@ -130,7 +130,7 @@ def load_actor(urdf: str | Path | None = None, rig: Rig | str | None = None, tex
         source = str(path) if path is not None else "urdf text"
     tree = parse_urdf(text, source)
     check_against_rig(tree, rig_obj, source)
-    model = build_pinocchio_model(text, source)
+    model = build_pinocchio_model(text, source, tree, rig_obj)
     frame_ids = []
     for j in rig_obj.joints:
         if not model.existFrame(j, pin.FrameType.BODY):

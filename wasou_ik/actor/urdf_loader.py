@@ -243,13 +243,73 @@ def check_against_rig(tree: UrdfTree, rig: Rig, source: str = "urdf") -> None:
         raise InputError(source, "joint", "non-positive lengths: every rig bone has length 0")
 
 
-def build_pinocchio_model(text: str, source: str = "urdf") -> pin.Model:
-    """The Pinocchio model of the URDF ``text`` with a free-flyer root (``root_joint``)."""
+def build_pinocchio_model(text: str, source: str = "urdf", tree: UrdfTree | None = None,
+                          rig: Rig | None = None) -> pin.Model:
+    """The Pinocchio model of the URDF ``text`` with a free-flyer root (``root_joint``).
+
+    Pinocchio's URDF parser visits the children of a link in the order of their joints' *names*,
+    so the layout of ``q`` (and of every NLP built on it) would change when a rig is renamed. Given
+    the parsed ``tree`` and the ``rig``, the joints are handed to Pinocchio in the rig's order
+    instead (:func:`rig_joint_order`; their names restored afterwards): a renamed rig gets the same
+    ``q`` layout, and so the same arithmetic, as the original.
+    """
+    if tree is not None and rig is not None:
+        text = _with_ordered_joint_names(text, rig_joint_order(tree, rig))
     try:
         model = pin.buildModelFromXML(text, pin.JointModelFreeFlyer())
     except (RuntimeError, ValueError) as exc:
         raise InputError(source, "urdf", f"Pinocchio cannot build a model: {exc}") from None
+    if tree is not None and rig is not None:
+        original = {_ordered_name(k, j): j for k, j in enumerate(rig_joint_order(tree, rig))}
+        for jid in range(model.njoints):
+            model.names[jid] = original.get(model.names[jid], model.names[jid])
+        for frame in model.frames:
+            frame.name = original.get(frame.name, frame.name)
     return model
+
+
+def rig_joint_order(tree: UrdfTree, rig: Rig) -> tuple[str, ...]:
+    """The URDF's joint names in the rig's order.
+
+    A joint's key is the smallest rig index among the rig links in its child's subtree (joints
+    that lead to no rig link come after, in file order); ties keep file order. Siblings therefore
+    come in the order of the rig joints they lead to, whatever their names.
+    """
+    index = {j: k for k, j in enumerate(rig.joints)}
+    below: dict[str, list[str]] = {}
+    for j in tree.joints:
+        below.setdefault(j.parent, []).append(j.child)
+    first: dict[str, float] = {}
+    for link in reversed(_topological(tree.root, below)):
+        first[link] = min([float(index.get(link, math.inf))] + [first[c] for c in below.get(link, ())])
+    ranked = sorted(range(len(tree.joints)), key=lambda k: (first.get(tree.joints[k].child, math.inf), k))
+    return tuple(tree.joints[k].name for k in ranked)
+
+
+def _topological(root: str, below: dict[str, list[str]]) -> list[str]:
+    """Links from ``root`` down, each before its children (iterative: deep chains are fine)."""
+    out, stack = [], [root]
+    while stack:
+        link = stack.pop()
+        out.append(link)
+        stack.extend(below.get(link, ()))
+    return out
+
+
+def _ordered_name(rank: int, name: str) -> str:
+    return f"{rank:05d}.{name}"
+
+
+def _with_ordered_joint_names(text: str, order: tuple[str, ...]) -> str:
+    """``text`` with every joint renamed so that the names sort in ``order`` (mimic references too)."""
+    new = {j: _ordered_name(k, j) for k, j in enumerate(order)}
+    root = ET.fromstring(text)  # already checked by parse_urdf (no DOCTYPE/entities)
+    for el in root.findall("joint"):
+        el.set("name", new[el.get("name")])
+        mimic = el.find("mimic")
+        if mimic is not None and mimic.get("joint") in new:
+            mimic.set("joint", new[mimic.get("joint")])
+    return ET.tostring(root, encoding="unicode")
 
 
 def read_urdf_text(path: str | Path) -> str:
