@@ -345,3 +345,104 @@ Frame Time: 0.5
     motion = read_bvh(path)
     pos = forward_kinematics(motion.hierarchy, motion.values)
     np.testing.assert_allclose(pos[0], [[10, 0, 0], [10, 7, 0], [10, 8, 0]], atol=1e-12)
+
+
+# ------------------------------------------------------------------------ rotation channel sanity
+def _arm_bvh(path: Path, yaw: np.ndarray, elbow: np.ndarray, fps: float) -> Path:
+    """A generated two-joint BVH: root (position + ZYX rotation, Zrotation = ``yaw``) and an
+    elbow whose Zrotation is ``elbow`` (degrees per frame)."""
+    rows = [f"0 90 0 {float(y)!r} 10 5 {float(e)!r} 20 -3" for y, e in zip(yaw, elbow)]
+    path.write_text(f"""HIERARCHY
+ROOT Hips
+{{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation
+  JOINT LeftForeArm
+  {{
+    OFFSET 0 30 0
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    End Site
+    {{
+      OFFSET 0 25 0
+    }}
+  }}
+}}
+MOTION
+Frames: {len(rows)}
+Frame Time: {1.0 / fps:.7f}
+""" + "\n".join(rows) + "\n")
+    return path
+
+
+def test_bvh_rotation_limits_are_derived_and_the_shared_files_pass(shared_data):
+    """Every shared BVH reads; its largest rotation step stays under the bound at its own rate."""
+    from wasou_ik.io.bvh import MAX_ANGLE_DEG, max_rotation_step_deg
+
+    assert MAX_ANGLE_DEG * 2.0 ** -52 == pytest.approx(1e-6)  # float64 spacing at the bound
+    assert np.spacing(MAX_ANGLE_DEG) == pytest.approx(1e-6, rel=0.5)
+    assert max_rotation_step_deg(120.0) == pytest.approx(540.0 + 10000.0 / 120.0)
+    files = sorted(shared_data.glob("*/*.bvh"))
+    assert len(files) >= 11
+    for f in files:
+        m = read_bvh(f)
+        rot = [m.hierarchy.channel_start[j] + k for j, ch in enumerate(m.hierarchy.channels)
+               for k, c in enumerate(ch) if c.lower().endswith("rotation")]
+        step = np.abs(np.diff(m.values[:, rot], axis=0)).max()
+        assert step < max_rotation_step_deg(m.fps) - 200.0, f  # 339° at most (131_01, 120 fps)
+
+
+def test_unwrapped_wrapped_and_branch_switched_angles_are_kept(tmp_path):
+    """Three turns of the root unwrapped (to 1080°), the same wrapped to ±180° (steps of ~358°)
+    and an elbow switching Euler branch: read, and the same positions as the plain motion."""
+    n = 240
+    yaw = np.linspace(0.0, 1080.0, n)
+    elbow = 40.0 * np.sin(np.linspace(0, 6, n))
+    plain = read_bvh(_arm_bvh(tmp_path / "unwrapped.bvh", yaw, elbow, 120.0))
+    wrapped = read_bvh(_arm_bvh(tmp_path / "wrapped.bvh", (yaw + 180.0) % 360.0 - 180.0, elbow, 120.0))
+    assert np.abs(np.diff(wrapped.values[:, 3])).max() > 350.0
+    p0 = forward_kinematics(plain.hierarchy, plain.values)
+    np.testing.assert_allclose(forward_kinematics(wrapped.hierarchy, wrapped.values), p0, atol=1e-9)
+    # the elbow's other Euler branch (Z X Y: (a, b, c) -> (a + 180, 180 - b, c + 180)) on every other frame
+    flip = wrapped.values.copy()
+    flip[1::2, 6:9] = np.column_stack([flip[1::2, 6] + 180.0, 180.0 - flip[1::2, 7], flip[1::2, 8] + 180.0])
+    np.testing.assert_allclose(forward_kinematics(wrapped.hierarchy, flip), p0, atol=1e-9)
+    lines = [" ".join(repr(float(v)) for v in row) for row in flip]
+    text = (tmp_path / "wrapped.bvh").read_text().split("Frame Time")[0]
+    (tmp_path / "flip.bvh").write_text(text + f"Frame Time: {1 / 120:.7f}\n" + "\n".join(lines) + "\n")
+    np.testing.assert_array_equal(read_bvh(tmp_path / "flip.bvh").values, flip)
+
+
+@pytest.mark.parametrize("value, fps, channel, frame, problem", [
+    ("nan", 120.0, "LeftForeArm: Zrotation", 7, "value nan is not finite"),
+    ("inf", 120.0, "Hips: Zrotation", 7, "value inf is not finite"),
+    ("1e12", 120.0, "LeftForeArm: Zrotation", 7, "1e+12° is beyond ±4.5e+09°"),
+    ("1e6", 120.0, "LeftForeArm: Zrotation", 7, "changes by 999980° from frame 6, more than any joint turns in "
+                                                 "one frame at 120 fps (at most 623°"),
+    ("720", 120.0, "LeftForeArm: Zrotation", 7, "changes by 700° from frame 6"),
+])
+def test_absurd_rotation_value_refused_in_one_line(tmp_path, value, fps, channel, frame, problem):
+    n = 20
+    yaw, elbow = np.linspace(0.0, 30.0, n), np.full(n, 20.0)
+    path = _arm_bvh(tmp_path / "bad.bvh", yaw, elbow, fps)
+    lines = path.read_text().splitlines()
+    row = lines.index(f"0 90 0 {float(yaw[7])!r} 10 5 20.0 20 -3")
+    cells = lines[row].split()
+    cells[3 if channel.startswith("Hips") else 6] = value
+    lines[row] = " ".join(cells)
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(InputError) as exc:
+        read_bvh(path)
+    msg = str(exc.value)
+    assert "\n" not in msg and msg.startswith(f"{path}: joint {channel}: frame {frame}: ") and problem in msg, msg
+    with pytest.raises(InputError):
+        load_take(path, unit="cm")
+
+
+def test_the_step_bound_follows_the_rate(tmp_path):
+    """A 700° step between frames: no joint turns so far in 1/120 s, but in 1/10 s it could."""
+    n = 20
+    elbow = np.full(n, 20.0)
+    elbow[10:] += 700.0
+    with pytest.raises(InputError, match=r"joint LeftForeArm: Zrotation: frame 10: changes by 700°"):
+        read_bvh(_arm_bvh(tmp_path / "fast.bvh", np.zeros(n), elbow, 120.0))
+    assert read_bvh(_arm_bvh(tmp_path / "slow.bvh", np.zeros(n), elbow, 10.0)).values[10, 6] == 720.0

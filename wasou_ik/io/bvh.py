@@ -37,6 +37,22 @@ be taken), positioned at ``X_p + R_p · OFFSET`` and carrying no channels. Zero-
 
 The FK is vectorised over frames: one pass over the joints, each a batched ``(F, 3, 3)``
 product.
+
+Channel values are checked on reading (:func:`check_channels`), each problem one
+:class:`~wasou_ik.errors.InputError` naming the file, the joint, the channel and the frame:
+
+* every value must be finite (a BVH cannot express a missing sample);
+* a rotation value must satisfy ``|θ| ≤`` :data:`MAX_ANGLE_DEG` ``= 2⁵² · 10⁻⁶ ≈ 4.5·10⁹°``:
+  beyond it the spacing of float64 numbers exceeds ``10⁻⁶°`` (the last digit of the usual
+  six-decimal print), so the angle modulo 360° is no longer what the file says. Exporters do write
+  unwrapped angles beyond ±360° (the shared CMU dance reaches 784°); those are kept;
+* between consecutive frames a rotation value may change by at most
+  ``360° + 180° + ω_max / fps`` (:func:`max_rotation_step_deg`): one wrap of an exporter that
+  writes angles in ±180°, one switch between the two Euler branches ``(a, b, c)`` and
+  ``(a + 180°, 180° − b, c + 180°)`` near gimbal lock, and the motion itself at
+  ω_max = :data:`MAX_JOINT_SPEED_DEG_S` (above the fastest measured human segment rotation, about
+  7000°/s for the shoulder in a baseball pitch). A larger step cannot be a rotation of a real
+  joint at the file's rate: it is a corrupt value (the shared files step by at most 339° at 120 fps).
 """
 
 from __future__ import annotations
@@ -59,6 +75,11 @@ if TYPE_CHECKING:
     from .points import SourcePoints
 
 _ROT_CHANNELS = {"xrotation": 0, "yrotation": 1, "zrotation": 2}
+
+#: Largest rotation channel magnitude (degrees): float64 spacing there is 1e-6° (module docstring).
+MAX_ANGLE_DEG = 2.0 ** 52 * 1e-6
+#: Angular speed (°/s) no human joint reaches; bounds a rotation channel's step between frames.
+MAX_JOINT_SPEED_DEG_S = 10000.0
 _POS_CHANNELS = {"xposition": 0, "yposition": 1, "zposition": 2}
 
 
@@ -366,7 +387,51 @@ def read_bvh(path: str | Path) -> BvhMotion:
     except ValueError:
         raise InputError(source, "MOTION", "data rows contain a value that is not a number") from None
     unit, first = _stated(path)
+    check_channels(hier, values, fps, source, first)
     return BvhMotion(hier, frame_time, fps, values, source, unit=unit, first_frame=first)
+
+
+def max_rotation_step_deg(fps: float) -> float:
+    """Largest change (degrees) of a rotation channel between two frames at ``fps`` (module docstring)."""
+    return 360.0 + 180.0 + MAX_JOINT_SPEED_DEG_S / float(fps)
+
+
+def check_channels(hier: BvhHierarchy, values: np.ndarray, fps: float, source: str, first_frame: int = 0) -> None:
+    """Refuse non-finite channel values and rotation values no joint can have (module docstring).
+
+    ``values`` is ``(F, C)`` in file order; frames are reported as ``first_frame + row``.
+    """
+    values = np.asarray(values, dtype=np.float64)
+    if not values.size:
+        return
+    owner = [(j, c) for j, chans in enumerate(hier.channels) for c in chans]
+
+    def fail(row: int, col: int, problem: str) -> None:
+        j, c = owner[col]
+        raise InputError(source, f"joint {hier.names[j]}: {c}", f"frame {first_frame + row}: {problem}")
+
+    bad = ~np.isfinite(values)
+    if bad.any():
+        row, col = np.argwhere(bad)[0]
+        fail(row, col, f"value {float(values[row, col])!r} is not finite (a BVH cannot express a missing sample)")
+    rot = np.array([c.lower() in _ROT_CHANNELS for _, c in owner], dtype=bool)
+    if not rot.any():
+        return
+    angles = values[:, rot]
+    cols = np.flatnonzero(rot)
+    huge = np.abs(angles) > MAX_ANGLE_DEG
+    if huge.any():
+        row, k = np.argwhere(huge)[0]
+        fail(row, cols[k], f"{angles[row, k]:.6g}° is beyond ±{MAX_ANGLE_DEG:.3g}°, where float64 no longer holds "
+                           f"the angle to 1e-6°")
+    limit = max_rotation_step_deg(fps)
+    step = np.abs(np.diff(angles, axis=0))
+    jump = step > limit
+    if jump.any():
+        row, k = np.argwhere(jump)[0]
+        fail(row + 1, cols[k], f"changes by {step[row, k]:.6g}° from frame {first_frame + row}, more than any joint "
+                               f"turns in one frame at {fps:g} fps (at most {limit:.0f}°: one 360° wrap, one 180° "
+                               f"Euler branch switch and {MAX_JOINT_SPEED_DEG_S:.0f}°/s); a corrupt value")
 
 
 def _axis_rotation(axis: int, deg: np.ndarray) -> np.ndarray:
