@@ -72,7 +72,7 @@ def test_unit_option_is_stated_and_read_back(tmp_path, unit, hip_height):
     root_height = float(rows[0].split()[1])  # Y-up: the root's Yposition channel
     assert 0.8 * hip_height < root_height < 1.2 * hip_height
     back = load_take(path)
-    assert back.meta["unit"] == unit and back.meta["map"] == "identity"
+    assert back.meta.unit == unit and back.meta.map == "identity"
     assert np.abs(back.positions - fit.positions_mm(actor)).max() < 1e-3
     if unit == "m":
         assert write_bvh(tmp_path / "default.bvh", actor, fit).read_text() == text

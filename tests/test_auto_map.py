@@ -95,7 +95,7 @@ def test_renamed_copies_load_with_only_the_unit(walk, tmp_path, table, shipped):
     motion, ref = walk
     path = _copy(tmp_path, motion, table, shipped)
     take = load_take(path, unit="cmu")
-    assert take.meta["map"] == shipped and not take.meta.get("map_guessed")
+    assert take.meta.map == shipped and not take.meta.map_guessed
     _assert_same_joints(take, ref, joints=take.joints, tol=1e-9)  # the same joints exactly
     # the automatic mapping on the same skeleton (the shipped map set aside) agrees within 1 mm
     guess = infer_map(read_points(path).skeleton)
@@ -106,7 +106,7 @@ def test_renamed_copies_load_with_only_the_unit(walk, tmp_path, table, shipped):
 def test_second_life_copy_loads_with_the_shipped_map(walk, tmp_path):
     motion, ref = walk
     take = load_take(_copy(tmp_path, motion, SECOND_LIFE, "sl"), unit="cmu")
-    assert take.meta["map"] == "second-life"
+    assert take.meta.map == "second-life"
     # every joint as the cmu map but the middle spine, halfway abdomen -> chest in this naming
     _assert_same_joints(take, ref, joints=[j for j in take.joints if j != "middle_spine"], tol=1e-9)
     mid = 0.5 * (ref.joint("lower_spine") + ref.joint("upper_spine"))
@@ -119,9 +119,9 @@ def test_unknown_naming_is_guessed_and_says_so(walk, tmp_path, capsys):
     motion, ref = walk
     path = _copy(tmp_path, motion, RIGIFY, "rigify")
     take = load_take(path, unit="cmu")
-    assert take.meta["map"] == "auto" and take.meta["map_guessed"] is True
-    assert take.meta["map_reason"].startswith("GUESSED: no shipped name map fits")
-    assert "thigh.L: name tokens" in take.meta["map_notes"]["left_leg"]
+    assert take.meta.map == "auto" and take.meta.map_guessed is True
+    assert take.meta.map_reason.startswith("GUESSED: no shipped name map fits")
+    assert "thigh.L: name tokens" in take.meta.map_note("left_leg")
     _assert_same_joints(take, ref)
     out = tmp_path / "guessed.toml"
     assert main(["inspect", str(path), "--unit", "cmu", "--write-map", str(out)]) == 0
@@ -131,7 +131,7 @@ def test_unknown_naming_is_guessed_and_says_so(walk, tmp_path, capsys):
     assert written.startswith("# Name map GUESSED for") and 'left_knee = "shin.L"  # ' in written
     again = load_take(path, name_map=out, unit="cmu")  # the saved map reads back and gives the same take
     np.testing.assert_array_equal(again.positions, take.positions)
-    assert again.meta["map"] == "auto" and not again.meta.get("map_guessed") and again.map_warning() == ""
+    assert again.meta.map == "auto" and not again.meta.map_guessed and again.map_warning() == ""
     assert "name map GUESSED" in take.map_warning() and take.crop(10, 20).resample(60).map_warning()
 
 
@@ -151,8 +151,8 @@ def test_sides_from_geometry_when_names_say_nothing(walk, tmp_path):
     plain = {n: f"bone{k:02d}" for k, n in enumerate(n for n, e in zip(motion.hierarchy.names,
                                                                      motion.hierarchy.end_site) if not e)}
     take = load_take(_copy(tmp_path, motion, plain, "plain"), unit="cmu")
-    assert take.meta["map_notes"]["left_leg"].startswith(f"{plain['LeftHip']}: geometry")
-    assert take.meta["map_notes"]["left_arm"].startswith(f"{plain['LeftShoulder']}: geometry")
+    assert take.meta.map_note("left_leg").startswith(f"{plain['LeftHip']}: geometry")
+    assert take.meta.map_note("left_arm").startswith(f"{plain['LeftShoulder']}: geometry")
     _assert_same_joints(take, ref)
 
 
@@ -249,5 +249,5 @@ def test_biped_names_on_the_actors_own_export(shared_data, tmp_path):
     guess = infer_map(read_points(path).skeleton)
     assert guess.map.joints == {j: biped[j] for j in PLACED}
     got = load_take(path)  # no options: the unit is stated, the map is guessed
-    assert got.meta["map"] == "auto" and got.meta["unit"] == "m"
+    assert got.meta.map == "auto" and got.meta.unit == "m"
     np.testing.assert_allclose(got.positions, load_take(own).positions, atol=1e-9)

@@ -6,7 +6,7 @@ import pytest
 from wasou_ik.cli._common import existing_file, parse_frame_range
 from wasou_ik.errors import InputError
 from wasou_ik.io.plausibility import drop_leading_tpose
-from wasou_ik.take import Take
+from wasou_ik.take import Take, TakeMeta
 
 
 @pytest.mark.parametrize("text, want", [("3:9", (3, 9)), (":9", (None, 9)), ("3:", (3, None)), (" 3 : 9 ", (3, 9)),
@@ -32,7 +32,7 @@ def test_existing_file(tmp_path):
 
 def _take(n: int, tpose: list[int], first: int = 10) -> Take:
     pos = np.arange(n * 3, dtype=float).reshape(n, 1, 3)
-    return Take(joints=("head",), positions=pos, fps=30.0, first_frame=first, meta={"tpose_frames": tpose})
+    return Take(joints=("head",), positions=pos, fps=30.0, first_frame=first, meta=TakeMeta(tpose_frames=tuple(tpose)))
 
 
 @pytest.mark.parametrize("tpose, first_kept", [([], 10), ([10], 11), ([10, 11, 12], 13), ([11], 10), ([10, 12], 11)])

@@ -32,7 +32,7 @@ def test_frame_counts_and_rates(shared_data, name, frames, fps):
     assert take.n_frames == frames
     assert take.fps == fps
     assert take.joints == load_rig().joints
-    assert take.up_axis == "z" and take.meta["source_up_axis"] == "y"
+    assert take.up_axis == "z" and take.meta.source_up_axis == "y"
     assert take.valid.all()
 
 
@@ -154,7 +154,7 @@ def test_six_channel_copy_reads_as_the_original(shared_data, tmp_path):
     a, b = load_take(original), load_take(path)
     femur = bone_lengths(b, load_rig())["left_knee"].median_mm
     assert 397.0 <= femur <= 417.0  # adding OFFSET and channel again gives 818 mm
-    assert b.meta["map"] == "cmu" and b.joints == a.joints
+    assert b.meta.map == "cmu" and b.joints == a.joints
     np.testing.assert_allclose(b.positions, a.positions, atol=0.01, rtol=0)
     # the second reader on the same file, every named joint, three spread frames
     frames = [0, 400, 900]
@@ -251,14 +251,14 @@ def test_cmu_femur_is_offset_times_cmu_unit(shared_data):
     take = load_take(shared_data / "cmu_131/131_01.bvh")
     femur = bone_lengths(take, load_rig())["left_knee"].median_mm
     assert femur == pytest.approx(np.hypot(2.49329, 6.85026) * CMU_MM, rel=1e-9)  # LeftKnee OFFSET
-    assert take.meta["unit"] == "cmu" and take.meta["map"] == "cmu"
+    assert take.meta.unit == "cmu" and take.meta.map == "cmu"
 
 
 def test_no_tpose_in_these_files(shared_data):
     # The data README says frame 0 of the sword takes is a prepended T-pose; the files' frame 0
     # moves on smoothly into frame 1 with the arms down, so none is recorded.
     for name in ("cmu_sword/002_08.bvh", "cmu_131/131_01.bvh"):
-        assert load_take(shared_data / name).meta["tpose_frames"] == []
+        assert load_take(shared_data / name).meta.tpose_frames == ()
 
 
 # ----------------------------------------------------------------------------- bad input

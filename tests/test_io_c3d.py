@@ -29,8 +29,8 @@ def test_rate_and_frames_from_header(shared_data, name, rate, frames):
     assert header["last_frame"] - header["first_frame"] + 1 == frames
     take = load_take(shared_data / name)
     assert (take.n_frames, take.fps) == (frames, rate)
-    assert take.meta["map"] == "plug-in-gait" and take.meta["unit"] == "mm"
-    assert take.meta["c3d_first_frame"] == header["first_frame"]
+    assert take.meta.map == "plug-in-gait" and take.meta.unit == "mm"
+    assert take.meta.c3d_first_frame == header["first_frame"]
 
 
 def test_negative_residual_is_missing(shared_data):

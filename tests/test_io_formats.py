@@ -15,7 +15,7 @@ def _take_with_gaps(shared_data) -> Take:
     pos = np.array(take.positions)
     pos[5:12, take.index("left_wrist")] = np.nan  # a gap
     pos[:, take.index("head_top")] = np.nan  # a joint never seen
-    return Take(take.joints, pos, take.fps, take.source, take.first_frame, take.up_axis, take.rig, dict(take.meta))
+    return Take(take.joints, pos, take.fps, take.source, take.first_frame, take.up_axis, take.rig, take.meta)
 
 
 @pytest.mark.parametrize("suffix", [".npz", ".csv"])
@@ -58,7 +58,7 @@ def test_npz_on_a_rig_selects_and_orders(shared_data, tmp_path):
     raw = load_take(shared_data / "cmu_131/131_01.bvh", name_map="none", unit="cmu")
     path = save_take(raw, tmp_path / "raw.npz")
     mapped = load_take(path, rig="paper25")  # raw names -> recognised cmu map, mm already
-    assert mapped.meta["map"] == "cmu"
+    assert mapped.meta.map == "cmu"
     np.testing.assert_allclose(mapped.crop(100, 160).positions[:, 0], take.positions[:, 0], atol=1e-9)
 
 
@@ -112,3 +112,31 @@ def test_unique_name_is_the_readers_rule_for_repeated_names():
     assert unique_name("Hand_End", ["Hip"]) == "Hand_End"
     assert unique_name("Hand_End", ["Hand_End", "Hand_End2"]) == "Hand_End3"  # BVH End Sites
     assert unique_name("LASI", {"LASI"}, "#") == "LASI#2"  # repeated C3D labels
+
+
+def test_take_meta_is_typed_and_survives_the_npz(shared_data, tmp_path):
+    """A BVH take's metadata is a frozen TakeMeta with the reader's facts; saved as NPZ and read
+    back, the stored fields come back, the file/format/unit are the NPZ's, the BVH source is kept."""
+    import dataclasses
+
+    from wasou_ik.errors import InputError
+    from wasou_ik.take import TakeMeta
+
+    take = load_take(shared_data / "cmu_131" / "131_01.bvh", rig="paper25")
+    m = take.meta
+    assert isinstance(m, TakeMeta) and dataclasses.is_dataclass(m)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        m.unit = "m"  # type: ignore[misc]
+    assert (m.format, m.unit, m.map, m.source_up_axis, m.tpose_frames) == ("bvh", "cmu", "cmu", "y", ())
+    assert m.bvh_frame_time == pytest.approx(1 / 120, abs=1e-6) and "ZYX" in m.bvh_rotation_orders
+    back = load_take(save_take(take, tmp_path / "t.npz"))
+    b = back.meta
+    assert (b.format, b.unit, b.map, b.recorded_source) == ("npz", "mm", "stored", take.source)
+    assert (b.bvh_frame_time, b.bvh_rotation_orders, b.bvh_end_sites) == (m.bvh_frame_time, m.bvh_rotation_orders,
+                                                                         m.bvh_end_sites)
+    assert TakeMeta.from_dict(m.as_dict()) == m
+    assert TakeMeta.from_dict({"tpose_frames": [0, 1], "csv_status": [0, 1]}) == TakeMeta(tpose_frames=(0, 1))
+    with pytest.raises(InputError, match=r"meta tpose_frames: 'x' is not a valid value"):
+        TakeMeta.from_dict({"tpose_frames": "x"}, "f.npz")
+    with pytest.raises(InputError, match="must be a TakeMeta"):
+        dataclasses.replace(take, meta={"unit": "mm"})

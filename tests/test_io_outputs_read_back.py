@@ -35,7 +35,7 @@ def test_reconstruction_reads_back_with_no_options(evaluated, capsys, suffix, to
     take = load_take(path)
     assert take.joints == rec.joints
     assert take.first_frame == 150 and take.n_frames == rec.n_frames and take.fps == pytest.approx(rec.fps)
-    assert take.meta["unit"] == ("m" if suffix == "bvh" else "mm")
+    assert take.meta.unit == ("m" if suffix == "bvh" else "mm")
     np.testing.assert_allclose(take.positions, rec.positions, atol=tol, rtol=0)
     assert main(["inspect", str(path), "--json"]) == 0
     info = json.loads(capsys.readouterr().out)

@@ -54,7 +54,7 @@ def test_tpose_detected_in_any_up_axis(tmp_path):
     # recorded by load_take when a file starts with one (here a CSV written in Y-up numbers)
     moving = Take(take.joints, np.concatenate([take.positions, take.positions + [0, 0, -300]]), 30.0, "t", rig="paper25")
     path = save_take(moving, tmp_path / "t.csv")
-    assert load_take(path, rig="paper25").meta["tpose_frames"] == [0]
+    assert load_take(path, rig="paper25").meta.tpose_frames == (0,)
 
 
 def test_femur_check_and_unit_suggestion():
@@ -81,4 +81,4 @@ def test_declared_metres_csv_loads_to_mm(tmp_path):
     path.write_text("\n".join(body) + "\n")
     back = load_take(path, rig="paper25")
     np.testing.assert_allclose(back.positions, to_mm(take.positions / 1000.0, "m"))
-    assert back.meta["unit"] == "m"
+    assert back.meta.unit == "m"

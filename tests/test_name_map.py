@@ -69,7 +69,7 @@ def test_user_map_with_formulas_on_bvh(shared_data, tmp_path):
     a = load_take(shared_data / "cmu_131/131_01.bvh", name_map=user)
     b = load_take(shared_data / "cmu_131/131_01.bvh")
     np.testing.assert_allclose(a.joint("lower_spine"), 0.5 * (b.joint("hip") + b.joint("middle_spine")), atol=1e-9)
-    assert a.meta["map"] == "mid" and a.meta["source_up_axis"] == "y"  # BVH convention when the map is silent
+    assert a.meta.map == "mid" and a.meta.source_up_axis == "y"  # BVH convention when the map is silent
 
 
 def test_unknown_map_rig_and_units(shared_data, tmp_path):

@@ -10,7 +10,9 @@ import typing
 import matching
 import wasou_ik.api as api
 from wasou_ik import batch
+from wasou_ik.io.npz_format import NpzMotion
 from wasou_ik.run_summary import CameraFigures, IKFigures, OutcomeFigures, RunSummary, TruthFigures
+from wasou_ik.take import Take, TakeMeta
 
 #: Dict-typed fields still left in the public results (each owned by another piece of work).
 LEFT: set[tuple[str, str]] = set()
@@ -29,7 +31,8 @@ def _public() -> list[tuple[str, object]]:
     names = [(n, getattr(api, n)) for n in api.__all__]
     names += [(n, getattr(batch, n)) for n in ("run_one", "run_batch", "TakeOutcome")]
     names += [(n, getattr(matching, n)) for n in matching.__all__]
-    return names + [(c.__name__, c) for c in (RunSummary, IKFigures, TruthFigures, CameraFigures, OutcomeFigures)]
+    return names + [(c.__name__, c) for c in (RunSummary, IKFigures, TruthFigures, CameraFigures, OutcomeFigures,
+                                              Take, TakeMeta, NpzMotion)]
 
 
 def test_no_any_and_no_bare_dict_in_the_public_api():

@@ -78,7 +78,7 @@ class TakeSource:
     up_axis: str = _f("", "Up axis of the file; empty = from the file (BVH: Y).", choices=("", "x", "y", "z"))
     fps: float = _f(0.0, "Frame rate of the file; 0 = from the file.", minimum=0.0)
     drop_tpose: bool = _f(True, "When no `frames` crop is given, drop leading frames the file's reader marked as a "
-                          "prepended T-pose (`take.meta[\"tpose_frames\"]`: both arms straight out to the side in "
+                          "prepended T-pose (`take.meta.tpose_frames`: both arms straight out to the side in "
                           "frame 0); an explicit crop is used as given.")
 
 

@@ -11,8 +11,9 @@ numbers), and resampling changes both the rate and the numbering (see :meth:`Tak
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from fractions import Fraction
+from typing import Mapping
 
 import numpy as np
 
@@ -99,6 +100,114 @@ def up_axis_rotation(src: str, dst: str) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class TakeMeta:
+    """How a take was read (:func:`wasou_ik.io.load_take` fills it; a take made in code has the defaults).
+
+    Attributes
+    ----------
+    file, format:
+        The file read and its format (``"bvh"``, ``"c3d"``, ``"csv"``, ``"npz"``).
+    unit:
+        The length unit the file was read in (positions are mm whatever it was).
+    source_up_axis:
+        The file's up axis before the take was turned Z-up.
+    map, map_reason:
+        The name map used (``"cmu"``, ..., ``"auto"`` when guessed, ``"stored"``, ``"none"``) and why.
+    map_toml:
+        That map as a TOML file (``""`` without a map): what the inspect command's write-map saves.
+    map_guessed:
+        The map was inferred from the skeleton (:mod:`wasou_ik.auto_map`), not recognised.
+    map_notes, map_inferred:
+        The guess's reason per limb group (``(group, reason)`` pairs) and its joint-by-joint lines.
+    parameters:
+        Subject parameters (C3D ``PROCESSING``, mm) as ``(name, value)`` pairs.
+    rig_file:
+        The rig TOML the take was read onto (``""``: a shipped rig).
+    recorded_source:
+        The source recorded inside an NPZ/CSV take (where it came from before it was saved).
+    tpose_frames:
+        Frame numbers of a leading T-pose (:func:`wasou_ik.io.plausibility.tpose_frames`).
+    bvh_frame_time, bvh_rotation_orders, bvh_end_sites:
+        BVH details: the stated frame time (s), the rotation orders used, the End Site joints.
+    c3d_first_frame, c3d_units, c3d_zero_samples:
+        C3D details: ezc3d's first frame, the POINT unit, and ``(point, count)`` samples at exactly
+        ``(0, 0, 0)`` read as missing.
+    """
+
+    file: str = ""
+    format: str = ""
+    unit: str = ""
+    source_up_axis: str = ""
+    map: str = ""
+    map_reason: str = ""
+    map_toml: str = ""
+    map_guessed: bool = False
+    map_notes: tuple[tuple[str, str], ...] = ()
+    map_inferred: tuple[str, ...] = ()
+    parameters: tuple[tuple[str, float], ...] = ()
+    rig_file: str = ""
+    recorded_source: str = ""
+    tpose_frames: tuple[int, ...] = ()
+    bvh_frame_time: float | None = None
+    bvh_rotation_orders: tuple[str, ...] = ()
+    bvh_end_sites: tuple[str, ...] = ()
+    c3d_first_frame: int | None = None
+    c3d_units: str = ""
+    c3d_zero_samples: tuple[tuple[str, int], ...] = ()
+
+    def map_note(self, group: str) -> str:
+        """The guessed map's reason for limb group ``group`` (``""`` when there is none)."""
+        return next((why for g, why in self.map_notes if g == group), "")
+
+    def as_dict(self) -> dict[str, object]:
+        """The fields that differ from the defaults, JSON-ready (pairs as objects): NPZ ``meta_json``."""
+        out: dict[str, object] = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if v == f.default:
+                continue
+            out[f.name] = dict(v) if f.name in _PAIR_FIELDS else list(v) if isinstance(v, tuple) else v
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, object], source: str = "meta") -> "TakeMeta":
+        """The metadata in ``data`` (an NPZ's ``meta_json``, a reader's details); keys that are no
+        field are not metadata of a take (a CSV's per-frame status) and are left out. A value of
+        the wrong kind is an :class:`InputError` naming the key."""
+        kw: dict[str, object] = {}
+        for f in fields(cls):
+            if f.name not in data or data[f.name] is None:
+                continue
+            v = data[f.name]
+            try:
+                if f.name in _PAIR_FIELDS:
+                    kind = {"map_notes": str, "parameters": float, "c3d_zero_samples": int}[f.name]
+                    kw[f.name] = tuple((str(k), kind(x)) for k, x in dict(v).items())
+                elif f.name in ("map_inferred", "bvh_rotation_orders", "bvh_end_sites"):
+                    if isinstance(v, str):
+                        raise TypeError
+                    kw[f.name] = tuple(str(x) for x in v)
+                elif f.name == "tpose_frames":
+                    kw[f.name] = tuple(int(x) for x in v)
+                elif f.name == "map_guessed":
+                    kw[f.name] = bool(v)
+                elif f.name == "bvh_frame_time":
+                    kw[f.name] = float(v)
+                elif f.name == "c3d_first_frame":
+                    kw[f.name] = int(v)
+                else:
+                    if not isinstance(v, str):
+                        raise TypeError
+                    kw[f.name] = v
+            except (TypeError, ValueError):
+                raise InputError(source, f"meta {f.name}", f"{v!r} is not a valid value") from None
+        return cls(**kw)
+
+
+_PAIR_FIELDS = ("map_notes", "parameters", "c3d_zero_samples")
+
+
+@dataclass(frozen=True)
 class Take:
     """Joint trajectories of one performance.
 
@@ -118,6 +227,8 @@ class Take:
         The world axis that points up (``"x"``, ``"y"`` or ``"z"``).
     rig:
         Name of the rig the joints are on, or ``""`` for raw source names.
+    meta:
+        How the take was read (:class:`TakeMeta`; not compared).
     filled:
         ``(F, J)`` bool, True where a sample was not measured but filled in
         (:mod:`wasou_ik.gap_filling`); ``None`` when nothing was filled. A filled sample is
@@ -131,7 +242,7 @@ class Take:
     first_frame: int = 0
     up_axis: str = "z"
     rig: str = ""
-    meta: dict = field(default_factory=dict, compare=False)
+    meta: TakeMeta = field(default_factory=TakeMeta, compare=False)
     filled: np.ndarray | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
@@ -149,6 +260,8 @@ class Take:
             raise InputError(self.source or "take", "first_frame", f"frame numbers are 0-based, got {self.first_frame}")
         if self.up_axis not in ("x", "y", "z"):
             raise InputError(self.source or "take", "up_axis", f"must be x, y or z, got {self.up_axis!r}")
+        if not isinstance(self.meta, TakeMeta):
+            raise InputError(self.source or "take", "meta", f"must be a TakeMeta, got {type(self.meta).__name__}")
         pos = pos.copy()
         bad = np.isinf(pos) | (np.abs(np.nan_to_num(pos)) > POSITION_LIMIT_MM)
         if bad.any():
@@ -291,8 +404,8 @@ class Take:
 
     def map_warning(self) -> str:
         """One line when the name map of this take was guessed from its skeleton
-        (:mod:`wasou_ik.auto_map`, ``meta["map_guessed"]``), else ``""``."""
-        if not self.meta.get("map_guessed"):
+        (:mod:`wasou_ik.auto_map`, :attr:`TakeMeta.map_guessed`), else ``""``."""
+        if not self.meta.map_guessed:
             return ""
         return (f"{self.source}: name map GUESSED from the skeleton (map auto), not recognised: check it "
                 "(the inspect command's write-map option saves it for review)")

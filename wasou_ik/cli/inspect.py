@@ -29,31 +29,31 @@ def summary(take: Take) -> dict:
     rig = None
     if take.rig:
         try:
-            rig = load_rig(take.meta.get("rig_file") or take.rig)
+            rig = load_rig(take.meta.rig_file or take.rig)
         except Exception:  # a stored take on a rig file that is not at hand: no bone table
             rig = None
     miss = take.missing_fraction()
     bones = bone_lengths(take, rig) if rig is not None else {}
     out = {
-        "file": take.meta.get("file", take.source),
-        "format": take.meta.get("format"),
+        "file": take.meta.file or take.source,
+        "format": take.meta.format or None,
         "frames": take.n_frames,
         "fps": take.fps,
         "duration_s": jsonable(take.duration, 6),
         "first_frame": take.first_frame,
         "rig": take.rig,
-        "map": take.meta.get("map"),
-        "map_reason": take.meta.get("map_reason"),
-        "map_guessed": bool(take.meta.get("map_guessed", False)),
-        "map_notes": dict(take.meta.get("map_notes", {})),
-        "map_inferred": list(take.meta.get("map_inferred", [])),
-        "unit": take.meta.get("unit"),
+        "map": take.meta.map or None,
+        "map_reason": take.meta.map_reason or None,
+        "map_guessed": take.meta.map_guessed,
+        "map_notes": dict(take.meta.map_notes),
+        "map_inferred": list(take.meta.map_inferred),
+        "unit": take.meta.unit or None,
         "up_axis": take.up_axis,
-        "source_up_axis": take.meta.get("source_up_axis"),
-        "tpose_frames": take.meta.get("tpose_frames", []),
+        "source_up_axis": take.meta.source_up_axis or None,
+        "tpose_frames": list(take.meta.tpose_frames),
         "joints": list(take.joints),
         "joints_missing": [j for j, m in miss.items() if m == 1.0],
-        "c3d_zero_samples": dict(take.meta.get("c3d_zero_samples", {})),
+        "c3d_zero_samples": dict(take.meta.c3d_zero_samples),
         "missing_fraction": jsonable(miss, 6),
         "bone_length_mm": jsonable({c: b.median_mm for c, b in bones.items()}, 3),
         "bone_spread_mm": jsonable({c: b.spread_mm for c, b in bones.items()}, 3),
@@ -101,10 +101,10 @@ def run(args: argparse.Namespace) -> int:
     take = read_take(args)
     info = summary(take)
     if args.write_map:
-        text = take.meta.get("map_toml")
+        text = take.meta.map_toml
         if not text:
             raise InputError(args.write_map, "--write-map", f"no name map was used for {args.file} "
-                             f"({take.meta.get('map')}: {take.meta.get('map_reason')})")
+                             f"({take.meta.map}: {take.meta.map_reason})")
         with atomic_file(args.write_map) as tmp:
             tmp.write_text(text, encoding="utf-8")
     if args.json:

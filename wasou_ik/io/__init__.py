@@ -9,15 +9,15 @@ joints by default), in millimetres, with **Z up**:
    (:func:`wasou_ik.name_map.recognise_map`, a shared namespace such as ``mixamorig:`` stripped
    if need be), else none when the file already has the rig's joints, else (a BVH skeleton on
    the paper25 rig) a map **guessed** from the skeleton's chains (:mod:`wasou_ik.auto_map`:
-   logged with every choice's reason, ``meta["map"] == "auto"``, ``meta["map_guessed"]``);
+   logged with every choice's reason, ``take.meta.map == "auto"``, ``take.meta.map_guessed``);
    ``name_map="none"`` keeps the source's own names;
 3. length unit: the ``unit`` argument, else the file's (C3D ``POINT:UNITS``, CSV/NPZ header),
    else the map's (``cmu`` for CMU BVH, ``cm`` for iClone), else an error asking for one;
 4. evaluate the map (names or marker formulas, :mod:`wasou_ik.markers`) in rig joint order;
 5. rotate to Z up from the source's up axis (argument, file, map, BVH convention Y) and record
-   ``meta["source_up_axis"]``;
+   ``take.meta.source_up_axis`` (the take's :class:`~wasou_ik.take.TakeMeta`);
 6. reject implausible units (femur outside 250–650 mm) and record a leading T-pose in
-   ``meta["tpose_frames"]``.
+   ``take.meta.tpose_frames``.
 
 An NPZ or CSV written by :func:`save_take` and loaded without ``rig``/``name_map`` comes back as
 it was stored (exactly, NaNs included).
@@ -37,7 +37,7 @@ from ..auto_map import PLACED, InferredMap, infer_map
 from ..name_map import MapChoice, NameMap, load_name_map, name_map_toml, recognise_map, strip_namespace
 from ..markers import joints_from_points
 from ..rig import Rig, load_rig
-from ..take import Take, check_rate
+from ..take import Take, TakeMeta, check_rate
 from ..units import mm_per_unit
 from .bvh import read_bvh_hierarchy, read_bvh_points
 from .sandbox import read_c3d_sandboxed
@@ -221,9 +221,10 @@ def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: s
     meta.pop("csv_source", None)
     if recorded:
         meta["recorded_source"] = recorded
+    info = TakeMeta.from_dict(meta, source)
     try:
         take = Take(joints=tuple(joints), positions=pos, fps=rate, source=(recorded if stored and recorded else source),
-                    first_frame=points.first_frame, up_axis=src_up, rig=rig_name, meta=meta, filled=filled)
+                    first_frame=points.first_frame, up_axis=src_up, rig=rig_name, meta=info, filled=filled)
     except InputError as exc:  # name the file read, not a source recorded inside it
         raise InputError(source, exc.field, exc.problem) from None
     if src_up != "z" and not stored:
@@ -231,7 +232,7 @@ def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: s
     if rig_obj is not None:
         check_unit(take, unit_name)
         check_bones(take, rig_obj)
-        take.meta["tpose_frames"] = tpose_frames(take)
+        take = replace(take, meta=replace(take.meta, tpose_frames=tuple(tpose_frames(take))))
     return take
 
 

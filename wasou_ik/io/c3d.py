@@ -4,11 +4,11 @@ Points are the ``POINT`` group's labelled trajectories (``LABELS``, ``LABELS2``,
 whose residual is negative is missing (``NaN``), and so is a sample at exactly ``(0, 0, 0)``
 whatever its residual: several systems (Qualisys among them) store a gap that way, and no marker
 sits exactly on the origin in all three coordinates (the counts per point are kept in
-``meta["c3d_zero_samples"]``). Points that are not positions (those listed in
+``take.meta.c3d_zero_samples``). Points that are not positions (those listed in
 ``POINT:ANGLES``, ``FORCES``, ``MOMENTS``, ``POWERS``, ``SCALARS``) are left out. The length
 unit is ``POINT:UNITS``, the rate ``POINT:RATE`` (header rate as fallback), the up axis the
 axis named by ``POINT:Y_SCREEN`` (Vicon writes ``+Z``; default ``z``). Row 0 is the header's
-first frame (ezc3d's 0-based number, also kept in ``meta["c3d_first_frame"]``), so a file cut
+first frame (ezc3d's 0-based number, also kept in ``take.meta.c3d_first_frame``), so a file cut
 from a longer trial keeps its frame numbers. Subject
 measurements in ``PROCESSING`` (Plug-in-Gait: ``LKneeWidth``, ``InterAsisDistance``, ...)
 become :attr:`SourcePoints.parameters`; the marker diameter (``PROCESSING:Marker Diameter`` or

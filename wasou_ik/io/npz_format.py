@@ -16,7 +16,7 @@ Keys (``numpy.savez_compressed``, no pickles); lengths are millimetres, always:
 ``sigma_mm``           ``(F, J)`` float, uncertainty of each sample in mm (NaN: unknown)
 ``up_axis``            scalar str (a take's up axis; absent: the reader's convention)
 ``rig``, ``source``    scalar str, rig name (``""``: source names) and where the data came from
-``meta_json``          scalar str, JSON of ``Take.meta``
+``meta_json``          scalar str, JSON of ``Take.meta`` (:meth:`wasou_ik.take.TakeMeta.as_dict`)
 layers                 ``suit_positions``, ``measured_positions``, ``truth_positions``
                        ``(F, J, 3)`` mm: review layers on the same frames and joints
 anything else          kept as stored (a reconstruction adds ``status``, ``status_legend``,
@@ -45,7 +45,7 @@ import numpy as np
 from ..atomic import atomic_file
 from ..errors import InputError
 from ..jsonable import jsonable
-from ..take import Take
+from ..take import Take, TakeMeta
 from .npz_limits import check_npz_limits
 from .points import SourcePoints
 
@@ -95,7 +95,7 @@ class NpzMotion:
     up_axis: str | None = None
     rig: str = ""
     origin: str = ""
-    meta: dict = field(default_factory=dict)
+    meta: TakeMeta = field(default_factory=TakeMeta)
     layers: Mapping[str, np.ndarray] = field(default_factory=dict)
     arrays: Mapping[str, np.ndarray] = field(default_factory=dict)
 
@@ -115,13 +115,13 @@ class NpzMotion:
         """A take's trajectories in this record (for readers of other formats)."""
         return cls(joints=tuple(take.joints), positions=np.asarray(take.positions, float), fps=float(take.fps),
                    frames=np.asarray(take.frames, np.int64), source=take.source, filled=take.filled,
-                   up_axis=take.up_axis, rig=take.rig, meta=dict(take.meta))
+                   up_axis=take.up_axis, rig=take.rig, meta=take.meta)
 
 
 def write_motion_npz(path: str | Path, joints: Sequence[str], positions_mm: np.ndarray, fps: float,
                      frames: np.ndarray | None = None, *, first_frame: int = 0, filled: np.ndarray | None = None,
                      sigma_mm: np.ndarray | None = None, up_axis: str | None = None, rig: str = "",
-                     source: str = "", meta: dict | None = None, **arrays: np.ndarray | None) -> Path:
+                     source: str = "", meta: TakeMeta | None = None, **arrays: np.ndarray | None) -> Path:
     """Write the layout above to ``path`` atomically.
 
     ``frames`` default ``first_frame + arange(F)``; ``arrays`` are the review layers
@@ -149,7 +149,7 @@ def write_motion_npz(path: str | Path, joints: Sequence[str], positions_mm: np.n
         out["up_axis"] = np.array(up_axis)
     out.update(rig=np.array(rig), source=np.array(source))
     if meta is not None:
-        out["meta_json"] = np.array(json.dumps(jsonable(meta)))
+        out["meta_json"] = np.array(json.dumps(jsonable(meta.as_dict())))
     for key, value in arrays.items():
         if value is None:
             continue
@@ -238,6 +238,7 @@ def read_motion_npz(path: str | Path) -> NpzMotion:
         raise InputError(source, "npz", f"cannot be read as an NPZ archive ({exc})") from None
     if not isinstance(meta, dict):
         raise InputError(source, "meta_json", f"must be a JSON object, got {type(meta).__name__}")
+    meta = TakeMeta.from_dict(meta, source)
     return NpzMotion(joints=joints, positions=pos, fps=fps, frames=frames, source=source,
                      filled=filled if filled is not None and filled.any() else None, sigma_mm=sigma,
                      up_axis=up, rig=rig, origin=origin, meta=meta, layers=layers, arrays=arrays)
@@ -258,8 +259,7 @@ def read_npz(path: str | Path) -> SourcePoints:
     m = read_motion_npz(path)
     if m.n_frames > 1 and np.any(np.diff(m.frames) != 1):
         raise InputError(m.source, "frames", "not consecutive; a take needs one row per frame")
-    meta = dict(m.meta)
-    meta["npz_source"] = m.origin
+    meta = {**m.meta.as_dict(), "npz_source": m.origin}
     return SourcePoints(names=m.joints, positions=m.positions, source=m.source, fmt="npz", unit=UNIT, fps=m.fps,
                         up_axis=m.up_axis, first_frame=int(m.frames[0]) if m.n_frames else 0, rig=m.rig, meta=meta,
                         filled=m.filled)

@@ -145,12 +145,12 @@ def tpose_frames(take: Take) -> list[int]:
 
 
 def drop_leading_tpose(take: Take) -> Take:
-    """``take`` without the T-pose frames recorded in ``take.meta["tpose_frames"]`` that open it.
+    """``take`` without the T-pose frames recorded in ``take.meta.tpose_frames`` that open it.
 
     The leading run ``first_frame, first_frame + 1, …`` of those frames is cropped off, unless
     it covers the whole take (then the take is returned as it is).
     """
-    tpose = {int(f) for f in take.meta.get("tpose_frames", ())}
+    tpose = set(take.meta.tpose_frames)
     lead = 0
     while take.first_frame + lead in tpose:
         lead += 1
