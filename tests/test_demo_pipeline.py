@@ -40,7 +40,8 @@ def test_demo_recovers_the_known_answers(demo_run):
     # an equal-speed map would have only about a third of the frames within 2)
     t = s["matching"]["time_map_error_frames"]
     assert t["median"] <= 0.75 and t["within_2"] >= 0.95
-    # the rigid offset against the known one
+    # the turn about the vertical and the rigid offset against the known ones
+    assert abs(s["matching"]["yaw_deg"] - s["matching"]["true_yaw_deg"]) < 1.0 and s["matching"]["true_yaw_deg"] == 30.0
     assert np.allclose(s["matching"]["offset_mm"], s["matching"]["true_offset_mm"], atol=15.0)
     # visible joints within d, infeasible frames counted, hidden joints better than copying the suit pose
     ik = s["ik"]

@@ -76,16 +76,53 @@ def test_the_warp_is_known_smooth_and_monotone(pair):
     assert true_warp(t, 1.0, 0.0)[1] == pytest.approx(KIMONO_PACE * 0.3)
 
 
-def test_kimono_is_the_suit_act_at_the_warped_time_plus_the_offset(pair):
-    """With the style difference removed (head and ankles are barely styled at the root), the kimono
-    root is exactly the suit root path at the warped time, shifted by the known offset."""
-    from wasou_ik.synthetic import root_path
+def test_kimono_is_the_suit_act_at_the_warped_time_turned_and_shifted(pair):
+    """Over the floor, the kimono root is exactly the suit root path at the warped time, turned by
+    the known ψ about the vertical and shifted by the known offset; its height is the path's but
+    for the style's change of leg bend, which keeps the lower foot where the first take had it."""
+    from matching.alignment import turn
+    from wasou_ik.synthetic import KIMONO_TURN_DEG, root_path
 
+    rig = load_rig()
     rate = pair.suit.fps
+    assert pair.turn_deg == KIMONO_TURN_DEG == 30.0
     hip_k = pair.kimono_truth.joint("hip")
     want, _ = root_path(pair.true_suit_frame / rate, 2.0)
-    np.testing.assert_allclose(hip_k, want + pair.offset_mm, atol=1e-9)
+    want = turn(want, 30.0) + pair.offset_mm
+    np.testing.assert_allclose(hip_k[:, :2], want[:, :2], atol=1e-9)
     assert np.allclose(pair.offset_mm, [420.0, -180.0, 0.0])
+    assert 0.0 < np.abs(hip_k[:, 2] - want[:, 2]).max() < 40.0
     hip_s = pair.suit.joint("hip")
     want_s, _ = root_path(np.arange(pair.suit.n_frames) / rate, 2.0)
     np.testing.assert_allclose(hip_s, want_s, atol=1e-9)
+    feet = [rig.index(j) for j in ("left_ankle", "left_toe_base", "left_toe_end", "right_ankle", "right_toe_base",
+                                   "right_toe_end")]
+    plain = make_pair(seed=0, seconds=2.0, style=0.0)  # the same warp and place, the first take's style
+    low = pair.kimono_truth.positions[:, feet, 2].min(axis=1)
+    np.testing.assert_allclose(low, plain.kimono_truth.positions[:, feet, 2].min(axis=1), atol=1e-9)
+
+
+def test_the_second_take_differs_in_style_body_wide(pair):
+    """The style is a few body-wide factors: both sides alike (the same extra stride on both hips),
+    visible joints moved as much as hidden ones, nothing with style 0."""
+    from wasou_ik.synthetic import STYLE_RANGE, ActStyle, act_angles
+
+    sty = pair.style
+    assert isinstance(sty, ActStyle) and sty != ActStyle()
+    for name, limit in STYLE_RANGE.items():
+        assert 0.0 < abs(getattr(sty, name)) <= limit, name
+    t = np.linspace(0.0, 2.0, 50)
+    a, b = act_angles(t, 2.0), act_angles(t, 2.0, sty)
+    np.testing.assert_allclose(b[("right_pelvis", "y")], -b[("left_pelvis", "y")], atol=1e-12)  # one stride, both legs
+    assert not np.allclose(b[("right_pelvis", "y")], a[("right_pelvis", "y")])
+    rig = load_rig()
+    plain = make_pair(seed=0, seconds=2.0, style=0.0)
+    moved = np.linalg.norm(pair.kimono_truth.positions - plain.kimono_truth.positions, axis=2).mean(axis=0)
+    vis = [rig.index(j) for j in rig.visible if j != rig.reference]
+    hid = [rig.index(j) for j in rig.hidden]
+    assert moved[vis].mean() > 0.8 * moved[hid].mean() > 10.0  # the wrists and ankles show the style
+    same = make_pair(seed=0, seconds=2.0, style=0.0, turn_deg=0.0)
+    s_rows = np.round(same.true_suit_frame).astype(int)
+    exact = np.isclose(same.true_suit_frame, s_rows, atol=1e-9)
+    np.testing.assert_allclose(same.kimono_truth.positions[exact] - same.offset_mm, pair.suit.positions[s_rows[exact]],
+                               atol=1e-9)

@@ -97,7 +97,8 @@ class SyntheticSection:
     """``[synthetic]``: generate the take pair instead of reading files (the built-in demo data).
 
     A procedural performance of the default actor; the kimono take is the same act retimed by a
-    known smooth warp, shifted by a known rigid offset and with the occluded joints hidden (see
+    known smooth warp, in another style (stride, knee bend, lean, arm carriage, ...), turned and
+    shifted by a known rigid motion and with the occluded joints hidden (see
     :mod:`wasou_ik.synthetic`).
     """
 
@@ -110,6 +111,11 @@ class SyntheticSection:
                      minimum=0.0)
     offset_mm: list[float] = _f(None, "Rigid offset `[x, y, z]` of the kimono take in mm.",
                                 factory=lambda: [420.0, -180.0, 0.0])
+    turn_deg: float = _f(30.0, "Turn of the kimono performance about the vertical, degrees (kimono = R_z(turn) "
+                               "pose + offset).", minimum=-360.0, maximum=360.0)
+    style: float = _f(1.0, "Size of the kimono performance's style difference (stride, knee bend, lean, arm "
+                           "carriage, ...) as a multiple of the usual range; 0 repeats the first take's style.",
+                      minimum=0.0, maximum=3.0)
     noise_mm: float = _f(1.0, "Gaussian noise (standard deviation, mm) on the kimono's visible joints.",
                          minimum=0.0)
 

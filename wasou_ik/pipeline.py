@@ -76,6 +76,7 @@ class PreparedTakes:
     true_suit_frame: np.ndarray | None = None
     true_offset_mm: np.ndarray | None = None
     urdf_path: str | None = None
+    true_yaw_deg: float | None = None
 
 
 @dataclass(frozen=True)
@@ -149,7 +150,8 @@ def prepare_takes(cfg: TakeConfig, rig: Rig) -> PreparedTakes:
 
         s = cfg.synthetic
         pair = make_pair(seed=s.seed, seconds=s.seconds, mocap_fps=s.mocap_fps, warp=s.warp,
-                         offset_mm=tuple(s.offset_mm), noise_mm=s.noise_mm, rig=rig)
+                         offset_mm=tuple(s.offset_mm), noise_mm=s.noise_mm, rig=rig, turn_deg=s.turn_deg,
+                         style=s.style)
         suit, kimono, truth = pair.suit, pair.kimono, pair.kimono_truth
         fps = common_rate(cfg, suit, kimono)
         ratio = fps / suit.fps
@@ -157,7 +159,7 @@ def prepare_takes(cfg: TakeConfig, rig: Rig) -> PreparedTakes:
         # true suit frame (at the common rate) of each resampled kimono frame
         src_rows = truth_r.frames / ratio - truth.first_frame
         true_map = np.interp(src_rows, np.arange(truth.n_frames), pair.true_suit_frame) * ratio
-        return PreparedTakes(suit_r, kim_r, truth_r, true_map, pair.offset_mm, pair.urdf_path)
+        return PreparedTakes(suit_r, kim_r, truth_r, true_map, pair.offset_mm, pair.urdf_path, pair.turn_deg)
     suit = _load_side(cfg, "suit", rig)
     kimono = _load_side(cfg, "kimono", rig)
     fps = common_rate(cfg, suit, kimono)
@@ -405,6 +407,8 @@ def build_summary(cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: Act
                                                   "within_2": float(np.mean(e <= 2.0))}
     if prepared.true_offset_mm is not None:
         s["matching"]["true_offset_mm"] = np.asarray(prepared.true_offset_mm, float).tolist()
+    if prepared.true_yaw_deg is not None:
+        s["matching"]["true_yaw_deg"] = float(prepared.true_yaw_deg)
     if prepared.truth is not None:
         from .evaluation.metrics import occluded_mpjpe, per_joint_mm
 

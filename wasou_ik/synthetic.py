@@ -9,17 +9,32 @@ hidden ground truth:
   ``θ(t) = Σ a·sin(2π f t + φ)`` (gait frequency ``f_g``) and the root follows a gently curving
   path ``x(t), y(t)`` with its heading along the path. Positions come from Pinocchio's forward
   kinematics of the actor (eq. 20-23), sampled at ``mocap_fps`` (119.88 fps, §8.1).
-* **Kimono take.** The same act performed again at another pace: kimono time ``t`` shows the
-  suit act's moment ``s(t)``, a known smooth monotone warp
+* **Kimono take.** The same act performed again, differing from the first performance the way a
+  real second take does:
 
-      s(t) = r · (t + warp · T_c / (3π) · (1 − cos(3π t / T_c))),   ds/dt = r · (1 + warp · sin(3π t / T_c))
+  - *another pace*: kimono time ``t`` shows the suit act's moment ``s(t)``, a known smooth
+    monotone warp
 
-  (speed varying by ``±warp`` around ``r``), with a small smooth "style" difference on every
-  joint angle (a few degrees, so that copying the suit pose is not already the answer; not on the
-  joints that only turn unobservable leaves, :data:`UNSTYLED`), shifted by
-  a known rigid offset (the takes don't start on the same spot), with Gaussian noise on the
-  visible joints. :attr:`SyntheticPair.kimono` has the occluded joints hidden (NaN);
-  :attr:`SyntheticPair.kimono_truth` keeps them.
+        s(t) = r · (t + warp · T_c / (3π) · (1 − cos(3π t / T_c))),   ds/dt = r · (1 + warp · sin(3π t / T_c))
+
+    (speed varying by ``±warp`` around ``r``);
+  - *another style*, in the act's own terms (:class:`ActStyle`, drawn from the seed by
+    :func:`draw_style`): a longer or shorter stride, knees bent more or less, the trunk leaning
+    and counter-rotating more or less, the arms carried further from the body, swinging more, the
+    elbows bent more, the kata's arms raised higher, the head carried lower. Each is one number
+    for the whole body (both sides alike, a lean spread over the three spine joints), wandering
+    slowly by a third of itself during the take, so the difference moves the visible joints
+    (wrists, ankles, head) and the hidden ones together, as a person's does; the pelvis is then
+    lowered or raised so that the lower foot stays on the floor where it was in the first take;
+  - *another place*: turned about the vertical by a known angle ``ψ`` and shifted by a known
+    offset, ``kimono = R_z(ψ) · pose + offset`` (the matching's convention,
+    :class:`matching.alignment.Rigid`);
+  - Gaussian noise on the visible joints.
+
+  :attr:`SyntheticPair.kimono` has the occluded joints hidden (NaN);
+  :attr:`SyntheticPair.kimono_truth` keeps them. (Until session 5 the style was an independent
+  random sinusoid on every joint angle: mostly a redistribution of angles along the chains that no
+  visible joint reveals, and so a demo in which the method could gain little over copying.)
 * **Camera.** A synthetic camera looking at the centre of the performance (the camera package's
   ``synthetic_camera``), filming at 59.94 fps (half the mocap rate, §8.1).
 """
@@ -33,6 +48,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from matching.alignment import turn
+
 from .rig import Rig, load_rig
 from .take import Take, exact_rate
 from .units import mm_to_m
@@ -44,11 +61,76 @@ if TYPE_CHECKING:
 GAIT_HZ: float = 0.9
 #: Mean walking speed of the suit act, mm/s.
 WALK_MM_S: float = 700.0
-#: Joints whose angles the kimono performance repeats exactly: the ones that only turn leaves no
-#: visible joint constrains (the feet below the visible ankles, the top of the head above it).
-UNSTYLED: frozenset[str] = frozenset({"right_ankle", "left_ankle", "right_toe_base", "left_toe_base", "head"})
 #: Ratio r of the warp: the kimono act runs at this mean fraction of the suit act's speed.
 KIMONO_PACE: float = 0.9
+#: Turn ψ of the kimono performance about the vertical (degrees): it faces another way.
+KIMONO_TURN_DEG: float = 30.0
+
+
+@dataclass(frozen=True)
+class ActStyle:
+    """How one performance of the act differs in style from the first (all 0: the first itself).
+
+    Relative factors scale a movement's amplitude (``0.1`` = 10 % more); angles (radians) shift a
+    joint's carriage. ``drift``: every factor wanders by ``± drift`` of itself, ``f(t) = v · (1 +
+    drift · sin(2π drift_hz t + φ_k))``, with its own phase ``φ_k`` (:attr:`phases`).
+
+    Attributes
+    ----------
+    stride:
+        Hip flexion amplitude (both legs).
+    knee_bend_rad:
+        Extra knee flexion (both knees).
+    lean_rad:
+        Forward lean of the trunk, spread 0.5 / 0.3 / 0.2 over the lower, middle and upper spine.
+    twist:
+        Counter-rotation amplitude of the trunk (lower and middle spine).
+    arm_carriage_rad:
+        Both arms held further from the body (shoulder abduction, mirrored).
+    arm_swing:
+        Arm swing amplitude (both shoulders).
+    elbow_bend_rad:
+        Extra elbow flexion (both elbows).
+    raise_height:
+        Height of the kata's arm raise (both arms).
+    nod_rad:
+        Head carried lower (neck flexion).
+    """
+
+    stride: float = 0.0
+    knee_bend_rad: float = 0.0
+    lean_rad: float = 0.0
+    twist: float = 0.0
+    arm_carriage_rad: float = 0.0
+    arm_swing: float = 0.0
+    elbow_bend_rad: float = 0.0
+    raise_height: float = 0.0
+    nod_rad: float = 0.0
+    drift: float = 1.0 / 3.0
+    drift_hz: float = 0.2
+    phases: tuple[float, ...] = (0.0,) * 9
+
+    def at(self, name: str, t: np.ndarray) -> np.ndarray:
+        """Factor ``name`` at times ``t`` (s), its drift included."""
+        k = _STYLE_FACTORS.index(name)
+        v = float(getattr(self, name))
+        return v * (1.0 + self.drift * np.sin(2.0 * math.pi * self.drift_hz * np.asarray(t, float) + self.phases[k]))
+
+
+_STYLE_FACTORS: tuple[str, ...] = ("stride", "knee_bend_rad", "lean_rad", "twist", "arm_carriage_rad", "arm_swing",
+                                   "elbow_bend_rad", "raise_height", "nod_rad")
+#: Range ``±`` of each factor in :func:`draw_style`: what one person changes between two takes of
+#: one act (a stride 15 % longer, knees 6° more bent, 6° more lean, 9° wider arms, ...).
+STYLE_RANGE: dict[str, float] = {"stride": 0.15, "knee_bend_rad": 0.10, "lean_rad": 0.10, "twist": 0.30,
+                                 "arm_carriage_rad": 0.15, "arm_swing": 0.30, "elbow_bend_rad": 0.15,
+                                 "raise_height": 0.15, "nod_rad": 0.10}
+
+
+def draw_style(rng: np.random.Generator, scale: float = 1.0) -> ActStyle:
+    """A second take's style: every factor uniform in ``± scale ·`` :data:`STYLE_RANGE`."""
+    values = {k: float(rng.uniform(-1.0, 1.0)) * scale * STYLE_RANGE[k] for k in _STYLE_FACTORS}
+    phases = tuple(float(p) for p in rng.uniform(0.0, 2.0 * math.pi, len(_STYLE_FACTORS)))
+    return ActStyle(**values, phases=phases)
 
 
 @dataclass(frozen=True)
@@ -71,6 +153,10 @@ class SyntheticPair:
         The actor URDF the takes were generated with.
     q_suit:
         ``(Nm, nq)`` the suit act's configurations (Pinocchio order).
+    turn_deg:
+        The turn ψ about the vertical: kimono = ``R_z(ψ)`` · pose + ``offset_mm``.
+    style:
+        The kimono performance's style (:class:`ActStyle`).
     """
 
     suit: Take
@@ -80,6 +166,8 @@ class SyntheticPair:
     offset_mm: np.ndarray
     urdf_path: str
     q_suit: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 0)))
+    turn_deg: float = 0.0
+    style: ActStyle = field(default_factory=lambda: ActStyle())
 
 
 def _smoothstep(x: np.ndarray) -> np.ndarray:
@@ -87,37 +175,50 @@ def _smoothstep(x: np.ndarray) -> np.ndarray:
     return x * x * (3.0 - 2.0 * x)
 
 
-def act_angles(t: np.ndarray, duration: float) -> dict[tuple[str, str], np.ndarray]:
+def act_angles(t: np.ndarray, duration: float, style: ActStyle | None = None,
+               style_t: np.ndarray | None = None) -> dict[tuple[str, str], np.ndarray]:
     """Joint angles (radians) of the act at times ``t`` (s): ``{(joint, axis): θ(t)}``.
 
     The sign conventions follow :mod:`wasou_ik.actor.template`: hip flexion is ``−θ_y`` at the
     pelvis joint, knee flexion ``+θ_y``, the left arm is lowered by ``θ_x < 0`` and the right arm by
-    ``θ_x > 0``, left elbow flexion ``θ_z < 0``, right elbow ``θ_z > 0``.
+    ``θ_x > 0``, left elbow flexion ``θ_z < 0``, right elbow ``θ_z > 0``. ``style`` (evaluated at
+    the performer's own clock ``style_t``, default ``t``) changes the act as :class:`ActStyle` says.
     """
-    ph = 2.0 * math.pi * GAIT_HZ * np.asarray(t, float)
-    kata = _smoothstep((np.asarray(t, float) / duration - 0.45) / 0.2)  # arm raise in the second half
-    raise_wave = kata * (0.5 - 0.5 * np.cos(2.0 * math.pi * 0.35 * np.asarray(t, float)))
-    knee = lambda p: 0.2 + 0.7 * (0.5 + 0.5 * np.sin(p)) ** 2  # noqa: E731  (always flexed, never past 160°)
+    t = np.asarray(t, float)
+    st = t if style_t is None else np.asarray(style_t, float)
+    sty = style or ActStyle()
+
+    def f(name: str) -> np.ndarray:
+        return sty.at(name, st) if style is not None else np.zeros_like(t)
+
+    ph = 2.0 * math.pi * GAIT_HZ * t
+    kata = _smoothstep((t / duration - 0.45) / 0.2)  # arm raise in the second half
+    raise_wave = kata * (0.5 - 0.5 * np.cos(2.0 * math.pi * 0.35 * t)) * (1.0 + f("raise_height"))
+    knee = lambda p: 0.2 + 0.7 * (0.5 + 0.5 * np.sin(p)) ** 2 + f("knee_bend_rad")  # noqa: E731
+    stride, twist, swing = 1.0 + f("stride"), 1.0 + f("twist"), 1.0 + f("arm_swing")
+    lean, wide, bend = f("lean_rad"), f("arm_carriage_rad"), f("elbow_bend_rad")
     a: dict[tuple[str, str], np.ndarray] = {
-        ("right_pelvis", "y"): -0.38 * np.sin(ph),
-        ("left_pelvis", "y"): 0.38 * np.sin(ph),
+        ("right_pelvis", "y"): -0.38 * stride * np.sin(ph),
+        ("left_pelvis", "y"): 0.38 * stride * np.sin(ph),
         ("right_pelvis", "x"): 0.05 * np.sin(ph + 0.3),
         ("left_pelvis", "x"): 0.05 * np.sin(ph + 0.3),
         ("right_knee", "y"): knee(ph + 2.2),
         ("left_knee", "y"): knee(ph + 2.2 + math.pi),
         ("right_ankle", "y"): -0.15 * np.sin(ph + 1.0),
         ("left_ankle", "y"): 0.15 * np.sin(ph + 1.0),
-        ("lower_spine", "z"): 0.10 * np.sin(ph),
-        ("lower_spine", "y"): 0.06 + 0.05 * np.sin(2 * ph),
-        ("middle_spine", "z"): 0.06 * np.sin(ph),
+        ("lower_spine", "z"): 0.10 * twist * np.sin(ph),
+        ("lower_spine", "y"): 0.06 + 0.05 * np.sin(2 * ph) + 0.5 * lean,
+        ("middle_spine", "z"): 0.06 * twist * np.sin(ph),
+        ("middle_spine", "y"): 0.3 * lean,
         ("upper_spine", "x"): 0.04 * np.sin(ph + 0.5),
-        ("left_shoulder", "x"): -1.25 + 0.9 * raise_wave,
-        ("right_shoulder", "x"): 1.25 - 1.1 * raise_wave,
-        ("left_shoulder", "z"): -0.35 * np.sin(ph) * (1 - kata) - 0.6 * raise_wave,
-        ("right_shoulder", "z"): -0.35 * np.sin(ph) * (1 - kata) + 0.7 * raise_wave,
-        ("left_elbow", "z"): -0.35 - 0.3 * (0.5 + 0.5 * np.sin(ph)) - 0.5 * raise_wave,
-        ("right_elbow", "z"): 0.35 + 0.3 * (0.5 - 0.5 * np.sin(ph)) + 0.6 * raise_wave,
-        ("neck", "y"): 0.05 * np.sin(ph + 1.3),
+        ("upper_spine", "y"): 0.2 * lean,
+        ("left_shoulder", "x"): -1.25 + 0.9 * raise_wave + wide,
+        ("right_shoulder", "x"): 1.25 - 1.1 * raise_wave - wide,
+        ("left_shoulder", "z"): -0.35 * swing * np.sin(ph) * (1 - kata) - 0.6 * raise_wave,
+        ("right_shoulder", "z"): -0.35 * swing * np.sin(ph) * (1 - kata) + 0.7 * raise_wave,
+        ("left_elbow", "z"): -0.35 - 0.3 * (0.5 + 0.5 * np.sin(ph)) - 0.5 * raise_wave - bend,
+        ("right_elbow", "z"): 0.35 + 0.3 * (0.5 - 0.5 * np.sin(ph)) + 0.6 * raise_wave + bend,
+        ("neck", "y"): 0.05 * np.sin(ph + 1.3) + f("nod_rad"),
         ("head", "z"): 0.12 * np.sin(0.5 * ph),
     }
     return a
@@ -142,27 +243,15 @@ def root_path(t: np.ndarray, duration: float) -> tuple[np.ndarray, np.ndarray]:
     return np.stack([x - 0.5 * length, y, z], axis=1), heading
 
 
-def style_offsets(rng: np.random.Generator, keys: list[tuple[str, str]], amplitude_rad: float = 0.07
-                  ) -> dict[tuple[str, str], tuple[float, float, float]]:
-    """A smooth per-angle difference between the two performances: ``δ(t) = a sin(2π f t + φ)``."""
-    amp = rng.uniform(0.3, 1.0, len(keys)) * amplitude_rad
-    freq = rng.uniform(0.15, 0.6, len(keys))
-    phase = rng.uniform(0.0, 2 * math.pi, len(keys))
-    return {k: (a, f, p) for k, a, f, p in zip(keys, amp, freq, phase)}
-
-
-def _configurations(actor: ActorModel, times: np.ndarray, duration: float, style: dict | None, style_t: np.ndarray | None) -> np.ndarray:
+def _configurations(actor: ActorModel, times: np.ndarray, duration: float, style: ActStyle | None = None,
+                    style_t: np.ndarray | None = None) -> np.ndarray:
     """``(F, nq)`` Pinocchio configurations of the act at suit-act times ``times``."""
     model = actor.model
     q = np.tile(np.asarray(actor.neutral(), float), (len(times), 1))
-    angles = act_angles(times, duration)
-    keys = _angle_keys(actor)
-    for key in keys:
+    angles = act_angles(times, duration, style, style_t)
+    for key in _angle_keys(actor):
         idx = actor.joint_q_index[f"{key[0]}_r{key[1]}"]
-        value = angles.get(key, np.zeros(len(times))).copy()
-        if style is not None and key in style:
-            a, f, p = style[key]
-            value += a * np.sin(2 * math.pi * f * style_t + p)
+        value = angles.get(key, np.zeros(len(times)))
         lo, hi = model.lowerPositionLimit[idx], model.upperPositionLimit[idx]
         q[:, idx] = np.clip(value, lo, hi)
     pos_mm, heading = root_path(times, duration)
@@ -172,6 +261,16 @@ def _configurations(actor: ActorModel, times: np.ndarray, duration: float, style
     q[:, 5] = np.sin(0.5 * heading)
     q[:, 6] = np.cos(0.5 * heading)
     return q
+
+
+def _below(rig: Rig, joints: tuple[str, ...]) -> list[str]:
+    """``joints`` and every joint below them (a foot: ankle, toe base, toe end)."""
+    out, stack = [], list(joints)
+    while stack:
+        j = stack.pop()
+        out.append(j)
+        stack.extend(rig.children(j))
+    return out
 
 
 def _angle_keys(actor: ActorModel) -> list[tuple[str, str]]:
@@ -193,11 +292,14 @@ def true_warp(t_kimono: np.ndarray, kimono_duration: float, warp: float, pace: f
 
 def make_pair(seed: int = 0, seconds: float = 4.0, mocap_fps: float = 119.88, warp: float = 0.15,
               offset_mm: tuple[float, float, float] | np.ndarray = (420.0, -180.0, 0.0), noise_mm: float = 1.0,
-              rig: Rig | None = None, urdf_path: str | Path | None = None) -> SyntheticPair:
+              rig: Rig | None = None, urdf_path: str | Path | None = None, turn_deg: float = KIMONO_TURN_DEG,
+              style: float = 1.0) -> SyntheticPair:
     """Generate the demo take pair (deterministic for a given set of arguments).
 
     ``seconds`` is the length of the suit act. The kimono take lasts as long as the warp needs to
-    cover 97 % of the suit act: ``s(T_c) = r · T_c · (1 + 2·warp/(3π)) = 0.97 · seconds``.
+    cover 97 % of the suit act: ``s(T_c) = r · T_c · (1 + 2·warp/(3π)) = 0.97 · seconds``. It is
+    turned by ``turn_deg`` about the vertical and shifted by ``offset_mm``; its style is
+    :func:`draw_style` at ``style`` times the usual range (0: the first take's style).
     """
     from .actor.model import default_urdf_path, load_actor
 
@@ -208,18 +310,23 @@ def make_pair(seed: int = 0, seconds: float = 4.0, mocap_fps: float = 119.88, wa
     rng = np.random.default_rng(seed)
     n_suit = int(round(seconds * rate))
     t_suit = np.arange(n_suit) / rate
-    q_suit = _configurations(actor, t_suit, seconds, None, None)
+    q_suit = _configurations(actor, t_suit, seconds)
     suit_pos = _positions(actor, q_suit)
 
     kimono_duration = 0.97 * seconds / (KIMONO_PACE * (1.0 + 2.0 * warp / (3.0 * math.pi)))
     n_kim = int(round(kimono_duration * rate))
     t_kim = np.arange(n_kim) / rate
     s = true_warp(t_kim, kimono_duration, warp)
-    keys = [k for k in _angle_keys(actor) if k[0] not in UNSTYLED]
-    style = style_offsets(rng, keys)
-    q_kim = _configurations(actor, s, seconds, style, t_kim)
+    act_style = draw_style(rng, style)
+    q_kim = _configurations(actor, s, seconds, act_style, t_kim)
+    pos = _positions(actor, q_kim)
+    # the lower foot on the floor where the first performance had it at the same moment of the act
+    feet = [rig.index(j) for j in _below(rig, rig.feet or ())]
+    if feet:
+        plain = _positions(actor, _configurations(actor, s, seconds))
+        pos[..., 2] += (plain[:, feet, 2].min(axis=1) - pos[:, feet, 2].min(axis=1))[:, None]
     off = np.asarray(offset_mm, float).reshape(3)
-    truth_pos = _positions(actor, q_kim) + off
+    truth_pos = turn(pos, float(turn_deg)) + off
     joints = tuple(rig.joints)
     src = f"synthetic(seed={seed})"
     suit = Take(joints, suit_pos, rate, source=f"{src}:suit", rig=rig.name)
@@ -227,7 +334,8 @@ def make_pair(seed: int = 0, seconds: float = 4.0, mocap_fps: float = 119.88, wa
     noisy = truth_pos + rng.normal(0.0, noise_mm, truth_pos.shape)
     kimono = replace(truth, positions=noisy).masked(rig.hidden)
     return SyntheticPair(suit=suit, kimono=kimono, kimono_truth=truth, true_suit_frame=s * rate,
-                         offset_mm=off, urdf_path=str(urdf), q_suit=q_suit)
+                         offset_mm=off, urdf_path=str(urdf), q_suit=q_suit, turn_deg=float(turn_deg),
+                         style=act_style)
 
 
 def performance_centre_mm(take: Take) -> np.ndarray:

@@ -1,7 +1,7 @@
 """``wasou-ik demo [OUT]``: the whole pipeline on take data the project generates itself.
 
-A procedural performance of the default actor, the same act retimed, shifted and with the
-kimono's joints hidden, and a synthetic camera (:mod:`wasou_ik.synthetic`): offline, no files
+A procedural performance of the default actor, the same act retimed, in another style, turned
+and shifted, with the kimono's joints hidden, and a synthetic camera (:mod:`wasou_ik.synthetic`): offline, no files
 needed, under a minute. Writes ``OUT/report.html`` and ``OUT/summary.json`` (and every other
 output of ``wasou-ik run``), prints where the report is and opens nothing.
 """
