@@ -35,7 +35,8 @@ from .graph import MatchGraph
 class _Block:
     """Joint ``j``'s chain in the graph: its nodes (one per suit frame), labels, the time edges' σ,
     a1, a2, and its cross-joint edges in groups that touch each suit frame at most once (one group
-    per other joint and orientation), each ``(frames, their nodes, a1, a2, σ, sign)``."""
+    per other joint and orientation), each ``(frames, their nodes, a1, a2, σ, sign, plain)``; ``plain``:
+    eq. 13 edges (``σ = a2 = 0``) on every suit frame in order."""
 
     nodes: np.ndarray
     labels: np.ndarray
@@ -43,7 +44,7 @@ class _Block:
     sigma: np.ndarray
     a1: float
     a2: float
-    groups: tuple[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float], ...]
+    groups: tuple[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float, bool], ...]
 
 
 def _block(g: MatchGraph, j: int) -> _Block:
@@ -59,7 +60,9 @@ def _block(g: MatchGraph, j: int) -> _Block:
             first = np.zeros(sel.size, bool)
             first[np.unique(n, return_index=True)[1]] = True
             e = sel[first]
-            groups.append((mine[e] // J, theirs[e], g.a1[e][:, None], g.a2[e][:, None], g.sigma[e][:, None], sign))
+            n = mine[e] // J
+            plain = bool(np.array_equal(n, np.arange(nm)) and not g.sigma[e].any() and not g.a2[e].any())
+            groups.append((n, theirs[e], g.a1[e][:, None], g.a2[e][:, None], g.sigma[e][:, None], sign, plain))
             sel = sel[~first]
     time = (g.kind == 0) & (g.eu % J == j)
     sigma = np.ones(max(nm - 1, 0))
@@ -72,11 +75,20 @@ def _block(g: MatchGraph, j: int) -> _Block:
 
 
 def _unary(g: MatchGraph, b: _Block, cur: np.ndarray) -> np.ndarray:
-    """The block's unary: data costs plus every cross-joint term to the other joints' current labels ``cur``."""
+    """The block's unary: data costs plus every cross-joint term to the other joints' current labels ``cur``.
+
+    A group of eq. 13 edges (``σ = a2 = 0``) on every suit frame in order, the matching graph's case,
+    adds ``a1 |x - x_o|`` in place (the same numbers as :func:`~matching.costs.pair_cost`)."""
     un = g.unary[b.nodes].copy()
-    for n, theirs, a1, a2, sg, sign in b.groups:
-        delta = sign * (b.labf[n] - cur[theirs][:, None])
-        un[n] += pair_cost(delta, a1, a2, sg)
+    tmp = np.empty_like(un)
+    for n, theirs, a1, a2, sg, sign, plain in b.groups:
+        if plain:
+            np.subtract(b.labf, cur[theirs][:, None], out=tmp)
+            np.abs(tmp, out=tmp)
+            tmp *= a1
+            un += tmp
+        else:
+            un[n] += pair_cost(sign * (b.labf[n] - cur[theirs][:, None]), a1, a2, sg)
     return un
 
 

@@ -82,7 +82,8 @@ def _chunks(labels: np.ndarray, a1: float, a2: float, sigma: np.ndarray):
         # :mod:`matching.trws`): [prefix-min(F - α_P x), suffix-min(F + α_S x) reversed, F]
         n = b - a
         xs, ys = xs_all[a:b], xs_all[a + 1:b + 1]
-        p = dtf.plan(xs, ys, np.full(n, a1), np.full(n, a2), sigma[a:b], np.zeros(n, bool), width=W)
+        p = dtf.plan_nodes(labels[a:b + 1], np.arange(n), np.arange(1, n + 1), np.full(n, a1), np.full(n, a2),
+                           sigma[a:b], np.zeros(n, bool), width=W)  # rank tables (= dtf.plan, faster)
         idx = np.empty((n, 2 + W, L), np.intp)
         idx[:, 0] = p.ip
         is_ = p.is_.astype(np.intp)
@@ -116,23 +117,27 @@ def chain_table(labels: np.ndarray, unary: np.ndarray, *, a1: float, a2: float, 
     """``(Nm, L)`` the forward recursion ``F_{n+1}(y) = U_{n+1}(y) + min_x [F_n(x) + f_n(y - x)]``,
     ``F_0 = U_0`` (arguments as :func:`solve_chain`); the chain's minimum is ``F[-1].min()``."""
     nm, L = labels.shape
-    F = np.empty((nm, L))
-    F[0] = unary[0]
     sigma = np.asarray(sigma, float)
-    buf = np.empty((3, L + 1))
-    buf[:, L] = np.inf
-    flat = buf.reshape(-1)
+    # frame n's block [prefix-min(F_n - α_P x), suffix-min(F_n + α_S x) reversed, F_n], each with an
+    # inf column (the "none" look-up): F_n lives in its block, so no copy per frame
+    Z = np.empty((nm, 3, L + 1))
+    Z[:, :, L] = np.inf
+    Z[0, 2, :L] = unary[0]
+    v = np.empty((3 + dtf.window_width(sigma), L))
+    m = np.empty(L)
     for a, idx, const, ax0, ax1 in (_chunks(labels, a1, a2, sigma) if plan is None else plan.chunks):
+        vv = v[:idx.shape[1]]
         for i in range(idx.shape[0]):
-            h = F[a + i]
-            np.subtract(h, ax0[i], out=buf[0, :L])
-            np.add(h[::-1], ax1[i], out=buf[1, :L])
-            buf[2, :L] = h
-            np.fmin.accumulate(buf[:2, :L], axis=1, out=buf[:2, :L])
-            v = flat.take(idx[i])
-            v += const[i]
-            np.add(unary[a + i + 1], v.min(axis=0), out=F[a + i + 1])
-    return F
+            z = Z[a + i]
+            h = z[2, :L]
+            np.subtract(h, ax0[i], out=z[0, :L])
+            np.add(h[::-1], ax1[i], out=z[1, :L])
+            np.fmin.accumulate(z[:2, :L], axis=1, out=z[:2, :L])
+            np.take(z.reshape(-1), idx[i], out=vv)
+            vv += const[i]
+            np.minimum.reduce(vv, axis=0, out=m)
+            np.add(unary[a + i + 1], m, out=Z[a + i + 1, 2, :L])
+    return Z[:, 2, :L]
 
 
 def back_track(F: np.ndarray, labels: np.ndarray, *, a1: float, a2: float, sigma: np.ndarray) -> ChainResult:

@@ -20,8 +20,10 @@ Unlike :mod:`matching.shape_map` there is no per-frame turn: the IK's reference 
 either, and a frame pair that fits only after a turn of its own is not one the IK can use as it is.
 On the five shared pairs the posture map of the visible joints lands within 0.5 s of the
 whole-body posture oracle (:mod:`wasou_ik.evaluation.match_oracle`) on every frame of the walk,
-the sword play and the slow walk (``scripts/bench_matching.py --case pairs``). Missing samples are
-interpolated linearly in time for this estimate only.
+the sword play and the slow walk (at most 0.07 s off; median 0-1.2 frames at 59.94 fps), and
+more than 0.5 s off on every frame of the dance and the dribble (median 371 and 64 frames;
+``scripts/bench_matching.py --case pairs``). Missing samples are interpolated linearly in time
+for this estimate only.
 """
 
 from __future__ import annotations
