@@ -136,6 +136,11 @@ def test_take_meta_is_typed_and_survives_the_npz(shared_data, tmp_path):
                                                                          m.bvh_end_sites)
     assert TakeMeta.from_dict(m.as_dict()) == m
     assert TakeMeta.from_dict({"tpose_frames": [0, 1], "csv_status": [0, 1]}) == TakeMeta(tpose_frames=(0, 1))
+    nan_param = TakeMeta(parameters=(("LegLength", float("nan")), ("MarkerRadius", 7.0)))
+    import json
+
+    from wasou_ik.jsonable import jsonable
+    assert TakeMeta.from_dict(json.loads(json.dumps(jsonable(nan_param.as_dict())))).parameters == (("MarkerRadius", 7.0),)
     with pytest.raises(InputError, match=r"meta tpose_frames: 'x' is not a valid value"):
         TakeMeta.from_dict({"tpose_frames": "x"}, "f.npz")
     with pytest.raises(InputError, match="must be a TakeMeta"):

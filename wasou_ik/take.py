@@ -172,8 +172,9 @@ class TakeMeta:
     @classmethod
     def from_dict(cls, data: Mapping[str, object], source: str = "meta") -> "TakeMeta":
         """The metadata in ``data`` (an NPZ's ``meta_json``, a reader's details); keys that are no
-        field are not metadata of a take (a CSV's per-frame status) and are left out. A value of
-        the wrong kind is an :class:`InputError` naming the key."""
+        field are not metadata of a take (a CSV's per-frame status) and are left out, and so are
+        JSON nulls (a NaN parameter saved as JSON). A value of the wrong kind is an
+        :class:`InputError` naming the key."""
         kw: dict[str, object] = {}
         for f in fields(cls):
             if f.name not in data or data[f.name] is None:
@@ -182,7 +183,7 @@ class TakeMeta:
             try:
                 if f.name in _PAIR_FIELDS:
                     kind = {"map_notes": str, "parameters": float, "c3d_zero_samples": int}[f.name]
-                    kw[f.name] = tuple((str(k), kind(x)) for k, x in dict(v).items())
+                    kw[f.name] = tuple((str(k), kind(x)) for k, x in dict(v).items() if x is not None)
                 elif f.name in ("map_inferred", "bvh_rotation_orders", "bvh_end_sites"):
                     if isinstance(v, str):
                         raise TypeError
