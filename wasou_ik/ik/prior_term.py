@@ -20,9 +20,27 @@ the truth:
   (:func:`match_misfit_mm`; the IK must move them that far, and the hidden joints with them),
   relative to its median over the take ``\\overline{σ^{mp}}``: where the matched pose fits badly
   the pose model pulls harder, where it fits well the posture term keeps its say;
-* ``τ``: one global number, the ratio between the pose model's σ and the posture term's implied
-  stiffness, chosen leave-one-pair-out on the five shared pairs (``scripts/bench_accuracy.py``
-  prints the held-out choice per pair).
+* ``τ = τ_0 / \\sqrt{r}``: how far the pose model's σ is stretched against the posture term's implied
+  stiffness. ``τ_0`` is one global number chosen leave-one-pair-out on the five shared pairs
+  (``scripts/bench_accuracy.py`` prints the held-out choice per pair); ``r`` is the take's
+  *disagreement* between the two priors in units of the pose model's σ (:func:`prior_disagreement`),
+
+  .. math::
+
+      r = \\max\\Big(1,\\ \\operatorname{median}_{n,h} \\frac{‖μ_h(n) − X^{ref}_h(n)‖}{σ^{pm}_h(n)}\\Big),
+
+  with ``X^{ref}`` the IK's reference pose (the re-oriented matched suit pose). The pose model's σ
+  is calibrated on the suit take; where the two priors disagree by more than it explains, the rest
+  is the matched pose's error, so the pose model pulls harder (its weight ``∝ r``). Nothing here
+  reads the second take's hidden joints. Measured (five pairs, occluded MPJPE walk / sword / dance /
+  dribble / slow walk; ``r`` 1.00 / 3.93 / 1.26 / 1.02 / 1.49): one τ for every take (3) gave
+  43.04 / 39.39 / 71.07 / 21.59 / 13.20 mm (mean ratio to copy 0.3115; a single τ of 0.5 / 1 / 2 /
+  4 / 6: 0.348 / 0.334 / 0.318 / 0.312 / 0.317, the sword best at τ ≤ 1 where the other four want
+  4 to 6: the swordplay takes do not repeat one act, copy 213 mm, so its matched pose is far off);
+  ``τ_0 / \\sqrt{r}`` at ``τ_0`` 4 / 4.5 / 5 / 6: 0.3084 / 0.3081 / 0.3082 / 0.3094. With
+  ``τ_0 / r`` (weight ``∝ r^2``) the mean was as good (0.3076 at ``τ_0`` 5), but the sword's τ fell
+  to 1.3, where the Levenberg-Marquardt predictor of :mod:`.per_frame` ends 70 % of its frames
+  instead of 92 % and its median IK time per frame trebled (1.5 → 5.0 ms, same run).
 
 A joint or frame without a prediction (a visible joint missing) gets weight 0: the IK of that
 frame is exactly the matched-pose IK.
@@ -35,8 +53,9 @@ the two priors *as the objective weighs them*: the pose model enters ``Q`` with 
 
     σ_h(n) = \\big((τ σ^{pm}_h(n))^{-2} + σ^{mp}_h(n)^{-2}\\big)^{-1/2}, \\qquad σ^{mp}_h(n) = κ · σ^{mp}(n),
 
-with ``κ`` (mm of matched-pose σ per mm of visible-limb misfit) one global number chosen
-leave-one-pair-out like ``τ``, at the same ``τ``; 0 for the measured visible joints. A larger
+with the take's ``τ = τ_0 / \\sqrt{r}`` and ``κ`` (mm of matched-pose σ per mm of visible-limb misfit)
+one global number chosen leave-one-pair-out like ``τ_0``, at the same ``τ_0``; 0 for the measured
+visible joints. A larger
 ``τ`` leans on the matched pose more, and σ grows with it (with the pose model's own σ in place of
 ``τ σ^{pm}`` the 2σ coverage fell below 85 % on the sword pair whenever its held-out ``τ`` was 4).
 """
@@ -52,8 +71,9 @@ from ..errors import InputError
 from .body_frame import lateral_pairs
 from .pose_model import PoseModel, PoseModelSettings, fit_pose_model
 
-#: ``τ``: the pose model's σ relative to the posture term (leave-one-pair-out, bench_accuracy.py).
-PRIOR_TAU = 3.0
+#: ``τ_0``: the pose model's σ relative to the posture term at disagreement ``r = 1`` (a take's
+#: ``τ = τ_0 / √r``; leave-one-pair-out, bench_accuracy.py).
+PRIOR_TAU = 4.5
 
 #: ``κ``: the matched pose's σ in mm per mm of visible-limb misfit (leave-one-pair-out, bench_accuracy.py).
 MATCH_SIGMA_PER_MM = 0.25
@@ -94,20 +114,27 @@ class PosePrior:
         ``(K, H)`` the pose model's σ ``σ^{pm}_h(n)``.
     misfit_mm:
         ``(K,)`` the matched pose's visible-limb misfit ``σ^{mp}(n)`` (:func:`match_misfit_mm`).
+    disagreement:
+        The take's ``r ≥ 1`` (:func:`prior_disagreement`): the IK runs at ``τ = τ_0 / √r``.
     """
 
     model: PoseModel
     mean_mm: np.ndarray
     sigma_mm: np.ndarray
     misfit_mm: np.ndarray
+    disagreement: float = 1.0
 
-    def inv_scales(self, tau: float = PRIOR_TAU) -> np.ndarray:
-        """``(K, H)`` ``1/s_h(n)`` per mm (module docstring); 0 where there is no prediction."""
-        return prior_inv_scales(self.mean_mm, self.sigma_mm, self.misfit_mm, tau)
+    def take_tau(self, tau0: float = PRIOR_TAU) -> float:
+        """This take's ``τ = τ_0 / √r`` (module docstring)."""
+        return float(tau0) / float(np.sqrt(self.disagreement))
 
-    def fused_sigma_mm(self, kappa: float = MATCH_SIGMA_PER_MM, tau: float = PRIOR_TAU) -> np.ndarray:
-        """``(K, H)`` σ of the fused hidden joints of the IK at ``τ`` (module docstring)."""
-        return fused_sigma_mm(self.sigma_mm, self.misfit_mm, kappa, tau)
+    def inv_scales(self, tau0: float = PRIOR_TAU) -> np.ndarray:
+        """``(K, H)`` ``1/s_h(n)`` per mm at ``τ = τ_0 / √r`` (module docstring); 0 where there is no prediction."""
+        return prior_inv_scales(self.mean_mm, self.sigma_mm, self.misfit_mm, self.take_tau(tau0))
+
+    def fused_sigma_mm(self, kappa: float = MATCH_SIGMA_PER_MM, tau0: float = PRIOR_TAU) -> np.ndarray:
+        """``(K, H)`` σ of the fused hidden joints of the IK at ``τ = τ_0 / √r`` (module docstring)."""
+        return fused_sigma_mm(self.sigma_mm, self.misfit_mm, kappa, self.take_tau(tau0))
 
 
 def prior_inv_scales(mean_mm: np.ndarray, sigma_pm_mm: np.ndarray, misfit_mm: np.ndarray,
@@ -134,6 +161,20 @@ def fused_sigma_mm(sigma_pm_mm: np.ndarray, misfit_mm: np.ndarray, kappa: float 
     return np.where(ok, np.where(np.isfinite(s_mp) & (s_mp > 0), both, sig), s_mp)
 
 
+def prior_disagreement(mean_mm: np.ndarray, sigma_pm_mm: np.ndarray, reference_mm: np.ndarray) -> float:
+    """``r = max(1, median_{n,h} ‖μ_h(n) − X^{ref}_h(n)‖ / σ^{pm}_h(n))`` (module docstring).
+
+    ``mean_mm`` ``(K, H, 3)`` the pose model's hidden joints, ``sigma_pm_mm`` ``(K, H)`` their σ,
+    ``reference_mm`` ``(K, H, 3)`` the reference pose's same joints; samples missing in any of
+    them are left out (1 when none remains).
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q = np.linalg.norm(np.asarray(mean_mm, float) - np.asarray(reference_mm, float), axis=2) / np.asarray(
+            sigma_pm_mm, float)
+    q = q[np.isfinite(q)]
+    return float(max(1.0, np.median(q))) if q.size else 1.0
+
+
 def heading_pair(joints: tuple[str, ...], hidden: tuple[str, ...], root_children: tuple[str, ...]) -> tuple[str, str] | None:
     """The hidden ``(left, right)`` pair among the root's children (paper25: the pelvis), or ``None``."""
     pairs = lateral_pairs(root_children, [j for j in root_children if j in hidden])
@@ -148,10 +189,12 @@ def pose_prior(suit_mm: np.ndarray, suit_fps: float, kimono_mm: np.ndarray, kimo
 
     ``suit_mm`` ``(N, J, 3)`` and ``kimono_mm`` ``(K, J, 3)`` in rig order (the kimono's hidden
     columns are never read); ``reference_mm`` ``(K, J, 3)`` the IK's reference poses and
-    ``targets_mm`` ``(K, V, 3)`` the visible targets, for the misfit.
+    ``targets_mm`` ``(K, V, 3)`` the visible targets, for the misfit and the disagreement ``r``.
     """
     model = fit_pose_model(suit_mm, suit_fps, joints, visible, reference, settings, heading_joints=heading_joints)
     pred = model.predict(kimono_mm, kimono_fps)
     vis_cols = [joints.index(j) for j in visible]
     mis = match_misfit_mm(reference_mm, targets_mm, vis_cols, joints.index(reference))
-    return PosePrior(model=model, mean_mm=pred.mean_mm, sigma_mm=pred.sigma_mm, misfit_mm=mis)
+    ref_hidden = np.asarray(reference_mm, float)[:, [joints.index(h) for h in model.hidden]]
+    return PosePrior(model=model, mean_mm=pred.mean_mm, sigma_mm=pred.sigma_mm, misfit_mm=mis,
+                     disagreement=prior_disagreement(pred.mean_mm, pred.sigma_mm, ref_hidden))
