@@ -20,7 +20,8 @@ alternately :data:`TIMING_REPEATS` times per pair and each keeps the smallest of
 medians (the least disturbed by other processes on a shared machine); printed with the mean
 IPOPT iterations per frame and the ratio.
 
-**Leave-one-pair-out.** The two numbers set on these pairs, ``τ`` (the pose-model term's scale)
+**Leave-one-pair-out.** The two numbers set on these pairs, ``τ`` (``τ_0`` of the pose-model
+term's scale: each take runs at ``τ_0 / √r``, ``r`` its two priors' disagreement, printed per pair)
 and ``κ`` (the matched pose's σ per mm of visible-limb misfit), are chosen for each pair on the
 other four only (:func:`held_out`): ``τ`` minimises their mean ratio to copy; ``κ`` minimises the
 largest distance of their 2σ coverages from :data:`COVERAGE_AIM` (the 85-99 % band is asked of
@@ -32,7 +33,7 @@ printed with the all-pairs choice.
 
 Usage::
 
-    python scripts/bench_accuracy.py [--data ../shared/data] [--pairs walk,sword,...] [--taus 1.5,2,3,4] [--no-timing]
+    python scripts/bench_accuracy.py [--data ../shared/data] [--pairs walk,sword,...] [--taus 3,4,4.5,5,6] [--no-timing]
 """
 
 from __future__ import annotations
@@ -51,7 +52,7 @@ sys.path.insert(0, str(ROOT))
 
 from wasou_ik import steps  # noqa: E402
 from wasou_ik.evaluation.evaluate import prepare_pair  # noqa: E402
-from wasou_ik.ik.prior_term import MATCH_SIGMA_PER_MM, PRIOR_TAU, fused_sigma_mm  # noqa: E402
+from wasou_ik.ik.prior_term import MATCH_SIGMA_PER_MM, PRIOR_TAU, PosePrior  # noqa: E402
 from wasou_ik.rig import load_rig  # noqa: E402
 
 from shared_pairs import FILES as PAIRS  # noqa: E402  (scripts/shared_pairs.py: the five shared pairs)
@@ -124,7 +125,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--data", default=str(ROOT.parent / "shared" / "data"))
     ap.add_argument("--pairs", default=",".join(PAIRS))
-    ap.add_argument("--taus", default="1.5,2,3,4", help="grid of the pose-model term's scale τ")
+    ap.add_argument("--taus", default="3,4,4.5,5,6", help="grid of the pose-model term's scale τ_0 (a take's τ = τ_0 / √r)")
     ap.add_argument("--no-timing", action="store_true", help="skip the matched/fused speed comparison")
     args = ap.parse_args()
     names = [n for n in args.pairs.split(",") if n]
@@ -135,7 +136,7 @@ def main() -> int:
     groups = {g: [k for k, j in enumerate(hidden) if joint_group(j) == g] for g in GROUPS}
     res: dict[str, dict[str, Row]] = {}
     fused_by_tau: dict[str, dict[float, Row]] = {}
-    sig_parts: dict[str, dict[float, tuple[np.ndarray, np.ndarray]]] = {}
+    priors: dict[str, PosePrior] = {}
     timing: dict[str, tuple[float, float, float, float]] = {}
     t_all = time.perf_counter()
     for name in names:
@@ -155,26 +156,25 @@ def main() -> int:
                                  int(matched.ik_flagged.sum()), int(matched.match_doubtful.sum()))
         rows["pose model"] = Row(np.linalg.norm(ik.prior.mean_mm - truth, axis=2))
         fused_by_tau[name] = {}
-        sig_parts[name] = {}
+        priors[name] = ik.prior
         for tau in taus:
             rec = steps.solve_ik(ik, prior_tau=tau)
             fused_by_tau[name][tau] = Row(err(rec.positions), float(rec.within_bound().mean()),
                                           int(rec.ik_flagged.sum()), int(rec.match_doubtful.sum()))
-            sig_parts[name][tau] = (ik.prior.sigma_mm, ik.prior.misfit_mm)
         res[name] = rows
         if not args.no_timing:
             timing[name] = paired_timing(ik, PRIOR_TAU)
         print(f"# {name}: {second.n_frames} frames at {second.fps:g} fps; pose model: "
               f"λ {ik.prior.model.ridge:g}, heading λ {ik.prior.model.ridge_heading:g}, "
-              f"lags {ik.prior.model.features.lags_s}, suit CV {min(c.mpjpe_mm for c in ik.prior.model.cv):.1f} mm",
+              f"lags {ik.prior.model.features.lags_s}, suit CV {min(c.mpjpe_mm for c in ik.prior.model.cv):.1f} mm; "
+              f"disagreement r {ik.prior.disagreement:.2f} (τ at the shipped τ_0: {ik.prior.take_tau(PRIOR_TAU):.2f})",
               flush=True)
 
     def ratio(name: str, e: np.ndarray) -> float:
         return float(np.nanmean(e) / np.nanmean(res[name]["copy"].err))
 
     def coverage(name: str, tau: float, kappa: float) -> float:
-        s_pm, mis = sig_parts[name][tau]
-        sig = fused_sigma_mm(s_pm, mis, kappa, tau)
+        sig = priors[name].fused_sigma_mm(kappa, tau)  # at the take's τ = τ_0 / √r
         e = fused_by_tau[name][tau].err
         ok = np.isfinite(e) & np.isfinite(sig)
         return float(np.mean(e[ok] < 2 * sig[ok]))

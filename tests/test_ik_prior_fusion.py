@@ -62,7 +62,9 @@ def test_sigma_is_zero_on_measured_joints_and_reaches_the_files(pair, tmp_path):
     # and the matched pose's (κ × misfit)
     from wasou_ik.ik.prior_term import MATCH_SIGMA_PER_MM, PRIOR_TAU
 
-    assert (rec.sigma_mm[:, hid] < PRIOR_TAU * ctx.ik.prior.sigma_mm).all()
+    tau = ctx.ik.prior.take_tau(PRIOR_TAU)  # the take's τ = τ_0 / √r
+    assert 1.0 <= ctx.ik.prior.disagreement and tau == pytest.approx(PRIOR_TAU / np.sqrt(ctx.ik.prior.disagreement))
+    assert (rec.sigma_mm[:, hid] < tau * ctx.ik.prior.sigma_mm).all()
     assert (rec.sigma_mm[:, hid] < MATCH_SIGMA_PER_MM * ctx.ik.prior.misfit_mm[:, None]).all()
     back = read_npz(write_npz(rec, tmp_path / "r.npz"))
     np.testing.assert_array_equal(back.sigma_mm, rec.sigma_mm)

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from wasou_ik.errors import InputError
-from wasou_ik.ik.prior_term import fused_sigma_mm, heading_pair, match_misfit_mm, prior_inv_scales
+from wasou_ik.ik.prior_term import (PosePrior, fused_sigma_mm, heading_pair, match_misfit_mm, prior_disagreement,
+                                    prior_inv_scales)
 
 
 def test_inverse_scales_follow_both_uncertainties():
@@ -28,6 +29,25 @@ def test_fused_sigma_is_the_product_of_gaussians():
     np.testing.assert_allclose(out, [[24.0, 40.0]])  # 1/√(1/30² + 1/40²) = 24; no pose model: 40
     # the pose model as the objective weighs it, τ σ^pm: 1/√(1/45² + 1/60²) = 36
     np.testing.assert_allclose(fused_sigma_mm(sigma, np.array([150.0]), kappa=0.4, tau=1.5), [[36.0, 60.0]])
+
+
+def test_disagreement_sets_the_takes_tau():
+    # two frames, two hidden joints: the pose model's mean 30 / 40 / 50 / 120 mm from the reference
+    mean = np.zeros((2, 2, 3))
+    ref = np.zeros((2, 2, 3))
+    ref[0, 0, 0], ref[0, 1, 1], ref[1, 0, 2], ref[1, 1] = 30.0, 40.0, 50.0, [np.nan, 0.0, 0.0]
+    sigma = np.full((2, 2), 10.0)
+    # ratios 3 and 4 (frame 0), 5 (frame 1, joint 0); the missing reference sample is left out
+    assert prior_disagreement(mean, sigma, ref) == pytest.approx(4.0)
+    # priors closer than the pose model's σ explains: r = 1, no change of τ
+    assert prior_disagreement(mean, sigma, ref / 100.0) == 1.0
+    assert prior_disagreement(mean, np.full((2, 2), np.nan), ref) == 1.0
+    misfit = np.array([100.0, 100.0])
+    prior = PosePrior(model=None, mean_mm=mean, sigma_mm=sigma, misfit_mm=misfit, disagreement=4.0)
+    assert prior.take_tau(4.5) == pytest.approx(2.25)  # τ_0 / √r
+    np.testing.assert_allclose(prior.inv_scales(4.5), prior_inv_scales(mean, sigma, misfit, tau=2.25))
+    np.testing.assert_allclose(prior.fused_sigma_mm(0.4, 4.5), fused_sigma_mm(sigma, misfit, 0.4, 2.25))
+    np.testing.assert_allclose(prior.inv_scales(4.5), 1.0 / 22.5)  # misfit at its median: 1/(τ σ)
 
 
 def test_misfit_and_heading_pair():

@@ -357,7 +357,8 @@ def solve_ik(ik: IKInput, *, d_mm: float = 5.0, mode: str = "frame", weights: Po
     are soft targets with their σ (``ik.filled_sigma_mm``, :func:`wasou_ik.ik.solution.target_weights`)
     and marked in the result. With ``ik.prior``
     the pose-model term of :mod:`wasou_ik.ik.prior_term` joins the objective (``prior=False``: the
-    matched pose alone) at scale ``prior_tau`` (default ``PRIOR_TAU``), and the reconstruction
+    matched pose alone) at scale ``prior_tau`` (``τ_0``, default ``PRIOR_TAU``; the take runs at
+    ``τ_0 / √r``, :meth:`~wasou_ik.ik.prior_term.PosePrior.take_tau`), and the reconstruction
     carries ``sigma_mm``: the fused σ of the hidden joints at that ``τ`` (``κ = match_sigma_per_mm``,
     default ``MATCH_SIGMA_PER_MM``), 0 on the measured visible joints.
     """

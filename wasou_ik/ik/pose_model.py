@@ -26,6 +26,34 @@ heading stage, 0.356 with it; adding velocity features to the heading stage did 
 0.377), nor did quadratic features in the second stage (0.54) or smoothing the heading over 0.5 to
 2 s (0.375 to 0.42); the blocked cross-validation picks velocities only on the slow walk.
 
+Measured in session 5 and not adopted (walk / sword / dance / dribble / slow walk, occluded MPJPE
+in mm; pose model alone 53.0 / 41.4 / 103.3 / 27.1 / 18.5, fused IK 43.04 / 39.39 / 71.07 / 21.59 /
+13.20 at one τ 3):
+
+* *Control variate at the matched frame*, ``ĥ = h_suit(τ) + f(v) − f(v_suit(τ))``, i.e. ``f(v)``
+  plus the suit's own residual at the matched time: alone 59.9 / 41.4 / 108.1 / 27.5 / 19.3 (half
+  the residual 54.2 / 41.1 / 104.4 / 26.5 / 18.6; held-out residuals 80.1 / 58.7 / 144.1 / 43.1 /
+  25.9), fused with half 44.23 / 39.31 / 71.53 / 21.56 / 13.31. The matched frame's residual hardly
+  predicts the kimono frame's (least-squares shrinkage, from the truth, 0.19 / 0.56 / 0.12 / 0.40 /
+  0.13), and the suit take's own check (each frame against the residuals of its nearest
+  visible-feature neighbours more than 0.5 s away) gives a shrinkage of 0.00-0.09 on every pair.
+* *Residual of the k nearest suit frames* in the standardised inputs added to ``f(v)``: fused, k 20,
+  42.20 / 39.64 / 74.09 / 21.92 / 13.08; k 5 at half weight 41.93 / 39.47 / 72.20 / 21.73 / 13.22
+  (the walk's gain is the dance's loss; the suit check as above again gives shrinkage ≈ 0).
+* *Motion matching*: the mean hidden joints of the k nearest suit moments in visible-feature
+  windows (±0 / 0.2 / 0.5 s, k 5 / 30) alone: 70-94 / 91-110 / 137-165 / 40-50 / 21-24 mm, far
+  behind the ridge on every pair.
+* *Per-take bias from the IK*: the take's mean body-frame difference between the fused IK's hidden
+  joints and ``f(v)`` added to ``f(v)`` (a transductive intercept; it points along the true bias,
+  cosine 0.45-0.82): 41.84 / 41.47 / 72.53 / 21.39 / 13.26 (half: 42.34 / 40.26 / 71.66 / 21.46 /
+  13.22); the sword always loses. For scale: removing the true constant bias (an oracle) gives the
+  walk 36.5 fused, and the truth in place of ``f(v)`` 29.2 / 22.7 / 56.7 / 9.7 / 3.2.
+* *Weights per joint* in the fusion (:mod:`.prior_term`): each leg joint weighted by its ankle's
+  misfit and each arm joint by its wrist's, 43.28 / 38.96 / 71.66 / 21.13 / 13.13 (walk σ coverage
+  82.4 %); a matched-pose σ per joint from the take's own disagreement,
+  ``\sqrt{mean‖μ_h − X^{ref}_h‖^2 − mean σ_h^2}``, 45.50 / 39.02 / 73.50 / 22.90 / 14.91 (adopted
+  instead: one such ratio per take, :func:`.prior_term.prior_disagreement`).
+
 **Hyper-parameters** (``λ`` and the lag set) are chosen by blocked cross-validation in time inside
 the suit take only: ``folds`` contiguous blocks, each predicted by a model fitted on the frames
 more than ``gap_s`` away from it; the choice minimises the held-out mean 3-D error over the hidden
