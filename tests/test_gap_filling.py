@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from wasou_ik.errors import InputError
-from wasou_ik.gap_filling import (GapLimits, fill_gaps, fill_sigma_mm, find_gaps, matched_suit_donor, pattern_fill,
-                                  spline_fill)
+from wasou_ik.gap_filling import (GapLimits, fill_gaps, fill_sigma_mm, find_gaps, gap_surround, matched_suit_donor,
+                                  pattern_fill, spline_fill)
 from wasou_ik.take import Take
 
 
@@ -238,3 +238,26 @@ def test_evaluation_fills_marks_and_reports_gaps(shared_data):
     assert err.max() < 150.0
     # with no weight on the 40 pattern-filled samples the IK is the unfilled one but for 8 frames
     assert abs(ev.ik.occluded_mpjpe_mm - nofill.ik.occluded_mpjpe_mm) < 0.1
+
+
+def test_fill_sigma_sees_a_neighbouring_gap_as_the_real_fill_does():
+    """Uniform circular motion (the spline's error does not depend on where the gap is): a 30-frame
+    gap with another 6-frame gap two frames after it. Its fill reaches past the neighbour, and the
+    cross-validated σ (the same pattern of missing samples hidden around every artificial gap)
+    is exactly the real fill's error at every position, which the σ of the same gap alone is not."""
+    x = _circle(400)
+    g = np.array(x)
+    g[200:230] = np.nan
+    g[232:238] = np.nan
+    ok = np.isfinite(g).all(axis=1)
+    around = gap_surround(ok, 200, 230)
+    assert around == ((False,) * 8, (False, False) + (True,) * 6 + (False,) * 6)
+    err = np.linalg.norm(spline_fill(g, 200, 230) - x[200:230], axis=1)
+    sig = fill_sigma_mm(g, ok, 30, spline_fill, surround=around)
+    np.testing.assert_allclose(sig, err, rtol=1e-6, atol=1e-9)
+    alone = fill_sigma_mm(g, ok, 30, spline_fill)
+    assert np.abs(alone - err).max() > 1e-2  # the plain cross-validation does not see it
+    clean = np.ones(400, bool)
+    clean[100:130] = False
+    assert gap_surround(clean, 100, 130) == ((), ())
+

@@ -103,3 +103,26 @@ def test_library_joints_must_fit():
         MotionLibrary(JOINTS, (np.zeros((10, 4, 3)),))
     with pytest.raises(InputError, match="library"):
         window_donor_fn(np.zeros((10, 5, 3)), JOINTS[::-1], 0, MotionLibrary(JOINTS, ()), context=8)
+
+
+def test_a_gap_at_the_start_of_the_take_is_filled_by_copied_motion():
+    """A 40-frame gap of the right wrist at the take's first frame: no interpolant can fill it, the
+    window fill (a turned, shifted repeat in the library) does, exactly, cross-validated as an edge gap
+    (its σ ~0); without a library it stays missing and is counted so, also after ``then``."""
+    x = _motion(300)
+    lib = x @ _rz(np.radians(40)).T + np.array([1500.0, -700.0, 0.0])
+    g = np.array(x)
+    g[:40, 1] = np.nan
+    take = Take(joints=JOINTS, positions=g, fps=30.0, source="synthetic")
+    out = fill_gaps(take, ("right_wrist",), GapLimits(60, 0), library=MotionLibrary(JOINTS, (lib,)))
+    (gap,) = out.gaps
+    assert gap.method == "window" and gap.filled == 40 and out.take.filled[:40, 1].all()
+    np.testing.assert_allclose(out.take.positions[:40, 1], x[:40, 1], atol=1e-3)
+    assert np.nanmax(out.sigma_mm) < 1e-3
+    bare = fill_gaps(take, ("right_wrist",), GapLimits(60, 0))
+    assert bare.summary()["missing_samples"] == 40
+    g2 = np.array(g)
+    g2[100:110, 2] = np.nan
+    later = fill_gaps(Take(joints=JOINTS, positions=g2, fps=30.0, source="s"), ("left_wrist",), GapLimits(60, 0))
+    both = bare.then(later)
+    assert both.summary()["missing_samples"] == 40 and both.summary()["spline_samples"] == 10

@@ -251,7 +251,9 @@ class GapsSection:
                                 "an interpolant through the measured samples on both sides (cubic spline, Akima, "
                                 "PCHIP, line) or the window fill (the joint's motion in the moments of the suit take "
                                 "and the take itself whose other visible joints moved most alike) and, once matched, "
-                                "the matched suit motion; 0 = none. Every "
+                                "the matched suit motion; a gap at either end of the take, with measured samples on "
+                                "one side only, by the window fill or, once matched, the matched suit motion "
+                                "(cross-validated as such a gap); 0 = none. Every "
                                 "filled sample gets a σ cross-validated on the take's measured stretches and is a soft "
                                 "target in the IK, not a measurement.", minimum=0)
     pattern_max_frames: int = _f(0, "Longer gaps (and gaps at either end of the take) up to this many frames are "

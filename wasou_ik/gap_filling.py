@@ -56,7 +56,8 @@ alike), which grows from the edges to the middle and with ``L``. The method with
 mean ``σ²`` fills the gap. Nothing is tuned: the only numbers are the count of placements and
 the fewest accepted (``CV_MIN_PLACEMENTS``; with fewer, the samples stay filled but their σ is
 NaN and the IK gives them no weight). The IK treats a filled
-sample as a soft target with this σ (:mod:`wasou_ik.ik.problem`), not as a measurement.
+sample as a soft target with this σ (:mod:`wasou_ik.ik.problem`), not as a measurement, and the
+pose model is conditioned on it as a noisy input with this σ (:mod:`wasou_ik.ik.prior_term`).
 """
 
 from __future__ import annotations
@@ -170,7 +171,7 @@ class GapFill:
             for j in redone:
                 c = later.take.index(j)
                 sigma[:, c] = np.nan if later.sigma_mm is None else later.sigma_mm[:, c]
-        return GapFill(take=later.take, gaps=tuple(g for g in self.gaps if g.method and g.joint not in redone)
+        return GapFill(take=later.take, gaps=tuple(g for g in self.gaps if g.joint not in redone)
                        + later.gaps, limits=later.limits, sigma_mm=sigma)
 
     def summary(self) -> dict[str, int]:
@@ -287,7 +288,8 @@ FillFn = Callable[[np.ndarray, int, int], np.ndarray]
 
 def fill_sigma_mm(x: np.ndarray, measured: np.ndarray, length: int, fill: FillFn,
                   placements: int = CV_PLACEMENTS, min_placements: int = CV_MIN_PLACEMENTS,
-                  context: int = SPLINE_CONTEXT) -> np.ndarray:
+                  context: int = SPLINE_CONTEXT, edge: str = "",
+                  surround: tuple[tuple[bool, ...], tuple[bool, ...]] = ((), ())) -> np.ndarray:
     """``(length,)`` cross-validated σ (mm) of ``fill`` on a gap of ``length`` frames (module docstring).
 
     ``x`` ``(F, 3)`` is the joint's trajectory as the real fill saw it (NaN = missing), ``measured``
@@ -295,8 +297,16 @@ def fill_sigma_mm(x: np.ndarray, measured: np.ndarray, length: int, fill: FillFn
     ``start:stop`` of a copy of ``x`` (:func:`spline_fill`, a bound :func:`pattern_fill`). The
     artificial gaps lie in measured samples with ``context`` measured samples on each side (the
     fill's own context; where fewer than ``min_placements`` such places exist, any with a measured
-    sample before and after); NaN everywhere when fewer than ``min_placements`` fit.
+    sample before and after); NaN everywhere when fewer than ``min_placements`` fit. ``edge``
+    (``"start"`` / ``"end"``) cross-validates a gap at that end of the take: the fill of each
+    artificial gap sees nothing before it (after it), as the real one, and σ is not made
+    symmetric (it grows away from the one edge). ``surround``: which samples are missing in the
+    real gap's reach before it (last = the row just before the gap) and after it (first = the
+    row just after), when another gap lies within its fill's context (:func:`gap_surround`):
+    the artificial gaps are placed where that whole reach is measured and the same samples are
+    hidden around each, so that its fill sees what the real one saw (σ then not symmetric).
     """
+    miss_b, miss_a = (np.asarray(v, bool) for v in surround)
     x = np.asarray(x, float)
     m = np.asarray(measured, bool)
     n, out = len(m), np.full(length, np.nan)
@@ -310,7 +320,18 @@ def fill_sigma_mm(x: np.ndarray, measured: np.ndarray, length: int, fill: FillFn
         run = np.convolve(m.astype(np.int64), np.ones(w, np.int64), mode="valid")
         return np.flatnonzero(run == w) + margin
 
-    starts = places(context)  # the artificial gap with a full context, like a real gap among measured samples
+    starts = np.zeros(0, np.int64)
+    if miss_b.any() or miss_a.any():  # the real gap's whole reach measured, then its pattern of missing samples hidden
+        lo, hi = len(miss_b), len(miss_a)
+        w = length + lo + hi
+        if w <= n:
+            run = np.convolve(m.astype(np.int64), np.ones(w, np.int64), mode="valid")
+            starts = np.flatnonzero(run == w) + lo
+    else:
+        lo = hi = 0
+    if len(starts) < min_placements:
+        miss_b, miss_a = np.zeros(0, bool), np.zeros(0, bool)
+        starts = places(context)  # the artificial gap with a full context, like a real gap among measured samples
     if len(starts) < min_placements:  # a take with little measured track: any measured sample either side
         starts = places(0)
         before = np.cumsum(m)
@@ -323,6 +344,13 @@ def fill_sigma_mm(x: np.ndarray, measured: np.ndarray, length: int, fill: FillFn
     for s0 in pick:
         xx = np.array(x)
         xx[s0:s0 + length] = np.nan
+        if edge == "start":
+            xx[:s0] = np.nan
+        elif edge == "end":
+            xx[s0 + length:] = np.nan
+        if miss_b.any() or miss_a.any():
+            xx[s0 - lo + np.flatnonzero(miss_b)] = np.nan
+            xx[s0 + length + np.flatnonzero(miss_a)] = np.nan
         try:
             got = fill(xx, int(s0), int(s0) + length)
         except ValueError:
@@ -333,7 +361,18 @@ def fill_sigma_mm(x: np.ndarray, measured: np.ndarray, length: int, fill: FillFn
     if len(sq) < min_placements:
         return out
     ms = np.mean(sq, axis=0)
-    return np.sqrt(0.5 * (ms + ms[::-1]))
+    return np.sqrt(ms if edge or miss_b.any() or miss_a.any() else 0.5 * (ms + ms[::-1]))
+
+
+def gap_surround(ok: np.ndarray, start: int, stop: int,
+                 context: int = SPLINE_CONTEXT) -> tuple[tuple[bool, ...], tuple[bool, ...]]:
+    """Which rows are missing (not ``ok``) in the reach of the fill of the interior gap
+    ``start:stop`` (from the farthest of its ``context`` nearest measured rows before it to the
+    farthest after it), before and after the gap; ``((), ())`` when none is (the usual case)."""
+    before, after = _context_rows(ok, start, stop, context)
+    b = tuple(bool(v) for v in ~ok[before[0]:start])
+    a = tuple(bool(v) for v in ~ok[stop:after[-1] + 1])
+    return ((), ()) if not (any(b) or any(a)) else (b, a)
 
 
 def _pattern(donor: np.ndarray) -> FillFn:
@@ -342,12 +381,15 @@ def _pattern(donor: np.ndarray) -> FillFn:
 
 def _window(donor_of: Callable[[np.ndarray, int, int], np.ndarray]) -> FillFn:
     """The window fill: :func:`pattern_fill` with the gap's own donor (:mod:`wasou_ik.window_fill`),
-    the cubic spline on the samples it leaves NaN."""
+    the cubic spline on the samples it leaves NaN (left NaN at an edge gap: no spline there)."""
     def fill(xx: np.ndarray, a: int, b: int) -> np.ndarray:
         out = pattern_fill(xx, donor_of(xx, a, b), a, b)
         bad = ~np.isfinite(out).all(axis=1)
         if bad.any():
-            out[bad] = spline_fill(xx, a, b)[bad]
+            try:
+                out[bad] = spline_fill(xx, a, b)[bad]
+            except ValueError:  # an edge gap
+                pass
         return out
 
     return fill
@@ -355,22 +397,28 @@ def _window(donor_of: Callable[[np.ndarray, int, int], np.ndarray]) -> FillFn:
 
 def best_interpolant(x: np.ndarray, measured: np.ndarray, length: int,
                      donor: np.ndarray | None = None,
-                     others: dict[str, FillFn] | None = None) -> tuple[str, np.ndarray]:
+                     others: dict[str, FillFn] | None = None, edge: str = "",
+                     surround: tuple[tuple[bool, ...], tuple[bool, ...]] = ((), ())) -> tuple[str, np.ndarray]:
     """The interpolant of :data:`INTERPOLANTS` (or, given the joint's ``donor`` ``(F, 3)``, the
     pattern fill, ``"pattern"``; or one of ``others``, e.g. the window fill of
     :mod:`wasou_ik.window_fill`, ``"window"``) with the smallest cross-validated mean square
     error on gaps of ``length`` frames of this trajectory (:func:`fill_sigma_mm`), and its σ;
-    the cubic spline with σ = NaN when none can be cross-validated."""
+    the cubic spline with σ = NaN when none can be cross-validated. ``edge`` (``"start"`` /
+    ``"end"``): a gap at that end of the take, which only the fills that copy motion can fill (the
+    pattern and ``others``), cross-validated as such (:func:`fill_sigma_mm`); ``("", NaN)`` when none
+    can be. ``surround``: the real gap's neighbouring missing samples (:func:`fill_sigma_mm`)."""
     best: tuple[float, str, np.ndarray] | None = None
-    cands: dict[str, FillFn] = dict(INTERPOLANTS)
+    cands: dict[str, FillFn] = {} if edge else dict(INTERPOLANTS)
     if donor is not None:
         cands[PATTERN] = _pattern(donor)
     cands.update(others or {})
     for kind, fn in cands.items():
-        sig = fill_sigma_mm(x, measured, length, fn)
+        sig = fill_sigma_mm(x, measured, length, fn, edge=edge, surround=surround)
         if np.isfinite(sig).all() and (best is None or float(np.mean(sig**2)) < best[0]):
             best = (float(np.mean(sig**2)), kind, sig)
-    return ("cubic", np.full(length, np.nan)) if best is None else (best[1], best[2])
+    if best is None:
+        return ("" if edge else "cubic"), np.full(length, np.nan)
+    return best[1], best[2]
 
 
 def interpolated(x: np.ndarray, max_frames: int) -> np.ndarray:
@@ -418,16 +466,24 @@ def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.
         if context is not None and limits.spline_max_frames > 0:
             others[WINDOW] = _window(window_donor_fn(context, library.joints, library.joints.index(joint), library,
                                                      SPLINE_CONTEXT, stride=search_stride(take.fps)))
-        cv: dict[tuple[str, int], tuple[str, np.ndarray]] = {}
+        cv: dict[tuple, tuple[str, np.ndarray]] = {}
         for start, stop in find_gaps(ok):
             n = stop - start
             interior = start > 0 and stop < take.n_frames
             kind, sig = "", np.full(n, np.nan)
             if interior and n <= limits.spline_max_frames:  # the best of the interpolants (and the pattern)
-                if (SPLINE, n) not in cv:
-                    cv[SPLINE, n] = best_interpolant(x, measured, n, None if donor is None else donor[:, v], others)
-                kind, sig = cv[SPLINE, n]
-            elif n <= limits.pattern_max_frames and donor is not None:
+                around = gap_surround(ok, start, stop)  # another gap within reach: the CV sees it too
+                if (SPLINE, n, around) not in cv:
+                    cv[SPLINE, n, around] = best_interpolant(x, measured, n, None if donor is None else donor[:, v],
+                                                             others, surround=around)
+                kind, sig = cv[SPLINE, n, around]
+            elif not interior and n <= limits.spline_max_frames and (others or donor is not None):
+                side = "start" if start == 0 else "end"  # the copied-motion fills, cross-validated at this end
+                if (side, n) not in cv:
+                    cv[side, n] = best_interpolant(x, measured, n, None if donor is None else donor[:, v], others,
+                                                   edge=side)
+                kind, sig = cv[side, n]
+            if not kind and n <= limits.pattern_max_frames and donor is not None:
                 if (PATTERN, n) not in cv:
                     cv[PATTERN, n] = (PATTERN, fill_sigma_mm(x, measured, n, _pattern(donor[:, v])))
                 kind, sig = cv[PATTERN, n]
