@@ -181,3 +181,66 @@ def test_heading_stage_learns_the_pelvis_yaw():
     e_turned = np.linalg.norm(turned.predict(test, 60.0).mean_mm - truth, axis=2).mean()
     assert e_turned < 0.3 * e_plain, (e_turned, e_plain)
     assert e_turned < 10.0
+
+
+def _analytic_head_posterior(model, test: np.ndarray, filled_head: np.ndarray, sigma_mm: float):
+    """Second implementation, for the synthetic actor of :func:`_actor` (independent Gaussian body
+    coordinates, one linear constraint): the hidden joints given limbs measured exactly and a head
+    known only as ``filled_head = head + ε``, ``ε ~ N(0, σ²/3 I)``, by Gaussian conditioning on
+    the joint covariance of (φ, ε) written out by hand, and the learned relation's own weights."""
+    n = len(test)
+    # φ = (lw, rw, la, ra, head_z) body coordinates; their prior means and covariance (see _actor)
+    mean = np.array([250, 0, -600, -250, 0, -600, 120, 0, -1550, -120, 0, -1550, 1650.0])
+    sd = np.array([60, 150, 120, 60, 150, 120, 30, 200, 40, 30, 0, 40, 30.0])
+    t = np.eye(13)
+    t[10] = 0.0
+    t[10, [7, 1, 4]] = [1.0, 1.0, -1.0]  # ra_y = la_y + lw_y − rw_y
+    cov_phi = t @ np.diag(sd**2) @ t.T
+    h = np.zeros((13, 3))  # φ_obs = φ + H ε_b: the limbs seen from a head moved by ε, head_z moved by ε_z
+    for k in range(4):
+        h[3 * k:3 * k + 3] = -np.eye(3)
+    h[12, 2] = 1.0
+    s_eps = sigma_mm**2 / 3.0 * np.eye(3)
+    head_col = JOINTS.index("head")
+    obs = np.array(test)
+    obs[:, head_col] = filled_head
+    obs[:, [JOINTS.index(j) for j in HIDDEN]] = np.nan
+    head, rot = model.features.frame(obs)
+    phi_obs = model.features.compute(obs, 60.0, head, rot)
+    cov_obs = cov_phi + h @ s_eps @ h.T
+    eps = (s_eps @ h.T @ np.linalg.solve(cov_obs, (phi_obs - mean).T)).T  # (n, 3) body frame
+    phi_hat = phi_obs - eps @ h.T
+    lin = model.maps.hidden
+    y = lin(phi_hat).reshape(n, len(HIDDEN), 3) - eps[:, None, :]  # relative to the true head's estimate
+    return head[:, None, :] + np.einsum("fik,fpk->fpi", rot, y)
+
+
+def test_conditioning_on_a_filled_head_is_the_gaussian_posterior():
+    """A head known only to σ = 80 mm (a gap fill) and offset by 80 mm: the plain model carries the
+    whole offset into the hidden joints (its origin); conditioned on the fill as a noisy
+    observation it gives the exact linear-Gaussian posterior of a second, hand-written
+    implementation (within 1.5 mm on average: the model's covariance is the suit take's sample
+    covariance; the gap halves with four times the frames), which takes half the offset out. σ = 0 leaves every frame bit for bit as it was."""
+    rng = np.random.default_rng(8)
+    a, b = _relation(rng)
+    model = fit_pose_model(_actor(6000, rng, a, b), 60.0, JOINTS, VISIBLE, "head",
+                           PoseModelSettings(ridges=(1e-6,), lag_sets=((),)))
+    test = _actor(200, rng, a, b)
+    truth = test[:, [JOINTS.index(j) for j in HIDDEN]]
+    offset = np.array([40.0, -40.0, 56.6])  # 80 mm
+    filled = np.array(test)
+    filled[:, JOINTS.index("head")] += offset
+    sigma_in = np.zeros((len(test), len(VISIBLE)))
+    sigma_in[:, VISIBLE.index("head")] = 80.0
+    plain = model.predict(filled, 60.0)
+    cond = model.predict(filled, 60.0, sigma_in)
+    want = _analytic_head_posterior(model, test, filled[:, JOINTS.index("head")], 80.0)
+    diff = np.linalg.norm(cond.mean_mm - want, axis=2)
+    assert diff.mean() < 1.5 and diff.max() < 6.0, (diff.mean(), diff.max())  # 0.64 / 2.3 mm with 4x the frames
+    e_plain = np.linalg.norm(plain.mean_mm - truth, axis=2).mean()
+    e_cond = np.linalg.norm(cond.mean_mm - truth, axis=2).mean()
+    assert e_plain > 75.0 and e_cond < 0.6 * e_plain, (e_plain, e_cond)
+    assert (cond.sigma_mm > plain.sigma_mm).all()  # the remaining uncertainty of the head is added
+    same = model.predict(filled, 60.0, np.zeros_like(sigma_in))
+    np.testing.assert_array_equal(same.mean_mm, plain.mean_mm)
+    np.testing.assert_array_equal(same.sigma_mm, plain.sigma_mm)

@@ -236,11 +236,14 @@ def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = Non
       with the matched suit motion (carried by the kimono's reference joint) and the window fill
       among the cross-validated candidates of the short gaps, and as the fill of the longer ones up to
       ``limits.pattern_max_frames`` (:func:`wasou_ik.gap_filling.fill_gaps`). The reference joint
-      itself is filled by spline only: carried by the matching's rigid map instead, its fill was
-      350-530 mm off on ``cmu_slowwalk`` (the two walks take different paths), and a wrong head
-      misplaces the whole reference pose and every carried pattern; so its gaps up to either limit
-      are filled by spline in the first call (the head moves smoothly), longer ones stay missing
-      (the IK then aligns those frames by the matching's offset, as before).
+      itself is filled in the first call only, never from the matched suit motion: carried by the
+      matching's rigid map instead, its fill was 350-530 mm off on ``cmu_slowwalk`` (the two walks
+      take different paths), and a wrong head misplaces the whole reference pose and every
+      carried pattern; so its interior gaps up to either limit take the interpolants or the
+      window fill, its gaps at either end of the take up to ``spline_max_frames`` the window fill
+      (a head missing from the first frame left the pose model without an origin and the
+      matching without its carrier: +134 % on the slow walk's seed 1 of ``bench_gaps``), longer
+      ones stay missing (the IK then aligns those frames by the matching's offset, as before).
 
     Filled samples are marked in the returned take (:attr:`Take.filled`).
     """
@@ -314,6 +317,8 @@ def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, c
     if align:
         ref = align_to_visible(copy, targets, tuple(rig.joints), tuple(rig.visible), kimono.fps,
                                reference_joint=rig.reference, feet=rig.feet)
+    filled = kimono.select(list(rig.visible)).filled
+    fill_sigma = None if gaps is None or filled is None else gaps.sigma_of(rig.visible)
     prior = None
     if pose_model and rig.hidden:
         from .ik.prior_term import heading_pair, pose_prior
@@ -324,15 +329,24 @@ def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, c
             prior = pose_prior(suit_all.positions, suit_all.fps, kim_vis.positions, kim_vis.fps, ref.positions_mm,
                                targets, tuple(rig.joints), tuple(rig.visible), rig.reference,
                                heading_joints=heading_pair(tuple(rig.joints), tuple(rig.hidden),
-                                                           rig.children(rig.root)))
+                                                           rig.children(rig.root)),
+                               input_sigma_mm=input_sigma_mm(filled, fill_sigma))
         except InputError as exc:  # e.g. a suit take too short to learn from: the matched pose alone
             log.warning("no pose model (%s): the IK uses the matched pose alone", exc)
-    filled = kimono.select(list(rig.visible)).filled
-    fill_sigma = None if gaps is None or filled is None else gaps.sigma_of(rig.visible)
     return IKInput(rig=rig, actor=actor, fk=fk, layout=layout, reference=ref, copy=copy, targets_mm=targets,
                    frames=np.asarray(kimono.frames, dtype=np.int64), fps=float(kimono.fps),
                    filled=filled, filled_sigma_mm=fill_sigma,
                    doubtful=np.asarray(corr.flagged(kimono.frames), bool), prior=prior)
+
+
+def input_sigma_mm(filled: np.ndarray | None, fill_sigma_mm: np.ndarray | None) -> np.ndarray | None:
+    """``(F, V)`` σ of the visible inputs for the pose model: 0 where measured, the fill's σ where
+    filled, ``inf`` where filled without one (too few measured stretches to cross-validate; the IK
+    gives such targets no weight either); ``None`` when nothing is filled."""
+    if filled is None or not np.any(filled):
+        return None
+    sig = np.full(np.shape(filled), np.inf) if fill_sigma_mm is None else np.asarray(fill_sigma_mm, float)
+    return np.where(filled, np.where(np.isfinite(sig), sig, np.inf), 0.0)
 
 
 def posture_weights(rig: Rig, posture_weight: float | None = None) -> PostureWeights:

@@ -349,8 +349,16 @@ class PoseModel:
     cv: tuple[CvScore, ...]
     cv_error_mm: np.ndarray
 
-    def predict(self, positions_mm: np.ndarray, fps: float) -> PosePrediction:
-        """Hidden joints of ``(K, J, 3)`` positions in the model's joint order (hidden columns unread)."""
+    def predict(self, positions_mm: np.ndarray, fps: float,
+                input_sigma_mm: np.ndarray | None = None) -> PosePrediction:
+        """Hidden joints of ``(K, J, 3)`` positions in the model's joint order (hidden columns unread).
+
+        ``input_sigma_mm`` ``(K, V)`` (the visible joints in :attr:`PoseFeatures.visible` order):
+        the σ (3-D RMS, mm) of each visible sample that is an estimate (a gap fill), 0 where it
+        is measured, ``inf`` where it is unknown. Frames with an estimated input are conditioned on
+        it as a noisy observation (:func:`condition_on_estimates`); every other frame's prediction
+        is the plain model's, bit for bit.
+        """
         pos = np.asarray(positions_mm, float)
         if pos.ndim != 3 or pos.shape[1] != len(self.features.joints):
             raise InputError("pose model", "positions",
@@ -365,10 +373,102 @@ class PoseModel:
         nu = _novelty(cKDTree(self.train_z), z, self.neighbours)
         a, b = self.novelty_fit
         sigma = self.sigma_mm[None, :] * np.sqrt(a + b * nu**2)[:, None]
+        if input_sigma_mm is not None:
+            mean, sigma = condition_on_estimates(self, masked, fps, input_sigma_mm, mean, sigma, z)
         bad = ~np.isfinite(mean).all(axis=2) | ~np.isfinite(sigma)
         mean[bad] = np.nan
         sigma = np.where(bad, np.nan, sigma)
         return PosePrediction(hidden=self.hidden, mean_mm=mean, sigma_mm=sigma, novelty=nu)
+
+
+#: Largest input σ (mm) used in the conditioning: an unknown (``inf``) estimate is this uncertain,
+#: i.e. marginalised in effect (a body is ~2000 mm; the cap keeps the normal equations finite).
+UNKNOWN_INPUT_SIGMA_MM = 1e4
+
+#: Offset (mm) of the finite differences of the features and of the body frame in the conditioning.
+_STEP_MM = 1.0
+
+
+def condition_on_estimates(model: PoseModel, positions_mm: np.ndarray, fps: float, input_sigma_mm: np.ndarray,
+                           mean_mm: np.ndarray, sigma_mm: np.ndarray,
+                           z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The hidden joints given visible inputs some of which are estimates (gap fills) with a σ.
+
+    The hidden-joint stage is a linear-Gaussian model: standardised inputs ``z ~ N(0, C)`` with
+    ``C = ZᵀZ/N + λI`` (the ridge's own regularised covariance of the suit take's inputs) and
+    ``y = ȳ + Wᵀz``. An estimated visible joint ``j`` is its true position plus an error ``e_j``,
+    one 3-D offset over its gap, ``e_j ~ N(0, σ_j²/3 · I)``; linearised (finite differences of
+    ``_STEP_MM``), the observed inputs are ``ẑ = z + J e`` and the world prediction
+    ``μ = X_h + R y`` moves by ``K e`` at fixed ``y`` (the head is the origin, the wrists and
+    ankles turn the heading ``R``). Then, exactly for this model,
+
+    .. math::
+
+        P_e = (Σ_e^{-1} + Jᵀ C^{-1} J)^{-1}, \\qquad ê = P_e Jᵀ C^{-1} ẑ, \\qquad
+        μ = μ(ẑ − J ê) − K ê,
+
+    the inputs' errors that the suit take's covariance makes likely (e.g. a filled head that puts
+    every measured limb where this actor's limbs never sit is moved back), and the remaining error
+    adds ``tr(M_h P_e M_hᵀ)`` to ``σ_h²`` with ``M = R Wᵀ J + K``. With ``σ_j = 0`` nothing
+    changes; with ``σ_j → ∞`` the joint's inputs are marginalised. ``input_sigma_mm`` ``(K, V)``
+    (0 = measured, ``inf`` = unknown, capped at :data:`UNKNOWN_INPUT_SIGMA_MM`); the other arrays
+    are :meth:`PoseModel.predict`'s (``mean_mm`` ``(K, H, 3)``, ``sigma_mm`` ``(K, H)``, ``z`` the
+    standardised inputs). Returns the new mean and σ (copies).
+    """
+    feat, maps = model.features, model.maps
+    vis = list(feat.visible)
+    sig_in = np.asarray(input_sigma_mm, float)
+    if sig_in.shape != (len(positions_mm), len(vis)):
+        raise InputError("pose model", "input_sigma_mm", f"expected {(len(positions_mm), len(vis))}, got {sig_in.shape}")
+    sig_in = np.where(np.isnan(sig_in), 0.0, np.minimum(sig_in, UNKNOWN_INPUT_SIGMA_MM))
+    rows = np.flatnonzero((sig_in > 0).any(axis=1) & np.isfinite(mean_mm).all(axis=(1, 2)))
+    mean, sigma = np.array(mean_mm), np.array(sigma_mm)
+    pos = np.asarray(positions_mm, float)
+    if len(rows) == 0:
+        return mean, sigma
+    n_h = len(model.hidden)
+    lin = maps.hidden
+    n_train, dim = model.train_z.shape
+    c = np.einsum("ni,nj->ij", model.train_z, model.train_z) / n_train + model.ridge * np.eye(dim)
+    c_inv = np.linalg.inv(c)
+    # body-frame prediction at the observed inputs, for K (μ's change at fixed y)
+    head, rot0 = feat.frame(pos)
+    phi0 = feat.compute(pos, fps, head, rot0)
+    y_body, rot, _ = _predict_maps(maps, feat, pos, fps, head, rot0, phi0)
+    y_body = y_body.reshape(len(pos), n_h, 3)
+    jac = np.zeros((len(rows), dim, 3 * len(vis)))
+    kmat = np.zeros((len(rows), 3 * n_h, 3 * len(vis)))
+    for v, name in enumerate(vis):
+        col = feat.joints.index(name)
+        for ax in range(3):
+            moved = pos.copy()
+            moved[:, col, ax] += _STEP_MM
+            h2, r02 = feat.frame(moved)
+            p02 = feat.compute(moved, fps, h2, r02)
+            r2 = maps.frames(p02, r02)
+            x2 = _stage_inputs(feat, moved, fps, h2, r2, p02, maps.heading is not None)
+            jac[:, :, 3 * v + ax] = (lin.z(x2)[rows] - z[rows]) / _STEP_MM
+            mu2 = h2[rows, None, :] + np.einsum("fik,fpk->fpi", r2[rows], y_body[rows])
+            mu1 = head[rows, None, :] + np.einsum("fik,fpk->fpi", rot[rows], y_body[rows])
+            kmat[:, :, 3 * v + ax] = ((mu2 - mu1) / _STEP_MM).reshape(len(rows), -1)
+    for i, r in enumerate(rows):
+        est = np.flatnonzero(sig_in[r] > 0)
+        cols = np.concatenate([[3 * v, 3 * v + 1, 3 * v + 2] for v in est])
+        jr = jac[i][:, cols]
+        if not (np.isfinite(jr).all() and np.isfinite(kmat[i][:, cols]).all() and np.isfinite(z[r]).all()):
+            continue
+        prior_prec = np.repeat(3.0 / sig_in[r, est] ** 2, 3)
+        jc = c_inv @ jr
+        p_e = np.linalg.inv(np.diag(prior_prec) + jr.T @ jc)
+        e_hat = p_e @ (jc.T @ z[r])
+        # μ(ẑ − J ê) − K ê, in the body frame then turned into the world
+        dy = -(lin.weights.T @ (jr @ e_hat)).reshape(n_h, 3)
+        mean[r] = mean_mm[r] + (rot[r] @ dy.T).T - (kmat[i][:, cols] @ e_hat).reshape(n_h, 3)
+        wj = (lin.weights.T @ jr).reshape(n_h, 3, -1)
+        m = np.einsum("ik,hkc->hic", rot[r], wj) + kmat[i][:, cols].reshape(n_h, 3, -1)
+        extra = np.einsum("hic,cd,hid->h", m, p_e, m)
+        sigma[r] = np.sqrt(sigma_mm[r] ** 2 + extra)
+    return mean, sigma
 
 
 def fit_pose_model(positions_mm: np.ndarray, fps: float, joints: tuple[str, ...], visible: tuple[str, ...],

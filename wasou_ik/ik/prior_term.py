@@ -45,6 +45,12 @@ the truth:
 A joint or frame without a prediction (a visible joint missing) gets weight 0: the IK of that
 frame is exactly the matched-pose IK.
 
+**Gap-filled inputs.** A filled visible sample is an estimate with its cross-validated σ
+(:mod:`wasou_ik.gap_filling`), not a measurement: the frame's prediction is conditioned on it as
+a noisy observation (:func:`.pose_model.condition_on_estimates`, exact for the linear-Gaussian
+model), which moves a filled head (the body frame's origin) back where the measured limbs say it
+is and adds the inputs' remaining uncertainty to ``σ^{pm}``.
+
 **Output uncertainty.** The reconstructed hidden joint's σ is the product-of-Gaussians fusion of
 the two priors *as the objective weighs them*: the pose model enters ``Q`` with the scale
 ``τ σ^{pm}_h(n)``, so
@@ -184,15 +190,18 @@ def heading_pair(joints: tuple[str, ...], hidden: tuple[str, ...], root_children
 def pose_prior(suit_mm: np.ndarray, suit_fps: float, kimono_mm: np.ndarray, kimono_fps: float,
                reference_mm: np.ndarray, targets_mm: np.ndarray, joints: tuple[str, ...], visible: tuple[str, ...],
                reference: str, heading_joints: tuple[str, str] | None = None,
-               settings: PoseModelSettings | None = None) -> PosePrior:
+               settings: PoseModelSettings | None = None, input_sigma_mm: np.ndarray | None = None) -> PosePrior:
     """Fit the pose model on the suit take and predict every kimono frame (module docstring).
 
     ``suit_mm`` ``(N, J, 3)`` and ``kimono_mm`` ``(K, J, 3)`` in rig order (the kimono's hidden
     columns are never read); ``reference_mm`` ``(K, J, 3)`` the IK's reference poses and
-    ``targets_mm`` ``(K, V, 3)`` the visible targets, for the misfit and the disagreement ``r``.
+    ``targets_mm`` ``(K, V, 3)`` the visible targets, for the misfit and the disagreement ``r``;
+    ``input_sigma_mm`` ``(K, V)`` the σ of visible samples that are estimates (gap fills; 0 =
+    measured, ``inf`` = unknown), on which the prediction is conditioned
+    (:func:`.pose_model.condition_on_estimates`).
     """
     model = fit_pose_model(suit_mm, suit_fps, joints, visible, reference, settings, heading_joints=heading_joints)
-    pred = model.predict(kimono_mm, kimono_fps)
+    pred = model.predict(kimono_mm, kimono_fps, input_sigma_mm)
     vis_cols = [joints.index(j) for j in visible]
     mis = match_misfit_mm(reference_mm, targets_mm, vis_cols, joints.index(reference))
     ref_hidden = np.asarray(reference_mm, float)[:, [joints.index(h) for h in model.hidden]]
