@@ -14,11 +14,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from wasou_ik.auto_map import PLACED, Skeleton, infer_map, name_side
+from wasou_ik.auto_map import PLACED, Skeleton, infer_map
 from wasou_ik.errors import RigMismatchError
 from wasou_ik.io import load_take, read_points
 from wasou_ik.io.bvh import BvhMotion, read_bvh, write_bvh_motion
 from wasou_ik.name_map import load_name_map, strip_namespace
+from wasou_ik.sides import name_side
 
 WALK = "cmu_131/131_01.bvh"
 CHECKED = ("head", "left_wrist", "right_wrist", "left_elbow", "right_elbow", "left_ankle", "right_ankle",

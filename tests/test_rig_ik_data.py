@@ -212,3 +212,52 @@ def test_renamed_rig_with_another_name_order_reconstructs_as_paper25(shared_data
     gap = np.linalg.norm(rec_studio.positions - rec_paper.positions, axis=-1)
     assert np.isfinite(gap).all() and gap.max() <= 0.01
     assert ev_studio.ik.occluded_mpjpe_mm == pytest.approx(ev_paper.ik.occluded_mpjpe_mm, abs=1e-3)
+
+
+#: paper25 joint -> a name that says its side only by a trailing ``L``/``R`` token (``ThighL``):
+#: no ``left``/``Left`` anywhere, so before :mod:`wasou_ik.sides` owned the rule the IK's body
+#: frame found no wrist/ankle pair and no heading pair (cmu_slowwalk: 14.33 mm occluded MPJPE
+#: against paper25's 12.62).
+SUFFIX = {
+    "hip": "Hips", "lower_spine": "Spine", "middle_spine": "Chest", "upper_spine": "UpperChest",
+    "neck": "Neck", "head": "Head", "head_top": "HeadTop",
+    **{f"{side}_{j}": f"{n}{side[0].upper()}" for side in ("left", "right") for j, n in (
+        ("pelvis", "Thigh"), ("knee", "Shin"), ("ankle", "Foot"), ("toe_base", "Toe"), ("toe_end", "ToeTip"),
+        ("clavicle", "Clavicle"), ("shoulder", "UpperArm"), ("elbow", "ForeArm"), ("wrist", "Hand"))},
+}
+#: The same with the side as a ``l_``/``r_`` prefix (``l_thigh``).
+PREFIX = {j: (f"{n[-1].lower()}_{n[:-1].lower()}" if j.startswith(("left_", "right_")) else n.lower())
+          for j, n in SUFFIX.items()}
+
+
+@pytest.fixture(scope="module")
+def slowwalk_paper25(shared_data):
+    paper = load_rig("paper25")
+    suit = load_take(shared_data / "cmu_slowwalk" / "007_04.bvh", rig=paper)
+    second = load_take(shared_data / "cmu_slowwalk" / "007_05.bvh", rig=paper)
+    ev, rec, _ = evaluate_pair(suit, second, paper)
+    return suit, second, ev, rec
+
+
+@pytest.mark.parametrize("rename", [SUFFIX, PREFIX], ids=["ThighL", "l_thigh"])
+def test_rig_naming_its_sides_otherwise_reconstructs_as_paper25(slowwalk_paper25, tmp_path, rename):
+    """cmu_slowwalk 007_04 -> 007_05 on a rig whose joints say their side as ``ThighL`` or
+    ``l_thigh``: every reconstructed joint of every frame within 0.01 mm of paper25's (``ThighL``
+    was 14.33 vs 12.62 mm occluded MPJPE: no left/right pair for the body frame's heading)."""
+    from wasou_ik.sides import lateral_pairs
+
+    suit, second, ev_paper, rec_paper = slowwalk_paper25
+    rig_path = tmp_path / "sides25.toml"
+    rig_path.write_text(_renamed_rig_text(rename=rename), encoding="utf-8")
+    studio = load_rig(rig_path)
+    paper = load_rig("paper25")
+    assert lateral_pairs(studio.joints) == tuple((rename[a], rename[b]) for a, b in lateral_pairs(paper.joints))
+    assert len(lateral_pairs(paper.joints)) == 9
+    s_copy = load_take(_renamed_copy(suit, tmp_path / "suit.npz", "studio25", rename), rig=rig_path)
+    k_copy = load_take(_renamed_copy(second, tmp_path / "second.npz", "studio25", rename), rig=rig_path)
+    ev_studio, rec_studio, _ = evaluate_pair(s_copy, k_copy, studio)
+    assert rec_studio.positions.shape == rec_paper.positions.shape
+    gap = np.linalg.norm(rec_studio.positions - rec_paper.positions, axis=-1)
+    assert np.isfinite(gap).all() and gap.max() <= 0.01
+    assert ev_studio.ik.occluded_mpjpe_mm == pytest.approx(ev_paper.ik.occluded_mpjpe_mm, abs=1e-3)
+    assert ev_studio.warnings == ev_paper.warnings == ()

@@ -23,8 +23,8 @@ leaf and ``S = reach(root)`` the size of the skeleton:
    arms are the two longest (within 25 %), the head branch the longest other.
 5. **Up** ``û = (X_chest − X_pelvis)/‖·‖``; **forward** ``f̂`` = the mean of both feet's
    ankle → toe-tip directions with their ``û`` part removed; the actor's **left** is ``û × f̂``.
-6. **Left and right** of each pair: name tokens first (``L``/``R``, ``Left``/``Right``, ``_l``/``_r``,
-   ``.L``, ``l``/``r`` camel-case prefixes), else the side of ``û × f̂`` the chain starts on.
+6. **Left and right** of each pair: name tokens first (:func:`wasou_ik.sides.name_side`: ``L``/``R``,
+   ``Left``/``Right``, ``_l``/``_r``, ``.L``, ``l``/``r`` camel-case prefixes), else the side of ``û × f̂`` the chain starts on.
 
 Joints along the chains (a chain's coincident joints count as one point, named by the first):
 
@@ -53,13 +53,13 @@ Joints along the chains (a chain's coincident joints count as one point, named b
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import RigMismatchError
 from .name_map import NameMap
+from .sides import name_side
 
 #: The joints :func:`infer_map` places (the paper25 rig's).
 PLACED = ("hip", "right_pelvis", "right_knee", "right_ankle", "right_toe_base", "right_toe_end",
@@ -77,8 +77,6 @@ _HEAD_T = 0.45
 _HEAD_TOP_MIN = 0.6
 _HEAD_TOP_TILT_DEG = 30.0
 
-_TOKEN = re.compile(r"[A-Z]+(?=[A-Z][a-z])|[A-Z]?[a-z]+|[A-Z]+|\d+")
-_LEFT, _RIGHT = {"l", "left", "lft"}, {"r", "right", "rgt", "rt"}
 
 
 @dataclass(frozen=True)
@@ -129,16 +127,6 @@ class InferredMap:
         lines = [f"{j} = {_show(e)}  ({self.reasons.get(j, '')})" for j, e in self.map.joints.items()]
         lines += [f"{k}: {v}" for k, v in self.reasons.items() if k not in self.map.joints]
         return "\n".join(lines)
-
-
-def name_side(name: str) -> int:
-    """``+1`` when a name says left (``LeftArm``, ``J_Bip_L_Hand``, ``thigh_l``, ``Hand.L``,
-    ``lShldr``), ``-1`` when it says right, ``0`` when it says neither."""
-    base = name.split(":")[-1]
-    tokens = [t.lower() for part in re.split(r"[_.\-\s|]+", base) for t in _TOKEN.findall(part)]
-    left = any(t in _LEFT for t in tokens)
-    right = any(t in _RIGHT for t in tokens)
-    return int(left) - int(right)
 
 
 def _show(expr: object) -> str:

@@ -32,6 +32,7 @@ import numpy as np
 from ..data_files import TableKind, read_table, shipped
 from ..errors import InputError
 from ..rig import Rig
+from ..sides import lateral_pairs
 
 
 #: The joint sets every camera export writes (the rig's own first).
@@ -89,13 +90,9 @@ class JointSet:
 
     @property
     def flip_pairs(self) -> tuple[tuple[int, int], ...]:
-        """``(left, right)`` index pairs: joints whose names differ only in ``left_``/``right_``."""
+        """``(left, right)`` index pairs of mirror joints (:func:`wasou_ik.sides.lateral_pairs`)."""
         idx = {n: i for i, n in enumerate(self.names)}
-        out = []
-        for n, i in idx.items():
-            if n.startswith("left_") and "right_" + n[5:] in idx:
-                out.append((i, idx["right_" + n[5:]]))
-        return tuple(out)
+        return tuple((idx[a], idx[b]) for a, b in lateral_pairs(self.names))
 
     def swap(self, name: str) -> str:
         """The mirror joint's name (``""`` when the joint is on the midline)."""

@@ -24,6 +24,7 @@ from pathlib import Path
 
 from ..atomic import atomic_file
 from ..rig import Rig
+from ..sides import LEFT, MIDLINE, RIGHT, name_side
 from .joint_sets import JointSet
 
 _LEFT, _RIGHT, _MID = [0, 255, 0], [255, 128, 0], [51, 153, 255]
@@ -31,12 +32,12 @@ _LOWER = ("hip", "pelvis", "knee", "ankle", "foot", "toe", "root")
 
 
 def _color(name: str) -> list[int]:
-    return list(_LEFT if name.startswith("left_") else _RIGHT if name.startswith("right_") else _MID)
+    return list({LEFT: _LEFT, RIGHT: _RIGHT}.get(name_side(name), _MID))
 
 
 def _link_color(a: str, b: str) -> list[int]:
-    sides = {n.split("_")[0] for n in (a, b)} & {"left", "right"}
-    return _color(f"{sides.pop()}_") if len(sides) == 1 else list(_MID)
+    sides = {name_side(n) for n in (a, b)} - {MIDLINE}
+    return list({LEFT: _LEFT, RIGHT: _RIGHT}[sides.pop()]) if len(sides) == 1 else list(_MID)
 
 
 def keypoint_meta(js: JointSet, rig: Rig) -> dict:

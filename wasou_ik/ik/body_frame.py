@@ -11,7 +11,9 @@ whose columns are the body axes in world coordinates (Z up):
 ``R = [\\hat x\\; \\hat y\\; \\hat z]`` (``\\hat x`` points to the body's left, ``\\hat y`` forward).
 A point ``X`` in the body frame is ``x = Rᵀ (X − X_h)``, and back ``X = X_h + R x``. The heading
 is a yaw only: lean and height stay in the coordinates, so the model sees a crouch as a crouch.
-Frames where a visible joint is missing or the left-right vector is vertical get NaN.
+Frames where a visible joint is missing or the left-right vector is vertical get NaN. Which
+visible joints pair as left and right is told from their names by :func:`wasou_ik.sides.lateral_pairs`
+(``left_wrist``/``right_wrist``, ``HandL``/``HandR``, ``L_Foot``/``R_Foot``, ...).
 """
 
 from __future__ import annotations
@@ -20,23 +22,6 @@ import numpy as np
 
 #: Horizontal length (mm) below which the left-right vector gives no heading.
 MIN_LATERAL_MM = 1e-6
-
-_SIDES = (("left", "right"), ("Left", "Right"), ("LEFT", "RIGHT"))
-
-
-def right_partner(joint: str) -> str | None:
-    """The right-side name of a left-side joint (``left_wrist`` → ``right_wrist``, ``LeftHand`` →
-    ``RightHand``), or ``None`` when ``joint`` names no left side."""
-    for left, right in _SIDES:
-        if left in joint:
-            return joint.replace(left, right, 1)
-    return None
-
-
-def lateral_pairs(joints: tuple[str, ...] | list[str], among: tuple[str, ...] | list[str]) -> list[tuple[str, str]]:
-    """``(left, right)`` pairs of joints both in ``among``, in the order of ``joints``."""
-    pool = set(among)
-    return [(j, r) for j in joints if j in pool and (r := right_partner(j)) is not None and r in pool]
 
 
 def heading_rotations(head_mm: np.ndarray, left_mm: np.ndarray, right_mm: np.ndarray) -> np.ndarray:

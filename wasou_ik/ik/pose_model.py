@@ -80,7 +80,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..errors import InputError
-from .body_frame import heading_rotations, lateral_pairs, to_body, to_body_vectors
+from ..sides import lateral_pairs
+from .body_frame import heading_rotations, to_body, to_body_vectors
 
 
 @dataclass(frozen=True)
@@ -154,7 +155,7 @@ class PoseFeatures:
     lags_s: tuple[float, ...]
 
     def lateral_pairs(self) -> tuple[list[int], list[int]]:
-        """Columns of the visible left-side joints and their right-side partners (:func:`.body_frame.lateral_pairs`)."""
+        """Columns of the visible left-side joints and their right-side partners (:func:`wasou_ik.sides.lateral_pairs`)."""
         pairs = lateral_pairs(self.visible, self.visible)
         return [self.joints.index(a) for a, _ in pairs], [self.joints.index(b) for _, b in pairs]
 

@@ -74,7 +74,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError
-from .body_frame import lateral_pairs
+from ..sides import lateral_pairs
 from .pose_model import PoseModel, PoseModelSettings, fit_pose_model
 
 #: ``τ_0``: the pose model's σ relative to the posture term at disagreement ``r = 1`` (a take's

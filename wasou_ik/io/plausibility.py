@@ -25,6 +25,7 @@ import numpy as np
 
 from ..errors import InputError, UnitError
 from ..rig import Rig
+from ..sides import side_stem
 from .points import SourcePoints
 from ..take import POSITION_LIMIT_MM, Take
 from ..units import FEMUR_RANGE_MM, mm_per_unit, suggest_unit
@@ -103,7 +104,7 @@ def check_bones(take: Take, rig: Rig) -> None:
     for child, b in bone_lengths(take, rig).items():
         if not b.valid_frames or not np.isfinite(b.median_mm):
             continue
-        key = child.removeprefix("left_").removeprefix("right_")
+        key = side_stem(child)
         lo, hi = BONE_RANGES_MM.get(key, (0.0, MAX_BONE_MM))
         if not lo <= b.median_mm <= hi:
             raise InputError(take.source, f"bone {b.parent}->{child}",
