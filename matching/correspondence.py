@@ -243,10 +243,11 @@ class Correspondence:
         return np.interp(np.asarray(kimono_frame, dtype=float), self.kimono_frames.astype(float),
                          self.kimono_to_suit)
 
-    def flagged(self, kimono_frame: int | np.ndarray) -> np.ndarray:
-        """Whether the map at kimono frame number(s) is doubtful (nearest kimono frame; any flag)."""
+    def flagged(self, kimono_frame: int | np.ndarray, kinds: int = 0xFF) -> np.ndarray:
+        """Whether the map at kimono frame number(s) is doubtful (nearest kimono frame; a flag of the
+        bit mask ``kinds``, e.g. :data:`~matching.diagnostics.JUMP`; default any flag)."""
         i = np.clip(np.rint(np.asarray(kimono_frame, float) - self.kimono_frames[0]), 0, len(self.kimono_frames) - 1)
-        return np.asarray(self.flags)[i.astype(np.int64)] != 0
+        return (np.asarray(self.flags)[i.astype(np.int64)] & kinds) != 0
 
     def flag_summary(self) -> FlagSummary:
         """The flagged kimono frames, their ``[start, stop)`` ranges in kimono frame numbers, and

@@ -138,6 +138,27 @@ def test_fill_gaps_limits_methods_and_marks():
     assert sp.summary()["spline_samples"] == 8 and sp.summary()["pattern_samples"] == 0
 
 
+def test_a_gap_across_a_donor_break_is_not_offered_the_pattern():
+    """The donor is the truth except across a jump of the time map (frames 120-130 marked as a break,
+    where the matched suit motion would be discontinuous): the 50-frame gap over the break stays
+    missing (only the pattern may fill it), the 8-frame gap elsewhere still takes the exact fill."""
+    n = 300
+    a = _cubic(n)
+    x = np.array(a)
+    x[10:18] = np.nan
+    x[100:150] = np.nan
+    take = _take({"w": x, "h": a + 100.0})
+    breaks = np.zeros(n, bool)
+    breaks[120:130] = True
+    limits = GapLimits(spline_max_frames=10, pattern_max_frames=60)
+    out = fill_gaps(take, ("w",), limits, a[:, None, :], donor_breaks=breaks)
+    np.testing.assert_allclose(out.take.joint("w")[10:18], a[10:18], atol=1e-8)
+    assert np.isnan(out.take.joint("w")[100:150]).all()
+    assert [g.method for g in out.gaps][1] == "" and out.summary()["missing_samples"] == 50
+    whole = fill_gaps(take, ("w",), limits, a[:, None, :])
+    np.testing.assert_allclose(whole.take.joint("w")[100:150], a[100:150], atol=1e-8)
+
+
 def test_filled_marks_survive_take_operations():
     n = 120
     x = _cubic(n)

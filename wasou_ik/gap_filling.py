@@ -32,7 +32,10 @@ take's rate) against the limits of :class:`GapLimits`:
       x(k) = P_j(k) + S_r(k),
 
   so the fill meets the measurement at both edges (position and trend) and follows the suit's
-  motion in between; an edge gap takes the misfit of its one edge.
+  motion in between; an edge gap takes the misfit of its one edge. Where ``s(k)`` jumps (the
+  matching's ``jump`` flag, more than 0.5 s of suit time skipped) ``P_j`` is discontinuous, and
+  the pattern's σ, cross-validated on other stretches, would not know it: a gap touching such
+  a frame is not offered the pattern (``donor_breaks`` of :func:`fill_gaps`).
 
 Longer gaps, and samples whose donor is missing, stay missing (and the IK solves those frames
 without the joint, flagged ``partial``). Nothing is filled silently: the filled samples are
@@ -432,9 +435,12 @@ def interpolated(x: np.ndarray, max_frames: int) -> np.ndarray:
 
 
 def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.ndarray | None = None,
-              library: "MotionLibrary | None" = None) -> GapFill:
+              library: "MotionLibrary | None" = None, donor_breaks: np.ndarray | None = None) -> GapFill:
     """Fill the gaps of ``joints`` in ``take`` (module docstring); ``donor`` ``(F, len(joints), 3)``
     is the pattern for every frame (:func:`matched_suit_donor`), ``None`` = spline only;
+    ``donor_breaks`` ``(F,)`` marks the frames where the donor is not one continuous motion (the
+    matching's time map jumps there): a gap that touches one is not offered the pattern (its
+    cross-validation elsewhere would not see the break, and its σ would be a guess);
     ``library`` (:class:`wasou_ik.window_fill.MotionLibrary`, its joints a superset of ``joints``,
     every one in ``take``) adds the window fill of :mod:`wasou_ik.window_fill` to the candidates
     of the short gaps.
@@ -471,19 +477,19 @@ def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.
             n = stop - start
             interior = start > 0 and stop < take.n_frames
             kind, sig = "", np.full(n, np.nan)
+            broken = donor_breaks is not None and bool(np.any(donor_breaks[start:stop]))
+            d_v = None if donor is None or broken else donor[:, v]
             if interior and n <= limits.spline_max_frames:  # the best of the interpolants (and the pattern)
                 around = gap_surround(ok, start, stop)  # another gap within reach: the CV sees it too
-                if (SPLINE, n, around) not in cv:
-                    cv[SPLINE, n, around] = best_interpolant(x, measured, n, None if donor is None else donor[:, v],
-                                                             others, surround=around)
-                kind, sig = cv[SPLINE, n, around]
-            elif not interior and n <= limits.spline_max_frames and (others or donor is not None):
+                if (SPLINE, n, around, d_v is None) not in cv:
+                    cv[SPLINE, n, around, d_v is None] = best_interpolant(x, measured, n, d_v, others, surround=around)
+                kind, sig = cv[SPLINE, n, around, d_v is None]
+            elif not interior and n <= limits.spline_max_frames and (others or d_v is not None):
                 side = "start" if start == 0 else "end"  # the copied-motion fills, cross-validated at this end
-                if (side, n) not in cv:
-                    cv[side, n] = best_interpolant(x, measured, n, None if donor is None else donor[:, v], others,
-                                                   edge=side)
-                kind, sig = cv[side, n]
-            if not kind and n <= limits.pattern_max_frames and donor is not None:
+                if (side, n, d_v is None) not in cv:
+                    cv[side, n, d_v is None] = best_interpolant(x, measured, n, d_v, others, edge=side)
+                kind, sig = cv[side, n, d_v is None]
+            if not kind and n <= limits.pattern_max_frames and d_v is not None:
                 if (PATTERN, n) not in cv:
                     cv[PATTERN, n] = (PATTERN, fill_sigma_mm(x, measured, n, _pattern(donor[:, v])))
                 kind, sig = cv[PATTERN, n]

@@ -252,6 +252,7 @@ def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = Non
     from .gap_filling import merge_sigma as _merge_sigma
     from .gap_filling import fill_gaps as _fill
     from .gap_filling import matched_suit_donor
+    from matching.diagnostics import JUMP
     from dataclasses import replace
 
     from .window_fill import MotionLibrary
@@ -280,7 +281,10 @@ def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = Non
         undo = np.zeros_like(fill)
         undo[:, cols] = fill[:, cols]
         pos[undo] = np.nan
-        out = _fill(replace(kimono, positions=pos, filled=fill & ~undo), others, limits, donor, library=library)
+        # where the time map jumps (> 0.5 s of suit time skipped) the matched suit motion is no pattern
+        breaks = corr.flagged(kimono.frames, JUMP)
+        out = _fill(replace(kimono, positions=pos, filled=fill & ~undo), others, limits, donor, library=library,
+                    donor_breaks=breaks)
     if out.gaps:
         s = out.summary()
         log.info("%s: gap filling: %d spline, %d pattern and %d window samples filled, %d left missing (longest gap "
