@@ -253,14 +253,16 @@ def build_pinocchio_model(text: str, source: str = "urdf", tree: UrdfTree | None
     instead (:func:`rig_joint_order`; their names restored afterwards): a renamed rig gets the same
     ``q`` layout, and so the same arithmetic, as the original.
     """
-    if tree is not None and rig is not None:
-        text = _with_ordered_joint_names(text, rig_joint_order(tree, rig))
+    renamed = {} if tree is None or rig is None else {
+        j: f"{k:05d}.{j}" for k, j in enumerate(rig_joint_order(tree, rig))}  # names that sort in rig order
+    if renamed:
+        text = _with_joint_names(text, renamed)
     try:
         model = pin.buildModelFromXML(text, pin.JointModelFreeFlyer())
     except (RuntimeError, ValueError) as exc:
         raise InputError(source, "urdf", f"Pinocchio cannot build a model: {exc}") from None
-    if tree is not None and rig is not None:
-        original = {_ordered_name(k, j): j for k, j in enumerate(rig_joint_order(tree, rig))}
+    if renamed:
+        original = {v: k for k, v in renamed.items()}
         for jid in range(model.njoints):
             model.names[jid] = original.get(model.names[jid], model.names[jid])
         for frame in model.frames:
@@ -296,13 +298,8 @@ def _topological(root: str, below: dict[str, list[str]]) -> list[str]:
     return out
 
 
-def _ordered_name(rank: int, name: str) -> str:
-    return f"{rank:05d}.{name}"
-
-
-def _with_ordered_joint_names(text: str, order: tuple[str, ...]) -> str:
-    """``text`` with every joint renamed so that the names sort in ``order`` (mimic references too)."""
-    new = {j: _ordered_name(k, j) for k, j in enumerate(order)}
+def _with_joint_names(text: str, new: dict[str, str]) -> str:
+    """``text`` with every joint renamed by ``new`` (mimic references too)."""
     root = ET.fromstring(text)  # already checked by parse_urdf (no DOCTYPE/entities)
     for el in root.findall("joint"):
         el.set("name", new[el.get("name")])
