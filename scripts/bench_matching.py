@@ -296,7 +296,8 @@ def pairs_table() -> None:
     print(f"{'pair':20} {'frames':>6} {'yaw':>6} {'med':>6} {'p95':>6} {'far %':>7} {'flagged %':>9} "
           f"{'others fl. %':>12} {'unmatched %':>11} {'flagged %':>9} {'worse %':>7} {'flagged %':>9} "
           f"{'others fl. %':>12}  {'map':>5} " + " ".join(f"{k:>6}" for k in PLACEMENTS)
-          + f" {'vis map':>7}  {'world/shape far from head %':>27}  flags (plateau/jump/low conf./disagree)")
+          + f" {'vis map':>7}  {'world/shape far from head %':>27}  flags (plateau/jump/low conf./disagree)"
+          + "  oracle held % / span %")
     tot = {k: 0 for k in ("far", "far_fl", "near", "near_fl", "worse", "worse_fl", "nw", "nw_fl")}
     for name, (sp, kp) in PAIRS.items():
         suit = load_side(shared_data() / sp, rig)  # as evaluate reads them (a leading T-pose dropped)
@@ -336,7 +337,8 @@ def pairs_table() -> None:
               f"{pct(a.worse_flagged):>9} {pct(a.not_worse_flagged):>12}  {a.copy_mm:5.0f} "
               + " ".join(f"{e:6.0f}" for e in copies) + f" {vis_copy:7.0f}  "
               + f"{'/'.join(f'{x:.0f}' for x in apart):>27}  "
-              f"{k['plateau']}/{k['jump']}/{k['low_confidence']}/{k.get('disagree', 0)}", flush=True)
+              f"{k['plateau']}/{k['jump']}/{k['low_confidence']}/{k.get('disagree', 0)}"
+              f"  {pct(a.oracle_held_fraction)} / {pct(a.oracle_span_fraction)}", flush=True)
     sh = lambda a, b: f"{100 * tot[a] / max(tot[b], 1):.1f}"  # noqa: E731
     print(f"{'all five (pooled)':20} {'':6} {'':6} {'':6} {'':6} {'':7} {sh('far_fl', 'far'):>9} {sh('near_fl', 'near'):>12} "
           f"{'':11} {'':9} {'':7} {sh('worse_fl', 'worse'):>9} {sh('nw_fl', 'nw'):>12}")

@@ -19,7 +19,7 @@ from matching.posture_map import posture_map
 from matching.shape_map import shape_distance, shape_pairs
 from matching.warp import smooth_warp, warp_take
 from matching_data import RATE, VISIBLE
-from wasou_ik.evaluation.match_oracle import Placement, copy_error, oracle, oracle_agreement
+from wasou_ik.evaluation.match_oracle import Placement, agreement, copy_error, held_runs, oracle, oracle_agreement
 
 
 @lru_cache(maxsize=4)
@@ -126,3 +126,40 @@ def test_copy_error_is_zero_for_the_true_map_and_grows_off_it(shared_data):
     assert copy_error(suit, kim, t, hid, pl).max() < 1e-4  # the table's Gram form rounds at ~1e-6 mm
     assert copy_error(suit, kim, t + 15.0, hid, pl)[:-15].mean() > 20.0
     assert copy_error(suit, kim, t, hid, Placement("head", 2, 0.0, reference=joints.index("head"))).mean() > 20.0
+
+
+def test_held_runs_marks_only_holds_longer_than_half_a_second():
+    """Known answer: 100 frames on one suit moment, then 1 frame per frame, then a 20-frame hold (0.33 s)."""
+    tau = np.concatenate([np.zeros(100), np.arange(1.0, 201.0), np.full(20, 200.0), np.arange(201.0, 301.0)])
+    held = held_runs(tau, RATE)  # W = round(0.5 * 59.94) = 30 frames
+    assert held[:100].all() and not held[100:].any()
+    # a map running at 0.4 suit frames per frame is below the plateau rule's half pace: held all along
+    assert held_runs(np.arange(200) * 0.4, RATE).all()
+    assert not held_runs(np.arange(200) * 0.6, RATE).any()
+
+
+def test_oracle_parks_on_a_copy_of_small_amplitude(shared_data):
+    """The oracle (a DTW with no step cost) holds one suit moment on a copy of the act made small.
+
+    The second take is the suit walk at a known ±20 % warp, its joints moved towards the take's
+    mean head-relative posture: at 50 % of the amplitude the oracle follows the warp, at 20 % it
+    holds one suit pose for the whole take (that pose fits the small copy better on average than
+    the true moments do), although the timing is the suit's. ``oracle_held_fraction`` says so."""
+    suit, joints = _all_joints(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
+    h = joints.index("head")
+    w = smooth_warp(len(suit), amplitude=0.2, period=150.0, phase=0.5)
+    kim = warp_take(suit, w, noise_mm=2.0, drop=0.0, rng=np.random.default_rng(0))
+    rel = kim - kim[:, h:h + 1]
+    mean = rel.mean(axis=0)
+    pl = Placement("head", 2, 0.0, reference=h)
+    none = np.zeros(len(w), bool)
+    for f, held_at_least, held_at_most, span_range in ((1.0, 0.0, 0.0, (0.9, 1.0)), (0.5, 0.0, 0.0, (0.9, 1.0)),
+                                                       (0.2, 0.95, 1.0, (0.0, 0.05))):
+        orc = oracle(suit, kim[:, h:h + 1] + mean + f * (rel - mean), placement=pl)
+        a = agreement(w, orc, none, RATE)
+        assert held_at_least <= a.oracle_held_fraction <= held_at_most, f
+        assert span_range[0] <= a.oracle_span_fraction <= span_range[1], f
+        if f == 0.2:  # the true warp is far from the parked oracle on most frames
+            assert a.far_fraction > 0.5
+        else:
+            assert np.median(np.abs(orc.tau - w)) <= 2.0

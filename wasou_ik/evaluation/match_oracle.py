@@ -40,6 +40,17 @@ oracle's): on the dance pair every whole-body DTW gives a worse occluded MPJPE t
 map (the mean over joints is dominated by the legs, which the IK fixes from the visible ankles,
 while the matching's map has the torso right); see the README.
 
+**The oracle can park.** A DTW with no step cost may hold one suit moment while the second take
+moves on, when that one suit pose fits the second take's poses better on average than following
+them does (a near-neutral pose of a different-looking performance: the mean-pose effect). The
+oracle then is not a time map but a best single prior pose, and "0.5 s off the oracle" measures
+agreement with that pose. :func:`held_runs` marks such frames: the oracle's map advances by less
+than half a suit frame per frame (the plateau rule of :mod:`matching.diagnostics`) in a run longer
+than 0.5 s (the issue's time scale; no tuned value). ``OracleAgreement.oracle_held_fraction``
+(the share of such frames) and ``oracle_span_fraction`` (the share of the suit take the oracle's
+map spans) report it beside every agreement figure; on the shared walk, sword and dance pairs the
+oracle holds on most frames (``scripts/bench_matching.py --case pairs``, README).
+
 It knows the truth, so it is evaluation code, never part of the method. Its figures
 (:func:`oracle_agreement`) are ``|τ − τ_oracle|`` in frames at the matching rate.
 """
@@ -51,6 +62,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from matching.alignment import turn
+from matching.diagnostics import flag_ranges
 from matching.invariant import dtw_rows
 from matching.posture_map import mean_distance, posture_distance, relative
 from matching.rate import PAPER_RATE
@@ -114,12 +126,14 @@ class Placement:
 @dataclass(frozen=True)
 class OracleMap:
     """``tau`` ``(K,)`` fractional suit row of every second-take row; ``fit_mm`` ``(K,)`` the whole-body shape
-    distance there; ``unmatched`` ``(K,)`` bool, frames without a counterpart; ``cost`` the ``(K, N)`` table."""
+    distance there; ``unmatched`` ``(K,)`` bool, frames without a counterpart; ``cost`` the ``(K, N)`` table;
+    ``held`` ``(K,)`` bool, frames where the oracle holds one suit moment for more than 0.5 s (:func:`held_runs`)."""
 
     tau: np.ndarray
     fit_mm: np.ndarray
     unmatched: np.ndarray
     cost: np.ndarray
+    held: np.ndarray | None = None
 
     def fit_at(self, tau: np.ndarray) -> np.ndarray:
         """Whole-body shape distance of every second-take frame to the suit frame nearest ``tau`` (rows)."""
@@ -144,7 +158,28 @@ def oracle(suit: np.ndarray, second: np.ndarray, up: int = 2, rate: float = PAPE
     held[1:] |= step < 0.5
     held[:-1] |= step < 0.5
     unmatched = (fit > med + OUTLIER_MADS * MAD_SIGMA * mad) & ((fit > change) | held)
-    return OracleMap(tau, fit, unmatched, cost)
+    return OracleMap(tau, fit, unmatched, cost, held_runs(tau, rate))
+
+
+def held_runs(tau: np.ndarray, rate: float, far_s: float = FAR_S) -> np.ndarray:
+    """``(K,)`` bool: frames in a run of more than ``far_s · rate`` frames over which the map ``tau``
+    (suit rows per second-take row) advances by less than half a suit frame per frame.
+
+    A frame ``k`` is slow when ``τ(k) − τ(k − 1) < 1/2`` or ``τ(k + 1) − τ(k) < 1/2`` (the oracle's
+    and the plateau flag's rule); a run of slow frames longer than ``W = far_s · rate`` is a hold:
+    the suit time stands still for more than 0.5 s."""
+    t = np.asarray(tau, float)
+    slow = np.zeros(t.shape, bool)
+    if t.size > 1:
+        step = np.diff(t)
+        slow[1:] |= step < 0.5
+        slow[:-1] |= step < 0.5
+    W = max(1, int(round(far_s * rate)))
+    out = np.zeros(t.shape, bool)
+    for a, b in flag_ranges(slow):
+        if b - a > W:
+            out[a:b] = True
+    return out
 
 
 def oracle_map(suit: np.ndarray, second: np.ndarray, up: int = 2, placement: Placement | None = None) -> np.ndarray:
@@ -182,6 +217,12 @@ class OracleAgreement:
         walk). ``nan`` when not measured.
     worse_flagged, not_worse_flagged:
         Share of those frames flagged, and of the others (neither far-and-worse nor unmatched).
+    oracle_held_fraction:
+        Share of the second take's frames on which the oracle itself holds one suit moment for more
+        than 0.5 s (:func:`held_runs`; ``nan`` when not measured). Near 1 the oracle is a single
+        prior pose, not a time map, and the far figures above say little about the matching.
+    oracle_span_fraction:
+        ``(max τ_oracle − min τ_oracle) / (N − 1)``: the share of the suit take the oracle's map spans.
     """
 
     median_frames: float
@@ -197,6 +238,8 @@ class OracleAgreement:
     worse_fraction: float = float("nan")
     worse_flagged: float = float("nan")
     not_worse_flagged: float = float("nan")
+    oracle_held_fraction: float = float("nan")
+    oracle_span_fraction: float = float("nan")
 
     def as_dict(self) -> dict[str, float]:
         """Plain numbers for JSON."""
@@ -206,7 +249,8 @@ class OracleAgreement:
                 "unmatched_flagged": self.unmatched_flagged, "excess_mm": self.excess_mm,
                 "copy_mm": self.copy_mm, "oracle_copy_mm": self.oracle_copy_mm,
                 "worse_fraction": self.worse_fraction, "worse_flagged": self.worse_flagged,
-                "not_worse_flagged": self.not_worse_flagged}
+                "not_worse_flagged": self.not_worse_flagged, "oracle_held_fraction": self.oracle_held_fraction,
+                "oracle_span_fraction": self.oracle_span_fraction}
 
 
 def _share(mask: np.ndarray, of: np.ndarray) -> float:
@@ -252,6 +296,10 @@ def agreement(tau: np.ndarray, orc: OracleMap, flagged: np.ndarray, rate: float,
     ``copy`` (:func:`copy_table`) also the copy errors and the far-and-worse share."""
     excess = float(np.median(orc.fit_at(tau) - orc.fit_mm))
     a = oracle_agreement(tau, orc.tau, flagged, rate, unmatched=orc.unmatched, excess_mm=excess)
+    held = held_runs(orc.tau, rate) if orc.held is None else orc.held
+    n = orc.cost.shape[1]
+    a = replace(a, oracle_held_fraction=float(held.mean()) if held.size else float("nan"),
+                oracle_span_fraction=float((orc.tau.max() - orc.tau.min()) / (n - 1)) if n > 1 and orc.tau.size else float("nan"))
     if copy is None:
         return a
     e_map, e_orc = _at(copy, tau), _at(copy, orc.tau)
