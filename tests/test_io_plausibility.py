@@ -62,7 +62,8 @@ def test_femur_check_and_unit_suggestion():
     assert femur_median_mm(take) == pytest.approx(420.0)
     check_unit(take, "mm")  # plausible: no error
     metres = replace(take, positions=take.positions / 1000.0)  # numbers in m declared as mm
-    with pytest.raises(UnitError, match=r"femur \(pelvis->knee\) median is 0\.42 mm, outside the plausible 250-650 mm; "
+    with pytest.raises(UnitError, match=r"femur \(left_pelvis->left_knee, right_pelvis->right_knee\) median is "
+                                        r"0\.42 mm, outside the plausible 250-650 mm; "
                                         r"the file is probably in m \(pass unit=m\)"):
         check_unit(metres, "mm")
     inches = replace(take, positions=take.positions / 25.4 * 10.0)  # inches read as cm

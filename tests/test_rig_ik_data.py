@@ -239,20 +239,32 @@ def slowwalk_paper25(shared_data):
     return suit, second, ev, rec
 
 
-@pytest.mark.parametrize("rename", [SUFFIX, PREFIX], ids=["ThighL", "l_thigh"])
-def test_rig_naming_its_sides_otherwise_reconstructs_as_paper25(slowwalk_paper25, tmp_path, rename):
+#: The same with no side in the names at all (``Thigh1``/``Thigh2``): only a ``[sides]`` table can
+#: tell the rig's left from its right (:data:`NUMBERED_SIDES`); without it the name rule pairs
+#: nothing and the IK has no body frame for its pose model.
+NUMBERED = {j: (n[:-1] + ("1" if n[-1] == "L" else "2") if j.startswith(("left_", "right_")) else n)
+            for j, n in SUFFIX.items()}
+NUMBERED_SIDES = "\n[sides]\n" + "".join(f'{NUMBERED[f"left_{j}"]} = "{NUMBERED[f"right_{j}"]}"\n' for j in (
+    "pelvis", "knee", "ankle", "toe_base", "toe_end", "clavicle", "shoulder", "elbow", "wrist"))
+
+
+@pytest.mark.parametrize("rename,sides", [(SUFFIX, ""), (PREFIX, ""), (NUMBERED, NUMBERED_SIDES)],
+                         ids=["ThighL", "l_thigh", "Thigh1+[sides]"])
+def test_rig_naming_its_sides_otherwise_reconstructs_as_paper25(slowwalk_paper25, tmp_path, rename, sides):
     """cmu_slowwalk 007_04 -> 007_05 on a rig whose joints say their side as ``ThighL`` or
-    ``l_thigh``: every reconstructed joint of every frame within 0.01 mm of paper25's (``ThighL``
-    was 14.33 vs 12.62 mm occluded MPJPE: no left/right pair for the body frame's heading)."""
+    ``l_thigh``, or not at all (``Thigh1``) with a ``[sides]`` table: every reconstructed joint of
+    every frame within 0.01 mm of paper25's (``ThighL`` was 14.33 vs 12.62 mm occluded MPJPE: no
+    left/right pair for the body frame's heading)."""
     from wasou_ik.sides import lateral_pairs
 
     suit, second, ev_paper, rec_paper = slowwalk_paper25
     rig_path = tmp_path / "sides25.toml"
-    rig_path.write_text(_renamed_rig_text(rename=rename), encoding="utf-8")
+    rig_path.write_text(_renamed_rig_text(rename=rename) + sides, encoding="utf-8")
     studio = load_rig(rig_path)
     paper = load_rig("paper25")
-    assert lateral_pairs(studio.joints) == tuple((rename[a], rename[b]) for a, b in lateral_pairs(paper.joints))
-    assert len(lateral_pairs(paper.joints)) == 9
+    assert studio.lateral_pairs() == tuple((rename[a], rename[b]) for a, b in paper.lateral_pairs())
+    assert paper.lateral_pairs() == lateral_pairs(paper.joints) and len(paper.lateral_pairs()) == 9
+    assert bool(sides) == (lateral_pairs(studio.joints) == ())  # the names alone pair nothing here
     s_copy = load_take(_renamed_copy(suit, tmp_path / "suit.npz", "studio25", rename), rig=rig_path)
     k_copy = load_take(_renamed_copy(second, tmp_path / "second.npz", "studio25", rename), rig=rig_path)
     ev_studio, rec_studio, _ = evaluate_pair(s_copy, k_copy, studio)

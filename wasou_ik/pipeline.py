@@ -46,6 +46,7 @@ from .config import CameraSection, TakeConfig, load_config
 from .errors import InputError, WasouError
 from .progress import Progress
 from .rig import Rig, load_rig
+from .roles import body_roles
 from .take import Take
 
 if TYPE_CHECKING:
@@ -375,7 +376,8 @@ def build_summary(cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: Act
         "kimono": {"source": kimono.source,
                    "frames": [int(kimono.first_frame), int(kimono.first_frame + kimono.n_frames)]},
         "visible_joints": list(rig.visible),
-        "warnings": [w for w in (rig.ik_defaults_warning(), suit.map_warning(), kimono.map_warning(),
+        "warnings": [w for w in (rig.ik_defaults_warning(), body_roles(rig).warning(), suit.map_warning(),
+                                 kimono.map_warning(),
                                  corr.flag_summary().warning()) if w],
         "actor": {"urdf": actor_source, "bone_length_mm": actor.bone_lengths_mm()},
         "suit_fit": _fit_summary(suit_fit),
@@ -589,7 +591,7 @@ def write_outputs(folder: Path, cfg: TakeConfig, rig: Rig, prepared: PreparedTak
 
     figures = correspondence_figures(folder / "figures", prepared, corr)
     html = build_report(rec, summary, figures, overlay_pngs, edges=rig.edges, hidden=rig.hidden, truth_mm=truth,
-                        suit_mm=copy_pos, match_flags=match_flag_masks(corr, rec.frames))
+                        suit_mm=copy_pos, match_flags=match_flag_masks(corr, rec.frames), rig=rig)
     with atomic_file(folder / "report.html") as p:
         p.write_text(html, encoding="utf-8")
     with atomic_file(folder / "summary.json") as p:

@@ -16,7 +16,10 @@ function of plain arrays so it can be tested and reused:
   the reconstruction's mean per-joint σ; the worst frames are marked and the frames the matching
   or the IK flagged are shaded.
 - :func:`stick_figure`: a worst frame drawn as stick figures (suit pose at the matched time,
-  reconstruction, truth) from the front and from the side of the body.
+  reconstruction, truth) from the front and from the side of the body. The body's lateral axis is
+  the horizontal part of ``X_l − X_r`` for the first pair across the body that the frame has: the
+  shoulders, else the hip sockets, found from the rig by their roles
+  (:meth:`wasou_ik.roles.BodyRoles.across`), never by name; world X without one.
 
 A technician reads the page top to bottom: the summary (each headline figure with what counts as
 good), then *where the take is bad* (the per-frame plot, the worst frames as a table and
@@ -41,6 +44,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from .ik.result import Reconstruction
+    from .rig import Rig
 
 _PNG_META = {"Software": None}
 
@@ -198,11 +202,17 @@ def worst_frames(score: np.ndarray, count: int, min_gap: int) -> list[int]:
     return out
 
 
-def _body_axes(x: np.ndarray, joints: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
-    """Horizontal lateral (to the body's left) and forward unit vectors of a pose (Z up)."""
+def _body_axes(x: np.ndarray, joints: Sequence[str],
+               across: Sequence[tuple[str, str]]) -> tuple[np.ndarray, np.ndarray]:
+    """Horizontal lateral (to the body's left) and forward unit vectors of a pose (Z up).
+
+    The lateral vector is ``(X_l − X_r)`` with its Z part removed, normalised, for the first
+    ``(left, right)`` pair of ``across`` present and finite in ``x`` (``(J, 3)`` mm named
+    ``joints``), else world X; forward is ``lateral × e_z``.
+    """
     idx = {j: i for i, j in enumerate(joints)}
     lat = np.array([1.0, 0.0, 0.0])
-    for a, b in (("left_shoulder", "right_shoulder"), ("left_pelvis", "right_pelvis")):
+    for a, b in across:
         if a in idx and b in idx:
             v = x[idx[a]] - x[idx[b]]
             v[2] = 0.0
@@ -214,18 +224,20 @@ def _body_axes(x: np.ndarray, joints: Sequence[str]) -> tuple[np.ndarray, np.nda
 
 
 def stick_figure(title: str, layers: Sequence[tuple[np.ndarray, str, str, str]], joints: Sequence[str],
-                 edges: Sequence[tuple[int, int]]) -> bytes:
+                 edges: Sequence[tuple[int, int]], across: Sequence[tuple[str, str]] = ()) -> bytes:
     """One frame as stick figures, front and side views of the body (the first layer's facing).
 
     ``layers`` are ``(positions (J, 3) mm, colour, line style, label)``; all views share the
-    first layer's root as origin and one scale (mm).
+    first layer's root as origin and one scale (mm). ``across``: ``(left, right)`` joint pairs
+    giving the body's lateral axis, tried in order (:func:`_body_axes`; the rig's
+    :meth:`wasou_ik.roles.BodyRoles.across`).
     """
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(6.4, 3.9), dpi=90)
     axes = [fig.add_subplot(1, 2, k + 1) for k in range(2)]
     ref = np.asarray(layers[0][0], float)
-    lat, fwd = _body_axes(ref, joints)
+    lat, fwd = _body_axes(ref, joints, across)
     origin = np.nanmean(ref, axis=0)
     for ax, (axis, name) in zip(axes, ((-lat, "front view (body's right to the left)"), (fwd, "side view (facing right)"))):
         for pos, colour, style, label in layers:
@@ -438,8 +450,11 @@ def _mean_joint_error(a: np.ndarray, b: np.ndarray, cols: Sequence[int]) -> np.n
 def bad_frame_sections(rec: Reconstruction, edges: Sequence[tuple[int, int]], hidden: Sequence[str], *,
                        truth_mm: np.ndarray | None = None, suit_mm: np.ndarray | None = None,
                        match_flags: dict[str, np.ndarray] | None = None, pictures: int = 3,
-                       listed: int = 8) -> list[ReportSection]:
+                       listed: int = 8, rig: Rig | None = None) -> list[ReportSection]:
     """*Where the take is bad*: the per-frame plot, the worst frames as a table and as pictures.
+
+    ``rig`` (default :data:`wasou_ik.rig.DEFAULT_RIG`) is the reconstruction's rig: the pictures
+    face the body by its shoulders or hip sockets (:meth:`wasou_ik.roles.BodyRoles.across`).
 
     The score of a frame is its hidden joints' mean error against ``truth_mm`` (the reconstruction's
     frames, ``(F, J, 3)``) when given, otherwise the hidden joints' mean σ (``rec.sigma_mm``), otherwise the
@@ -497,6 +512,10 @@ def bad_frame_sections(rec: Reconstruction, edges: Sequence[tuple[int, int]], hi
         f = [k for k, v in flags.items() if v[i]]
         rows.append((str(int(frames[i])), f"{score[i]:.1f}") + ((f"{baseline[i]:.1f}",) if baseline is not None else ())
                     + (status_names[i], ", ".join(f) or "none"))
+    from .rig import load_rig
+    from .roles import body_roles
+
+    across = body_roles(rig or load_rig()).across()
     pics = []
     for i in worst[:pictures]:
         layers = [(pos[i], "tab:red", "-", "reconstruction")]
@@ -505,7 +524,7 @@ def bad_frame_sections(rec: Reconstruction, edges: Sequence[tuple[int, int]], hi
         if truth_mm is not None:
             layers.append((np.asarray(truth_mm)[i], "black", "--", "truth"))
         caption = f"kimono frame {int(frames[i])}: {what} {score[i]:.1f} mm"
-        pics.append((caption, stick_figure(caption, layers, rec.joints, edges)))
+        pics.append((caption, stick_figure(caption, layers, rec.joints, edges, across)))
     sections.append(ReportSection(f"Worst {len(worst)} frames",
                                   f"The frames with the highest {what}, at least half a second apart, worst first; "
                                   f"the first {len(pics)} drawn below (red reconstruction, green the suit pose at the "
@@ -517,15 +536,15 @@ def bad_frame_sections(rec: Reconstruction, edges: Sequence[tuple[int, int]], hi
 def build_report(rec: Reconstruction, summary: dict, figures: Sequence[ReportSection] = (),
                  overlay_pngs: Sequence[tuple[str, bytes]] = (), *, edges: Sequence[tuple[int, int]] = (),
                  hidden: Sequence[str] = (), truth_mm: np.ndarray | None = None, suit_mm: np.ndarray | None = None,
-                 match_flags: dict[str, np.ndarray] | None = None) -> str:
+                 match_flags: dict[str, np.ndarray] | None = None, rig: Rig | None = None) -> str:
     """The run's HTML page: the summary table, *where the take is bad* (:func:`bad_frame_sections`,
-    when ``edges`` are given), the pre-drawn ``figures`` (the correspondence and time map sections),
-    the IK figures drawn from ``rec`` (a :class:`wasou_ik.ik.Reconstruction`), the ground-truth
-    comparison from ``summary`` and the overlays."""
+    when ``edges`` are given; ``rig`` the reconstruction's rig), the pre-drawn ``figures`` (the
+    correspondence and time map sections), the IK figures drawn from ``rec`` (a
+    :class:`wasou_ik.ik.Reconstruction`), the ground-truth comparison from ``summary`` and the overlays."""
     sections: list[ReportSection] = []
     if edges:
         sections += bad_frame_sections(rec, edges, hidden, truth_mm=truth_mm, suit_mm=suit_mm,
-                                       match_flags=match_flags)
+                                       match_flags=match_flags, rig=rig)
     sections += list(figures)
     frames = np.asarray(rec.frames)
     sections.append(ReportSection(

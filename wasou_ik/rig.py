@@ -30,7 +30,21 @@ The joint order of a rig is the order of its ``[parents]`` table; parents come b
   load) and a typical adult length (the default actor). A bone without it gets the suit take's
   median direction when the actor is measured, and no default actor.
 
-A rig that lacks some of them gets the defaults below; :meth:`Rig.ik_defaults_warning` names the
+**Sides** (optional): ``[sides]`` states the rig's left/right mirror pairs, one entry per pair,
+``left joint = "its right partner"``::
+
+    [sides]
+    ThighL = "ThighR"
+    Arm_01 = "Arm_02"
+
+Each joint must be a joint of the rig and appear in one pair only. These pairs are used as
+written, before the name rule of :mod:`wasou_ik.sides` (which still pairs the joints the table
+does not name): a rig whose names do not say their side, or say it misleadingly (a studio naming
+sides from the camera's view), states them here. Every left/right question about a rig's joints
+(IK body frame and heading pair, the limbs of :mod:`wasou_ik.roles`, plausibility checks, report
+drawings) goes through :meth:`Rig.lateral_pairs` / :meth:`Rig.side`.
+
+A rig that lacks some IK tables gets the defaults below; :meth:`Rig.ik_defaults_warning` names the
 joints and the defaults in one line (logged by the IK and put in the run summary).
 """
 
@@ -40,11 +54,13 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Iterable
 
 import numpy as np
 
 from .data_files import TableKind, read_table, shipped
 from .errors import InputError
+from .sides import lateral_pairs, name_side
 
 
 DEFAULT_RIG = "paper25"
@@ -90,6 +106,8 @@ class Rig:
     rest:
         ``(joint, unit direction, typical length mm)`` per bone from ``[rest]`` (length NaN when
         not given).
+    sides:
+        ``(left, right)`` mirror pairs stated in ``[sides]`` (used before the name rule).
     """
 
     name: str
@@ -102,6 +120,7 @@ class Rig:
     posture: tuple[tuple[str, float], ...] = ()
     limits: tuple[tuple[str, str, float, float], ...] | None = None
     rest: tuple[tuple[str, tuple[float, float, float], float], ...] = ()
+    sides: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self) -> None:
         src = self.source or self.name
@@ -150,6 +169,18 @@ class Rig:
                 raise InputError(src, f"rest.{j}", "not a bone of the rig (a bone is keyed by its child joint)")
             if not (math.isnan(length) or (math.isfinite(length) and length >= 0)):
                 raise InputError(src, f"rest.{j}.length_mm", f"must be a length >= 0 in mm, got {length!r}")
+        paired: dict[str, str] = {}
+        for left, right in self.sides:
+            for j in (left, right):
+                if j not in seen:
+                    raise InputError(src, f"sides.{left}", f"{j!r} is not a joint of the rig")
+            if left == right:
+                raise InputError(src, f"sides.{left}", "a joint cannot be its own mirror partner")
+            for j in (left, right):
+                if j in paired:
+                    raise InputError(src, f"sides.{left}", f"{j!r} is already in the pair {paired[j]}; "
+                                     "pairs must be disjoint")
+                paired[j] = f"{left} = {right!r}"
 
     @property
     def root(self) -> str:
@@ -192,6 +223,18 @@ class Rig:
         """Non-root joints with at least one child: the joints with three Euler angles each."""
         has_child = {p for p in self.parents if p is not None}
         return tuple(j for j, p in zip(self.joints, self.parents) if p is not None and j in has_child)
+
+    # ------------------------------------------------------------------ sides
+    def lateral_pairs(self, among: Iterable[str] | None = None) -> tuple[tuple[str, str], ...]:
+        """``(left, right)`` mirror pairs of the rig with both members in ``among`` (default: every
+        joint), in rig order of the left members: the ``[sides]`` table first, then the name rule
+        (:func:`wasou_ik.sides.lateral_pairs`)."""
+        return lateral_pairs(self.joints, among, explicit=self.sides)
+
+    def side(self, joint: str) -> int:
+        """``+1`` left, ``-1`` right, ``0`` neither: ``[sides]`` first, then the name rule
+        (:func:`wasou_ik.sides.name_side`)."""
+        return name_side(joint, self.sides)
 
     # ------------------------------------------------------------------ IK data
     def posture_weight(self, joint: str) -> float:
@@ -269,7 +312,7 @@ class Rig:
 
 def parse_rig(data: dict, source: str) -> Rig:
     """A :class:`Rig` from the parsed TOML table ``data``; errors name ``source`` and the key."""
-    known = {"name", "root", "reference", "visible", "parents", "feet", "posture", "limits", "rest"}
+    known = {"name", "root", "reference", "visible", "parents", "feet", "posture", "limits", "rest", "sides"}
     unknown = sorted(set(data) - known)
     if unknown:
         raise InputError(source, unknown[0], f"unknown key; a rig file has {', '.join(sorted(known))}")
@@ -284,7 +327,7 @@ def parse_rig(data: dict, source: str) -> Rig:
     rig = Rig(name=str(data["name"]), joints=joints, parents=parents,
               visible=tuple(str(v) for v in data["visible"]), reference=str(data["reference"]),
               source=source, feet=_feet(data, source), posture=_posture(data, source),
-              limits=_limits(data, source), rest=_rest(data, source))
+              limits=_limits(data, source), rest=_rest(data, source), sides=_sides(data, source))
     if "root" in data and data["root"] != rig.root:
         raise InputError(source, "root", f"says {data['root']!r} but the tree's root is {rig.root!r}")
     return rig
@@ -310,6 +353,15 @@ def _feet(data: dict, source: str) -> tuple[str, str] | None:
     if not isinstance(feet, list) or len(feet) != 2 or not all(isinstance(f, str) for f in feet):
         raise InputError(source, "feet", f"must be a list of two joint names, got {feet!r}")
     return (feet[0], feet[1])
+
+
+def _sides(data: dict, source: str) -> tuple[tuple[str, str], ...]:
+    out = []
+    for left, right in _table(data, "sides", source).items():
+        if not isinstance(right, str) or not right:
+            raise InputError(source, f"sides.{left}", f"must name the right partner as a string, got {right!r}")
+        out.append((str(left), right))
+    return tuple(out)
 
 
 def _posture(data: dict, source: str) -> tuple[tuple[str, float], ...]:

@@ -333,8 +333,8 @@ def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, c
             prior = pose_prior(suit_all.positions, suit_all.fps, kim_vis.positions, kim_vis.fps, ref.positions_mm,
                                targets, tuple(rig.joints), tuple(rig.visible), rig.reference,
                                heading_joints=heading_pair(tuple(rig.joints), tuple(rig.hidden),
-                                                           rig.children(rig.root)),
-                               input_sigma_mm=input_sigma_mm(filled, fill_sigma))
+                                                           rig.children(rig.root), rig.sides),
+                               input_sigma_mm=input_sigma_mm(filled, fill_sigma), sides=rig.sides)
         except InputError as exc:  # e.g. a suit take too short to learn from: the matched pose alone
             log.warning("no pose model (%s): the IK uses the matched pose alone", exc)
     return IKInput(rig=rig, actor=actor, fk=fk, layout=layout, reference=ref, copy=copy, targets_mm=targets,

@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 
 from ..rig import Rig
-from ..sides import LEFT, RIGHT, name_side
+from ..sides import LEFT, RIGHT
 from .camera_file import Camera
 from .projection import project_points
 from .self_occlusion import CapsuleProxy
@@ -45,7 +45,7 @@ def render_proxy(world_mm: np.ndarray, camera: Camera, rig: Rig, proxy: CapsuleP
         z = 0.5 * (depth[a] + depth[b])
         width = max(1, int(round(2.0 * f * proxy.radii_mm[k] / z)))
         name = rig.joints[b]
-        side = {LEFT: "left", RIGHT: "right"}.get(name_side(name), "mid")
+        side = {LEFT: "left", RIGHT: "right"}.get(rig.side(name), "mid")
         shade = float(np.clip(1.25 - z / 12000.0, 0.6, 1.0))
         colour = tuple(int(c * shade) for c in _COLOURS[side])
         pa = tuple(int(round(c * 16)) for c in proj.xy[a])

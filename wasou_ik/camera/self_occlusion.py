@@ -7,7 +7,8 @@ reference length of the same actor (for a limb its own length; for the torso the
 ``ℓ_span``, the sum of the four clavicle bones; for the pelvis its own half-width). The ratios ρ
 are adult anthropometric averages (mid-segment circumference / 2π over segment length: thigh
 0.14, shank 0.10, upper arm 0.14, forearm 0.11, torso 0.30 of the shoulder span, head 0.50 of
-neck + head), rounded; a bone the table does not name gets 0.10 of its own length.
+neck + head), rounded; a bone's segment (thigh, spine, clavicle, ...) is found from the rig by
+:mod:`wasou_ik.roles`, and a bone of no segment (a hand) gets 0.10 of its own length.
 
 A joint ``P`` seen from the camera centre ``C`` is **self-occluded** when the line of sight,
 shortened by the joint's own radius ``r_P`` (the largest radius of the bones that meet at
@@ -29,24 +30,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..rig import Rig
+from ..roles import (CLAVICLE, CROWN, FEMUR, FOOT, FOREARM, HEAD, NECK, PELVIS, SPINE, TIBIA, TOE, UPPER_ARM,
+                     body_roles)
 
-#: Radius ratio per bone (keyed by the bone's child joint on ``paper25``): ``(ratio, reference)``,
-#: reference ``"own"`` (the bone's length), ``"span"`` (shoulder span) or ``"head"`` (neck + head).
+#: Radius ratio per body segment (:mod:`wasou_ik.roles`, found from the rig, not from its names):
+#: ``(ratio, reference)``, reference ``"own"`` (the bone's length), ``"span"`` (shoulder span: the
+#: clavicle bones of both sides) or ``"head"`` (neck + head bones).
 _RATIOS: dict[str, tuple[float, str]] = {
-    "right_pelvis": (0.9, "own"), "left_pelvis": (0.9, "own"),
-    "right_knee": (0.14, "own"), "left_knee": (0.14, "own"),
-    "right_ankle": (0.10, "own"), "left_ankle": (0.10, "own"),
-    "right_toe_base": (0.25, "own"), "left_toe_base": (0.25, "own"),
-    "right_toe_end": (0.30, "own"), "left_toe_end": (0.30, "own"),
-    "lower_spine": (0.30, "span"), "middle_spine": (0.30, "span"), "upper_spine": (0.30, "span"),
-    "right_clavicle": (0.15, "span"), "left_clavicle": (0.15, "span"),
-    "right_shoulder": (0.15, "span"), "left_shoulder": (0.15, "span"),
-    "right_elbow": (0.14, "own"), "left_elbow": (0.14, "own"),
-    "right_wrist": (0.11, "own"), "left_wrist": (0.11, "own"),
-    "neck": (0.35, "own"), "head": (0.25, "head"), "head_top": (0.50, "head"),
+    PELVIS: (0.9, "own"), FEMUR: (0.14, "own"), TIBIA: (0.10, "own"), FOOT: (0.25, "own"), TOE: (0.30, "own"),
+    SPINE: (0.30, "span"), CLAVICLE: (0.15, "span"), UPPER_ARM: (0.14, "own"), FOREARM: (0.11, "own"),
+    NECK: (0.35, "own"), HEAD: (0.25, "head"), CROWN: (0.50, "head"),
 }
 _DEFAULT_RATIO = 0.10
-_SPAN = ("right_clavicle", "right_shoulder", "left_clavicle", "left_shoulder")
 
 
 @dataclass(frozen=True)
@@ -72,14 +67,17 @@ def capsule_radii(rig: Rig, bone_length_mm: dict[str, float]) -> dict[str, float
     """Radius (mm) of every bone, keyed by its child joint (see the module docstring).
 
     ``bone_length_mm`` maps a bone's child joint to its length (the actor's
-    ``bone_lengths_mm()`` or :func:`wasou_ik.bones.bone_lengths` medians).
+    ``bone_lengths_mm()`` or :func:`wasou_ik.bones.bone_lengths` medians). Each bone's segment
+    comes from :meth:`wasou_ik.roles.BodyRoles.bone_roles`; a rig whose limbs cannot be found is
+    named in one warning line and its bones get the default ratio.
     """
-    span = sum(bone_length_mm.get(j, 0.0) for j in _SPAN)
-    head = bone_length_mm.get("neck", 0.0) + bone_length_mm.get("head", 0.0)
+    segment = body_roles(rig).bone_roles()
+    span = sum(bone_length_mm.get(j, 0.0) for j, s in segment.items() if s == CLAVICLE)
+    head = sum(bone_length_mm.get(j, 0.0) for j, s in segment.items() if s in (NECK, HEAD))
     out = {}
     for _parent, child in rig.bones:
         own = float(bone_length_mm.get(child, 0.0))
-        ratio, ref = _RATIOS.get(child, (_DEFAULT_RATIO, "own"))
+        ratio, ref = _RATIOS.get(segment.get(child, ""), (_DEFAULT_RATIO, "own"))
         length = {"own": own, "span": span, "head": head}[ref] or own
         out[child] = max(ratio * length, 5.0)
     return out

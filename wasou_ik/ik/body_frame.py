@@ -12,8 +12,8 @@ whose columns are the body axes in world coordinates (Z up):
 A point ``X`` in the body frame is ``x = Rᵀ (X − X_h)``, and back ``X = X_h + R x``. The heading
 is a yaw only: lean and height stay in the coordinates, so the model sees a crouch as a crouch.
 Frames where a visible joint is missing or the left-right vector is vertical get NaN. Which
-visible joints pair as left and right is told from their names by :func:`wasou_ik.sides.lateral_pairs`
-(``left_wrist``/``right_wrist``, ``HandL``/``HandR``, ``L_Foot``/``R_Foot``, ...).
+visible joints pair as left and right is told by the rig's ``[sides]`` table, then by their names
+(:func:`wasou_ik.sides.lateral_pairs`: ``left_wrist``/``right_wrist``, ``HandL``/``HandR``, ``L_Foot``/``R_Foot``, ...).
 """
 
 from __future__ import annotations

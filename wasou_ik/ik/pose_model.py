@@ -153,10 +153,13 @@ class PoseFeatures:
     visible: tuple[str, ...]
     reference: str
     lags_s: tuple[float, ...]
+    #: The rig's explicit ``(left, right)`` pairs (:attr:`wasou_ik.rig.Rig.sides`), used before the name rule.
+    sides: tuple[tuple[str, str], ...] = ()
 
     def lateral_pairs(self) -> tuple[list[int], list[int]]:
-        """Columns of the visible left-side joints and their right-side partners (:func:`wasou_ik.sides.lateral_pairs`)."""
-        pairs = lateral_pairs(self.visible, self.visible)
+        """Columns of the visible left-side joints and their right-side partners (:func:`wasou_ik.sides.lateral_pairs`,
+        the rig's :attr:`sides` first)."""
+        pairs = lateral_pairs(self.visible, self.visible, explicit=self.sides)
         return [self.joints.index(a) for a, _ in pairs], [self.joints.index(b) for _, b in pairs]
 
     def frame(self, positions_mm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -474,8 +477,11 @@ def condition_on_estimates(model: PoseModel, positions_mm: np.ndarray, fps: floa
 
 def fit_pose_model(positions_mm: np.ndarray, fps: float, joints: tuple[str, ...], visible: tuple[str, ...],
                    reference: str, settings: PoseModelSettings | None = None,
-                   heading_joints: tuple[str, str] | None = None) -> PoseModel:
+                   heading_joints: tuple[str, str] | None = None,
+                   sides: tuple[tuple[str, str], ...] = ()) -> PoseModel:
     """Fit the pose model on a suit take's ``(N, J, 3)`` positions (every joint measured).
+
+    ``sides``: the rig's explicit left/right pairs (:attr:`wasou_ik.rig.Rig.sides`) for the body frame.
 
     ``heading_joints`` (two hidden joints, left then right, e.g. the pelvis pair) turn on the
     learned heading correction. Frames where a feature or a hidden joint is missing are left out
@@ -494,7 +500,8 @@ def fit_pose_model(positions_mm: np.ndarray, fps: float, joints: tuple[str, ...]
     cands: list[CvScore] = []
     best = None
     for lags in st.lag_sets:
-        feat = PoseFeatures(joints=joints, visible=visible, reference=reference, lags_s=tuple(lags))
+        feat = PoseFeatures(joints=joints, visible=visible, reference=reference, lags_s=tuple(lags),
+                            sides=tuple(sides))
         if not feat.lateral_pairs()[0]:
             raise InputError("pose model", "visible", "no left/right pair among the visible joints: no heading")
         head, rot0 = feat.frame(pos)

@@ -181,16 +181,19 @@ def prior_disagreement(mean_mm: np.ndarray, sigma_pm_mm: np.ndarray, reference_m
     return float(max(1.0, np.median(q))) if q.size else 1.0
 
 
-def heading_pair(joints: tuple[str, ...], hidden: tuple[str, ...], root_children: tuple[str, ...]) -> tuple[str, str] | None:
-    """The hidden ``(left, right)`` pair among the root's children (paper25: the pelvis), or ``None``."""
-    pairs = lateral_pairs(root_children, [j for j in root_children if j in hidden])
+def heading_pair(joints: tuple[str, ...], hidden: tuple[str, ...], root_children: tuple[str, ...],
+                 sides: tuple[tuple[str, str], ...] = ()) -> tuple[str, str] | None:
+    """The hidden ``(left, right)`` pair among the root's children (paper25: the pelvis), or ``None``;
+    ``sides``: the rig's explicit pairs (:attr:`wasou_ik.rig.Rig.sides`), used before the name rule."""
+    pairs = lateral_pairs(root_children, [j for j in root_children if j in hidden], explicit=sides)
     return pairs[0] if pairs else None
 
 
 def pose_prior(suit_mm: np.ndarray, suit_fps: float, kimono_mm: np.ndarray, kimono_fps: float,
                reference_mm: np.ndarray, targets_mm: np.ndarray, joints: tuple[str, ...], visible: tuple[str, ...],
                reference: str, heading_joints: tuple[str, str] | None = None,
-               settings: PoseModelSettings | None = None, input_sigma_mm: np.ndarray | None = None) -> PosePrior:
+               settings: PoseModelSettings | None = None, input_sigma_mm: np.ndarray | None = None,
+               sides: tuple[tuple[str, str], ...] = ()) -> PosePrior:
     """Fit the pose model on the suit take and predict every kimono frame (module docstring).
 
     ``suit_mm`` ``(N, J, 3)`` and ``kimono_mm`` ``(K, J, 3)`` in rig order (the kimono's hidden
@@ -200,7 +203,8 @@ def pose_prior(suit_mm: np.ndarray, suit_fps: float, kimono_mm: np.ndarray, kimo
     measured, ``inf`` = unknown), on which the prediction is conditioned
     (:func:`.pose_model.condition_on_estimates`).
     """
-    model = fit_pose_model(suit_mm, suit_fps, joints, visible, reference, settings, heading_joints=heading_joints)
+    model = fit_pose_model(suit_mm, suit_fps, joints, visible, reference, settings, heading_joints=heading_joints,
+                           sides=sides)
     pred = model.predict(kimono_mm, kimono_fps, input_sigma_mm)
     vis_cols = [joints.index(j) for j in visible]
     mis = match_misfit_mm(reference_mm, targets_mm, vis_cols, joints.index(reference))

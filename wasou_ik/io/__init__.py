@@ -230,9 +230,9 @@ def load_take(path: str | Path, rig: str | Path | Rig | None = None, name_map: s
     if src_up != "z" and not stored:
         take = take.with_up_axis("z")
     if rig_obj is not None:
-        check_unit(take, unit_name)
+        check_unit(take, unit_name, rig_obj)
         check_bones(take, rig_obj)
-        take = replace(take, meta=replace(take.meta, tpose_frames=tuple(tpose_frames(take))))
+        take = replace(take, meta=replace(take.meta, tpose_frames=tuple(tpose_frames(take, rig_obj))))
     return take
 
 
