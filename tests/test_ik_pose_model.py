@@ -208,7 +208,10 @@ def _analytic_head_posterior(model, test: np.ndarray, filled_head: np.ndarray, s
     head, rot = model.features.frame(obs)
     phi_obs = model.features.compute(obs, 60.0, head, rot)
     cov_obs = cov_phi + h @ s_eps @ h.T
-    eps = (s_eps @ h.T @ np.linalg.solve(cov_obs, (phi_obs - mean).T)).T  # (n, 3) body frame
+    # cov_obs is singular (ra_y is a combination of three other coordinates, observed or not): its null
+    # vector v has Hᵀv = 0, so every least-squares solution gives the same ε (solve() raised
+    # "Singular matrix" or not depending on rounding)
+    eps = (s_eps @ h.T @ np.linalg.lstsq(cov_obs, (phi_obs - mean).T, rcond=None)[0]).T  # (n, 3) body frame
     phi_hat = phi_obs - eps @ h.T
     lin = model.maps.hidden
     y = lin(phi_hat).reshape(n, len(HIDDEN), 3) - eps[:, None, :]  # relative to the true head's estimate
