@@ -38,6 +38,51 @@ Re-checked on the sword after the re-orientation (whole take, IK occluded MPJPE 
 rotation 20 / 100 → 94.0 / 92.2, spine 10 / 40 → 95.0 / 92.4, clavicles 20 → 92.5, neck 10 →
 92.9, shoulders 0.5 → 94.0, elbows 0.5 → 93.7, hips and knees 1 → 99.4: flat within 1 mm except
 the legs, so the weights stay.
+
+**The dance torso (issue 10), session 6.** Measured (not adopted unless said), fused IK, occluded
+MPJPE in mm walk / sword / dance / dribble / slow walk (base 42.84 / 38.08 / 70.96 / 21.15 / 13.00, dance torso
+1.016 × copy), "torso" the group mean over hip, spine, neck and head top against the copy's:
+
+* *Where it comes from*: least squares of ``truth − copy ≈ α (ref − copy) + β (IK − ref)`` over the
+  torso joints gives α 0.48, β 0.50 on the dance (0.8 to 1.5 on the other four): both the
+  re-orientation (aligned reference torso 1.26 × copy) and the IK's own torso motion go twice as
+  far as the dance's truth, while the re-orientation improves its neck and head top (11.0 / 25.4
+  against 13.4 / 31.0 mm), which the IK, turning the spine, loses again (14.6 / 32.2).
+* *Head top held relative to the head* (``b ‖(X_ht − X_head) − (X^ref_ht − X^ref_head)‖² / σ²``):
+  b 1: 43.67 / 40.08 / 69.25 / 21.44 / 13.05 (dance torso 0.957); b 0.1: 43.34 / 39.29 / 69.29 /
+  21.32 / 12.98 (0.955); the neck too, b 1: 46.14 / 42.55 / 67.75 / 21.82 / 13.06 (0.912), b 0.1:
+  44.07 / 39.76 / 68.57 / 21.34 / 12.97 (0.937). The head's angle prior in that global form at equal
+  stiffness (``a_head`` 0, ``b = 5 · 100 / L²``, L the head-top bone): walk 43.14, sword 38.38,
+  dance 70.50 (0.988); both forms 43.22 / 38.39 / 69.71 (0.966). The walk's and the sword's head
+  top follow their spine, which the IK turns the right way there.
+* *A position prior toward the reference* at the matched pose's σ ``κ σ^{mp}(n)``, fused with the
+  pose-model term: torso joints 47.65 / 55.91 / 70.65 (walk / sword / dance); neck and head top
+  43.57 / 39.02 / 69.65; every hidden joint 72.75 / 80.07 / 92.65. *Toward the head-aligned copy*
+  (not re-oriented), torso joints, σ = s κ σ^{mp}(n): dance s 1 / 2 / 4 67.29 / 68.20 / 69.44 mm
+  (torso 0.849 / 0.886 / 0.942), but dribble (s 3) 22.30 (torso 0.469 → 0.550), and the walk,
+  sword and slow walk lose too (s 4: 44.46 / 45.87 / 13.65).
+* *Trunk hold gated by the suit take* (branch ``torso``, commit b1d8161): the same hold on the
+  hidden joints from the root to the head (hip, spine, neck), weight
+  ``g_h / (κ σ^{mp}(n))²`` with ``g_h = max(0, 1 − (σ^{copy}_h / σ_h)²)``, ``σ^{copy}_h`` the RMS
+  error of copying the joint from the nearest training frame in the pose model's inputs on the
+  pose model's own blocked folds, ``σ_h`` its held-out RMS: ``g_h`` 0 on the trunk of the walk,
+  sword and dribble, 0.10 at the slow walk's neck, 0.17-0.23 on the dance's trunk (suit ratio
+  ``σ^{copy}/σ`` 0.87-0.91 there, 1.03-1.76 on the others): 42.84 / 38.08 / **68.51** / 21.15 /
+  13.00 mm, dance torso **0.901** (hip 49.9, spine 51.2 / 58.3 / 42.8, neck 13.4, head top 29.5),
+  mean ratio 0.3054, held-out (bench_accuracy) 0.307, σ coverage 89.1 / 94.0 / 93.6 / 96.5 / 89.1 %.
+  Not adopted: ``g_h`` rests on the tails of the held-out errors (with medians in place of the RMS
+  it is 0 on the dance too), and so does any outlier block of the suit take: on the slow walk read
+  without the T-pose crop (``tests/test_rig_ik_data.py``) the suit's T-pose frames give
+  ``g_h`` 0.34-0.84 and the occluded MPJPE goes 12.47 → 13.46 mm. Searched in the whole take more
+  than the gap away (a shorter exclusion) the dribble's spine ``g_h`` is 0.20-0.36 (dribble 22.37).
+  A per-frame gate (both σ scaled by the frame's novelty, the copy's ``α, β`` fitted like the pose
+  model's) keeps little of the gain: dance 70.70 (torso 1.004), slow walk 13.06, dribble 21.15.
+* *The pose-model weight per joint* scaled by the suit take's ``σ^{copy}_h / σ_h`` (neighbours from
+  the whole take more than 0.5 s away): 43.10 / 37.94 / 70.91 / 21.20 / 13.02
+  (dance torso 1.015). *Angle weights from the suit* (``a_j ∝ 1 /`` the joint's angle variance
+  between visible-feature neighbours, geometric mean kept): walk 42.62 (torso 0.641), dance 72.44
+  (1.064). The head's angle weight 50 or 1000: within 0.05 mm (the suit's head is rigid on its neck:
+  head top from the neighbour's local head angles 0.1-5 mm, from its global head offset 6-68 mm).
 """
 
 from __future__ import annotations
