@@ -72,8 +72,8 @@ MPJPE in mm walk / sword / dance / dribble / slow walk (base 42.84 / 38.08 / 70.
   mean ratio 0.3054, held-out (bench_accuracy) 0.307, σ coverage 89.1 / 94.0 / 93.6 / 96.5 / 89.1 %.
   Not adopted: ``g_h`` rests on the tails of the held-out errors (with medians in place of the RMS
   it is 0 on the dance too), and so does any outlier block of the suit take: on the slow walk read
-  without the T-pose crop (``tests/test_rig_ik_data.py``) the suit's T-pose frames give
-  ``g_h`` 0.34-0.84 and the occluded MPJPE goes 12.47 → 13.46 mm. Searched in the whole take more
+  without the T-pose crop (``tests/test_rig_ik_data.py``) the suit's one T-pose frame (frame 0 of
+  225) gives ``g_h`` 0.34-0.84 and the occluded MPJPE goes 12.47 → 13.46 mm. Searched in the whole take more
   than the gap away (a shorter exclusion) the dribble's spine ``g_h`` is 0.20-0.36 (dribble 22.37).
   A per-frame gate (both σ scaled by the frame's novelty, the copy's ``α, β`` fitted like the pose
   model's) keeps little of the gain: dance 70.70 (torso 1.004), slow walk 13.06, dribble 21.15.
