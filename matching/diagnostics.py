@@ -32,15 +32,18 @@ time for this purpose). ``s(c)`` is the dense map's suit time of kimono frame ``
   whole-body oracle); a better moment elsewhere is what the next flag tests, with the whole
   visible body instead of one frame's distance.
 * **disagree** (:data:`DISAGREE`): a second estimate of the map, the posture map of
-  :mod:`matching.posture_map` (DTW over the visible joints seen from the reference joint, in the
-  aligned heading: the placement the IK gives the matched suit pose), places the kimono frame
+  :mod:`matching.posture_map` (slope-constrained DTW, pace 1/2 to 2 suit frames per kimono frame,
+  over the visible joints seen from the reference joint, in the aligned heading: the placement the
+  IK gives the matched suit pose), places the kimono frame
   more than ``W`` (0.5 s) away from ``s(c)``. The MRF compares positions after one rigid alignment
   of the whole take (it follows the place on the floor where the takes cover different ground),
   the posture map compares the reference pose as the IK will use it; where they disagree by more
   than the flags' time scale, the MRF's suit pose is not the best posture the suit take offers,
-  and the map is doubtful as an IK prior. Figures against the whole-body posture oracle, and where
-  this flag is not honest (the dance and dribble pairs, where the visible joints' posture map is
-  itself far from the whole-body one): ``scripts/bench_matching.py --case pairs`` and the README.
+  and the map is doubtful as an IK prior. The estimate follows time by construction (a DTW with
+  no slope bound held one suit moment for the whole dance take, so the flag compared the MRF's
+  map with one pose); where one take stands still while the other moves, it crosses the stretch
+  at half pace and the flag may fire there. Figures against the whole-body oracle (slope-
+  constrained too): ``scripts/bench_matching.py --case pairs`` and the README.
 """
 
 from __future__ import annotations

@@ -105,6 +105,79 @@ def dtw_rows(cost: np.ndarray, step_cost: float = 0.0, fixed_ends: bool = False)
     return total / count
 
 
+#: Local slope bounds of :func:`dtw_slope` (Itakura 1975): suit frames per second-take frame.
+SLOPE_MIN, SLOPE_MAX = 0.5, 2.0
+
+
+def dtw_slope(cost: np.ndarray) -> np.ndarray:
+    """Column of every row on the minimum-cost path through ``cost`` (R, C) whose slope lies in [1/2, 2].
+
+    Itakura's local constraint (F. Itakura, "Minimum prediction residual principle applied to
+    speech recognition", IEEE Trans. ASSP 23, 1975; Rabiner & Juang 1993, §4.7): the path gives
+    every row ``i`` exactly one column ``τ(i)``, with steps ``τ(i) − τ(i − 1) ∈ {0, 1, 2}`` and no two
+    0-steps in a row. So no column is held for more than two rows and none is skipped by more
+    than one: over any stretch the path advances by between 1/2 and 2 columns per row
+    (:data:`SLOPE_MIN`, :data:`SLOPE_MAX`), and a column close to every row (a neutral pose) cannot
+    take the path, which a DTW with (1, 0) steps allows (:func:`dtw_rows`). The cost of a path is
+    ``Σ_i cost(i, τ(i))``, one cell per row (every row weighs the same); the start column and the
+    end column are free (the rows are a part of the columns' take, or all of it).
+
+    Dynamic programme over two states per cell: ``A⁺(i, j)``, the best path reaching ``(i, j)`` by
+    an advance (or starting there), and ``A⁰(i, j)``, by a 0-step (only after an advance):
+
+        A⁺(i, j) = c(i, j) + min(A⁺, A⁰)(i − 1, j − 1 or j − 2),    A⁰(i, j) = c(i, j) + A⁺(i − 1, j),
+
+    ``A⁺(0, j) = c(0, j)``, ``A⁰(0, j) = ∞``; the end is ``argmin_j min(A⁺, A⁰)(R − 1, j)``. Every
+    row is one vectorised update, ``O(R C)`` time and ``R C`` bytes of back pointers.
+
+    Raises ``ValueError`` when no such path exists (``C < ⌊(R − 1) / 2⌋ + 1``: the rows' take is more
+    than twice as long as the columns' and cannot be covered at slope ≥ 1/2).
+    """
+    cost = np.asarray(cost, float)
+    R, C = cost.shape
+    need = (R - 1) // 2 + 1
+    if C < need:
+        raise ValueError(f"no path of slope >= {SLOPE_MIN}: {R} rows need at least {need} columns, got {C}")
+    inf = np.inf
+    adv = np.array(cost[0], dtype=float)
+    hold = np.full(C, inf)
+    # back pointer of A⁺: 0 start, 1 from j-1, 2 from j-2 (+4 when that predecessor was a hold)
+    back = np.zeros((R, C), np.int8)
+    for i in range(1, R):
+        best = np.minimum(adv, hold)
+        from_hold = hold < adv
+        p1 = np.full(C, inf)
+        p1[1:] = best[:-1]
+        p2 = np.full(C, inf)
+        p2[2:] = best[:-2]
+        use2 = p2 < p1
+        prev = np.where(use2, p2, p1)
+        fh = np.zeros(C, bool)
+        fh[1:] = from_hold[:-1]
+        fh2 = np.zeros(C, bool)
+        fh2[2:] = from_hold[:-2]
+        back[i] = np.where(use2, 2 + 4 * fh2, 1 + 4 * fh)
+        hold = cost[i] + adv
+        adv = cost[i] + prev
+    last = np.minimum(adv, hold)
+    j = int(np.argmin(last))
+    if not np.isfinite(last[j]):
+        raise ValueError("no path of slope in [1/2, 2] through the table")
+    state_hold = bool(hold[j] < adv[j])
+    out = np.zeros(R, np.int64)
+    for i in range(R - 1, -1, -1):
+        out[i] = j
+        if i == 0:
+            break
+        if state_hold:  # came from A⁺ at (i - 1, j)
+            state_hold = False
+            continue
+        b = int(back[i, j])
+        j -= b & 3
+        state_hold = bool(b & 4)
+    return out.astype(float)
+
+
 def invariant_map(suit: np.ndarray, kimono: np.ndarray, suit_speed: np.ndarray, kimono_speed: np.ndarray, *,
                   up: int, w_d: float, w_v: float, step_cost: float = 0.0) -> np.ndarray:
     """``τ₀``: ``(Nm,)`` fractional kimono index of every suit frame at the matching rate."""

@@ -12,25 +12,32 @@ MRF's map by. This module estimates it from the visible joints alone:
       d(c, n) = (1/J) Σ_j ‖(k_j(c) − k_ref(c)) − (s_j(n) − s_ref(n))‖;
 
   without a reference joint, the frame's mean over its joints stands in for it;
-* the **posture map** is the DTW (:func:`matching.invariant.dtw_rows`) through that table with no
-  step cost (the only prior is that time runs forward in both takes; start and end in the suit are
-  free), on every :data:`STEP`-th frame of both takes (15 fps at 59.94 fps) and interpolated back.
+* the **posture map** is the slope-constrained DTW (:func:`matching.invariant.dtw_slope`,
+  Itakura's local constraint: one suit frame per kimono frame, a pace of 1/2 to 2 suit frames
+  per kimono frame, free start and end in the suit) through that table, on every :data:`STEP`-th
+  frame of both takes (15 fps at 59.94 fps) and interpolated back: the map that follows time
+  whose placed suit poses fit the visible joints best. The same DTW without a slope bound (until
+  session 6) held one suit moment for the whole dance take and for walk frames 0-500: a
+  near-neutral pose fits the visible joints of a different-looking performance better on average
+  than following it (the mean-pose effect; :mod:`wasou_ik.evaluation.match_oracle`), so the
+  disagree flag compared the MRF's map with a parked estimate. When no such map exists (the
+  kimono take more than twice as long as the suit take) the unconstrained DTW stands in, with a
+  warning.
 
 Unlike :mod:`matching.shape_map` there is no per-frame turn: the IK's reference pose has none
 either, and a frame pair that fits only after a turn of its own is not one the IK can use as it is.
-On the five shared pairs the posture map of the visible joints lands within 0.5 s of the
-whole-body posture oracle (:mod:`wasou_ik.evaluation.match_oracle`) on every frame of the walk,
-the sword play and the slow walk (at most 0.07 s off; median 0-1.2 frames at 59.94 fps), and
-more than 0.5 s off on every frame of the dance and the dribble (median 371 and 64 frames;
-``scripts/bench_matching.py --case pairs``). Missing samples are interpolated linearly in time
+Figures against the whole-body oracle (itself slope-constrained) on the five shared pairs:
+``scripts/bench_matching.py --case pairs`` and the README. Missing samples are interpolated linearly in time
 for this estimate only.
 """
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
-from .invariant import STEP, dtw_rows, filled
+from .invariant import STEP, dtw_rows, dtw_slope, filled
 
 def relative(x: np.ndarray, reference: int | None) -> np.ndarray:
     """``(N, J, 3)`` joints minus the frame's reference joint (``None``: minus the frame's mean joint)."""
@@ -70,5 +77,10 @@ def posture_map(kimono: np.ndarray, suit: np.ndarray, reference: int | None, ste
     nc = k.shape[0]
     rows = np.arange(0, nc, step)
     cols = np.arange(0, s.shape[0], step)
-    path = dtw_rows(posture_distance(k[rows], s[cols], reference))
+    table = posture_distance(k[rows], s[cols], reference)
+    try:
+        path = dtw_slope(table)
+    except ValueError as exc:
+        warnings.warn(f"posture map: {exc}; the unconstrained DTW stands in (it may hold one suit moment)", stacklevel=2)
+        path = dtw_rows(table)
     return np.interp(np.arange(nc, dtype=float), rows.astype(float), path * step)

@@ -26,8 +26,8 @@ Two accuracy tables follow (issue 11):
   matching rate, non-prefix frames), crossings, yaw error; and the rate policy (the 90° pair at
   120 fps and decimated to 60 fps: median map difference in 60-fps frames).
 * ``pairs``: the five shared pairs against the whole-body oracle
-  (:mod:`wasou_ik.evaluation.match_oracle`: DTW on all joints of the hidden truth, placed as the IK
-  places the suit pose: turned by the matching's yaw, heads together): median and p95
+  (:mod:`wasou_ik.evaluation.match_oracle`: slope-constrained DTW, pace 1/2 to 2, on all joints of
+  the hidden truth, placed as the IK places the suit pose: turned by the matching's yaw, heads together): median and p95
   ``|τ − τ_oracle|`` (frames at the matching rate); the issue's figures (share of frames more than
   0.5 s off, the share of those flagged, the share of the others flagged: neither far nor without a
   counterpart); frames without a counterpart and their flagged share; the same for frames far *and*
@@ -289,15 +289,15 @@ def pairs_table() -> None:
     ref = vis.index(rig.reference)
     pct = lambda x: f"{100 * x:.1f}" if np.isfinite(x) else "-"  # noqa: E731
     print()
-    print("five shared pairs vs the whole-body oracle (DTW on all joints placed as the IK places the suit pose: "
-          "turned by the yaw, heads together); frames at the matching rate")
+    print("five shared pairs vs the whole-body oracle (slope-constrained DTW, pace 1/2-2, on all joints placed as the "
+          "IK places the suit pose: turned by the yaw, heads together); frames at the matching rate")
     print(f"{'':20} {'':6} {'':6} {'':13} {'issue: >0.5 s off':>28} {'no counterpart':>20} "
           f"{'far and worse than the oracle':>30}  copy error, hidden joints (mm)")
     print(f"{'pair':20} {'frames':>6} {'yaw':>6} {'med':>6} {'p95':>6} {'far %':>7} {'flagged %':>9} "
           f"{'others fl. %':>12} {'unmatched %':>11} {'flagged %':>9} {'worse %':>7} {'flagged %':>9} "
           f"{'others fl. %':>12}  {'map':>5} " + " ".join(f"{k:>6}" for k in PLACEMENTS)
           + f" {'vis map':>7}  {'world/shape far from head %':>27}  flags (plateau/jump/low conf./disagree)"
-          + "  oracle held % / span %")
+          + "  oracle held % / slowest pace % / span %")
     tot = {k: 0 for k in ("far", "far_fl", "near", "near_fl", "worse", "worse_fl", "nw", "nw_fl")}
     for name, (sp, kp) in PAIRS.items():
         suit = load_side(shared_data() / sp, rig)  # as evaluate reads them (a leading T-pose dropped)
@@ -338,7 +338,8 @@ def pairs_table() -> None:
               + " ".join(f"{e:6.0f}" for e in copies) + f" {vis_copy:7.0f}  "
               + f"{'/'.join(f'{x:.0f}' for x in apart):>27}  "
               f"{k['plateau']}/{k['jump']}/{k['low_confidence']}/{k.get('disagree', 0)}"
-              f"  {pct(a.oracle_held_fraction)} / {pct(a.oracle_span_fraction)}", flush=True)
+              f"  {pct(a.oracle_held_fraction)} / {pct(a.oracle_slowest_fraction)} / {pct(a.oracle_span_fraction)}",
+              flush=True)
     sh = lambda a, b: f"{100 * tot[a] / max(tot[b], 1):.1f}"  # noqa: E731
     print(f"{'all five (pooled)':20} {'':6} {'':6} {'':6} {'':6} {'':7} {sh('far_fl', 'far'):>9} {sh('near_fl', 'near'):>12} "
           f"{'':11} {'':9} {'':7} {sh('worse_fl', 'worse'):>9} {sh('nw_fl', 'nw'):>12}")

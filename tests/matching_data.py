@@ -31,3 +31,14 @@ def real_visible_native(path: str, start: int = 0, stop: int | None = None) -> t
     pos = np.array(take.positions[start:stop])
     pos.setflags(write=False)
     return pos, float(take.fps)
+
+
+@lru_cache(maxsize=4)
+def real_all(path: str, start: int = 0, stop: int | None = None) -> tuple[np.ndarray, tuple[str, ...]]:
+    """All joints of a shared BVH take on rig paper25 at 59.94 fps, rows ``start:stop`` (mm), and their names."""
+    from wasou_ik.io import load_take
+
+    take = load_take(Path(path), rig="paper25").resample(RATE)
+    pos = np.array(take.positions[start:stop])
+    pos.setflags(write=False)
+    return pos, tuple(take.joints)

@@ -107,8 +107,11 @@ def test_a_prefix_with_no_counterpart_is_unmatched_in_the_oracle_and_flagged_by_
     kim = np.concatenate([hop, body])
     n = len(hop)
     orc = oracle(suit, kim, placement=Placement(reference=joints.index("head")))
-    assert orc.unmatched[:n].mean() >= 0.8 and orc.unmatched[n:].mean() <= 0.05
-    assert np.median(np.abs(orc.tau[n:] - w)) <= 0.5
+    # the oracle (slope >= 1/2) cannot hold a suit moment through the prefix: it crosses 30 suit frames
+    # during the 60 hop frames and starts the walk up to 30 frames ahead, back on the warp after
+    # 60 frames at half pace; those frames are unmatched too (the fit is an outlier while it is held back)
+    assert orc.unmatched[:n].mean() >= 0.8 and orc.unmatched[n + n:].mean() <= 0.05
+    assert np.median(np.abs(orc.tau[n:] - w)) <= 0.5 and np.abs(orc.tau[n + n:] - w[n:]).max() <= 2.0
     vis = [joints.index(j) for j in VISIBLE]
     corr = match(suit[:, vis], kim[:, vis], joints=VISIBLE, fps=RATE, reference="head")
     fl = corr.flagged(corr.kimono_frames)
@@ -138,13 +141,14 @@ def test_held_runs_marks_only_holds_longer_than_half_a_second():
     assert not held_runs(np.arange(200) * 0.6, RATE).any()
 
 
-def test_oracle_parks_on_a_copy_of_small_amplitude(shared_data):
-    """The oracle (a DTW with no step cost) holds one suit moment on a copy of the act made small.
+def test_oracle_follows_a_copy_of_small_amplitude(shared_data):
+    """The oracle (slope-constrained DTW) follows the time of a copy of the act made small.
 
     The second take is the suit walk at a known ±20 % warp, its joints moved towards the take's
-    mean head-relative posture: at 50 % of the amplitude the oracle follows the warp, at 20 % it
-    holds one suit pose for the whole take (that pose fits the small copy better on average than
-    the true moments do), although the timing is the suit's. ``oracle_held_fraction`` says so."""
+    mean head-relative posture: at 20 % of the amplitude the DTW without a slope bound held one
+    suit pose for the whole take (held 100 %, span under 5 %: that pose fits the small copy
+    better on average than the true moments do; tests/test_matching_slope_dtw.py); the oracle
+    follows the warp at every amplitude, never 0.5 s off, and holds nothing."""
     suit, joints = _all_joints(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
     h = joints.index("head")
     w = smooth_warp(len(suit), amplitude=0.2, period=150.0, phase=0.5)
@@ -153,13 +157,8 @@ def test_oracle_parks_on_a_copy_of_small_amplitude(shared_data):
     mean = rel.mean(axis=0)
     pl = Placement("head", 2, 0.0, reference=h)
     none = np.zeros(len(w), bool)
-    for f, held_at_least, held_at_most, span_range in ((1.0, 0.0, 0.0, (0.9, 1.0)), (0.5, 0.0, 0.0, (0.9, 1.0)),
-                                                       (0.2, 0.95, 1.0, (0.0, 0.05))):
+    for f, median_at_most in ((1.0, 0.5), (0.5, 3.0), (0.2, 5.0)):
         orc = oracle(suit, kim[:, h:h + 1] + mean + f * (rel - mean), placement=pl)
         a = agreement(w, orc, none, RATE)
-        assert held_at_least <= a.oracle_held_fraction <= held_at_most, f
-        assert span_range[0] <= a.oracle_span_fraction <= span_range[1], f
-        if f == 0.2:  # the true warp is far from the parked oracle on most frames
-            assert a.far_fraction > 0.5
-        else:
-            assert np.median(np.abs(orc.tau - w)) <= 2.0
+        assert a.oracle_held_fraction == 0.0 and a.oracle_span_fraction >= 0.9, f
+        assert a.far_fraction == 0.0 and np.median(np.abs(orc.tau - w)) <= median_at_most, f

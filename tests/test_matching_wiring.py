@@ -3,7 +3,7 @@
 Real pair ``cmu_slowwalk 007_04 -> 007_05`` (the shortest of the five). Known answers: turning the
 second take by 90° about the vertical must be found by the matching (the untouched pair's yaw
 plus 90°) and must not change the reconstruction, since the reference pose is turned with it;
-the oracle agrees with the matching on this pair (median 2 frames, measured in bench_matching).
+the oracle agrees with the matching on this pair (median 4 frames, none 0.5 s off; bench_matching).
 """
 
 import numpy as np
@@ -36,7 +36,8 @@ def test_turned_second_take_is_found_and_reconstructed_alike(pair):
     assert abs((y1 - y0 - 90.0 + 180) % 360 - 180) < 1.0
     assert ev_t.ik.occluded_mpjpe_mm == pytest.approx(ev.ik.occluded_mpjpe_mm, rel=0.05)
     d = ev.to_dict()
-    assert d["match_oracle"]["median_frames"] <= 4.0 and d["match_oracle"]["p95_frames"] <= 10.0
+    # slope-constrained oracle (session 6): median 4.4, p95 14.8 frames (unconstrained: 3.3 / 5.9)
+    assert d["match_oracle"]["median_frames"] <= 6.0 and d["match_oracle"]["p95_frames"] <= 20.0
     assert d["match_oracle"]["far_fraction"] == 0.0
     assert set(d["match_flags"]) == {"count", "ranges", "by_kind"}
     flagged = ctx.correspondence.flagged(second.frames)

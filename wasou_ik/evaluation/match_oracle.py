@@ -9,8 +9,11 @@ whole body instead of the visible joints alone. For second-take frame ``k`` and 
    matching's yaw and translated so that the reference joints (the head) coincide,
    ``C(k, n) = (1/J) Σ_j ‖(x_j(k) − x_ref(k)) − R_z(ψ)(s_j(n) − s_ref(n))‖`` (mm,
    :func:`matching.posture_map.posture_distance`);
-2. runs a DTW through ``C`` with no step cost (monotone; every second-take frame on the path; free
-   start and end in the suit): the monotone map whose placed suit poses fit the whole body best;
+2. runs the slope-constrained DTW :func:`matching.invariant.dtw_slope` through ``C`` (Itakura's
+   local constraint: one suit frame per second-take frame, steps of 0, 1 or 2 suit frames, never
+   two 0-steps in a row, so the map advances by between 1/2 and 2 suit frames per frame; free start
+   and end in the suit; every second-take frame on the path):
+   ``τ = argmin_τ Σ_k C(k, τ(k))`` over the maps that follow time at a pace in [1/2, 2];
 3. smooths the path by the matching's 9-frame moving average and makes it non-decreasing:
    ``τ_oracle(k)``;
 4. marks the second-take frames that have **no counterpart**: the oracle's own fit
@@ -22,34 +25,50 @@ whole body instead of the visible joints alone. For second-take frame ``k`` and 
    :mod:`matching.diagnostics`) while the second take moves on. No tuned value: the 0.5 s and the
    1/2 are the issue's, the outlier rule the textbook one.
 
-Which oracle (``PLACEMENTS``; ``scripts/bench_matching.py --case pairs`` prints the evidence): an
-oracle must give a better prior than the map it judges, on every pair. Judged by the **copy
+**Why a slope-constrained DTW** (Sakoe & Chiba 1978, Itakura 1975; the textbook remedy for
+pathological warps). Until session 6 step 2 was a DTW with steps (1, 0), (0, 1), (1, 1) and no
+step cost. On the shared walk, sword and dance pairs it held one suit moment on 89-99 % of the
+frames (span of the suit take 14, 1.6 and 12 %) while the second take moved 4-8 mm per frame
+relative to the head: one near-neutral suit pose fits a different-looking performance better on
+average than following it does (the mean-pose effect), so that "oracle" was a best single prior
+pose, not a time map, and "0.5 s off the oracle" measured agreement with that pose. A step cost
+(1 or 4 times the median per-frame change) still parked; 16 times moved but fitted worse. The
+local slope bound removes holding from the admissible maps instead of pricing it. The bounds
+[1/2, 2] are Itakura's and not tuned on the pairs: the issue's generated pairs run at 0.8-1.2
+(±20 % warps; a 120 fps take against a 60 fps one is resampled to the matching rate first, so
+its pace is 1 too), the shared pairs' matched maps run at 0.8-1.0 over the take (dribble, slow walk)
+and their two takes differ in length by at most a factor 1.45 (sword 749 / 516 frames). A hold
+of the suit longer than two frames (one take standing still while the other moves) is then not
+representable: the oracle crosses such a stretch at half pace.
+
+**Which oracle** (``PLACEMENTS``; ``scripts/bench_matching.py --case pairs`` prints the evidence):
+among maps that follow time (all candidates use the slope constraint, so none can win by parking
+on a mean pose), the one whose placed suit poses fit the hidden joints best, judged by the **copy
 error** (:func:`copy_error`: mean error on the hidden joints of the suit pose at the map's time,
-placed as in step 1; the copy baseline of ``evaluate``), of three whole-body DTWs
+placed as in step 1; the copy baseline of ``evaluate``). Of three whole-body costs
 
-* ``"world"``, positions after the matching's one rigid fit (yaw and offset): worse than the
-  matching's own map on four of five pairs (the takes cover different ground, and it follows the
-  place on the floor);
-* ``"shape"``, :mod:`matching.shape_map` (a best turn and shift per frame pair, RMS): better than
-  the matching on all five, but a turn per frame pair is not one the IK makes;
-* ``"head"``, step 1: better than the matching on all five and better than the other two on all
-  five, within 1.2 mm of a DTW on the copy error itself;
+* ``"world"``, positions after the matching's one rigid fit (yaw and offset): the takes cover
+  different ground, and it follows the place on the floor;
+* ``"shape"``, :mod:`matching.shape_map` (a best turn and shift per frame pair, RMS): a turn per
+  frame pair is not one the IK makes;
+* ``"head"``, step 1;
 
-``"head"`` is the oracle. A caveat measured with the IK itself (the matching's map replaced by an
-oracle's): on the dance pair every whole-body DTW gives a worse occluded MPJPE than the matching's
-map (the mean over joints is dominated by the legs, which the IK fixes from the visible ankles,
-while the matching's map has the torso right); see the README.
+``"head"`` has the lowest copy error on all five shared pairs (walk 130, sword 163, dance 211,
+dribble 57, slow walk 39 mm; world 135/172/230/82/54, shape 135/185/239/59/39) and is the oracle.
+Adding the head-relative joint velocities to ``C`` (``C + T · (1/J) Σ_j ‖v_j(k) − R v_j(n)‖``, ``T``
+= 0.25 or 0.5 s) was measured and rejected: copy error 135/172/217/56/40 mm at 0.25 s, worse on
+four of five pairs. Against the unconstrained DTW the constrained oracle fits the whole body
+worse by construction (walk 141 vs 101 mm of posture distance): that is the price of following
+time, and on the walk and the dance the matching's own map, which holds for long stretches, has a
+lower copy error than any map that follows time (walk 104 vs 130, dance 214 vs 211; README).
 
-**The oracle can park.** A DTW with no step cost may hold one suit moment while the second take
-moves on, when that one suit pose fits the second take's poses better on average than following
-them does (a near-neutral pose of a different-looking performance: the mean-pose effect). The
-oracle then is not a time map but a best single prior pose, and "0.5 s off the oracle" measures
-agreement with that pose. :func:`held_runs` marks such frames: the oracle's map advances by less
-than half a suit frame per frame (the plateau rule of :mod:`matching.diagnostics`) in a run longer
-than 0.5 s (the issue's time scale; no tuned value). ``OracleAgreement.oracle_held_fraction``
-(the share of such frames) and ``oracle_span_fraction`` (the share of the suit take the oracle's
-map spans) report it beside every agreement figure; on the shared walk, sword and dance pairs the
-oracle holds on most frames (``scripts/bench_matching.py --case pairs``, README).
+**Where the oracle crawls.** A hold is not admissible, but the slowest pace is: where the
+whole-body cost would rather park, the constrained map advances at exactly 1/2 suit frame per
+frame. :func:`held_runs` (the plateau rule: less than half a frame per frame for more than 0.5 s)
+counts such a crawl (its 9-frame average of 0/1 steps alternates 4/9, 5/9), and
+:func:`slowest_pace` marks it directly: a 0.5 s window over which the map advances within one suit
+frame of the slowest pace. ``OracleAgreement.oracle_held_fraction``, ``oracle_slowest_fraction``
+and ``oracle_span_fraction`` report it beside every agreement figure.
 
 It knows the truth, so it is evaluation code, never part of the method. Its figures
 (:func:`oracle_agreement`) are ``|τ − τ_oracle|`` in frames at the matching rate.
@@ -57,13 +76,14 @@ It knows the truth, so it is evaluation code, never part of the method. Its figu
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from matching.alignment import turn
 from matching.diagnostics import flag_ranges
-from matching.invariant import dtw_rows
+from matching.invariant import SLOPE_MIN, dtw_rows, dtw_slope
 from matching.posture_map import mean_distance, posture_distance, relative
 from matching.rate import PAPER_RATE
 from matching.invariant import filled
@@ -147,7 +167,13 @@ def oracle(suit: np.ndarray, second: np.ndarray, up: int = 2, rate: float = PAPE
     ``placement`` default: ``"head"`` with joint 0 as the reference, no turn, about ``up``."""
     pl = Placement(up=up) if placement is None else placement
     cost = pl.table(suit, second)
-    tau = smooth_monotone(dtw_rows(cost), SMOOTH_FRAMES)
+    try:
+        path = dtw_slope(cost)
+    except ValueError as exc:  # the second take is more than twice as long as the suit take
+        warnings.warn(f"match oracle: {exc}; no map at a pace in [1/2, 2] exists, the oracle is the unconstrained "
+                      "DTW (it may hold one suit moment)", stacklevel=2)
+        path = dtw_rows(cost)
+    tau = smooth_monotone(path, SMOOTH_FRAMES)
     i = np.clip(np.rint(tau).astype(np.int64), 0, cost.shape[1] - 1)
     fit = cost[np.arange(cost.shape[0]), i]
     med = float(np.median(fit))
@@ -179,6 +205,21 @@ def held_runs(tau: np.ndarray, rate: float, far_s: float = FAR_S) -> np.ndarray:
     for a, b in flag_ranges(slow):
         if b - a > W:
             out[a:b] = True
+    return out
+
+
+def slowest_pace(tau: np.ndarray, rate: float, far_s: float = FAR_S) -> np.ndarray:
+    """``(K,)`` bool: frames in a window of ``W = far_s · rate`` frames over which ``tau`` advances by at
+    most ``W · SLOPE_MIN + 1`` suit frames: within one frame of the slowest pace :func:`dtw_slope`
+    admits (1/2 frame per frame), or slower (a held map is marked too)."""
+    t = np.asarray(tau, float)
+    W = max(1, int(round(far_s * rate)))
+    out = np.zeros(t.shape, bool)
+    if t.size <= W:
+        return out
+    slow = (t[W:] - t[:-W]) <= W * SLOPE_MIN + 1.0
+    for a in np.flatnonzero(slow):
+        out[a:a + W + 1] = True
     return out
 
 
@@ -223,6 +264,9 @@ class OracleAgreement:
         prior pose, not a time map, and the far figures above say little about the matching.
     oracle_span_fraction:
         ``(max τ_oracle − min τ_oracle) / (N − 1)``: the share of the suit take the oracle's map spans.
+    oracle_slowest_fraction:
+        Share of the frames on which the oracle runs at its slowest admissible pace for 0.5 s
+        (:func:`slowest_pace`): where the whole-body fit would rather hold one suit moment.
     """
 
     median_frames: float
@@ -240,6 +284,7 @@ class OracleAgreement:
     not_worse_flagged: float = float("nan")
     oracle_held_fraction: float = float("nan")
     oracle_span_fraction: float = float("nan")
+    oracle_slowest_fraction: float = float("nan")
 
     def as_dict(self) -> dict[str, float]:
         """Plain numbers for JSON."""
@@ -250,7 +295,8 @@ class OracleAgreement:
                 "copy_mm": self.copy_mm, "oracle_copy_mm": self.oracle_copy_mm,
                 "worse_fraction": self.worse_fraction, "worse_flagged": self.worse_flagged,
                 "not_worse_flagged": self.not_worse_flagged, "oracle_held_fraction": self.oracle_held_fraction,
-                "oracle_span_fraction": self.oracle_span_fraction}
+                "oracle_span_fraction": self.oracle_span_fraction,
+                "oracle_slowest_fraction": self.oracle_slowest_fraction}
 
 
 def _share(mask: np.ndarray, of: np.ndarray) -> float:
@@ -299,6 +345,7 @@ def agreement(tau: np.ndarray, orc: OracleMap, flagged: np.ndarray, rate: float,
     held = held_runs(orc.tau, rate) if orc.held is None else orc.held
     n = orc.cost.shape[1]
     a = replace(a, oracle_held_fraction=float(held.mean()) if held.size else float("nan"),
+                oracle_slowest_fraction=float(slowest_pace(orc.tau, rate).mean()) if orc.tau.size else float("nan"),
                 oracle_span_fraction=float((orc.tau.max() - orc.tau.min()) / (n - 1)) if n > 1 and orc.tau.size else float("nan"))
     if copy is None:
         return a
