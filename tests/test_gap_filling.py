@@ -282,3 +282,86 @@ def test_fill_sigma_sees_a_neighbouring_gap_as_the_real_fill_does():
     clean[100:130] = False
     assert gap_surround(clean, 100, 130) == ((), ())
 
+
+
+def test_loo_blend_finds_the_weight_that_cancels_two_opposite_errors():
+    """Residuals r_a = 2 v_p and r_b = −v_p on every artificial gap (v_p random): the blend
+    w r_a + (1 − w) r_b vanishes at w = 1/3 exactly, with all placements and leaving any one out;
+    two fills with the same error: nothing to gain (the leave-one-out residual is that error)."""
+    from wasou_ik.gap_filling import loo_blend
+
+    v = np.random.default_rng(3).normal(size=(9, 12, 3)) * 40.0
+    w, r = loo_blend(2.0 * v, -v)
+    assert w == pytest.approx(1.0 / 3.0, abs=1e-12)
+    assert r.shape == v.shape and np.abs(r).max() < 1e-9
+    w, r = loo_blend(v, v)  # d = 0: no information about w, the residual is unchanged
+    np.testing.assert_allclose(r, v)
+    bad = np.array(v)
+    bad[4] = np.nan  # a placement one of the fills failed on is left out
+    w, r = loo_blend(2.0 * v, bad)
+    assert len(r) == 8 and np.isnan(loo_blend(v[:1], v[:1])[0])
+
+
+def test_a_periodic_gap_is_filled_by_the_blend_of_two_out_of_phase_copies():
+    """Uniform circular motion (period T = 90 frames, radius 300 mm), a 30-frame gap; two fills
+    that copy the motion, one δ = 3 frames ahead (the matched pattern) and one δ behind (another
+    copied motion). Each one's error is the cubic spline's error of the misfit, turned and scaled
+    by |1 − e^{±iθ}| = 2 sin(θ/2), θ = 2πδ/T; their blend with w = 1/2 leaves
+    |1 − cos θ| = 2 sin²(θ/2) of it: a known answer, 2 sin(θ/2) ≈ 0.21 of the single fill's error.
+    On this motion every placement of the cross-validation sees the same error (a time shift is a
+    rotation), so the blend's σ is exactly the real gap's error."""
+    from wasou_ik.gap_filling import best_fill, pattern_fill
+
+    n, period, delta = 400, 90.0, 3
+    x = _circle(n, period)
+    ahead = _circle(n + delta, period)[delta:]  # x(t + δ)
+    t = np.arange(n, dtype=float) - delta  # x(t − δ)
+    behind = np.stack([300 * np.cos(2 * np.pi * t / period), 300 * np.sin(2 * np.pi * t / period), 0 * t + 900], 1)
+    np.testing.assert_allclose(behind[delta:], x[:-delta], atol=1e-9)
+    g = np.array(x)
+    g[200:230] = np.nan
+    measured = np.isfinite(g).all(axis=1)
+    back = {"window": lambda xx, a, b: pattern_fill(xx, behind, a, b)}
+    choice = best_fill(g, measured, 30, donor=ahead, others=back)
+    assert {choice.kind, choice.other} == {"pattern", "window"}
+    assert choice.weight == pytest.approx(0.5, abs=1e-6)
+    mix = 0.5 * pattern_fill(g, ahead, 200, 230) + 0.5 * pattern_fill(g, behind, 200, 230)
+    err = np.linalg.norm(mix - x[200:230], axis=1)
+    single = np.linalg.norm(pattern_fill(g, ahead, 200, 230) - x[200:230], axis=1)
+    theta = 2 * np.pi * delta / period
+    np.testing.assert_allclose(err, np.sin(theta / 2) * single, rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(choice.sigma, err, rtol=1e-5, atol=1e-8)
+    # without the blend, the best single fill and its (larger) error
+    alone = best_fill(g, measured, 30, donor=ahead, others=back, blend=False)
+    assert alone.other == "" and alone.kind in ("pattern", "window")
+    np.testing.assert_allclose(alone.sigma, single, rtol=1e-5, atol=1e-8)
+    # fill_gaps fills the gap with the blend, and says so
+    out = fill_gaps(_take({"w": g}), ("w",), GapLimits(60, 0), donor=ahead[:, None, :])
+    gap = out.gaps[0]
+    assert gap.method == "pattern" and gap.blend.startswith("0.") and " + " in gap.blend
+
+
+def test_a_blend_is_not_trusted_where_its_two_fills_disagree_beyond_the_cross_validation():
+    """The periodic gap of the test above, with the copy from behind 500 mm off inside the real
+    gap only (as across a break of the time map the cross-validation cannot see): the fitted
+    blend is the same, but the two fills disagree on the gap by far more than the sum of their
+    RMS σ, so the blend is not trusted there; with the sound copy it is (disagreement
+    2 sin θ · |s| against σ̄_a + σ̄_b = 4 sin(θ/2) · |s|, |s| the spline's RMS error)."""
+    from wasou_ik.gap_filling import best_fill, pattern_fill
+
+    n, period, delta = 400, 90.0, 3
+    x = _circle(n, period)
+    ahead = _circle(n + delta, period)[delta:]
+    t = np.arange(n, dtype=float) - delta
+    behind = np.stack([300 * np.cos(2 * np.pi * t / period), 300 * np.sin(2 * np.pi * t / period), 0 * t + 900], 1)
+    bad = np.array(behind)
+    bad[200:230, 0] += 500.0
+    g = np.array(x)
+    g[200:230] = np.nan
+    measured = np.isfinite(g).all(axis=1)
+    choice = best_fill(g, measured, 30, donor=ahead, others={"window": lambda xx, a, b: pattern_fill(xx, bad, a, b)})
+    assert choice.other and choice.weight == pytest.approx(0.5, abs=1e-6)
+    a = pattern_fill(g, ahead, 200, 230)
+    assert choice.trusts(a, pattern_fill(g, behind, 200, 230))
+    assert not choice.trusts(a, pattern_fill(g, bad, 200, 230))
+    assert choice.single_sigma is not None and choice.single_sigma.mean() > 4 * choice.sigma.mean()

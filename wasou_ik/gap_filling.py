@@ -56,7 +56,29 @@ filled by ``M`` exactly as the real gap was, and compared with the samples they 
 
 the root-mean-square 3-D error at position ``k`` of the gap (made symmetric: both edges are
 alike), which grows from the edges to the middle and with ``L``. The method with the smallest
-mean ``σ²`` fills the gap. Nothing is tuned: the only numbers are the count of placements and
+mean ``σ²`` fills the gap, or the **blend** of it with another candidate where that is better
+(:func:`best_fill`): every candidate is cross-validated on the same artificial gaps, with
+residuals ``r_{m,p}(k) = F_m(k) − x(k)`` on placement ``p``, and the blend
+``w F_a + (1 − w) F_b`` of the best ``a`` with each other ``b`` has the weight
+
+.. math::
+
+    w = \operatorname{clip}_{[0, 1]}\left(−\frac{\sum_p ⟨r_{b,p}, d_p⟩}{\sum_p ‖d_p‖^2}\right),
+    \qquad d_p = r_{a,p} − r_{b,p}
+
+(least squares over the placements, :func:`loo_blend`); its σ is that of the residuals
+``r_{b,p} + w_{−p} d_p`` with ``w_{−p}`` fitted without placement ``p`` (leave one out, so the
+blend's σ is no more optimistic than a single fill's), and the blend replaces the single fill
+only when its mean ``σ²`` is smaller. Two fills whose errors are not alike (an interpolant that
+cuts the corner of a swing, a copied motion a little out of phase) partly cancel: on uniform
+circular motion two copies ``δ`` ahead and behind blend at ``w = ½`` to ``sin(θ/2)`` of either
+one's error (``θ = 2πδ/T``). The weight is only trusted where the two fills of the real gap
+can both be as good as the cross-validation says: their RMS disagreement over the gap at most
+``σ̄_a + σ̄_b`` (each one's RMS σ alone; Minkowski's inequality). Beyond it, one of them is off in
+a way the cross-validation never saw (a copied motion across an unflagged break of the time
+map: a sword wrist gap blended 0.4 from such a pattern, 1.28 m from the spline, was 430 mm off),
+and the gap takes ``F_a`` alone with its own σ (:meth:`FillChoice.trusts`). The
+blend is recorded on the gap (:attr:`Gap.blend`). Nothing is tuned: the only numbers are the count of placements and
 the fewest accepted (``CV_MIN_PLACEMENTS``; with fewer, the samples stay filled but their σ is
 NaN and the IK gives them no weight). The IK treats a filled
 sample as a soft target with this σ (:mod:`wasou_ik.ik.problem`), not as a measurement, and the
@@ -122,6 +144,7 @@ class Gap:
     method: str  # "spline", "pattern", "window" or "" (left missing)
     filled: int  # samples filled (a pattern fill skips frames whose donor is missing)
     interpolant: str = ""  # the spline's interpolant (INTERPOLANTS), chosen by cross-validation
+    blend: str = ""  # a blend of two fills (FillChoice.label, e.g. "0.62 akima + 0.38 window"); method = the first
 
     @property
     def length(self) -> int:
@@ -293,14 +316,46 @@ def fill_sigma_mm(x: np.ndarray, measured: np.ndarray, length: int, fill: FillFn
                   placements: int = CV_PLACEMENTS, min_placements: int = CV_MIN_PLACEMENTS,
                   context: int = SPLINE_CONTEXT, edge: str = "",
                   surround: tuple[tuple[bool, ...], tuple[bool, ...]] = ((), ())) -> np.ndarray:
-    """``(length,)`` cross-validated σ (mm) of ``fill`` on a gap of ``length`` frames (module docstring).
+    """``(length,)`` cross-validated σ (mm) of ``fill`` on a gap of ``length`` frames (module docstring):
+    :func:`cv_sigma` of :func:`cv_residuals` (same arguments)."""
+    res, symmetric = cv_residuals(x, measured, length, fill, placements, min_placements, context, edge, surround)
+    return cv_sigma(res, symmetric, min_placements, length)
+
+
+def cv_sigma(residuals: np.ndarray, symmetric: bool = True, min_placements: int = CV_MIN_PLACEMENTS,
+             length: int | None = None) -> np.ndarray:
+    """``(L,)`` σ of the module docstring from the ``(P, L, 3)`` residuals of :func:`cv_residuals`:
+    the RMS 3-D error at each position ``k`` over the placements whose fill is finite throughout,
+    made symmetric (``symmetric``); NaN when fewer than ``min_placements`` are."""
+    r = np.asarray(residuals, float)
+    n = r.shape[1] if r.ndim == 3 else int(length or 0)
+    if r.ndim != 3:
+        return np.full(n, np.nan)
+    e2 = np.sum(r**2, axis=2)
+    e2 = e2[np.isfinite(e2).all(axis=1)]
+    if len(e2) < min_placements:
+        return np.full(n, np.nan)
+    ms = np.mean(e2, axis=0)
+    return np.sqrt(0.5 * (ms + ms[::-1]) if symmetric else ms)
+
+
+def cv_residuals(x: np.ndarray, measured: np.ndarray, length: int, fill: FillFn,
+                 placements: int = CV_PLACEMENTS, min_placements: int = CV_MIN_PLACEMENTS,
+                 context: int = SPLINE_CONTEXT, edge: str = "",
+                 surround: tuple[tuple[bool, ...], tuple[bool, ...]] = ((), ())) -> tuple[np.ndarray, bool]:
+    """``(P, length, 3)`` residuals ``fill − truth`` (mm) of ``fill`` on the ``P`` artificial gaps of
+    ``length`` frames of the cross-validation (module docstring; a row of NaN where the fill
+    failed or left samples missing); ``(0, length, 3)`` when fewer than ``min_placements`` places fit.
+    The places depend on ``measured``, ``length``, ``context``, ``edge`` and ``surround`` only, so
+    every fill of one gap is cross-validated on the same artificial gaps (:func:`best_fill`).
+    Also returns whether σ is to be made symmetric (not at an edge, no neighbouring gap seen).
 
     ``x`` ``(F, 3)`` is the joint's trajectory as the real fill saw it (NaN = missing), ``measured``
     ``(F,)`` its measured samples (present and not filled); ``fill(x, start, stop)`` fills rows
     ``start:stop`` of a copy of ``x`` (:func:`spline_fill`, a bound :func:`pattern_fill`). The
     artificial gaps lie in measured samples with ``context`` measured samples on each side (the
     fill's own context; where fewer than ``min_placements`` such places exist, any with a measured
-    sample before and after); NaN everywhere when fewer than ``min_placements`` fit. ``edge``
+    sample before and after); no rows when fewer than ``min_placements`` fit. ``edge``
     (``"start"`` / ``"end"``) cross-validates a gap at that end of the take: the fill of each
     artificial gap sees nothing before it (after it), as the real one, and σ is not made
     symmetric (it grows away from the one edge). ``surround``: which samples are missing in the
@@ -312,9 +367,9 @@ def fill_sigma_mm(x: np.ndarray, measured: np.ndarray, length: int, fill: FillFn
     miss_b, miss_a = (np.asarray(v, bool) for v in surround)
     x = np.asarray(x, float)
     m = np.asarray(measured, bool)
-    n, out = len(m), np.full(length, np.nan)
+    n, out = len(m), np.zeros((0, max(length, 0), 3))
     if length < 1 or n < length + 2:
-        return out
+        return out, not edge
     def places(margin: int) -> np.ndarray:
         """Starts of windows of ``length`` measured samples with ``margin`` measured ones on each side."""
         w = length + 2 * margin
@@ -340,11 +395,12 @@ def fill_sigma_mm(x: np.ndarray, measured: np.ndarray, length: int, fill: FillFn
         before = np.cumsum(m)
         starts = starts[(starts > 0) & (starts + length < n)]
         starts = starts[(before[starts - 1] > 0) & (before[-1] - before[starts + length - 1] > 0)]
+    symmetric = not (edge or miss_b.any() or miss_a.any())
     if len(starts) < min_placements:
-        return out
+        return out, symmetric
     pick = starts[np.unique(np.linspace(0, len(starts) - 1, min(placements, len(starts))).round().astype(int))]
-    sq = []
-    for s0 in pick:
+    res = np.full((len(pick), length, 3), np.nan)
+    for i, s0 in enumerate(pick):
         xx = np.array(x)
         xx[s0:s0 + length] = np.nan
         if edge == "start":
@@ -358,13 +414,10 @@ def fill_sigma_mm(x: np.ndarray, measured: np.ndarray, length: int, fill: FillFn
             got = fill(xx, int(s0), int(s0) + length)
         except ValueError:
             continue
-        e2 = np.sum((np.asarray(got, float) - x[s0:s0 + length]) ** 2, axis=1)
-        if np.isfinite(e2).all():
-            sq.append(e2)
-    if len(sq) < min_placements:
-        return out
-    ms = np.mean(sq, axis=0)
-    return np.sqrt(ms if edge or miss_b.any() or miss_a.any() else 0.5 * (ms + ms[::-1]))
+        r = np.asarray(got, float) - x[s0:s0 + length]
+        if np.isfinite(r).all():
+            res[i] = r
+    return res, symmetric
 
 
 def gap_surround(ok: np.ndarray, start: int, stop: int,
@@ -398,30 +451,121 @@ def _window(donor_of: Callable[[np.ndarray, int, int], np.ndarray]) -> FillFn:
     return fill
 
 
-def best_interpolant(x: np.ndarray, measured: np.ndarray, length: int,
-                     donor: np.ndarray | None = None,
-                     others: dict[str, FillFn] | None = None, edge: str = "",
-                     surround: tuple[tuple[bool, ...], tuple[bool, ...]] = ((), ())) -> tuple[str, np.ndarray]:
-    """The interpolant of :data:`INTERPOLANTS` (or, given the joint's ``donor`` ``(F, 3)``, the
-    pattern fill, ``"pattern"``; or one of ``others``, e.g. the window fill of
-    :mod:`wasou_ik.window_fill`, ``"window"``) with the smallest cross-validated mean square
-    error on gaps of ``length`` frames of this trajectory (:func:`fill_sigma_mm`), and its σ;
-    the cubic spline with σ = NaN when none can be cross-validated. ``edge`` (``"start"`` /
-    ``"end"``): a gap at that end of the take, which only the fills that copy motion can fill (the
-    pattern and ``others``), cross-validated as such (:func:`fill_sigma_mm`); ``("", NaN)`` when none
-    can be. ``surround``: the real gap's neighbouring missing samples (:func:`fill_sigma_mm`)."""
-    best: tuple[float, str, np.ndarray] | None = None
+@dataclass(frozen=True)
+class FillChoice:
+    """The fill a gap gets (:func:`best_fill`): ``kind`` (one of :data:`INTERPOLANTS`, ``"pattern"``,
+    ``"window"``; ``""`` = none), its σ ``(L,)``, and, for a blend of two fills, the second one
+    ``other`` and the weight ``weight`` of ``kind`` (``x = w F_kind + (1 − w) F_other``; ``weight``
+    = 1 for a single fill)."""
+
+    kind: str
+    sigma: np.ndarray
+    other: str = ""
+    weight: float = 1.0
+    single_sigma: np.ndarray | None = None  # σ of ``kind`` alone (a blend's fallback, :meth:`trusts`)
+    max_disagreement: float = float("inf")  # (σ̄_kind + σ̄_other)², mm² (σ̄ = RMS of each one's σ alone)
+
+    def trusts(self, fill_a: np.ndarray, fill_b: np.ndarray) -> bool:
+        """Whether the blend holds on a real gap whose two fills are ``fill_a`` (``kind``) and
+        ``fill_b`` (``other``) ``(L, 3)``: their RMS disagreement over the gap is at most
+        ``σ̄_a + σ̄_b``, the sum of the two fills' RMS cross-validated σ (up to round-off). By the
+        triangle inequality ``‖F_a − F_b‖ ≤ ‖F_a − x‖ + ‖F_b − x‖`` (and Minkowski's for the RMS),
+        a larger disagreement means that at least one of the two is off beyond what the
+        cross-validation says of it (e.g. a copied motion across a break of the time map): the
+        fitted weight no longer applies, and the gap takes ``kind`` alone."""
+        d = np.asarray(fill_a, float) - np.asarray(fill_b, float)
+        ok = np.isfinite(d).all(axis=1)
+        return bool(ok.any()) and float(np.mean(np.sum(d[ok] ** 2, axis=1))) <= self.max_disagreement * (1 + 1e-9)
+
+    @property
+    def label(self) -> str:
+        """``kind``, or ``"0.62 akima + 0.38 window"`` for a blend."""
+        return self.kind if not self.other else f"{self.weight:.2f} {self.kind} + {1 - self.weight:.2f} {self.other}"
+
+
+def loo_blend(r_a: np.ndarray, r_b: np.ndarray) -> tuple[float, np.ndarray]:
+    """The weight ``w`` of the blend ``w F_a + (1 − w) F_b`` of two fills with the smallest square
+    error on the artificial gaps whose residuals are ``r_a``, ``r_b`` ``(P, L, 3)`` (rows where
+    both are finite), and the blend's residuals on each artificial gap with the weight fitted on
+    the *other* ones (leave one placement out, so that the blend's σ is as honest as a single
+    fill's: a fitted weight is not tried on the gap it was fitted to).
+
+    With ``d_p = r_{a,p} − r_{b,p}`` the blend's residual is ``r_{b,p} + w d_p``, least squares over
+    the placements ``w = −Σ_p ⟨r_{b,p}, d_p⟩ / Σ_p ‖d_p‖²``, without ``p``
+    ``w_{−p} = −(A − a_p)/(B − b_p)`` (``a_p = ⟨r_{b,p}, d_p⟩``, ``b_p = ‖d_p‖²``, ``A``, ``B`` their
+    sums), all clipped to ``[0, 1]`` (a convex blend: never beyond either fill). ``(nan, (0, L, 3))``
+    when fewer than two placements have both."""
+    both = np.isfinite(r_a).all(axis=(1, 2)) & np.isfinite(r_b).all(axis=(1, 2))
+    ra, rb = r_a[both], r_b[both]
+    if len(ra) < 2:
+        return float("nan"), np.zeros((0,) + r_a.shape[1:])
+    d = ra - rb
+    ap = np.einsum("plc,plc->p", rb, d)
+    bp = np.einsum("plc,plc->p", d, d)
+    big_a, big_b = float(ap.sum()), float(bp.sum())
+    w = float(np.clip(-big_a / big_b, 0.0, 1.0)) if big_b > 0 else 1.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w_loo = np.where(big_b - bp > 0, -(big_a - ap) / (big_b - bp), 1.0)
+    w_loo = np.clip(w_loo, 0.0, 1.0)
+    return w, rb + w_loo[:, None, None] * d
+
+
+def best_fill(x: np.ndarray, measured: np.ndarray, length: int, donor: np.ndarray | None = None,
+              others: dict[str, FillFn] | None = None, edge: str = "",
+              surround: tuple[tuple[bool, ...], tuple[bool, ...]] = ((), ()),
+              blend: bool = True) -> FillChoice:
+    """The fill of a gap of ``length`` frames with the smallest cross-validated mean square error
+    (module docstring): each of :data:`INTERPOLANTS` (interior gaps), the pattern fill given the
+    joint's ``donor`` ``(F, 3)`` (``"pattern"``), and ``others`` (e.g. the window fill of
+    :mod:`wasou_ik.window_fill`, ``"window"``), all on the same artificial gaps
+    (:func:`cv_residuals`); and (``blend``) the convex blend of the best one with each other
+    candidate, its weight fitted on the artificial gaps and its error measured leaving each one
+    out (:func:`loo_blend`): two fills whose errors are not alike (an interpolant that cuts the
+    corner of a swing, a copied motion a little out of phase) partly cancel. A blend replaces
+    the best single fill only when its leave-one-out mean square error is smaller. ``edge``
+    (``"start"`` / ``"end"``): a gap at that end of the take, which only the fills that copy
+    motion can fill, cross-validated as such; ``surround``: the real gap's neighbouring missing
+    samples (:func:`fill_sigma_mm`). With no candidate cross-validated: the cubic spline (interior)
+    or nothing (``""``, at an edge), σ = NaN."""
     cands: dict[str, FillFn] = {} if edge else dict(INTERPOLANTS)
     if donor is not None:
         cands[PATTERN] = _pattern(donor)
     cands.update(others or {})
+    res: dict[str, np.ndarray] = {}
+    symmetric = True
+    best: tuple[float, str, np.ndarray] | None = None
     for kind, fn in cands.items():
-        sig = fill_sigma_mm(x, measured, length, fn, edge=edge, surround=surround)
+        r, symmetric = cv_residuals(x, measured, length, fn, edge=edge, surround=surround)
+        sig = cv_sigma(r, symmetric, length=length)
+        res[kind] = r
         if np.isfinite(sig).all() and (best is None or float(np.mean(sig**2)) < best[0]):
             best = (float(np.mean(sig**2)), kind, sig)
     if best is None:
-        return ("" if edge else "cubic"), np.full(length, np.nan)
-    return best[1], best[2]
+        return FillChoice("" if edge else "cubic", np.full(length, np.nan))
+    choice = FillChoice(best[1], best[2])
+    if blend:
+        top = best[0]
+        for kind in cands:
+            if kind == choice.kind:
+                continue
+            w, r = loo_blend(res[best[1]], res[kind])
+            sig = cv_sigma(r, symmetric, length=length)
+            if np.isfinite(sig).all() and 0.0 < w < 1.0 and float(np.mean(sig**2)) < top:
+                top = float(np.mean(sig**2))
+                s_b = cv_sigma(res[kind], symmetric, length=length)  # the other fill alone
+                bound = float(np.sqrt(np.mean(best[2] ** 2)) + np.sqrt(np.mean(s_b**2))) ** 2
+                choice = FillChoice(best[1], sig, other=kind, weight=w, single_sigma=best[2],
+                                    max_disagreement=bound if np.isfinite(bound) else 0.0)
+    return choice
+
+
+def best_interpolant(x: np.ndarray, measured: np.ndarray, length: int,
+                     donor: np.ndarray | None = None,
+                     others: dict[str, FillFn] | None = None, edge: str = "",
+                     surround: tuple[tuple[bool, ...], tuple[bool, ...]] = ((), ())) -> tuple[str, np.ndarray]:
+    """``(kind, σ)`` of the best single fill of :func:`best_fill` (no blend)."""
+    c = best_fill(x, measured, length, donor, others, edge, surround, blend=False)
+    return c.kind, c.sigma
 
 
 def interpolated(x: np.ndarray, max_frames: int) -> np.ndarray:
@@ -472,34 +616,41 @@ def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.
         if context is not None and limits.spline_max_frames > 0:
             others[WINDOW] = _window(window_donor_fn(context, library.joints, library.joints.index(joint), library,
                                                      SPLINE_CONTEXT, stride=search_stride(take.fps)))
-        cv: dict[tuple, tuple[str, np.ndarray]] = {}
+        cv: dict[tuple, FillChoice] = {}
         for start, stop in find_gaps(ok):
             n = stop - start
             interior = start > 0 and stop < take.n_frames
-            kind, sig = "", np.full(n, np.nan)
+            choice = FillChoice("", np.full(n, np.nan))
             broken = donor_breaks is not None and bool(np.any(donor_breaks[start:stop]))
             d_v = None if donor is None or broken else donor[:, v]
             if interior and n <= limits.spline_max_frames:  # the best of the interpolants (and the pattern)
                 around = gap_surround(ok, start, stop)  # another gap within reach: the CV sees it too
                 if (SPLINE, n, around, d_v is None) not in cv:
-                    cv[SPLINE, n, around, d_v is None] = best_interpolant(x, measured, n, d_v, others, surround=around)
-                kind, sig = cv[SPLINE, n, around, d_v is None]
+                    cv[SPLINE, n, around, d_v is None] = best_fill(x, measured, n, d_v, others, surround=around)
+                choice = cv[SPLINE, n, around, d_v is None]
             elif not interior and n <= limits.spline_max_frames and (others or d_v is not None):
                 side = "start" if start == 0 else "end"  # the copied-motion fills, cross-validated at this end
                 if (side, n, d_v is None) not in cv:
-                    cv[side, n, d_v is None] = best_interpolant(x, measured, n, d_v, others, edge=side)
-                kind, sig = cv[side, n, d_v is None]
-            if not kind and n <= limits.pattern_max_frames and d_v is not None:
+                    cv[side, n, d_v is None] = best_fill(x, measured, n, d_v, others, edge=side)
+                choice = cv[side, n, d_v is None]
+            if not choice.kind and n <= limits.pattern_max_frames and d_v is not None:
                 if (PATTERN, n) not in cv:
-                    cv[PATTERN, n] = (PATTERN, fill_sigma_mm(x, measured, n, _pattern(donor[:, v])))
-                kind, sig = cv[PATTERN, n]
+                    cv[PATTERN, n] = FillChoice(PATTERN, fill_sigma_mm(x, measured, n, _pattern(donor[:, v])))
+                choice = cv[PATTERN, n]
+            kind, sig = choice.kind, choice.sigma
+            fns: dict[str, FillFn] = {**INTERPOLANTS, **others}
+            if donor is not None:
+                fns[PATTERN] = _pattern(donor[:, v])
             values = None
-            if kind == PATTERN:
-                values = pattern_fill(x, donor[:, v], start, stop)
-            elif kind in others:
-                values = others[kind](x, start, stop)
-            elif kind:
-                values = INTERPOLANTS[kind](x, start, stop)
+            if kind:
+                values = np.asarray(fns[kind](x, start, stop), float)
+                second = np.asarray(fns[choice.other](x, start, stop), float) if choice.other else None
+                if second is not None and not choice.trusts(values, second):  # beyond what the CV saw
+                    choice = FillChoice(choice.kind, choice.single_sigma)
+                    sig = choice.sigma
+                elif second is not None:  # the blend; where one of the two left a sample missing, the other
+                    mix = choice.weight * values + (1.0 - choice.weight) * second
+                    values = np.where(np.isfinite(mix), mix, np.where(np.isfinite(values), values, second))
             got = 0
             if values is not None:
                 good = np.isfinite(values).all(axis=1)
@@ -509,7 +660,8 @@ def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.
                 got = int(good.sum())
             method = "" if not got else kind if kind in (PATTERN, WINDOW) else SPLINE
             gaps.append(Gap(joint=joint, start=start, stop=stop, method=method, filled=got,
-                            interpolant=kind if method == SPLINE else ""))
+                            interpolant=kind if method == SPLINE else "",
+                            blend=choice.label if got and choice.other else ""))
     any_filled = bool(np.isfinite(sigma).any() or any(g.filled for g in gaps))
     return GapFill(take=replace(take, positions=pos, filled=filled), gaps=tuple(gaps), limits=limits,
                    sigma_mm=sigma if any_filled else None)
