@@ -63,8 +63,8 @@ residuals ``r_{m,p}(k) = F_m(k) − x(k)`` on placement ``p``, and the blend
 
 .. math::
 
-    w = \operatorname{clip}_{[0, 1]}\left(−\frac{\sum_p ⟨r_{b,p}, d_p⟩}{\sum_p ‖d_p‖^2}\right),
-    \qquad d_p = r_{a,p} − r_{b,p}
+    w = \\operatorname{clip}_{[0, 1]}\\left(−\\frac{\\sum_p ⟨r_{b,p}, d_p⟩}{\\sum_p ‖d_p‖^2}\\right),
+    \\qquad d_p = r_{a,p} − r_{b,p}
 
 (least squares over the placements, :func:`loo_blend`); its σ is that of the residuals
 ``r_{b,p} + w_{−p} d_p`` with ``w_{−p}`` fitted without placement ``p`` (leave one out, so the

@@ -51,7 +51,7 @@ in mm; pose model alone 53.0 / 41.4 / 103.3 / 27.1 / 18.5, fused IK 43.04 / 39.3
 * *Weights per joint* in the fusion (:mod:`.prior_term`): each leg joint weighted by its ankle's
   misfit and each arm joint by its wrist's, 43.28 / 38.96 / 71.66 / 21.13 / 13.13 (walk σ coverage
   82.4 %); a matched-pose σ per joint from the take's own disagreement,
-  ``\sqrt{mean‖μ_h − X^{ref}_h‖^2 − mean σ_h^2}``, 45.50 / 39.02 / 73.50 / 22.90 / 14.91 (adopted
+  ``\\sqrt{mean‖μ_h − X^{ref}_h‖^2 − mean σ_h^2}``, 45.50 / 39.02 / 73.50 / 22.90 / 14.91 (adopted
   instead: one such ratio per take, :func:`.prior_term.prior_disagreement`).
 
 **Hyper-parameters** (``λ`` and the lag set) are chosen by blocked cross-validation in time inside
