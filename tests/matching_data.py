@@ -42,3 +42,17 @@ def real_all(path: str, start: int = 0, stop: int | None = None) -> tuple[np.nda
     pos = np.array(take.positions[start:stop])
     pos.setflags(write=False)
     return pos, tuple(take.joints)
+
+
+def small_copy(suit: np.ndarray, head: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A ±20 % warped copy of ``suit`` ``(N, J, 3)`` (2 mm noise) split about the copy's mean posture seen
+    from joint ``head``: returns the warp ``w``, ``base`` and ``dev`` such that the copy at amplitude ``f``
+    is ``base + f · dev`` (``f = 1``: the warped copy itself; small ``f``: every joint drawn towards
+    the take's mean head-relative posture, the head's path unchanged)."""
+    from matching.warp import smooth_warp, warp_take
+
+    w = smooth_warp(len(suit), amplitude=0.2, period=150.0, phase=0.5)
+    kim = warp_take(suit, w, noise_mm=2.0, drop=0.0, rng=np.random.default_rng(seed))
+    rel = kim - kim[:, head:head + 1]
+    mean = rel.mean(axis=0)
+    return w, kim[:, head:head + 1] + mean, rel - mean

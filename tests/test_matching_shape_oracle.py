@@ -6,9 +6,6 @@ ground: no rigid alignment makes the same moments coincide) or start with one se
 act (``131_03``, hopping), which has no counterpart in the suit take.
 """
 
-from functools import lru_cache
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -18,18 +15,8 @@ from matching.diagnostics import DISAGREE, diagnose
 from matching.posture_map import posture_map
 from matching.shape_map import shape_distance, shape_pairs
 from matching.warp import smooth_warp, warp_take
-from matching_data import RATE, VISIBLE
+from matching_data import RATE, VISIBLE, real_all, small_copy
 from wasou_ik.evaluation.match_oracle import Placement, agreement, copy_error, held_runs, oracle, oracle_agreement
-
-
-@lru_cache(maxsize=4)
-def _all_joints(path: str, start: int, stop: int) -> tuple[np.ndarray, tuple[str, ...]]:
-    from wasou_ik.io import load_take
-
-    take = load_take(Path(path), rig="paper25").resample(RATE)
-    pos = np.array(take.positions[start:stop])
-    pos.setflags(write=False)
-    return pos, tuple(take.joints)
 
 
 def test_shape_distance_of_a_turned_shifted_copy_is_zero_and_matches_brute_force():
@@ -60,7 +47,7 @@ def _sliding_copy(suit: np.ndarray, w: np.ndarray, seed: int) -> np.ndarray:
 
 @pytest.mark.parametrize("kind", ["head", "shape"])
 def test_oracle_recovers_a_known_warp_on_a_take_that_covers_other_ground(shared_data, kind):
-    suit, joints = _all_joints(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
+    suit, joints = real_all(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
     w = smooth_warp(len(suit), amplitude=0.2, period=150.0, phase=0.5)
     orc = oracle(suit, _sliding_copy(suit, w, 0), placement=Placement(kind, 2, 40.0, reference=joints.index("head")))
     e = np.abs(orc.tau - w)
@@ -72,7 +59,7 @@ def test_oracle_recovers_a_known_warp_on_a_take_that_covers_other_ground(shared_
 
 def test_world_oracle_follows_the_floor_on_a_sliding_take(shared_data):
     """Why the oracle is not a DTW on world positions: one rigid fit cannot follow a take that slides."""
-    suit, joints = _all_joints(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
+    suit, joints = real_all(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
     w = smooth_warp(len(suit), amplitude=0.2, period=150.0, phase=0.5)
     kim = _sliding_copy(suit, w, 0)
     world = oracle(suit, kim, placement=Placement("world", 2, 40.0, (300.0 + 350.0, -500.0 + 105.0, 0.0)))
@@ -81,7 +68,7 @@ def test_world_oracle_follows_the_floor_on_a_sliding_take(shared_data):
 
 
 def test_posture_map_follows_a_sliding_take_and_disagree_stays_quiet_on_the_right_map(shared_data):
-    suit, joints = _all_joints(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
+    suit, joints = real_all(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
     vis = [joints.index(j) for j in VISIBLE]
     ref = list(VISIBLE).index("head")
     w = smooth_warp(len(suit), amplitude=0.2, period=150.0, phase=0.5)
@@ -99,8 +86,8 @@ def test_posture_map_follows_a_sliding_take_and_disagree_stays_quiet_on_the_righ
 
 def test_a_prefix_with_no_counterpart_is_unmatched_in_the_oracle_and_flagged_by_the_matching(shared_data):
     """One second of hopping (131_03) before a warped copy of the 131_01 walk: no suit moment shows it."""
-    suit, joints = _all_joints(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
-    hop, _ = _all_joints(str(shared_data / "cmu_131" / "131_03.bvh"), 200, 260)
+    suit, joints = real_all(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
+    hop, _ = real_all(str(shared_data / "cmu_131" / "131_03.bvh"), 200, 260)
     w = smooth_warp(len(suit), amplitude=0.2, period=150.0, phase=0.5)
     body = warp_take(suit, w, noise_mm=2.0, drop=0.0, rng=np.random.default_rng(2))
     hop = hop - hop[-1:, :1] + body[:1, :1] * np.array([1.0, 1.0, 0.0])  # the hop ends where the walk starts
@@ -120,7 +107,7 @@ def test_a_prefix_with_no_counterpart_is_unmatched_in_the_oracle_and_flagged_by_
 
 
 def test_copy_error_is_zero_for_the_true_map_and_grows_off_it(shared_data):
-    suit, joints = _all_joints(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
+    suit, joints = real_all(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
     hid = np.array([i for i, j in enumerate(joints) if j not in VISIBLE])
     slide = np.linspace(0.0, 700.0, len(suit))[:, None, None] * np.array([1.0, 0.3, 0.0])
     kim = turn(suit, 25.0, 2) + np.array([100.0, 200.0, 0.0]) + slide  # heads together: the slide does not matter
@@ -149,16 +136,13 @@ def test_oracle_follows_a_copy_of_small_amplitude(shared_data):
     suit pose for the whole take (held 100 %, span under 5 %: that pose fits the small copy
     better on average than the true moments do; tests/test_matching_slope_dtw.py); the oracle
     follows the warp at every amplitude, never 0.5 s off, and holds nothing."""
-    suit, joints = _all_joints(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
+    suit, joints = real_all(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
     h = joints.index("head")
-    w = smooth_warp(len(suit), amplitude=0.2, period=150.0, phase=0.5)
-    kim = warp_take(suit, w, noise_mm=2.0, drop=0.0, rng=np.random.default_rng(0))
-    rel = kim - kim[:, h:h + 1]
-    mean = rel.mean(axis=0)
+    w, base, dev = small_copy(suit, h)
     pl = Placement("head", 2, 0.0, reference=h)
     none = np.zeros(len(w), bool)
     for f, median_at_most in ((1.0, 0.5), (0.5, 3.0), (0.2, 5.0)):
-        orc = oracle(suit, kim[:, h:h + 1] + mean + f * (rel - mean), placement=pl)
+        orc = oracle(suit, base + f * dev, placement=pl)
         a = agreement(w, orc, none, RATE)
         assert a.oracle_held_fraction == 0.0 and a.oracle_span_fraction >= 0.9, f
         assert a.far_fraction == 0.0 and np.median(np.abs(orc.tau - w)) <= median_at_most, f

@@ -13,7 +13,7 @@ from scipy.spatial.distance import cdist
 from matching.invariant import SLOPE_MAX, SLOPE_MIN, dtw_rows, dtw_slope
 from matching.posture_map import posture_distance
 from matching.warp import smooth_warp, warp_take
-from matching_data import RATE, real_all
+from matching_data import RATE, real_all, small_copy
 from wasou_ik.evaluation.match_oracle import held_runs, slowest_pace
 
 
@@ -94,11 +94,8 @@ def test_free_dtw_parks_where_the_constrained_one_follows_the_warp(shared_data):
     than two of its frames."""
     suit, joints = real_all(str(shared_data / "cmu_131" / "131_01.bvh"), 130, 400)
     h = joints.index("head")
-    w = smooth_warp(len(suit), amplitude=0.2, period=150.0, phase=0.5)
-    kim = warp_take(suit, w, noise_mm=2.0, drop=0.0, rng=np.random.default_rng(0))
-    rel = kim - kim[:, h:h + 1]
-    mean = rel.mean(axis=0)
-    table = posture_distance(kim[:, h:h + 1] + mean + 0.2 * (rel - mean), suit, h)
+    w, base, dev = small_copy(suit, h)
+    table = posture_distance(base + 0.2 * dev, suit, h)
     free, slope = dtw_rows(table), dtw_slope(table)
     assert held_runs(free, RATE).mean() >= 0.95 and np.median(np.abs(free - w)) > 0.5 * RATE
     assert np.bincount(slope.astype(np.int64)).max() <= 2  # no suit moment on more than two frames
