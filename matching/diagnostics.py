@@ -141,6 +141,20 @@ def _else_distance(suit: np.ndarray, kim: np.ndarray, s: np.ndarray, W: int) -> 
     return best, arg, typical
 
 
+def slow_frames(tau: np.ndarray) -> np.ndarray:
+    """``(N,)`` bool: frames where the map ``τ`` (suit frames per kimono frame) advances by less than half
+    a suit frame, ``τ(k) − τ(k − 1) < 1/2`` or ``τ(k + 1) − τ(k) < 1/2``: the suit time stands
+    (nearly) still there. The plateau flag keeps only these frames of a plateau window; the
+    evaluation's oracle uses the same rule for its own holds."""
+    t = np.asarray(tau, float)
+    slow = np.zeros(t.shape, bool)
+    if t.size > 1:
+        step = np.diff(t)
+        slow[1:] |= step < 0.5
+        slow[:-1] |= step < 0.5
+    return slow
+
+
 def diagnose(suit: np.ndarray, kimono_aligned: np.ndarray, kimono_to_suit: np.ndarray, rate: float,
              up: int = 2, reference: int | None = None) -> Diagnostics:
     """Confidence and flags of the dense map ``kimono_to_suit`` (crop rows at ``rate``; see the module);
@@ -164,10 +178,7 @@ def diagnose(suit: np.ndarray, kimono_aligned: np.ndarray, kimono_to_suit: np.nd
     advance = s[last] - s
     plateau = dk - rho > 2 * ds
     jump = (advance > 2 * W) & (ds - rho > 2 * dk)
-    step = np.diff(s)
-    slow = np.zeros(nc, bool)
-    slow[1:] |= step < 0.5
-    slow[:-1] |= step < 0.5
+    slow = slow_frames(s)
     for mask, bit, keep in ((plateau, PLATEAU, slow), (jump, JUMP, np.ones(nc, bool))):
         hit = np.zeros(nc, bool)
         for c in np.flatnonzero(mask):

@@ -82,7 +82,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from matching.alignment import turn
-from matching.diagnostics import flag_ranges
+from matching.diagnostics import flag_ranges, slow_frames
 from matching.invariant import SLOPE_MIN, dtw_rows, dtw_slope
 from matching.posture_map import mean_distance, posture_distance, relative
 from matching.rate import PAPER_RATE
@@ -179,10 +179,7 @@ def oracle(suit: np.ndarray, second: np.ndarray, up: int = 2, rate: float = PAPE
     med = float(np.median(fit))
     mad = float(np.median(np.abs(fit - med)))
     change = pl.own_change(second, max(1, int(round(FAR_S * rate))))
-    step = np.diff(tau)
-    held = np.zeros(tau.shape, bool)  # the path holds a suit moment: less than half a frame per frame
-    held[1:] |= step < 0.5
-    held[:-1] |= step < 0.5
+    held = slow_frames(tau)  # the path holds a suit moment: less than half a frame per frame
     unmatched = (fit > med + OUTLIER_MADS * MAD_SIGMA * mad) & ((fit > change) | held)
     return OracleMap(tau, fit, unmatched, cost, held_runs(tau, rate))
 
@@ -195,11 +192,7 @@ def held_runs(tau: np.ndarray, rate: float, far_s: float = FAR_S) -> np.ndarray:
     and the plateau flag's rule); a run of slow frames longer than ``W = far_s · rate`` is a hold:
     the suit time stands still for more than 0.5 s."""
     t = np.asarray(tau, float)
-    slow = np.zeros(t.shape, bool)
-    if t.size > 1:
-        step = np.diff(t)
-        slow[1:] |= step < 0.5
-        slow[:-1] |= step < 0.5
+    slow = slow_frames(t)
     W = max(1, int(round(far_s * rate)))
     out = np.zeros(t.shape, bool)
     for a, b in flag_ranges(slow):
