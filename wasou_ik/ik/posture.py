@@ -61,7 +61,7 @@ MPJPE in mm walk / sword / dance / dribble / slow walk (base 42.84 / 38.08 / 70.
   (not re-oriented), torso joints, σ = s κ σ^{mp}(n): dance s 1 / 2 / 4 67.29 / 68.20 / 69.44 mm
   (torso 0.849 / 0.886 / 0.942), but dribble (s 3) 22.30 (torso 0.469 → 0.550), and the walk,
   sword and slow walk lose too (s 4: 44.46 / 45.87 / 13.65).
-* *Trunk hold gated by the suit take* (branch ``torso-trunk-hold``, commit b1d8161): the same hold on the
+* *Trunk hold gated by the suit take* (measured on a session-6 branch, not on main): the same hold on the
   hidden joints from the root to the head (hip, spine, neck), weight
   ``g_h / (κ σ^{mp}(n))²`` with ``g_h = max(0, 1 − (σ^{copy}_h / σ_h)²)``, ``σ^{copy}_h`` the RMS
   error of copying the joint from the nearest training frame in the pose model's inputs on the
