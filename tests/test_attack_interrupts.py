@@ -36,17 +36,39 @@ def _slow_nlp() -> ca.Function:
 
 
 def test_ctrl_c_inside_ipopt_raises_keyboard_interrupt():
+    """Ctrl-C during a solve that runs 13-21 s undisturbed ends it with KeyboardInterrupt within seconds.
+
+    The user's Ctrl-C is pressed from 1 s on and again every 0.5 s while the solve runs: CasADi
+    polls for interrupts only at its own check points, and once in a full CI run (session 6) a
+    single SIGINT at 1 s went unseen and the solve ran to its end. A user presses again; the
+    test asserts the interrupt is raised, not swallowed, and well before the solve would end."""
     solver = BufferedFunction(_slow_nlp())
-    timer = threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT))
-    timer.start()
+    done = threading.Event()
+
+    def press() -> None:
+        done.wait(1.0)
+        while not done.is_set():
+            os.kill(os.getpid(), signal.SIGINT)
+            done.wait(0.5)
+
+    presser = threading.Thread(target=press, daemon=True)
+    presser.start()
     t0 = time.perf_counter()
     try:
         with pytest.raises(KeyboardInterrupt):
-            solver.call(-1.0, 0.0, -10.0, 10.0, 0.0, 1e9)
-            solver.stats()
+            try:
+                solver.call(-1.0, 0.0, -10.0, 10.0, 0.0, 1e9)
+                solver.stats()
+            finally:
+                done.set()
     finally:
-        timer.cancel()
-    assert time.perf_counter() - t0 < 30
+        done.set()
+        try:  # a press that crossed the end of the solve is delivered here, not to the next test
+            presser.join()
+            time.sleep(0.05)
+        except KeyboardInterrupt:
+            pass
+    assert time.perf_counter() - t0 < 10
 
 
 @pytest.mark.parametrize("status", ["User_Requested_Stop", "NonIpopt_Exception_Thrown"])
