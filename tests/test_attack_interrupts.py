@@ -36,38 +36,24 @@ def _slow_nlp() -> ca.Function:
 
 
 def test_ctrl_c_inside_ipopt_raises_keyboard_interrupt():
-    """Ctrl-C during a solve that runs 13-21 s undisturbed ends it with KeyboardInterrupt within seconds.
+    """Ctrl-C 1 s into a solve that runs 13-21 s undisturbed ends it with KeyboardInterrupt.
 
-    The user's Ctrl-C is pressed from 1 s on and again every 0.5 s while the solve runs: CasADi
-    polls for interrupts only at its own check points, and once in a full CI run (session 6) a
-    single SIGINT at 1 s went unseen and the solve ran to its end. A user presses again; the
-    test asserts the interrupt is raised, not swallowed, and well before the solve would end."""
+    Python's own Ctrl-C handler is installed for the test: a test run started in the background
+    by a shell without job control inherits SIGINT ignored (Python then keeps it ignored, and
+    the signal never reaches CasADi), which is how a fresh-clone run of ``.ci/run`` from a
+    script failed here in session 6."""
     solver = BufferedFunction(_slow_nlp())
-    done = threading.Event()
-
-    def press() -> None:
-        done.wait(1.0)
-        while not done.is_set():
-            os.kill(os.getpid(), signal.SIGINT)
-            done.wait(0.5)
-
-    presser = threading.Thread(target=press, daemon=True)
-    presser.start()
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    timer = threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
     t0 = time.perf_counter()
     try:
         with pytest.raises(KeyboardInterrupt):
-            try:
-                solver.call(-1.0, 0.0, -10.0, 10.0, 0.0, 1e9)
-                solver.stats()
-            finally:
-                done.set()
+            solver.call(-1.0, 0.0, -10.0, 10.0, 0.0, 1e9)
+            solver.stats()
     finally:
-        done.set()
-        try:  # a press that crossed the end of the solve is delivered here, not to the next test
-            presser.join()
-            time.sleep(0.05)
-        except KeyboardInterrupt:
-            pass
+        timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     assert time.perf_counter() - t0 < 10
 
 
