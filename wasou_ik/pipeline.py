@@ -46,7 +46,6 @@ from .config import CameraSection, TakeConfig, load_config
 from .errors import InputError, WasouError
 from .progress import Progress
 from .rig import Rig, load_rig
-from .roles import body_roles
 from .take import Take
 
 if TYPE_CHECKING:
@@ -376,9 +375,7 @@ def build_summary(cfg: TakeConfig, rig: Rig, prepared: PreparedTakes, actor: Act
         "kimono": {"source": kimono.source,
                    "frames": [int(kimono.first_frame), int(kimono.first_frame + kimono.n_frames)]},
         "visible_joints": list(rig.visible),
-        "warnings": [w for w in (rig.ik_defaults_warning(), body_roles(rig).warning(), suit.map_warning(),
-                                 kimono.map_warning(),
-                                 corr.flag_summary().warning()) if w],
+        "warnings": list(steps.run_warnings(rig, suit, kimono, corr)),
         "actor": {"urdf": actor_source, "bone_length_mm": actor.bone_lengths_mm()},
         "suit_fit": _fit_summary(suit_fit),
         "matching": corr.summary(),

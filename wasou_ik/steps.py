@@ -68,6 +68,18 @@ def rig_of(rig: Rig | str | Path | None) -> Rig:
     return rig if isinstance(rig, Rig) else load_rig(rig)
 
 
+def run_warnings(rig: Rig, suit: Take, kimono: Take, corr: Correspondence) -> tuple[str, ...]:
+    """Every way this run is unsure, one line each, for the summary, ``evaluate --json`` and the
+    report: the rig's missing IK tables (:meth:`Rig.ik_defaults_warning`) and body roles
+    (:meth:`wasou_ik.roles.BodyRoles.warning`), a guessed name map on either take
+    (:meth:`Take.map_warning`), and the matching's doubtful frames (``FlagSummary.warning``)."""
+    from .roles import body_roles
+
+    lines = (rig.ik_defaults_warning(), body_roles(rig).warning(), suit.map_warning(), kimono.map_warning(),
+             corr.flag_summary().warning())
+    return tuple(w for w in lines if w)
+
+
 # ---------------------------------------------------------------------------------------- STEP 1
 @dataclass(frozen=True)
 class TakeOptions:

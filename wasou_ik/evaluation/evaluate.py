@@ -31,7 +31,6 @@ from ..errors import InputError
 from ..ik.result import INFEASIBLE, Reconstruction
 from ..jsonable import jsonable
 from ..rig import Rig
-from ..roles import body_roles
 from ..take import Take
 
 if TYPE_CHECKING:
@@ -246,9 +245,7 @@ def evaluate_pair(suit: Take, second: Take, rig: Rig, *, d_mm: float = 5.0, mode
     flags = ctx.correspondence.flag_summary()
     ev = Evaluation(ik=ik_fig, baselines=baselines, seconds=secs, mode=mode, d_mm=d, ratio_to_copy=float(ratio),
                     ik_ms_per_frame_median=1000.0 * ik_fig.seconds_per_frame_median, status_counts=counts, cobyla=cob,
-                    warnings=tuple(w for w in (rig.ik_defaults_warning(), body_roles(rig).warning(),
-                                               suit.map_warning(), second.map_warning(),
-                                               flags.warning()) if w),
+                    warnings=steps.run_warnings(rig, suit, second, ctx.correspondence),
                     gaps=ctx.gaps.summary() if ctx.gaps is not None else {},
                     match_flags=flags, match_oracle=oracle,
                     prior=pose_model_figures(ctx.ik, ctx.truth_mm, d))
