@@ -216,7 +216,9 @@ class IKInput:
     their cross-validated σ (:class:`wasou_ik.gap_filling.GapFill`; soft targets in the IK);
     ``doubtful`` ``(F,)`` bool, the frames whose time map the matching
     flagged (their IK status becomes ``doubtful_ref``); ``prior`` the pose model's prediction of
-    the hidden joints (``None``: the IK uses the matched pose alone).
+    the hidden joints (``None``: the IK uses the matched pose alone); ``floor_mm`` ``(H,)`` each
+    hidden joint's floor height, the lowest the suit take measured it (:mod:`wasou_ik.ik.floor`;
+    ``None``: no floor).
     """
 
     rig: Rig
@@ -232,6 +234,7 @@ class IKInput:
     filled_sigma_mm: np.ndarray | None = None
     doubtful: np.ndarray | None = None
     prior: PosePrior | None = None
+    floor_mm: np.ndarray | None = None
 
 
 def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = None,
@@ -349,10 +352,34 @@ def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, c
                                input_sigma_mm=input_sigma_mm(filled, fill_sigma), sides=rig.sides)
         except InputError as exc:  # e.g. a suit take too short to learn from: the matched pose alone
             log.warning("no pose model (%s): the IK uses the matched pose alone", exc)
+    floor = foot_floor(suit, rig)
     return IKInput(rig=rig, actor=actor, fk=fk, layout=layout, reference=ref, copy=copy, targets_mm=targets,
                    frames=np.asarray(kimono.frames, dtype=np.int64), fps=float(kimono.fps),
                    filled=filled, filled_sigma_mm=fill_sigma,
-                   doubtful=np.asarray(corr.flagged(kimono.frames), bool), prior=prior)
+                   doubtful=np.asarray(corr.flagged(kimono.frames), bool), prior=prior, floor_mm=floor)
+
+
+def foot_floor_joints(rig: Rig) -> tuple[str, ...]:
+    """The hidden joints of the feet: every joint below a leg's end (the ankle) in the rig's tree,
+    found by :func:`wasou_ik.roles.body_roles` (the toes on ``paper25``; none on a rig without legs)."""
+    from .roles import FOOT, TOE, body_roles
+
+    seg = body_roles(rig).bone_roles()
+    return tuple(j for j in rig.hidden if seg.get(j) in (FOOT, TOE))
+
+
+def foot_floor(suit: Take, rig: Rig) -> np.ndarray | None:
+    """``(H,)`` floor height (mm) of each hidden joint, in ``rig.hidden`` order: for the joints of
+    the feet (:func:`foot_floor_joints`) the lowest the suit take measured them
+    (:func:`wasou_ik.ik.floor.floor_heights`), NaN (no floor) for the others; ``None`` when the rig
+    has no feet below its visible ankles."""
+    from .ik.floor import floor_heights
+
+    feet = foot_floor_joints(rig)
+    if not feet:
+        return None
+    heights = dict(zip(feet, floor_heights(suit.select(list(feet)).positions)))
+    return np.array([heights.get(j, np.nan) for j in rig.hidden])
 
 
 def input_sigma_mm(filled: np.ndarray | None, fill_sigma_mm: np.ndarray | None) -> np.ndarray | None:
@@ -425,7 +452,8 @@ def ik_problem(ik: IKInput, d_mm: float = 5.0, *, prior: bool = True, prior_tau:
     return IKProblem(ik.reference.q, ik.reference.positions_mm, ik.targets_mm, ik.frames, ik.fps, d_mm,
                      filled=ik.filled, filled_sigma_mm=ik.filled_sigma_mm,
                      prior_mm=ik.prior.mean_mm if use_prior else None,
-                     prior_inv_s=ik.prior.inv_scales(float(tau)) if use_prior else None)
+                     prior_inv_s=ik.prior.inv_scales(float(tau)) if use_prior else None,
+                     floor_mm=ik.floor_mm)
 
 
 def mark_doubtful(rec: Reconstruction, doubtful: np.ndarray | None) -> Reconstruction:

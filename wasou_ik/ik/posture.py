@@ -34,6 +34,10 @@ exactly what is wrong), a softer root rotation (a_δ = 5: 0.53), a softer neck (
 shoulders (0.3: 0.52), and rotating the reference onto the visible joints (Kabsch about the head:
 walk 0.73, although sword 0.48; the gated re-orientation of :mod:`.orientation` replaced it).
 
+The ankles 5 → 1/rad² came with the floor term of :mod:`.floor` (session 7, all five shared
+pairs, leave-one-pair-out; figures there): a foot lifted out of the floor should pitch at its
+ankle, not turn with the thigh.
+
 Re-checked on the sword after the re-orientation (whole take, IK occluded MPJPE 92.7 mm): root
 rotation 20 / 100 → 94.0 / 92.2, spine 10 / 40 → 95.0 / 92.4, clavicles 20 → 92.5, neck 10 →
 92.9, shoulders 0.5 → 94.0, elbows 0.5 → 93.7, hips and knees 1 → 99.4: flat within 1 mm except

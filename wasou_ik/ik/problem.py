@@ -14,7 +14,8 @@ the reference configuration ``q_ref``, its joint positions ``X^ref`` (mm), the v
 frame, ``min(1, σ_v / σ_j)`` for a gap-filled one with its cross-validated σ_j,
 :func:`.solution.target_weights`), and the pose
 model's prior on the hidden joints: means ``μ_h`` (mm) and inverse scales ``1/s_h`` (per mm; 0
-switches the term off, the default).
+switches the term off, the default), and the hidden joints' floor heights ``z^{floor}_h`` (mm;
+:data:`.floor.NO_FLOOR_MM`, the default, switches it off).
 
 The objective is a sum of squares ``f = ‖r(x)‖²`` (visible residuals and the posture residuals of
 :mod:`.posture`), which :mod:`.per_frame` exploits for a cheap Levenberg-Marquardt predictor that
@@ -29,6 +30,7 @@ well defined):
 
     \\min_x \\; w_v \\sum_{j ∈ J'} m_j^2 ‖X_j(x) − X^c_j‖^2 / σ^2 + P(x)
         + \\sum_{h ∈ J∖J'} ‖X_h(x) − μ_h‖^2 / s_h^2
+        + \\sum_{h ∈ J∖J'} \\max(0, z^{floor}_h − X_{h,z}(x))^2 / σ_{floor}^2
 
 subject to the hard bound of §7.2 for every visible joint present in the frame,
 
@@ -40,8 +42,9 @@ with ``d_j = d`` for a measured target. A gap-filled target is not a measurement
 bound (``+∞``) and is a soft target, ``‖X_j − X^c_j‖² / σ_j^2`` in the objective (σ_v = σ
 above), so where the fill is unsure the priors carry the joint. A missing joint gets the upper bound ``+∞``
 (and ``m_j = 0``), and a re-solve "without the bound" sets every upper bound to ``+∞``. ``P`` is the posture term of :mod:`.posture` (the
-matched suit pose's prior), the last sum the pose-model prior of :mod:`.prior_term` (weights from
-the two priors' uncertainties).
+matched suit pose's prior), the third sum the pose-model prior of :mod:`.prior_term` (weights from
+the two priors' uncertainties), the last the floor of :mod:`.floor` (the feet no lower than the
+suit take measured them; ``z^{floor}_h`` a parameter, off for the other joints).
 """
 
 from __future__ import annotations
@@ -55,6 +58,7 @@ import numpy as np
 from ..units import m_to_mm
 from .layout import QLayout
 from .posture import SIGMA_MM, PostureWeights, posture_residuals
+from .floor import floor_param, floor_residuals
 from .prior_term import prior_residuals
 
 #: Bound on the relative root rotation angles δ (rad).
@@ -140,8 +144,13 @@ class ParamLayout:
         return slice(s, s + self.n_hidden)
 
     @property
+    def floor(self) -> slice:
+        s = self.nq + 3 * self.n_joints + 4 * self.n_visible + 4 * self.n_hidden
+        return slice(s, s + self.n_hidden)
+
+    @property
     def size(self) -> int:
-        return self.nq + 3 * self.n_joints + 4 * self.n_visible + 4 * self.n_hidden
+        return self.nq + 3 * self.n_joints + 4 * self.n_visible + 5 * self.n_hidden
 
 
 class FrameModel:
@@ -188,7 +197,8 @@ class FrameModel:
         mu = ca.reshape(p[self.params.prior], 3, len(self.hidden_cols))
         inv_s = p[self.params.prior_scale]
         r_prior = prior_residuals(pos[:, self.hidden_cols], mu, inv_s)
-        r = ca.vertcat(r_vis, r_post, r_prior)
+        r_floor = floor_residuals(pos[2, self.hidden_cols].T, p[self.params.floor])
+        r = ca.vertcat(r_vis, r_post, r_prior, r_floor)
         g = mask * e2
         self.terms = ca.Function("terms", [x, p], [ca.sumsqr(r), g, ca.sqrt(e2 + 1e-300)])
         # residuals and their Jacobian for the Levenberg-Marquardt predictor (f = ‖r‖²)
@@ -223,11 +233,13 @@ class FrameModel:
 
     def pack(self, q_ref: np.ndarray, x_ref_mm: np.ndarray, targets_mm: np.ndarray, prior_mm: np.ndarray | None = None,
              prior_inv_s: np.ndarray | None = None,
-             target_weight: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+             target_weight: np.ndarray | None = None,
+             floor_mm: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Parameter vector and presence mask for one frame; NaN targets become masked zeros.
 
         ``x_ref_mm`` is ``(J, 3)``, ``targets_mm`` ``(V, 3)`` in the order of ``visible``;
-        ``target_weight`` ``(V,)`` the mask value ``m_j`` of each present target (default 1).
+        ``target_weight`` ``(V,)`` the mask value ``m_j`` of each present target (default 1);
+        ``floor_mm`` ``(H,)`` the hidden joints' floor heights (:mod:`.floor`; NaN or ``None``: none).
         """
         present = np.isfinite(targets_mm).all(axis=1)
         tg = np.where(present[:, None], targets_mm, 0.0)
@@ -239,5 +251,5 @@ class FrameModel:
         p = np.concatenate([np.asarray(q_ref, float), np.asarray(x_ref_mm, float).ravel(), tg.ravel(),
                             present * (1.0 if target_weight is None else np.asarray(target_weight, float)),
                             np.where(usable[:, None], mu, 0.0).ravel(),
-                            np.where(usable, inv_s, 0.0)])
+                            np.where(usable, inv_s, 0.0), floor_param(floor_mm, nh)])
         return p, present

@@ -49,7 +49,9 @@ class IKProblem:
     target (no bound, weight :func:`target_weights`), one without a σ (``None``) as measured
     (still marked); optionally the pose-model
     prior of :mod:`.prior_term` on the hidden joints: ``prior_mm`` ``(K, H, 3)`` means and
-    ``prior_inv_s`` ``(K, H)`` inverse scales (per mm; ``None``: no prior term)."""
+    ``prior_inv_s`` ``(K, H)`` inverse scales (per mm; ``None``: no prior term); ``floor_mm``
+    ``(H,)`` the hidden joints' floor heights of :mod:`.floor` (NaN for a joint without one;
+    ``None``: no floor; COBYLA, the paper's solver on the paper's objective, ignores it)."""
 
     q_ref: np.ndarray
     x_ref_mm: np.ndarray
@@ -61,6 +63,7 @@ class IKProblem:
     filled_sigma_mm: np.ndarray | None = None
     prior_mm: np.ndarray | None = None
     prior_inv_s: np.ndarray | None = None
+    floor_mm: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "d_mm", check_d(self.d_mm))

@@ -125,7 +125,8 @@ def _solve_windows(ts: TrajectorySolver, problem: IKProblem) -> list[FrameSoluti
     bound = np.zeros((k, v))
     for i in range(k):  # the one rule for filled targets (solution.target_weights): soft, no bound
         weight, bound[i] = problem.target_weights(i)
-        p, pr = m.pack(q_ref[i], x_ref_mm[i], targets_mm[i], *problem.prior_at(i), target_weight=weight)
+        p, pr = m.pack(q_ref[i], x_ref_mm[i], targets_mm[i], *problem.prior_at(i), target_weight=weight,
+                       floor_mm=problem.floor_mm)
         params.append(p)
         present[i] = pr
     bounded = present & np.isfinite(bound)
