@@ -40,8 +40,15 @@ walk; before: 42.84 / 38.08 / 70.96 / 21.15 / 13.00, mean ratio to copy 0.3077):
   thigh's twist (0.5/rad²) was cheaper than the ankle's pitch;
 * the ankle weight 1/rad² alone: 42.72 / 37.91 / 70.77 / 20.72 / 13.15 (0.3066);
 * both (shipped): **42.65 / 37.81 / 69.08 / 20.30 / 13.16** (0.3036); ankle 0.5: 42.73 / 37.84 /
-  68.52 / 20.44 / 13.32 (0.3044). Leave-one-pair-out over the ankle weights {0.5, 1, 5} picks 1
-  for every held-out pair, so the held-out figures are the shipped ones;
+  68.52 / 20.44 / 13.32 (0.3044); ankle 2: 42.73 / 37.79 / 69.96 / 20.34 / 13.05 (0.3041).
+  Leave-one-pair-out over the ankle weights {0.5, 1, 2, 5} picks 1 for four held-out pairs and 2
+  for the dance (69.96 held out; mean ratio 0.3044 held out);
+* the synthetic demo (``wasou-ik demo``, seeds 0-4; its second take restyles stride, knee bend,
+  lean, arms and head but never the ankles, so a stiff ankle is right there by construction):
+  28.32 / 12.30 / 11.64 / 17.09 / 21.14 → 29.04 / 12.68 / 11.90 / 17.50 / 23.08 mm; the floor
+  alone (ankle 5) 27.87 / 12.30 / 11.61 / 17.09 / 21.14, the ankle 1 alone 29.66 / 12.68 / 11.94 /
+  17.49 / 23.08, ankle 2 with the floor 28.68 / 12.56 / 11.81 / 17.34 / 22.40. The real pairs
+  decide;
 * the quantile: the minimum 0.3037, 1 % 0.3036, 5 % 0.3045 (mean ratio);
 * ``σ_floor``: 1, 3 and 5 mm give the same figures within 0.01 mm, 10 mm loses 0.8 mm on the dance
   (69.84). At 1 mm the IK took 2.2 × as long on the dance (IPOPT on 49 % of the frames, 9.9
