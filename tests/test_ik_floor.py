@@ -79,3 +79,33 @@ def test_a_floor_far_below_changes_nothing(frames):
     low = np.full(len(hidden), -1.0e4)
     a, b = _solve(frames, None), _solve(frames, low)
     np.testing.assert_array_equal(a.positions, b.positions)
+
+
+def test_the_floor_follows_a_lower_kimono_take_down_never_up(frames):
+    from wasou_ik.ik.floor import floor_shift_mm
+    from wasou_ik.steps import foot_floor
+    from wasou_ik.take import Take
+
+    rig, solver, q, x, vis, hidden = frames
+    suit = Take(joints=rig.joints, positions=x, fps=60.0, source="suit", rig=rig.name)
+
+    def shifted(dz):
+        pos = np.array(x)
+        pos[..., 2] += dz
+        return Take(joints=rig.joints, positions=pos, fps=60.0, source="kimono", rig=rig.name)
+
+    ends = [rig.joints.index(j) for j in ("right_ankle", "left_ankle")]
+    assert floor_shift_mm(x[:, ends], x[:, ends] - 100.0) == pytest.approx(-100.0)
+    assert floor_shift_mm(x[:, ends], x[:, ends] + 100.0) == 0.0  # never raised
+    base = foot_floor(suit, rig)
+    feet = np.isfinite(base)
+    assert [h for h, f in zip(rig.hidden, feet) if f] == ["right_toe_base", "right_toe_end", "left_toe_base",
+                                                          "left_toe_end"]
+    np.testing.assert_allclose(foot_floor(suit, rig, shifted(-100.0))[feet], base[feet] - 100.0, atol=1e-9)
+    np.testing.assert_array_equal(foot_floor(suit, rig, shifted(+100.0))[feet], base[feet])
+    # the kimono take read without its hidden joints (as the pipeline passes it) gives the same floor
+    blind = shifted(-100.0)
+    pos = np.array(blind.positions)
+    pos[:, [rig.joints.index(j) for j in rig.hidden]] = np.nan
+    blind = Take(joints=rig.joints, positions=pos, fps=60.0, source="kimono", rig=rig.name)
+    np.testing.assert_allclose(foot_floor(suit, rig, blind)[feet], base[feet] - 100.0, atol=1e-9)

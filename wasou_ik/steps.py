@@ -217,8 +217,8 @@ class IKInput:
     ``doubtful`` ``(F,)`` bool, the frames whose time map the matching
     flagged (their IK status becomes ``doubtful_ref``); ``prior`` the pose model's prediction of
     the hidden joints (``None``: the IK uses the matched pose alone); ``floor_mm`` ``(H,)`` each
-    hidden joint's floor height, the lowest the suit take measured it (:mod:`wasou_ik.ik.floor`;
-    ``None``: no floor).
+    hidden joint's floor height (:func:`foot_floor`: the feet's lowest in the suit take, lowered
+    with the kimono's ankles; :mod:`wasou_ik.ik.floor`; ``None``: no floor).
     """
 
     rig: Rig
@@ -352,7 +352,7 @@ def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, c
                                input_sigma_mm=input_sigma_mm(filled, fill_sigma), sides=rig.sides)
         except InputError as exc:  # e.g. a suit take too short to learn from: the matched pose alone
             log.warning("no pose model (%s): the IK uses the matched pose alone", exc)
-    floor = foot_floor(suit, rig)
+    floor = foot_floor(suit, rig, kimono)
     return IKInput(rig=rig, actor=actor, fk=fk, layout=layout, reference=ref, copy=copy, targets_mm=targets,
                    frames=np.asarray(kimono.frames, dtype=np.int64), fps=float(kimono.fps),
                    filled=filled, filled_sigma_mm=fill_sigma,
@@ -368,18 +368,25 @@ def foot_floor_joints(rig: Rig) -> tuple[str, ...]:
     return tuple(j for j in rig.hidden if seg.get(j) in (FOOT, TOE))
 
 
-def foot_floor(suit: Take, rig: Rig) -> np.ndarray | None:
+def foot_floor(suit: Take, rig: Rig, kimono: Take | None = None) -> np.ndarray | None:
     """``(H,)`` floor height (mm) of each hidden joint, in ``rig.hidden`` order: for the joints of
     the feet (:func:`foot_floor_joints`) the lowest the suit take measured them
-    (:func:`wasou_ik.ik.floor.floor_heights`), NaN (no floor) for the others; ``None`` when the rig
-    has no feet below its visible ankles."""
-    from .ik.floor import floor_heights
+    (:func:`wasou_ik.ik.floor.floor_heights`), lowered by as much as the kimono take's visible leg
+    ends (the ankles) get lower than the suit's (:func:`wasou_ik.ik.floor.floor_shift_mm`; never
+    raised); NaN (no floor) for the others; ``None`` when the rig has no feet below its leg ends."""
+    from .ik.floor import floor_heights, floor_shift_mm
+    from .roles import body_roles
 
     feet = foot_floor_joints(rig)
     if not feet:
         return None
-    heights = dict(zip(feet, floor_heights(suit.select(list(feet)).positions)))
-    return np.array([heights.get(j, np.nan) for j in rig.hidden])
+    heights = floor_heights(suit.select(list(feet)).positions)
+    legs = body_roles(rig).legs
+    if kimono is not None and legs is not None:
+        ends = [leg.end for leg in legs]
+        heights = heights + floor_shift_mm(suit.select(ends).positions, kimono.select(ends).positions)
+    by_joint = dict(zip(feet, heights))
+    return np.array([by_joint.get(j, np.nan) for j in rig.hidden])
 
 
 def input_sigma_mm(filled: np.ndarray | None, fill_sigma_mm: np.ndarray | None) -> np.ndarray | None:

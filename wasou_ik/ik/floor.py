@@ -27,6 +27,15 @@ floor, so a pose that keeps its joints above it is unchanged, and it is continuo
 differentiable, so the Levenberg-Marquardt predictor and IPOPT's Newton steps stay well defined.
 The vertical axis is ``z`` (every take is z-up after loading, :mod:`wasou_ik.units`).
 
+**Whose floor.** The suit take's, unless the kimono take's ankles, measured in both takes, get
+lower than the suit's: then every floor goes down by the mean difference of the ankles' low
+quantiles, ``Δ`` of :func:`floor_shift_mm` (a stage, another calibration, a thicker mat under the
+suit take). It is never raised (a kimono take whose feet never get as low, all tiptoe or never
+standing, must not push the toes up). On the five pairs ``Δ`` is 0 / −2.3 / −1.3 / −7.2 / −7.0 mm
+(walk / sword / dance / dribble / slow walk) and the figures move by at most 0.13 mm (below); with
+the kimono take 100 mm lower than the suit's the walk and the dance come out at 42.36 and 69.00 mm
+(at 51.79 and 73.43 with the suit's floor).
+
 **Which joints.** The feet only: the joints below each leg's end, found from the rig
 (:func:`wasou_ik.steps.foot_floor_joints`; the toes on ``paper25``). A knee or a hip held above the
 lowest height the suit take saw it at is a range on the pose, not a floor: with every hidden joint
@@ -84,6 +93,22 @@ def floor_heights(positions_mm: np.ndarray, quantile: float = FLOOR_QUANTILE) ->
         if col.size:
             out[h] = float(np.quantile(col, quantile))
     return out
+
+
+def floor_shift_mm(suit_ends_mm: np.ndarray, kimono_ends_mm: np.ndarray,
+                   quantile: float = FLOOR_QUANTILE) -> float:
+    """How far (mm, ≤ 0) the floor of the kimono take lies below the suit take's, from the joints
+    both takes measure at the bottom of the legs (the ankles), ``(F, E, 3)`` each (module docstring):
+
+    .. math::
+
+        Δ = \\min\\left(0,\\; \\tfrac{1}{E} \\sum_e Q_q(z^{kimono}_e) − Q_q(z^{suit}_e)\\right)
+
+    (0 when a leg end is never measured in either take)."""
+    d = floor_heights(kimono_ends_mm, quantile) - floor_heights(suit_ends_mm, quantile)
+    if not np.isfinite(d).all() or d.size == 0:
+        return 0.0
+    return min(0.0, float(np.mean(d)))
 
 
 def floor_residuals(z_mm: ca.SX, floor_mm: ca.SX, sigma_mm: float = FLOOR_SIGMA_MM) -> ca.SX:
