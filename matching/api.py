@@ -239,4 +239,4 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
         suit_to_kimono=s2k_out, fps=float(fps), kimono_fps=kfps, match_fps=rate, offset_mm=rigid.offset_mm,
         yaw_deg=float(rigid.yaw_deg), up_axis=up_axis, confidence=diag.confidence[nearest_v],
         flags=diag.flags[nearest_v], energy=energy, lower_bound=lower_bound, crossings=crossings,
-        iterations=iterations, seconds=time.perf_counter() - t0, solver=solver, params=rec)
+        iterations=iterations, seconds=time.perf_counter() - t0, solver=solver, params=rec, notes=diag.notes)

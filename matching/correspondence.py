@@ -191,6 +191,10 @@ class Correspondence:
     flags:
         ``(Nc,)`` uint8 bit set per kimono frame (:data:`matching.diagnostics.FLAGS`): plateau,
         jump, low confidence. A flagged frame's reference is doubtful.
+    notes:
+        One line per way the diagnostics are weaker than usual (``()``: none; e.g. the posture
+        map's unconstrained fallback behind the disagree flag); the pipeline's summary, ``evaluate
+        --json`` and the report carry them as warnings.
     energy:
         :class:`Energy` of the returned labelling by term (``data``, ``continuity``, ``crossing``,
         ``cross_joint``), ``total`` and ``gap`` to the lower bound.
@@ -229,6 +233,7 @@ class Correspondence:
     up_axis: str = "z"
     confidence: np.ndarray | None = None
     flags: np.ndarray | None = None
+    notes: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.kimono_fps is None:
@@ -273,7 +278,7 @@ class Correspondence:
     def summary(self) -> dict[str, object]:
         """The figures of the match for a summary file (plain JSON types): solver, energy by term,
         bound, crossings, iterations, the matching rate, the alignment, the flags and the
-        median confidence."""
+        median confidence; ``notes``, the ways the diagnostics were weaker."""
         conf = None if self.confidence is None else np.asarray(self.confidence, float)
         return {
             "solver": self.solver, "energy": self.energy.as_dict(), "lower_bound": float(self.lower_bound),
@@ -281,15 +286,16 @@ class Correspondence:
             "yaw_deg": float(self.yaw_deg), "offset_mm": np.asarray(self.offset_mm, float).tolist(),
             "flags": self.flag_summary().as_dict(),
             "confidence_median": float(np.nanmedian(conf)) if conf is not None and np.isfinite(conf).any() else None,
+            "notes": list(self.notes),
         }
 
     def summary_line(self) -> str:
-        """One line for a human: frames, energy, yaw, offset, flags."""
+        """One line for a human: frames, energy, yaw, offset, flags (and the notes)."""
         off = ", ".join(f"{v:.0f}" for v in np.asarray(self.offset_mm, float))
         return (f"matched {len(self.kimono_frames)} kimono frames to {len(self.suit_frames)} suit frames "
                 f"at {self.match_fps:g} fps: energy {self.energy.total:.0f}, "
                 f"crossings {self.crossings}, yaw {self.yaw_deg:.1f} deg, offset ({off}) mm, "
-                + self.flag_summary().line())
+                + self.flag_summary().line() + "".join(f"; {n}" for n in self.notes))
 
     def save(self, path: str | Path) -> None:
         """Write as ``.npz`` (arrays as arrays, dicts as JSON strings)."""
@@ -306,6 +312,7 @@ class Correspondence:
             energy=json.dumps(self.energy.as_dict()), lower_bound=np.float64(self.lower_bound),
             crossings=np.int64(self.crossings), iterations=np.int64(self.iterations),
             seconds=np.float64(self.seconds), solver=self.solver, params=json.dumps(self.params.as_dict(), default=str),
+            notes=json.dumps(list(self.notes)),
         )
 
     @classmethod
@@ -329,4 +336,5 @@ class Correspondence:
                 up_axis=str(z["up_axis"]) if "up_axis" in has else "z",
                 confidence=z["confidence"] if "confidence" in has else None,
                 flags=z["flags"] if "flags" in has else None,
+                notes=tuple(json.loads(str(z["notes"]))) if "notes" in has else (),
             )

@@ -54,7 +54,7 @@ import numpy as np
 from scipy.spatial.distance import cdist
 
 from .invariant import filled
-from .posture_map import posture_map
+from .posture_map import posture_map_noted
 
 PLATEAU = 1
 JUMP = 2
@@ -69,11 +69,14 @@ WINDOW_S = 0.5
 
 @dataclass(frozen=True)
 class Diagnostics:
-    """Per kimono frame (matching rate): ``confidence``, ``flags`` (bit set) and the scale ``rho_mm``."""
+    """Per kimono frame (matching rate): ``confidence``, ``flags`` (bit set) and the scale ``rho_mm``;
+    ``notes``: one line per way the diagnostics themselves are weaker than usual (e.g. the
+    posture map's unconstrained fallback, :func:`matching.posture_map.posture_map_noted`)."""
 
     confidence: np.ndarray
     flags: np.ndarray
     rho_mm: float
+    notes: tuple[str, ...] = ()
 
 
 def flag_ranges(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -185,5 +188,6 @@ def diagnose(suit: np.ndarray, kimono_aligned: np.ndarray, kimono_to_suit: np.nd
             hit[c:last[c] + 1] = True
         flags[hit & keep] |= bit
     flags[d_map >= typical] |= LOW_CONFIDENCE
-    flags[np.abs(posture_map(kim, suit, reference) - s) > W] |= DISAGREE
-    return Diagnostics(conf, flags, rho)
+    pm, note = posture_map_noted(kim, suit, reference)
+    flags[np.abs(pm - s) > W] |= DISAGREE
+    return Diagnostics(conf, flags, rho, (note,) if note else ())

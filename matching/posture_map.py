@@ -21,8 +21,9 @@ MRF's map by. This module estimates it from the visible joints alone:
   near-neutral pose fits the visible joints of a different-looking performance better on average
   than following it (the mean-pose effect; :mod:`wasou_ik.evaluation.match_oracle`), so the
   disagree flag compared the MRF's map with a parked estimate. When no such map exists (the
-  kimono take more than twice as long as the suit take) the unconstrained DTW stands in, with a
-  warning.
+  kimono take more than twice as long as the suit take) the unconstrained DTW stands in, and the
+  correspondence says so (:attr:`matching.Correspondence.notes`: the match summary, the run's
+  warnings in ``summary.json``, ``evaluate --json`` and the report).
 
 Unlike :mod:`matching.shape_map` there is no per-frame turn: the IK's reference pose has none
 either, and a frame pair that fits only after a turn of its own is not one the IK can use as it is.
@@ -70,17 +71,30 @@ def posture_distance(kimono: np.ndarray, suit: np.ndarray, reference: int | None
     return mean_distance(relative(kimono, reference), relative(suit, reference))
 
 
-def posture_map(kimono: np.ndarray, suit: np.ndarray, reference: int | None, step: int = STEP) -> np.ndarray:
-    """``(Nc,)`` fractional suit row of every kimono row by the posture DTW (see the module); one rate, one heading."""
+def posture_map_noted(kimono: np.ndarray, suit: np.ndarray, reference: int | None,
+                      step: int = STEP) -> tuple[np.ndarray, str]:
+    """:func:`posture_map` and a note: ``""``, or why the unconstrained DTW stood in (the kimono
+    take more than twice as long as the suit take: the map may then hold one suit moment)."""
     k = filled(kimono)
     s = filled(suit)
     nc = k.shape[0]
     rows = np.arange(0, nc, step)
     cols = np.arange(0, s.shape[0], step)
     table = posture_distance(k[rows], s[cols], reference)
+    note = ""
     try:
         path = dtw_slope(table)
     except ValueError as exc:
-        warnings.warn(f"posture map: {exc}; the unconstrained DTW stands in (it may hold one suit moment)", stacklevel=2)
+        note = (f"posture map: {exc}; the unconstrained DTW stands in (it may hold one suit moment), so the "
+                "disagree flag is weaker")
         path = dtw_rows(table)
-    return np.interp(np.arange(nc, dtype=float), rows.astype(float), path * step)
+    return np.interp(np.arange(nc, dtype=float), rows.astype(float), path * step), note
+
+
+def posture_map(kimono: np.ndarray, suit: np.ndarray, reference: int | None, step: int = STEP) -> np.ndarray:
+    """``(Nc,)`` fractional suit row of every kimono row by the posture DTW (see the module); one rate, one heading
+    (a :class:`UserWarning` when the unconstrained DTW stands in, :func:`posture_map_noted`)."""
+    path, note = posture_map_noted(kimono, suit, reference, step)
+    if note:
+        warnings.warn(note, stacklevel=2)
+    return path

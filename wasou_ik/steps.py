@@ -72,11 +72,12 @@ def run_warnings(rig: Rig, suit: Take, kimono: Take, corr: Correspondence) -> tu
     """Every way this run is unsure, one line each, for the summary, ``evaluate --json`` and the
     report: the rig's missing IK tables (:meth:`Rig.ik_defaults_warning`) and body roles
     (:meth:`wasou_ik.roles.BodyRoles.warning`), a guessed name map on either take
-    (:meth:`Take.map_warning`), and the matching's doubtful frames (``FlagSummary.warning``)."""
+    (:meth:`Take.map_warning`), the matching's doubtful frames (``FlagSummary.warning``) and its
+    weaker diagnostics (``Correspondence.notes``)."""
     from .roles import body_roles
 
     lines = (rig.ik_defaults_warning(), body_roles(rig).warning(), suit.map_warning(), kimono.map_warning(),
-             corr.flag_summary().warning())
+             corr.flag_summary().warning(), *(f"matching: {n}" for n in corr.notes))
     return tuple(w for w in lines if w)
 
 
