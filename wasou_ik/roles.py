@@ -231,6 +231,34 @@ def find_roles(rig: Rig) -> BodyRoles:
                      segments=_segments(rig, legs, arms))
 
 
+def role_joints(rig: Rig, roles: BodyRoles | None = None) -> dict[str, str]:
+    """The rig's joint of each anatomical role found (module docstring), keyed by a name that is
+    the same on every rig: ``root``, ``reference`` (the head), ``crown`` (the first joint below the
+    reference), ``neck`` (the reference's parent, when it lies above the arms' branch),
+    ``arm_branch`` (where the arms branch, the upper chest), and ``{left,right}_{leg,arm}_{top,
+    middle,end}`` (hip socket, knee, ankle; shoulder, elbow, wrist). Two rigs' joints of one key are
+    the same body point, so a table written for one rig's names can be read on another's
+    (:meth:`wasou_ik.camera.joint_sets.JointSet.on_rig`)."""
+    roles = roles if roles is not None else body_roles(rig)
+    out = {"root": rig.root, "reference": rig.reference}
+    below = [j for j in rig.joints if rig.parent(j) == rig.reference]
+    if below:
+        out["crown"] = below[0]
+    for kind, limbs in (("leg", roles.legs), ("arm", roles.arms)):
+        if limbs is None:
+            continue
+        for side, limb in zip(("left", "right"), limbs):
+            out.update({f"{side}_{kind}_top": limb.top, f"{side}_{kind}_middle": limb.middle,
+                        f"{side}_{kind}_end": limb.end})
+    if roles.arms is not None:
+        branch = _lca(rig, roles.arms[0].top, roles.arms[1].top)
+        out["arm_branch"] = branch
+        neck = rig.parent(rig.reference)
+        if neck is not None and neck != branch and branch in _ancestors(rig, neck):
+            out["neck"] = neck
+    return out
+
+
 @lru_cache(maxsize=32)
 def body_roles(rig: Rig) -> BodyRoles:
     """The limbs of ``rig`` (:func:`find_roles`); the first call for a rig logs

@@ -22,6 +22,7 @@ leaves the image or the set cannot give it (masked).
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
@@ -36,6 +37,8 @@ from .keypoint_meta import save_keypoint_meta
 from .labels_3d import labels_3d, save_labels_3d
 from .projection import Projection, project_points
 from .self_occlusion import CapsuleProxy, self_occluded
+
+log = logging.getLogger(__name__)
 
 #: The COCO keypoint file's name, for every command that writes one.
 COCO_FILE = "keypoints.json"
@@ -150,9 +153,13 @@ def write_camera_dataset(folder: str | Path, camera: Camera, rig: Rig, world_mm:
                       description)
     sets = [own]
     for name in STANDARD_SETS:
-        js = load_joint_set(name)
+        js = load_joint_set(name).on_rig(rig)
         if not js.mask(rig.joints).any():
-            continue  # the rig gives none of the set's joints
+            log.warning("joint set %s not written: rig %s gives none of its joints (%s)", name, rig.name,
+                        js.mapped or "no body role found")
+            continue
+        if js.mapped:
+            log.warning("%s", js.mapped)
         lab, w = set_labels(js, rig, labels, world, camera)
         sig = None
         if sigma_mm is not None:  # a set joint's sigma: the largest of the rig joints it is made from

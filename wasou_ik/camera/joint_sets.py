@@ -15,8 +15,13 @@ orthogonal to :math:`\\hat u`, and forward :math:`\\hat f = \\hat l \\times \\ha
 head's facing is the shoulders': head yaw is not measured on the rig). Every joint that is not a
 rig joint itself carries an ``approximated`` note saying how far it is from the set's definition.
 
-A joint whose rig joints are absent (another rig, or ``from`` left out) is **masked**: ``mask[k]
-= False``, never labelled (COCO ``v = 0``, 3D ``null``). Its label is NaN in every frame.
+The ``from`` tables name the joints of one rig (the file's ``rig``, ``paper25`` for the shipped
+sets). On another rig the names are carried over by anatomical role (:meth:`JointSet.on_rig`,
+:func:`wasou_ik.roles.role_joints`: hip socket, knee, ankle, shoulder, elbow, wrist, root, head,
+crown, neck, upper chest, found from the rig's tree, never from its names), and the set says so
+(:attr:`JointSet.mapped`, in ``keypoint_meta.json`` and the log). A joint whose rig joints are
+still absent (a role the rig lacks, or ``from`` left out) is **masked**: ``mask[k] = False``, never
+labelled (COCO ``v = 0``, 3D ``null``). Its label is NaN in every frame.
 
 Flip pairs come from the names (``left_*`` ↔ ``right_*``); skeleton links from ``links`` (names)
 or the rig's bones (``links = "rig"``).
@@ -24,7 +29,7 @@ or the rig's bones (``links = "rig"``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -68,6 +73,13 @@ class JointSet:
         Where the sigmas come from.
     source:
         File read.
+    rig:
+        The rig whose joint names the set's ``from`` tables use (the file's ``rig``; ``""``: any).
+    frame_joints:
+        The rig joints of the head frame: head, head top, left and right shoulder.
+    mapped:
+        ``""``, or how the set's names were carried onto another rig by body role
+        (:meth:`on_rig`).
     """
 
     name: str
@@ -77,6 +89,9 @@ class JointSet:
     sigma_source: str
     uses_rig_links: bool = False
     source: str = ""
+    rig: str = ""
+    frame_joints: tuple[str, str, str, str] = _FRAME_JOINTS
+    mapped: str = ""
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -115,7 +130,7 @@ class JointSet:
         have = set(joints)
         out = []
         for j in self.joints:
-            need = {n for n, _w in j.weights} | (set(_FRAME_JOINTS) if j.offset is not None else set())
+            need = {n for n, _w in j.weights} | (set(self.frame_joints) if j.offset is not None else set())
             out.append(bool(j.weights) and need <= have)
         return np.array(out, bool)
 
@@ -128,7 +143,7 @@ class JointSet:
         col = {n: i for i, n in enumerate(joints)}
         out = np.full(x.shape[:-2] + (len(self.joints), 3), np.nan)
         ok = self.mask(joints)
-        frame = _head_frame(x, col) if any(j.offset is not None for j, m in zip(self.joints, ok) if m) else None
+        frame = _head_frame(x, col, self.frame_joints) if any(j.offset is not None for j, m in zip(self.joints, ok) if m) else None
         for k, (j, m) in enumerate(zip(self.joints, ok)):
             if not m:
                 continue
@@ -139,6 +154,35 @@ class JointSet:
                 y = y + h[..., None] * (o[0] * left + o[1] * fwd + o[2] * up)
             out[..., k, :] = y
         return out
+
+    def on_rig(self, rig: Rig) -> "JointSet":
+        """The set made from ``rig``'s joints: itself when ``rig`` has the joint names the set
+        uses (or the set names no rig), otherwise its names carried over by anatomical role
+        (:func:`wasou_ik.roles.role_joints` of the set's rig and of ``rig``: the set's
+        ``left_knee`` becomes the joint at the middle of ``rig``'s left leg), with :attr:`mapped`
+        saying so. A name whose role ``rig`` lacks stays as it is, so its set joints are masked."""
+        from ..rig import load_rig
+        from ..roles import role_joints
+
+        used = {n for j in self.joints for n, _w in j.weights} | set(self.frame_joints)
+        if not self.rig or self.rig == rig.name or used <= set(rig.joints):
+            return self
+        src = {name: key for key, name in role_joints(load_rig(self.rig)).items()}
+        dst = role_joints(rig)
+        to = {n: dst[src[n]] for n in used if n in src and src[n] in dst}
+        if not to:
+            return self
+
+        def tr(n: str) -> str:
+            return to.get(n, n)
+
+        joints = tuple(replace(j, weights=tuple((tr(n), w) for n, w in j.weights)) for j in self.joints)
+        pairs = ", ".join(f"{a} -> {b}" for a, b in sorted(to.items()) if a != b)
+        lost = sorted(n for n in used if n not in to)
+        note = (f"{self.name}: {self.rig} joint names carried onto rig {rig.name} by body role ({pairs})"
+                + (f"; no such role on {rig.name}: {', '.join(lost)} (those set joints are masked)" if lost else ""))
+        return replace(self, joints=joints, frame_joints=tuple(tr(n) for n in self.frame_joints), rig=rig.name,
+                       mapped=note)
 
     def contributors(self, joints: tuple[str, ...]) -> list[list[int]]:
         """For each set joint, the columns of ``joints`` with non-zero weight (empty when masked)."""
@@ -152,12 +196,15 @@ def _unit(v: np.ndarray) -> np.ndarray:
         return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
-def _head_frame(x: np.ndarray, col: dict[str, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Left, forward, up unit vectors and head length (see the module docstring)."""
-    head, top = x[..., col["head"], :], x[..., col["head_top"], :]
+def _head_frame(x: np.ndarray, col: dict[str, int],
+                names: tuple[str, str, str, str] = _FRAME_JOINTS) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Left, forward, up unit vectors and head length (see the module docstring); ``names``: the
+    rig's head, head top, left and right shoulder."""
+    head_j, top_j, left_j, right_j = names
+    head, top = x[..., col[head_j], :], x[..., col[top_j], :]
     h = np.linalg.norm(top - head, axis=-1)
     up = _unit(top - head)
-    lat = x[..., col["left_shoulder"], :] - x[..., col["right_shoulder"], :]
+    lat = x[..., col[left_j], :] - x[..., col[right_j], :]
     left = _unit(lat - np.sum(lat * up, axis=-1, keepdims=True) * up)
     fwd = np.cross(left, up)
     return left, fwd, up, h
@@ -194,7 +241,8 @@ def _parse(data: dict, source: str) -> JointSet:
                 raise InputError(source, "links", f"link {a!r}-{b!r} names a joint the set does not have")
             links.append((names.index(a), names.index(b)))
     return JointSet(str(data["name"]), str(data.get("title", data["name"])), tuple(joints), tuple(links),
-                    str(data.get("sigma_source", "")), uses_rig_links=raw == "rig", source=source)
+                    str(data.get("sigma_source", "")), uses_rig_links=raw == "rig", source=source,
+                    rig=str(data.get("rig", "")))
 
 
 #: How joint-set tables are found and named in errors (:mod:`wasou_ik.data_files`).

@@ -4,7 +4,8 @@ For each :class:`~wasou_ik.camera.joint_sets.JointSet` one JSON-ready block with
 
 * ``keypoints``, ``sigmas`` (OKS: ``pycocotools`` ``COCOeval.params.kpt_oks_sigmas``),
   ``flip_pairs`` (0-based index pairs), ``skeleton`` (0-based links), ``mask`` (joints the rig
-  can give), ``approximated`` (the note of every joint that is not a rig joint itself) and
+  can give), ``approximated`` (the note of every joint that is not a rig joint itself), ``mapped``
+  (how the set's names were carried onto another rig by body role, :meth:`JointSet.on_rig`; ``""``: not) and
   ``sigma_source``;
 * ``dataset_info``: MMPose's ``dataset_info`` dict (``dataset_name``, ``paper_info``,
   ``keypoint_info`` ``{id: {name, id, color, type, swap}}``, ``skeleton_info`` ``{id: {link,
@@ -65,6 +66,7 @@ def keypoint_meta(js: JointSet, rig: Rig) -> dict:
             "sigma_source": js.sigma_source, "flip_pairs": [list(p) for p in js.flip_pairs],
             "skeleton": [list(p) for p in links], "mask": [bool(m) for m in mask],
             "approximated": {j.name: j.approximated for j in js.joints if j.approximated},
+            "mapped": js.mapped,
             "dataset_info": info, "detectron2": d2}
 
 
