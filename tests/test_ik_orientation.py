@@ -73,3 +73,104 @@ def test_frames_without_feet_or_head_keep_the_copy_pose(toy):
         np.testing.assert_array_equal(out.q[i], ref.q[i])
         np.testing.assert_array_equal(out.positions_mm[i], ref.positions_mm[i])
     assert not np.allclose(out.q[5], ref.q[5])
+
+
+def test_foot_weights_favour_the_foot_nearer_its_floor():
+    """Heights above each foot's 1 % floor 0/0/50/50 (left) and 0/0/100/100 mm (right), median 25 mm:
+    frame 2 weighs 1/(1 + 2) against 1/(1 + 4), i.e. 5/8 : 3/8; a kimono take 300 mm higher gives the
+    same weights (each take has its own floor); a missing ankle gives the midpoint."""
+    from wasou_ik.ik.orientation import foot_weights
+
+    feet = np.zeros((4, 2, 3))
+    feet[:, 0, 2] = [0.0, 0.0, 50.0, 50.0]
+    feet[:, 1, 2] = [0.0, 0.0, 100.0, 100.0]
+    kim = feet + np.array([10.0, -20.0, 300.0])
+    w = foot_weights(feet, kim)
+    np.testing.assert_allclose(w[:2], 0.5)
+    np.testing.assert_allclose(w[2], [0.625, 0.375])
+    kim[3, 1] = np.nan
+    w = foot_weights(feet, kim)
+    np.testing.assert_allclose(w[3], [0.5, 0.5])
+
+
+def _leaning_suit(trunk_per_axis: float, n: int = 150, fps: float = 30.0):
+    """A suit take on paper25 columns (others NaN) whose body axis (head → feet) leans by ``φ`` about
+    y and whose trunk axis (hip → head) by ``trunk_per_axis · φ``; ``φ`` a 1 Hz swing with jitter."""
+    from wasou_ik.rig import load_rig
+
+    rig = load_rig("paper25")
+    j = list(rig.joints)
+    t = np.arange(n) / fps
+    phi = 0.2 * np.sin(2 * np.pi * t) + np.random.default_rng(0).normal(0.0, 0.02, n)
+    x = np.full((n, len(j), 3), np.nan)
+    head = np.array([0.0, 0.0, 1700.0])
+
+    def at(angle, v):
+        return head + Rotation.from_rotvec(np.outer(angle, [0.0, 1.0, 0.0])).apply(v)
+
+    x[:, j.index("head")] = head
+    x[:, j.index("left_ankle")] = at(phi, [0.0, 120.0, -1700.0])
+    x[:, j.index("right_ankle")] = at(phi, [0.0, -120.0, -1700.0])
+    x[:, j.index("left_wrist")] = at(phi, [0.0, 300.0, -700.0])
+    x[:, j.index("right_wrist")] = at(phi, [0.0, -300.0, -700.0])
+    x[:, j.index("hip")] = at(trunk_per_axis * phi, [0.0, 0.0, -700.0])
+    return x, rig
+
+
+@pytest.mark.parametrize("per_axis, want", [(0.5, 0.5), (0.8, 0.8), (1.5, 1.0), (-0.3, 0.0)])
+def test_trunk_share_is_the_suit_takes_trunk_lean_per_axis_lean(per_axis, want):
+    from wasou_ik.ik.orientation import trunk_share
+
+    x, rig = _leaning_suit(per_axis)
+    got = trunk_share(x, 30.0, tuple(rig.joints), tuple(rig.visible), rig.reference, rig.feet, rig.root)
+    assert got == pytest.approx(want, abs=1e-9)
+
+
+def test_split_turns_the_legs_fully_and_the_trunk_by_its_share(toy):
+    """Share 0.5: the legs (hip socket → toes) come out as in the rigid re-orientation, every other
+    joint turns about the head by ``R_t`` with ``R_t⁻¹ R`` half the lean (the angle between the
+    head → feet axes), and the configuration reproduces the positions."""
+    from wasou_ik.ik.orientation import TrunkSplit, trunk_legs
+
+    actor, fk, rig, ref = toy
+    rot = Rotation.from_rotvec(np.radians(25.0) * np.array([0.8, 0.3, 0.2]) / np.linalg.norm([0.8, 0.3, 0.2]))
+    tg = _rotated_targets(rig, ref, rot)
+    tg[:, list(rig.visible).index("left_ankle")] += [60.0, -40.0, 30.0]  # a lean the rotation does not explain
+    kw = dict(fps=30.0, reference_joint=rig.reference, feet=rig.feet, window_s=1 / 30.0, floor_weights=False)
+    rigid = align_to_visible(ref, tg, rig.joints, rig.visible, **kw)
+    split = TrunkSplit(share=0.5, legs=trunk_legs(rig), fk=fk, layout=q_layout(actor.model))
+    out = align_to_visible(ref, tg, rig.joints, rig.visible, split=split, **kw)
+    np.testing.assert_allclose(batch_positions_mm(fk, out.q), out.positions_mm, atol=1e-6)
+    j = list(rig.joints)
+    h = ref.positions_mm[:, j.index(rig.reference)]
+    np.testing.assert_allclose(out.positions_mm[:, j.index(rig.reference)], h, atol=1e-6)
+    for sock, chain in (("right_pelvis", ["right_knee", "right_ankle", "right_toe_end"]),
+                        ("left_pelvis", ["left_knee", "left_ankle", "left_toe_end"])):
+        for c in chain:
+            np.testing.assert_allclose(out.positions_mm[:, j.index(c)] - out.positions_mm[:, j.index(sock)],
+                                       rigid.positions_mm[:, j.index(c)] - rigid.positions_mm[:, j.index(sock)],
+                                       atol=1e-5)
+    r_ref = Rotation.from_quat(ref.q[:, 3:7])
+    r_t = Rotation.from_quat(out.q[:, 3:7]) * r_ref.inv()
+    r_full = Rotation.from_quat(rigid.q[:, 3:7]) * r_ref.inv()
+    vis = list(rig.visible)
+
+    def axis(p, head, a, b):
+        return 0.5 * (p[:, a] + p[:, b]) - head
+
+    u = axis(ref.positions_mm, h, j.index("left_ankle"), j.index("right_ankle"))
+    v = axis(tg, tg[:, vis.index(rig.reference)], vis.index("left_ankle"), vis.index("right_ankle"))
+    lean = np.arccos(np.sum(u * v, 1) / np.linalg.norm(u, axis=1) / np.linalg.norm(v, axis=1))
+    assert lean.min() > np.radians(1.0)
+    np.testing.assert_allclose((r_t.inv() * r_full).magnitude(), 0.5 * lean, atol=1e-9)
+    trunk = [k for k, name in enumerate(j) if not any(name.startswith(s) for s in ("right_", "left_"))
+             or "clavicle" in name or "shoulder" in name or "elbow" in name or "wrist" in name]
+    want = h[:, None] + r_t[np.repeat(np.arange(len(h)), len(trunk))].apply(
+        (ref.positions_mm[:, trunk] - h[:, None]).reshape(-1, 3)).reshape(len(h), len(trunk), 3)
+    np.testing.assert_allclose(out.positions_mm[:, trunk], want, atol=1e-5)
+
+
+def test_trunk_legs_are_the_hip_sockets_on_paper25(toy):
+    from wasou_ik.ik.orientation import trunk_legs
+
+    assert trunk_legs(toy[2]) == ("right_pelvis", "left_pelvis")

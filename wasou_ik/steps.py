@@ -320,7 +320,7 @@ def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, c
     A rig without its IK tables gets one warning line naming the joints and the defaults used."""
     from .actor.casadi_fk import casadi_fk
     from .ik.layout import q_layout
-    from .ik.orientation import align_to_visible
+    from .ik.orientation import TrunkSplit, align_to_visible, trunk_legs, trunk_share
     from .ik.reference import reference_poses
 
     warning = rig.ik_defaults_warning()
@@ -335,8 +335,16 @@ def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, c
     targets = kimono.select(list(rig.visible)).positions
     ref = copy
     if align:
+        split = None
+        if rig.feet is not None:
+            suit_all = suit.select(list(rig.joints))
+            share = trunk_share(suit_all.positions, suit_all.fps, tuple(rig.joints), tuple(rig.visible),
+                                rig.reference, rig.feet, rig.root)
+            log.info("%s: the trunk takes %.2f of the re-orientation's lean (suit take)", kimono.source or "kimono",
+                     share)
+            split = TrunkSplit(share=share, legs=trunk_legs(rig), fk=fk, layout=layout)
         ref = align_to_visible(copy, targets, tuple(rig.joints), tuple(rig.visible), kimono.fps,
-                               reference_joint=rig.reference, feet=rig.feet)
+                               reference_joint=rig.reference, feet=rig.feet, split=split)
     filled = kimono.select(list(rig.visible)).filled
     fill_sigma = None if gaps is None or filled is None else gaps.sigma_of(rig.visible)
     prior = None
