@@ -242,7 +242,7 @@ def test_evaluation_fills_marks_and_reports_gaps(shared_data):
     nofill, rec0, _ = evaluate_pair(suit, dropped, rig)
     ev, rec, ctx = evaluate_pair(suit, dropped, rig, gaps=GapLimits(spline_max_frames=10, pattern_max_frames=60))
     assert ev.gaps == {"gaps": 2, "spline_samples": 8, "pattern_samples": 40, "window_samples": 0, "missing_samples": 0,
-                       "longest_unfilled_gap": 0}
+                       "doubted_gaps": 0, "longest_unfilled_gap": 0}
     v = rig.visible.index("right_wrist")
     assert rec.filled[:, v].sum() == 48 and rec.filled.sum() == 48
     assert (rec.status[rec.filled[:, v]] == FILLED).all() and ev.status_counts["filled"] == 48
@@ -365,3 +365,62 @@ def test_a_blend_is_not_trusted_where_its_two_fills_disagree_beyond_the_cross_va
     assert choice.trusts(a, pattern_fill(g, behind, 200, 230))
     assert not choice.trusts(a, pattern_fill(g, bad, 200, 230))
     assert choice.single_sigma is not None and choice.single_sigma.mean() > 4 * choice.sigma.mean()
+
+
+def test_doubted_sigma_is_the_minkowski_bound_on_a_known_disagreement():
+    """A fill 300 mm from its check everywhere (a constant 3-D offset), σ̄ = 20 mm, the check's
+    worst artificial-gap error e_c = 50 mm: the fill is at least 300 − 50 = 250 mm off if the
+    check is no worse here than there, so σ is scaled by 250 / 20 = 12.5 (its shape kept); within
+    σ̄ + e_c nothing changes; a σ of 0 becomes the bound throughout."""
+    from wasou_ik.gap_filling import doubted_sigma
+
+    check = _circle(30)
+    fill = check + np.array([180.0, 240.0, 0.0])  # |offset| = 300 mm
+    k = np.arange(30, dtype=float)
+    sigma = 1.0 + np.sin(np.pi * (k + 0.5) / 30)
+    sigma *= 20.0 / np.sqrt(np.mean(sigma**2))  # RMS exactly 20 mm
+    out, factor = doubted_sigma(fill, check, sigma, 50.0)
+    assert factor == pytest.approx(12.5, rel=1e-12)
+    np.testing.assert_allclose(out, 12.5 * sigma, rtol=1e-12)
+    assert np.sqrt(np.mean(out**2)) == pytest.approx(250.0, rel=1e-12)
+    same, f1 = doubted_sigma(check + np.array([0.0, 60.0, 0.0]), check, sigma, 50.0)  # 60 <= 20 + 50
+    assert f1 == 1.0 and same is sigma or np.array_equal(same, sigma)
+    zero, f0 = doubted_sigma(fill, check, np.zeros(30), 50.0)
+    assert f0 == np.inf and np.allclose(zero, 250.0)
+    assert doubted_sigma(fill, check, np.full(30, np.nan), 50.0)[1] == 1.0  # σ unknown: left alone
+
+
+def test_a_fill_far_from_the_runner_up_gets_the_sigma_of_the_disagreement():
+    """Uniform circular motion with a 30-frame gap; the matched pattern is the motion 3 frames
+    ahead (best by the cross-validation: its error is small and the same everywhere) but 500 mm
+    off inside the real gap only, as across a stretch the time map got wrong. The gap is filled
+    by the pattern, and its σ is scaled to D − e_c (D its RMS distance from the runner-up, the
+    cubic spline, e_c the spline's worst RMS error over the artificial gaps, on this motion its
+    error everywhere); with a sound pattern σ is the cross-validated one."""
+    from wasou_ik.gap_filling import best_fill
+
+    n, delta = 400, 3
+    x = _circle(n)
+    ahead = _circle(n + delta)[delta:]
+    bad = np.array(ahead)
+    bad[200:230, 0] += 500.0
+    g = np.array(x)
+    g[200:230] = np.nan
+    measured = np.isfinite(g).all(axis=1)
+    sound = fill_gaps(_take({"w": g}), ("w",), GapLimits(60, 0), donor=ahead[:, None, :])
+    assert sound.gaps[0].doubt == 1.0
+    choice = best_fill(g, measured, 30, donor=bad, blend=False)
+    assert choice.kind == "pattern" and choice.runner_up()[0] == "cubic"
+    out = fill_gaps(_take({"w": g}), ("w",), GapLimits(60, 0), donor=bad[:, None, :])
+    gap = out.gaps[0]
+    assert gap.method == "pattern" and gap.blend == "" and out.summary()["doubted_gaps"] == 1
+    filled = out.take.positions[200:230, 0]
+    np.testing.assert_allclose(filled, pattern_fill(g, bad, 200, 230), atol=1e-9)
+    d = np.sqrt(np.mean(np.sum((filled - spline_fill(g, 200, 230)) ** 2, axis=1)))
+    s_c = next(e for k, _, e in choice.ranked if k == "cubic")
+    s_bar = np.sqrt(np.mean(choice.sigma**2))
+    assert d > 400 and gap.doubt == pytest.approx((d - s_c) / s_bar, rel=1e-9)
+    np.testing.assert_allclose(out.sigma_mm[200:230, 0], choice.sigma * gap.doubt, rtol=1e-9)
+    err = np.sqrt(np.mean(np.sum((filled - x[200:230]) ** 2, axis=1)))
+    assert np.sqrt(np.mean(out.sigma_mm[200:230, 0] ** 2)) <= err  # a lower bound: still not above the true error
+    assert np.sqrt(np.mean(choice.sigma**2)) < 0.1 * err  # the cross-validation alone was far too sure

@@ -78,7 +78,15 @@ can both be as good as the cross-validation says: their RMS disagreement over th
 a way the cross-validation never saw (a copied motion across an unflagged break of the time
 map: a sword wrist gap blended 0.4 from such a pattern, 1.28 m from the spline, was 430 mm off),
 and the gap takes ``F_a`` alone with its own σ (:meth:`FillChoice.trusts`). The
-blend is recorded on the gap (:attr:`Gap.blend`). Nothing is tuned: the only numbers are the count of placements and
+blend is recorded on the gap (:attr:`Gap.blend`). The same inequality checks every fill against
+the best cross-validated candidate that takes no part in it (:meth:`FillChoice.runner_up`): with
+``D`` their RMS distance over the real gap and ``e_c`` the check's largest RMS error over its
+artificial gaps, the fill is at least ``D − e_c`` off if the check is no worse here than there;
+where that exceeds the fill's RMS σ, its σ is scaled up to it (:func:`doubted_sigma`; the
+factor is :attr:`Gap.doubt`, the count ``doubted_gaps`` in :meth:`GapFill.summary`): a matched
+suit motion copied from a stretch the time map got wrong (the dribble's 22-frame ankle gap at
+frames 12-34 of seed 4 of ``bench_gaps``: 158 mm RMS off with σ 34 mm, where the cubic spline is
+about 9 mm off; σ 85 mm with the check) is then held as loosely as the disagreement says. Nothing is tuned: the only numbers are the count of placements and
 the fewest accepted (``CV_MIN_PLACEMENTS``; with fewer, the samples stay filled but their σ is
 NaN and the IK gives them no weight). The IK treats a filled
 sample as a soft target with this σ (:mod:`wasou_ik.ik.problem`), not as a measurement, and the
@@ -145,6 +153,7 @@ class Gap:
     filled: int  # samples filled (a pattern fill skips frames whose donor is missing)
     interpolant: str = ""  # the spline's interpolant (INTERPOLANTS), chosen by cross-validation
     blend: str = ""  # a blend of two fills (FillChoice.label, e.g. "0.62 akima + 0.38 window"); method = the first
+    doubt: float = 1.0  # factor on the cross-validated σ where the fill disagrees with the runner-up (doubted_sigma)
 
     @property
     def length(self) -> int:
@@ -204,6 +213,7 @@ class GapFill:
         """Counts for a run summary: gaps, filled samples per method, samples left missing."""
         return {"gaps": len(self.gaps), "spline_samples": self.count(SPLINE), "pattern_samples": self.count(PATTERN),
                 "window_samples": self.count(WINDOW), "missing_samples": self.count(""),
+                "doubted_gaps": sum(1 for g in self.gaps if g.doubt > 1.0),
                 "longest_unfilled_gap": max((g.length for g in self.gaps if g.filled < g.length), default=0)}
 
 
@@ -464,6 +474,14 @@ class FillChoice:
     weight: float = 1.0
     single_sigma: np.ndarray | None = None  # σ of ``kind`` alone (a blend's fallback, :meth:`trusts`)
     max_disagreement: float = float("inf")  # (σ̄_kind + σ̄_other)², mm² (σ̄ = RMS of each one's σ alone)
+    ranked: tuple[tuple[str, float, float], ...] = ()  # every single fill cross-validated: (kind, σ̄, e_max), best first
+
+    def runner_up(self) -> tuple[str, float]:
+        """``(kind, e_max)`` of the best cross-validated single fill that takes no part in this one
+        (``e_max``: its largest RMS error over the artificial gaps; ``("", nan)`` when there is
+        none): the independent check of :func:`doubted_sigma`."""
+        used = {self.kind, self.other}
+        return next(((k, e) for k, _, e in self.ranked if k not in used), ("", float("nan")))
 
     def trusts(self, fill_a: np.ndarray, fill_b: np.ndarray) -> bool:
         """Whether the blend holds on a real gap whose two fills are ``fill_a`` (``kind``) and
@@ -481,6 +499,47 @@ class FillChoice:
     def label(self) -> str:
         """``kind``, or ``"0.62 akima + 0.38 window"`` for a blend."""
         return self.kind if not self.other else f"{self.weight:.2f} {self.kind} + {1 - self.weight:.2f} {self.other}"
+
+
+def worst_error(residuals: np.ndarray) -> float:
+    """The largest RMS 3-D error over the artificial gaps (rows of :func:`cv_residuals`' ``(P, L, 3)``
+    residuals where the fill is finite throughout); NaN when there is none."""
+    r = np.asarray(residuals, float)
+    if r.ndim != 3 or not len(r):
+        return float("nan")
+    e = np.sqrt(np.mean(np.sum(r**2, axis=2), axis=1))
+    e = e[np.isfinite(e)]
+    return float(e.max()) if len(e) else float("nan")
+
+
+def doubted_sigma(fill: np.ndarray, check: np.ndarray, sigma: np.ndarray,
+                  check_worst_mm: float) -> tuple[np.ndarray, float]:
+    """The σ ``(L,)`` of a gap's ``fill`` ``(L, 3)`` given an independent fill ``check`` of the same
+    gap (the best other cross-validated candidate; ``e_c`` its largest RMS error over the
+    artificial gaps, :func:`worst_error`), and the factor applied.
+
+    With ``D`` the RMS distance between the two over the gap and ``σ̄`` the RMS of ``sigma``,
+    Minkowski's inequality gives ``RMS‖F − x‖ ≥ D − RMS‖F_c − x‖``: if the check is no worse on this
+    gap than on the worst of its artificial gaps, the fill is at least ``D − e_c`` off. (Not its
+    RMS σ̄_c: one gap's error exceeds the RMS over many about as often as not, and an exact fill
+    would then be doubted for its check's ordinary bad luck.) Where that bound exceeds ``σ̄`` the
+    cross-validation did not see what happens in this gap (a copied motion from a stretch the
+    time map got wrong, an interpolant across a turn), and σ is scaled by ``(D − e_c) / σ̄`` to
+    that bound (its shape along the gap kept; a σ of 0 becomes the bound throughout), so the IK
+    and the pose model hold the fill as loosely as the disagreement says. Unchanged (factor 1)
+    when the two agree within ``σ̄ + e_c``, or where either is undefined."""
+    d = np.asarray(fill, float) - np.asarray(check, float)
+    ok = np.isfinite(d).all(axis=1)
+    sg = np.asarray(sigma, float)
+    if not ok.any() or not np.isfinite(sg).all() or not np.isfinite(check_worst_mm):
+        return sg, 1.0
+    bound = float(np.sqrt(np.mean(np.sum(d[ok] ** 2, axis=1)))) - float(check_worst_mm)
+    s_bar = float(np.sqrt(np.mean(sg**2)))
+    if bound <= s_bar:
+        return sg, 1.0
+    if s_bar <= 0:
+        return np.full(sg.shape, bound), float("inf")
+    return sg * (bound / s_bar), bound / s_bar
 
 
 def loo_blend(r_a: np.ndarray, r_b: np.ndarray) -> tuple[float, np.ndarray]:
@@ -542,7 +601,10 @@ def best_fill(x: np.ndarray, measured: np.ndarray, length: int, donor: np.ndarra
             best = (float(np.mean(sig**2)), kind, sig)
     if best is None:
         return FillChoice("" if edge else "cubic", np.full(length, np.nan))
-    choice = FillChoice(best[1], best[2])
+    ranked = tuple(sorted(((k, float(np.sqrt(np.mean(v**2))), worst_error(res[k])) for k, v in
+                           ((k, cv_sigma(r, symmetric, length=length)) for k, r in res.items()) if np.isfinite(v).all()),
+                          key=lambda c: c[1]))
+    choice = FillChoice(best[1], best[2], ranked=ranked)
     if blend:
         top = best[0]
         for kind in cands:
@@ -555,7 +617,7 @@ def best_fill(x: np.ndarray, measured: np.ndarray, length: int, donor: np.ndarra
                 s_b = cv_sigma(res[kind], symmetric, length=length)  # the other fill alone
                 bound = float(np.sqrt(np.mean(best[2] ** 2)) + np.sqrt(np.mean(s_b**2))) ** 2
                 choice = FillChoice(best[1], sig, other=kind, weight=w, single_sigma=best[2],
-                                    max_disagreement=bound if np.isfinite(bound) else 0.0)
+                                    max_disagreement=bound if np.isfinite(bound) else 0.0, ranked=ranked)
     return choice
 
 
@@ -646,11 +708,17 @@ def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.
                 values = np.asarray(fns[kind](x, start, stop), float)
                 second = np.asarray(fns[choice.other](x, start, stop), float) if choice.other else None
                 if second is not None and not choice.trusts(values, second):  # beyond what the CV saw
-                    choice = FillChoice(choice.kind, choice.single_sigma)
+                    choice = FillChoice(choice.kind, choice.single_sigma, ranked=choice.ranked)
                     sig = choice.sigma
                 elif second is not None:  # the blend; where one of the two left a sample missing, the other
                     mix = choice.weight * values + (1.0 - choice.weight) * second
                     values = np.where(np.isfinite(mix), mix, np.where(np.isfinite(values), values, second))
+            doubt = 1.0
+            if values is not None:
+                check, check_worst = choice.runner_up()
+                if check:
+                    sig, doubt = doubted_sigma(values, np.asarray(fns[check](x, start, stop), float), sig,
+                                               check_worst)
             got = 0
             if values is not None:
                 good = np.isfinite(values).all(axis=1)
@@ -661,7 +729,8 @@ def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.
             method = "" if not got else kind if kind in (PATTERN, WINDOW) else SPLINE
             gaps.append(Gap(joint=joint, start=start, stop=stop, method=method, filled=got,
                             interpolant=kind if method == SPLINE else "",
-                            blend=choice.label if got and choice.other else ""))
+                            blend=choice.label if got and choice.other else "",
+                            doubt=doubt if got else 1.0))
     any_filled = bool(np.isfinite(sigma).any() or any(g.filled for g in gaps))
     return GapFill(take=replace(take, positions=pos, filled=filled), gaps=tuple(gaps), limits=limits,
                    sigma_mm=sigma if any_filled else None)
