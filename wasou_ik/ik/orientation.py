@@ -74,7 +74,10 @@ before (rigid, feet midpoint): 42.65 / 37.81 / 69.10 / 20.44 / 13.08, torso 1.01
 * *Both* (shipped): **42.34 / 37.84 / 68.57 / 20.52 / 13.01**, dance torso **0.991**, mean ratio
   **0.3024**; no pair worse by more than 0.08 mm (the dribble). Nothing in it is chosen on the pairs:
   the weight's form and its scale (the take's median height) were fixed before measuring, the
-  1 % floor is :mod:`.floor`'s.
+  1 % floor is :mod:`.floor`'s. ``bench_accuracy`` (held-out τ, κ): fused 42.4 / 39.1 / 68.8 / 20.4 /
+  13.0, worst group against copy the dance torso 0.98, σ coverage at the shipped τ 88.9 / 94.1 /
+  94.0 / 97.0 / 89.6 %. The synthetic demo (``wasou-ik demo``, seeds 0-4; its suit-take shares
+  0.41 on seed 0): 29.25 / 12.68 / 11.93 / 17.49 / 23.08 → 28.88 / 12.67 / 11.92 / 17.51 / 23.30 mm.
 """
 
 from __future__ import annotations
