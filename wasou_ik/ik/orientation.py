@@ -88,13 +88,12 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ..units import m_to_mm, mm_to_m
+from .floor import floor_heights
 from .reference import ReferencePoses
 
 #: Window of the yaw estimate (seconds) and the exponent γ of its confidence ρ.
 YAW_WINDOW_S = 1.0
 YAW_POWER = 3.0
-#: A foot's floor: its height quantile over the take (the 1 % of :mod:`.floor`).
-FLOOR_QUANTILE = 0.01
 #: Suit-take neighbours for :func:`trunk_share` are searched more than this far away (seconds).
 SHARE_EXCLUDE_S = 0.5
 
@@ -110,13 +109,12 @@ def _project(a: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 def _heights_above_floor(feet_mm: np.ndarray) -> tuple[np.ndarray, float]:
     """``(K, 2)`` heights ``max(0, z − z_f)`` of two feet above their floors ``z_f`` (each foot's
-    :data:`FLOOR_QUANTILE` height over the take) and the take's scale ``s``: their median (≥ 1 mm)."""
+    floor over the take, :func:`.floor.floor_heights`) and the take's scale ``s``: their median (≥ 1 mm)."""
     z = np.asarray(feet_mm, dtype=float)[..., 2]
     if not np.isfinite(z).any():
         return np.full(z.shape, np.nan), 1.0
     with np.errstate(invalid="ignore"):
-        floor = np.array([np.nanquantile(c, FLOOR_QUANTILE) if np.isfinite(c).any() else np.nan for c in z.T])
-        h = np.maximum(0.0, z - floor)
+        h = np.maximum(0.0, z - floor_heights(feet_mm))
     return h, max(float(np.nanmedian(h)), 1.0)
 
 
