@@ -591,19 +591,19 @@ def best_fill(x: np.ndarray, measured: np.ndarray, length: int, donor: np.ndarra
         cands[PATTERN] = _pattern(donor)
     cands.update(others or {})
     res: dict[str, np.ndarray] = {}
+    sigs: dict[str, np.ndarray] = {}
     symmetric = True
     best: tuple[float, str, np.ndarray] | None = None
     for kind, fn in cands.items():
         r, symmetric = cv_residuals(x, measured, length, fn, edge=edge, surround=surround)
         sig = cv_sigma(r, symmetric, length=length)
-        res[kind] = r
+        res[kind], sigs[kind] = r, sig
         if np.isfinite(sig).all() and (best is None or float(np.mean(sig**2)) < best[0]):
             best = (float(np.mean(sig**2)), kind, sig)
     if best is None:
         return FillChoice("" if edge else "cubic", np.full(length, np.nan))
-    ranked = tuple(sorted(((k, float(np.sqrt(np.mean(v**2))), worst_error(res[k])) for k, v in
-                           ((k, cv_sigma(r, symmetric, length=length)) for k, r in res.items()) if np.isfinite(v).all()),
-                          key=lambda c: c[1]))
+    ranked = tuple(sorted(((k, float(np.sqrt(np.mean(v**2))), worst_error(res[k])) for k, v in sigs.items()
+                           if np.isfinite(v).all()), key=lambda c: c[1]))
     choice = FillChoice(best[1], best[2], ranked=ranked)
     if blend:
         top = best[0]
@@ -614,7 +614,7 @@ def best_fill(x: np.ndarray, measured: np.ndarray, length: int, donor: np.ndarra
             sig = cv_sigma(r, symmetric, length=length)
             if np.isfinite(sig).all() and 0.0 < w < 1.0 and float(np.mean(sig**2)) < top:
                 top = float(np.mean(sig**2))
-                s_b = cv_sigma(res[kind], symmetric, length=length)  # the other fill alone
+                s_b = sigs[kind]  # the other fill alone
                 bound = float(np.sqrt(np.mean(best[2] ** 2)) + np.sqrt(np.mean(s_b**2))) ** 2
                 choice = FillChoice(best[1], sig, other=kind, weight=w, single_sigma=best[2],
                                     max_disagreement=bound if np.isfinite(bound) else 0.0, ranked=ranked)

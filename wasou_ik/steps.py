@@ -333,11 +333,11 @@ def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, c
                            kimono.joint(rig.reference), ref_i, offset_mm=corr.offset_mm,
                            yaw_deg=float(corr.yaw_deg))
     targets = kimono.select(list(rig.visible)).positions
+    suit_all = suit.select(list(rig.joints))
     ref = copy
     if align:
         split = None
         if rig.feet is not None:
-            suit_all = suit.select(list(rig.joints))
             share = trunk_share(suit_all.positions, suit_all.fps, tuple(rig.joints), tuple(rig.visible),
                                 rig.reference, rig.feet, rig.root)
             log.info("%s: the trunk takes %.2f of the re-orientation's lean (suit take)", kimono.source or "kimono",
@@ -351,7 +351,6 @@ def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, c
     if pose_model and rig.hidden:
         from .ik.prior_term import heading_pair, pose_prior
 
-        suit_all = suit.select(list(rig.joints))
         kim_vis = kimono.select(list(rig.joints)).masked(list(rig.hidden))  # the truth is never read
         try:
             prior = pose_prior(suit_all.positions, suit_all.fps, kim_vis.positions, kim_vis.fps, ref.positions_mm,
