@@ -34,10 +34,12 @@ from ..rig import Rig
 from ..take import Take
 
 if TYPE_CHECKING:
+    from ..actor.model import ActorModel
     from ..gap_filling import GapFill, GapLimits
+    from ..ik.reference import ReferencePoses
     from ..ik.per_frame import IpoptSettings
     from ..ik.posture import PostureWeights
-    from matching.correspondence import FlagSummary
+    from matching.correspondence import Correspondence, FlagSummary
 from .baselines import CobylaComparison, cobyla_comparison, copy_figures, pose_model_figures
 from .match_oracle import OracleAgreement, correspondence_agreement
 from .metrics import Figures, figures
@@ -81,34 +83,34 @@ class PairContext:
     suit: Take
     second: Take
     q_suit: np.ndarray
-    correspondence: object
+    correspondence: Correspondence
     ik: steps.IKInput
     truth_mm: np.ndarray
     seconds: dict[str, float] = field(default_factory=dict)
     gaps: GapFill | None = None
 
     @property
-    def actor(self):
+    def actor(self) -> ActorModel:
         """The actor measured on the suit take."""
         return self.ik.actor
 
     @property
-    def fk(self):
+    def fk(self) -> object:
         """The actor's CasADi forward kinematics."""
         return self.ik.fk
 
     @property
-    def layout(self):
+    def layout(self) -> object:
         """The actor's configuration layout."""
         return self.ik.layout
 
     @property
-    def reference(self):
+    def reference(self) -> ReferencePoses:
         """The IK's reference poses (re-oriented copy poses)."""
         return self.ik.reference
 
     @property
-    def copy_poses(self):
+    def copy_poses(self) -> ReferencePoses:
         """The copy baseline's poses (the head-aligned suit poses, before any re-orientation)."""
         return self.ik.copy
 
