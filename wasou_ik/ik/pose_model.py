@@ -54,6 +54,48 @@ in mm; pose model alone 53.0 / 41.4 / 103.3 / 27.1 / 18.5, fused IK 43.04 / 39.3
   ``\\sqrt{mean‖μ_h − X^{ref}_h‖^2 − mean σ_h^2}``, 45.50 / 39.02 / 73.50 / 22.90 / 14.91 (adopted
   instead: one such ratio per take, :func:`.prior_term.prior_disagreement`).
 
+Measured in session 8 and not adopted (fused IK, ``evaluate``, occluded MPJPE in mm, walk / sword /
+dance / dribble / slow walk; main 42.34 / 37.84 / 68.57 / 20.52 / 13.01, mean ratio to copy 0.3024):
+
+* *A hidden joint below a visible joint predicted from it*: ``y = Rᵀ (X_h − X_a)``,
+  ``μ_h = X_a + R \\hat y_h`` with ``a`` its nearest visible ancestor (paper25: each toe from its
+  ankle, which the IK holds within ``d``), the blocked cross-validation scoring both origins at
+  every setting and keeping the better per joint (it picks the ankle for all four toes on every
+  pair). Pose model alone 53.0 / 41.4 / 103.3 / 27.1 / 18.5 → 51.0 / 40.1 / 94.9 / 24.8 / 14.6;
+  fused **42.34 / 37.55 / 66.80 / 20.14 / 11.76** (mean ratio 0.2936; bench_accuracy held out
+  0.294, worst group dance torso 0.98). The walk's right toes gain (toe_base / toe_end 47.3 / 81.8
+  → 43.1 / 75.5) what its left toes lose (58.9 / 95.1 → 63.1 / 100.8: the kimono take turns that
+  foot in by ~30°, toe_base yaw in the body frame median −119° against the suit's −89°, predicted
+  −84°, and the narrower ankle-relative σ pulls it harder to the suit's style). Not adopted: the
+  other pairs' gain moves the walk's held-out κ (bench_accuracy, grid 0.15 / 0.2 / 0.25 / ...)
+  from 0.25 to 0.2, where its 2σ coverage is 82.5 % (88.6 % at the shipped κ; with κ in steps of
+  0.025 it is held out at 0.225, 85.7 %); and on the slow walk read without its T-pose crop
+  (``tests/test_rig_ik_data.py``) it is 12.41 → 13.13 mm (the suit's T-pose frame moves the
+  cross-validated λ, 0.003 without the toe origins, 0.1 with them).
+* *every hidden joint from its nearest visible joint in the tree* as the second candidate (knees
+  and hip from the ankles, elbows, shoulders and clavicles from the wrists): 42.94 / 37.56 / 66.26
+  / 19.88 / 11.82 (walk right elbow 54.7 → 64.3, right knee 50.1 → 52.8, although their suit CV
+  improved by 2 and 18 mm; dance left knee 112 → 85). A margin rule (the nearer origin only when
+  it wins by two standard errors over the folds) keeps the walk's left toe on the head (t = −2.2)
+  but not its right (−1.8), the opposite of what the walk needs;
+* with the toes from their ankle: *a λ per hidden joint* from the same CV, grid up to 1: 43.06 /
+  36.91 / 64.10 / 19.80 / 12.06 (walk trunk +1 to +3 mm at λ 0.3-1); on the present grid 42.34 /
+  37.14 / 66.80 / 19.87 / 11.97; one λ on a grid up to 1: 43.68 / 37.55 / 64.58 / 20.14 / 11.70
+  (the walk picks 0.3). The walk wants less shrinkage than its suit take's CV picks (fixed λ 0.01:
+  41.35 / 39.51 / 69.82 / 21.36 / 12.07; 0.03: 41.67 / 42.00 / 66.24 / 20.43 / 11.75; the walk's
+  suit CV is 70.9 mm at 0.01 against 59.5 at 0.1). The CV scored by the median error: the same
+  choices on the walk (slow walk 12.12); heading λ over (1e-3, 1e-2, 1e-1, 1): 43.30 / 38.44 /
+  66.92 / 20.14 / 11.33.
+
+Where the walk's error is (session 8): from kimono frame ~280 to ~1040 (61 % of the take) the
+actor walks with the head bowed 40-55° at the neck (neck → head tilt median 43°; the suit take's
+p90 is 24°). There the hidden joints are 48 mm off against 34 mm elsewhere (head top 72 / 10,
+neck 48 / 7, upper spine 37 / 10 mm): both priors keep the head upright and the IK leans the trunk
+(hip → upper spine 18.5° against the truth's 9.4°, medians over the take) to bring the measured
+head forward. With the toes curled ~35° further down than in the suit take (toe_end height,
+median, 89 / 66 mm in the reconstruction against 42 / 29) and the left foot's turn above, most of the walk's
+remaining error is style the suit take never shows.
+
 **Hyper-parameters** (``λ`` and the lag set) are chosen by blocked cross-validation in time inside
 the suit take only: ``folds`` contiguous blocks, each predicted by a model fitted on the frames
 more than ``gap_s`` away from it; the choice minimises the held-out mean 3-D error over the hidden

@@ -38,6 +38,13 @@ The ankles 5 → 1/rad² came with the floor term of :mod:`.floor` (session 7, a
 pairs, leave-one-pair-out; figures there): a foot lifted out of the floor should pitch at its
 ankle, not turn with the thigh.
 
+The neck, session 8 (fused IK, occluded MPJPE in mm, walk / sword / dance / dribble / slow walk;
+neck 20: 42.34 / 37.84 / 68.57 / 20.52 / 13.01): neck 10 / 5 / 2 → 42.21 / 37.95 / 68.72 / 20.54 /
+13.00, 42.02 / 38.06 / 68.99 / 20.62 / 13.00, 41.72 / 38.17 / 69.85 / 20.80 / 13.00. A softer neck
+lets the walk's bowed head (:mod:`.pose_model`) bend at the neck instead of leaning the trunk, but
+leave-one-pair-out over {2, 5, 10, 20} picks 20 for the walk (10 sword, 5 dance and dribble, 20 slow
+walk; held out the walk stays at 42.34), so the neck stays at 20.
+
 Re-checked on the sword after the re-orientation (whole take, IK occluded MPJPE 92.7 mm): root
 rotation 20 / 100 → 94.0 / 92.2, spine 10 / 40 → 95.0 / 92.4, clavicles 20 → 92.5, neck 10 →
 92.9, shoulders 0.5 → 94.0, elbows 0.5 → 93.7, hips and knees 1 → 99.4: flat within 1 mm except

@@ -42,6 +42,17 @@ the truth:
   to 1.3, where the Levenberg-Marquardt predictor of :mod:`.per_frame` ends 70 % of its frames
   instead of 92 % and its median IK time per frame trebled (1.5 → 5.0 ms, same run).
 
+Measured in session 8 (with the toes predicted from their ankle, :mod:`.pose_model`; 42.34 /
+37.55 / 66.80 / 20.14 / 11.76 mm) and not adopted: the pose-model weight ``1/s_h²`` × 2.25 / × 0.45
+in the frames the matching flags doubtful (a second match-quality signal beside the misfit):
+42.70 / 36.82 / 65.77 / 20.11 / 11.75 and 42.51 / 39.50 / 67.77 / 20.17 / 11.78 (the walk loses
+both ways). For the output σ: the matched pose's σ shaped per joint, ``κ c_h σ^{mp}(n)`` with
+``c_h`` the suit take's held-out RMS error of copying joint ``h`` from the look-alike training
+frame (mean 1; neck 0.14-0.24, toes 1.5-2.3): walk coverage 82.7 % held out (83.1 % at the
+shipped τ, κ; the bowed head makes the walk's neck and head top miss); the two priors' spread
+added, ``σ_h² + w(1 − w) ‖μ_h − X^{ref}_h‖²`` with ``w`` the pose model's share of the product:
+walk 85.1 % but sword 99.3 % held out.
+
 A joint or frame without a prediction (a visible joint missing) gets weight 0: the IK of that
 frame is exactly the matched-pose IK.
 
