@@ -183,11 +183,13 @@ def test_heading_stage_learns_the_pelvis_yaw():
     assert e_turned < 10.0
 
 
-def _analytic_head_posterior(model, test: np.ndarray, filled_head: np.ndarray, sigma_mm: float):
+def _analytic_head_posterior(model, test: np.ndarray, filled_head: np.ndarray, sigma_mm: float,
+                             covariance: bool = False):
     """Second implementation, for the synthetic actor of :func:`_actor` (independent Gaussian body
     coordinates, one linear constraint): the hidden joints given limbs measured exactly and a head
     known only as ``filled_head = head + ε``, ``ε ~ N(0, σ²/3 I)``, by Gaussian conditioning on
-    the joint covariance of (φ, ε) written out by hand, and the learned relation's own weights."""
+    the joint covariance of (φ, ε) written out by hand, and the learned relation's own weights
+    (``covariance``: ε's posterior covariance ``S − S Hᵀ (C_φ + H S Hᵀ)⁺ H S`` instead, body frame)."""
     n = len(test)
     # φ = (lw, rw, la, ra, head_z) body coordinates; their prior means and covariance (see _actor)
     mean = np.array([250, 0, -600, -250, 0, -600, 120, 0, -1550, -120, 0, -1550, 1650.0])
@@ -208,6 +210,8 @@ def _analytic_head_posterior(model, test: np.ndarray, filled_head: np.ndarray, s
     head, rot = model.features.frame(obs)
     phi_obs = model.features.compute(obs, 60.0, head, rot)
     cov_obs = cov_phi + h @ s_eps @ h.T
+    if covariance:
+        return s_eps - s_eps @ h.T @ np.linalg.pinv(cov_obs) @ h @ s_eps
     # cov_obs is singular (ra_y is a combination of three other coordinates, observed or not): its null
     # vector v has Hᵀv = 0, so every least-squares solution gives the same ε (solve() raised
     # "Singular matrix" or not depending on rounding)
@@ -247,3 +251,28 @@ def test_conditioning_on_a_filled_head_is_the_gaussian_posterior():
     same = model.predict(filled, 60.0, np.zeros_like(sigma_in))
     np.testing.assert_array_equal(same.mean_mm, plain.mean_mm)
     np.testing.assert_array_equal(same.sigma_mm, plain.sigma_mm)
+
+
+def test_conditioning_reports_the_origins_remaining_variance():
+    """The head (the body frame's origin) filled with σ = 80 mm: what is left of its uncertainty
+    after the conditioning, ``tr(P_e^{head}) / 3`` per axis, is the hand-written posterior's
+    (``S − S Hᵀ (C_φ + H S Hᵀ)⁺ H S``: 28.1² against the prior 46.2² mm², the limbs take some of
+    it away) within 5 %; a filled wrist leaves the origin exact (0), and no estimate gives ``None``."""
+    rng = np.random.default_rng(8)
+    a, b = _relation(rng)
+    model = fit_pose_model(_actor(6000, rng, a, b), 60.0, JOINTS, VISIBLE, "head",
+                           PoseModelSettings(ridges=(1e-6,), lag_sets=((),)))
+    test = _actor(50, rng, a, b)
+    filled = np.array(test)
+    filled[:, JOINTS.index("head")] += np.array([40.0, -40.0, 56.6])
+    sigma_in = np.zeros((len(test), len(VISIBLE)))
+    sigma_in[:, VISIBLE.index("head")] = 80.0
+    got = model.predict(filled, 60.0, sigma_in).origin_var_mm2
+    p = _analytic_head_posterior(model, test, filled[:, JOINTS.index("head")], 80.0, covariance=True)
+    want = np.trace(p) / 3.0
+    assert want == pytest.approx(28.05**2, rel=0.01) and want < 80.0**2 / 3
+    np.testing.assert_allclose(got, want, rtol=0.05)
+    wrist = np.zeros_like(sigma_in)
+    wrist[:, VISIBLE.index("left_wrist")] = 30.0
+    np.testing.assert_array_equal(model.predict(test, 60.0, wrist).origin_var_mm2, 0.0)
+    assert model.predict(test, 60.0).origin_var_mm2 is None

@@ -7,7 +7,7 @@ import pytest
 
 from wasou_ik.errors import InputError
 from wasou_ik.ik.prior_term import (PosePrior, fused_sigma_mm, heading_pair, match_misfit_mm, prior_disagreement,
-                                    prior_inv_scales)
+                                    prior_inv_scales, prior_residuals, prior_shift_var)
 
 
 def test_inverse_scales_follow_both_uncertainties():
@@ -75,3 +75,45 @@ def test_coco_keypoint_scores_from_sigma():
     np.testing.assert_allclose(ann["keypoint_scores"], [1.0, np.exp(-0.125), 0.0])  # unlabelled joint: 0
     assert ann["keypoint_sigma_mm"] == [0.0, 50.0, None]
     assert "keypoint_scores" not in coco_dataset(labels, [(0, 1)], (64, 48))["annotations"][0]
+
+
+def _residuals(x, mu, inv_s, gamma):
+    import casadi as ca
+
+    xs, ms, ss, gs = ca.SX.sym("x", 3, x.shape[1]), ca.SX.sym("m", 3, x.shape[1]), ca.SX.sym("s", x.shape[1]), ca.SX.sym("g")
+    f = ca.Function("r", [xs, ms, ss, gs], [prior_residuals(xs, ms, ss, gs)])
+    return np.array(f(x, mu, inv_s, gamma)).ravel()
+
+
+def test_prior_residuals_let_the_means_share_one_offset():
+    """Two joints both 10 mm off along x (s = 10 mm), a common offset of σ_t = 10 mm: minimised
+    over it, Q = Σ w‖d − t‖² + ‖t‖²/γ = W‖d̄‖² / (1 + Wγ) = 0.02 · 100 / 3 = 2/3 (t* = 6.67 mm),
+    against 2 without it, each residual (d − α d̄)/s = 1/√3 (α = 1 − 1/√3); γ = 0 gives the plain
+    residuals bit for bit."""
+    x = np.array([[10.0, 10.0], [0.0, 0.0], [0.0, 0.0]])
+    mu = np.zeros((3, 2))
+    inv_s = np.array([0.1, 0.1])
+    np.testing.assert_array_equal(_residuals(x, mu, inv_s, 0.0), [1.0, 0, 0, 1.0, 0, 0])
+    r = _residuals(x, mu, inv_s, 100.0)
+    assert float(r @ r) == pytest.approx(2.0 / 3.0)
+    np.testing.assert_allclose(r, [1 / np.sqrt(3), 0, 0, 1 / np.sqrt(3), 0, 0])
+    # one joint off along x, the other along y, unequal weights: the brute-force minimum over t agrees
+    x2 = np.array([[10.0, 0.0], [0.0, 5.0], [0.0, 0.0]])
+    w, gamma = np.array([0.01, 0.04]), 25.0
+    t = np.linalg.solve((w.sum() + 1 / gamma) * np.eye(3), x2 @ w)
+    q = float(np.sum(w * np.sum((x2 - t[:, None]) ** 2, axis=0)) + t @ t / gamma)
+    r2 = _residuals(x2, mu, np.sqrt(w), gamma)
+    assert float(r2 @ r2) == pytest.approx(q)
+    assert q == pytest.approx(1.0 + 1.0 - (0.01 * 10.0) ** 2 / 0.05 * 1.25 / 2.25 - (0.04 * 5.0) ** 2 / 0.05 * 1.25 / 2.25)
+
+
+def test_shift_variance_is_scaled_like_the_prior():
+    # γ = v (τ · median misfit / misfit)²; 0 where the origin is measured or unknown
+    v = np.array([100.0, 100.0, 0.0, np.nan])
+    mis = np.array([50.0, 100.0, 100.0, 100.0])  # median 100
+    np.testing.assert_allclose(prior_shift_var(v, mis, tau=2.0), [1600.0, 400.0, 0.0, 0.0])
+    prior = PosePrior(model=None, mean_mm=np.zeros((4, 1, 3)), sigma_mm=np.ones((4, 1)), misfit_mm=mis,
+                      disagreement=4.0, origin_var_mm2=v)
+    np.testing.assert_allclose(prior.shift_vars(4.0), prior_shift_var(v, mis, tau=2.0))  # τ = τ_0 / √r
+    assert PosePrior(model=None, mean_mm=np.zeros((4, 1, 3)), sigma_mm=np.ones((4, 1)),
+                     misfit_mm=mis).shift_vars() is None

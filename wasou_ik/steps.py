@@ -468,7 +468,8 @@ def ik_problem(ik: IKInput, d_mm: float = 5.0, *, prior: bool = True, prior_tau:
                      filled=ik.filled, filled_sigma_mm=ik.filled_sigma_mm,
                      prior_mm=ik.prior.mean_mm if use_prior else None,
                      prior_inv_s=ik.prior.inv_scales(float(tau)) if use_prior else None,
-                     floor_mm=ik.floor_mm)
+                     floor_mm=ik.floor_mm,
+                     prior_shift_var=ik.prior.shift_vars(float(tau)) if use_prior else None)
 
 
 def mark_doubtful(rec: Reconstruction, doubtful: np.ndarray | None) -> Reconstruction:

@@ -248,7 +248,8 @@ class FrameSolver:
     def solve_frame(self, q_ref: np.ndarray, x_ref_mm: np.ndarray, targets_mm: np.ndarray, d_mm: float,
                     x0: np.ndarray | None = None, filled: np.ndarray | None = None,
                     filled_sigma_mm: np.ndarray | None = None, prior_mm: np.ndarray | None = None,
-                    prior_inv_s: np.ndarray | None = None, floor_mm: np.ndarray | None = None) -> FrameSolution:
+                    prior_inv_s: np.ndarray | None = None, floor_mm: np.ndarray | None = None,
+                    prior_shift_var: float = 0.0) -> FrameSolution:
         """Solve one frame (``seconds`` is left 0: :meth:`solve` times the call).
 
         ``filled`` ``(|J'|,)`` marks gap-filled targets, ``filled_sigma_mm`` their σ: soft
@@ -257,7 +258,7 @@ class FrameSolver:
         """
         weight, bound = target_weights(len(targets_mm), d_mm, filled, filled_sigma_mm)
         p, present = self.model.pack(q_ref, x_ref_mm, targets_mm, prior_mm, prior_inv_s, target_weight=weight,
-                                     floor_mm=floor_mm)
+                                     floor_mm=floor_mm, prior_shift_var=prior_shift_var)
         if not present.any():
             return FrameSolution(q=np.full(self.model.layout.nq, np.nan), status=NO_TARGETS,
                                  error_mm=np.full(len(self.visible), np.nan))
@@ -321,7 +322,8 @@ class FrameSolver:
             r = self.solve_frame(problem.q_ref[i], problem.x_ref_mm[i], problem.targets_mm[i], problem.d_mm, x0,
                                  problem.filled_row(i),
                                  None if problem.filled_sigma_mm is None else problem.filled_sigma_mm[i],
-                                 *problem.prior_at(i), floor_mm=problem.floor_mm)
+                                 *problem.prior_at(i), floor_mm=problem.floor_mm,
+                                 prior_shift_var=problem.prior_shift_at(i))
             r = dataclasses.replace(r, seconds=time.perf_counter() - t0)
             prev_q = r.q if r.status in (OK, PARTIAL, FILLED) else None
             if self.progress is not None:

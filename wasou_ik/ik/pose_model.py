@@ -179,12 +179,17 @@ class PosePrediction:
         ``(K, H)`` predictive σ (root-mean-square 3-D error) in mm; NaN with ``mean_mm``.
     novelty:
         ``(K,)`` the novelty ``ν`` of each frame.
+    origin_var_mm2:
+        ``(K,)`` the variance (mm² per axis) left in the body frame's origin (the reference joint)
+        where it is an estimate (:func:`condition_on_estimates`), 0 where it is measured; ``None``
+        when no input is an estimate.
     """
 
     hidden: tuple[str, ...]
     mean_mm: np.ndarray
     sigma_mm: np.ndarray
     novelty: np.ndarray
+    origin_var_mm2: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -419,12 +424,13 @@ class PoseModel:
         nu = _novelty(cKDTree(self.train_z), z, self.neighbours)
         a, b = self.novelty_fit
         sigma = self.sigma_mm[None, :] * np.sqrt(a + b * nu**2)[:, None]
+        origin = None
         if input_sigma_mm is not None:
-            mean, sigma = condition_on_estimates(self, masked, fps, input_sigma_mm, mean, sigma, z)
+            mean, sigma, origin = condition_on_estimates(self, masked, fps, input_sigma_mm, mean, sigma, z)
         bad = ~np.isfinite(mean).all(axis=2) | ~np.isfinite(sigma)
         mean[bad] = np.nan
         sigma = np.where(bad, np.nan, sigma)
-        return PosePrediction(hidden=self.hidden, mean_mm=mean, sigma_mm=sigma, novelty=nu)
+        return PosePrediction(hidden=self.hidden, mean_mm=mean, sigma_mm=sigma, novelty=nu, origin_var_mm2=origin)
 
 
 #: Largest input σ (mm) used in the conditioning: an unknown (``inf``) estimate is this uncertain,
@@ -437,7 +443,7 @@ _STEP_MM = 1.0
 
 def condition_on_estimates(model: PoseModel, positions_mm: np.ndarray, fps: float, input_sigma_mm: np.ndarray,
                            mean_mm: np.ndarray, sigma_mm: np.ndarray,
-                           z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                           z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The hidden joints given visible inputs some of which are estimates (gap fills) with a σ.
 
     The hidden-joint stage is a linear-Gaussian model: standardised inputs ``z ~ N(0, C)`` with
@@ -459,7 +465,10 @@ def condition_on_estimates(model: PoseModel, positions_mm: np.ndarray, fps: floa
     changes; with ``σ_j → ∞`` the joint's inputs are marginalised. ``input_sigma_mm`` ``(K, V)``
     (0 = measured, ``inf`` = unknown, capped at :data:`UNKNOWN_INPUT_SIGMA_MM`); the other arrays
     are :meth:`PoseModel.predict`'s (``mean_mm`` ``(K, H, 3)``, ``sigma_mm`` ``(K, H)``, ``z`` the
-    standardised inputs). Returns the new mean and σ (copies).
+    standardised inputs). Returns the new mean and σ (copies), and ``(K,)`` the variance per axis
+    left in the origin, ``tr(P_e^{(ref)}) / 3`` (mm², the reference joint's block of ``P_e``; 0 where
+    the reference joint is measured): the part of every hidden joint's error that is one common
+    offset, which the IK's prior term lets it take (:func:`.prior_term.prior_residuals`).
     """
     feat, maps = model.features, model.maps
     vis = list(feat.visible)
@@ -469,9 +478,11 @@ def condition_on_estimates(model: PoseModel, positions_mm: np.ndarray, fps: floa
     sig_in = np.where(np.isnan(sig_in), 0.0, np.minimum(sig_in, UNKNOWN_INPUT_SIGMA_MM))
     rows = np.flatnonzero((sig_in > 0).any(axis=1) & np.isfinite(mean_mm).all(axis=(1, 2)))
     mean, sigma = np.array(mean_mm), np.array(sigma_mm)
+    origin = np.zeros(len(positions_mm))
+    ref_v = vis.index(feat.reference)
     pos = np.asarray(positions_mm, float)
     if len(rows) == 0:
-        return mean, sigma
+        return mean, sigma, origin
     n_h = len(model.hidden)
     lin = maps.hidden
     n_train, dim = model.train_z.shape
@@ -514,7 +525,10 @@ def condition_on_estimates(model: PoseModel, positions_mm: np.ndarray, fps: floa
         m = np.einsum("ik,hkc->hic", rot[r], wj) + kmat[i][:, cols].reshape(n_h, 3, -1)
         extra = np.einsum("hic,cd,hid->h", m, p_e, m)
         sigma[r] = np.sqrt(sigma_mm[r] ** 2 + extra)
-    return mean, sigma
+        if ref_v in est:
+            k = 3 * int(np.flatnonzero(est == ref_v)[0])
+            origin[r] = float(np.trace(p_e[k:k + 3, k:k + 3])) / 3.0
+    return mean, sigma, origin
 
 
 def fit_pose_model(positions_mm: np.ndarray, fps: float, joints: tuple[str, ...], visible: tuple[str, ...],

@@ -60,7 +60,28 @@ frame is exactly the matched-pose IK.
 (:mod:`wasou_ik.gap_filling`), not a measurement: the frame's prediction is conditioned on it as
 a noisy observation (:func:`.pose_model.condition_on_estimates`, exact for the linear-Gaussian
 model), which moves a filled head (the body frame's origin) back where the measured limbs say it
-is and adds the inputs' remaining uncertainty to ``σ^{pm}``.
+is and adds the inputs' remaining uncertainty to ``σ^{pm}``. What is left of a filled origin's
+error, variance ``v_o(n)`` per axis (the posterior's block of the reference joint), moves every
+predicted joint by the same vector, so ``Q`` lets the means share one offset ``t`` (per frame,
+``t ~ N(0, γ I)``) and takes its minimum over ``t`` in closed form (:func:`prior_residuals`):
+
+.. math::
+
+    Q = \\min_t \\sum_h \\frac{‖X_h − μ_h − t‖^2}{s_h^2} + \\frac{‖t‖^2}{γ}, \\qquad
+    γ(n) = \\Big(\\frac{τ\\,\\overline{σ^{mp}}}{σ^{mp}(n)}\\Big)^2 v_o(n)
+
+(:func:`prior_shift_var`: the offset scaled like ``s_h``, so it is held as loosely, for its σ, as
+each joint's own error). The pose model then says where the hidden joints sit relative to each
+other, and the measured wrists and ankles, through the skeleton, where the whole body is.
+``γ = 0`` (a measured head, every take without gaps) is the plain term (its residuals to the bit;
+the solver's Hessian pattern now couples the hidden joints, so the five shared pairs without gaps
+move by rounding only, at most 1e-9 mm). Measured on ``bench_gaps`` (rise of the occluded MPJPE over the
+full take, seeds 0-4): the slow walk
++11.8 / +12.1 / +15.6 / +0.9 / +7.0 % → +9.1 / +10.0 / +15.8 / +0.3 / +9.1 %, the dribble
++18.3 / +4.1 / +5.8 / +29.1 / +17.5 → +18.9 / +4.3 / +5.8 / +28.9 / +17.9, the sword's medians +3.4 → +3.9,
+the dance's +7.5 → +7.1, the walk's +2.2 → +2.3 (README, gaps section); an
+offset free on every frame with a filled head (``γ = ∞``) +8.8 / +9.9 / +16.1 / +2.0 / +13.6 on the
+slow walk and +20.7 / +5.5 / +6.2 / +29.0 / +19.2 on the dribble.
 
 **Output uncertainty.** The reconstructed hidden joint's σ is the product-of-Gaussians fusion of
 the two priors *as the objective weighs them*: the pose model enters ``Q`` with the scale
@@ -96,9 +117,25 @@ PRIOR_TAU = 4.5
 MATCH_SIGMA_PER_MM = 0.25
 
 
-def prior_residuals(x_hidden_mm: ca.SX, mu_mm: ca.SX, inv_s: ca.SX) -> ca.SX:
-    """Residuals ``(X_h − μ_h) / s_h`` (``Q = ‖r‖²``) of ``(3, H)`` positions, ``(3, H)`` means, ``(H,)`` ``1/s``."""
-    return ca.vec((x_hidden_mm - mu_mm) * ca.repmat(inv_s.T, 3, 1))
+def prior_residuals(x_hidden_mm: ca.SX, mu_mm: ca.SX, inv_s: ca.SX, shift_var: ca.SX | float = 0.0) -> ca.SX:
+    """Residuals ``ρ_h`` (``Q = ‖ρ‖²``) of ``(3, H)`` positions, ``(3, H)`` means, ``(H,)`` ``1/s`` and
+    the variance ``γ`` (mm² per axis) of one offset ``t`` common to every mean (module docstring),
+    minimised over ``t``. With ``w_h = 1/s_h²``, ``W = Σ_h w_h``, ``d_h = X_h − μ_h`` and
+    ``d̄ = Σ_h w_h d_h / W``, the minimiser is ``t* = β d̄``, ``β = Wγ / (1 + Wγ)``, and
+
+    .. math::
+
+        \\min_t \\sum_h w_h ‖d_h − t‖^2 + \\frac{‖t‖^2}{γ} = \\sum_h w_h ‖d_h‖^2 − β W ‖d̄‖^2
+        = \\sum_h w_h ‖d_h − α d̄‖^2, \\qquad α = 1 − \\frac{1}{\\sqrt{1 + Wγ}}
+
+    (``2α − α² = β``), so ``ρ_h = (d_h − α d̄) / s_h``: as many residuals as without the offset, and
+    at ``γ = 0`` (``α = 0``) the plain ``d_h / s_h``, to the bit."""
+    d = x_hidden_mm - mu_mm
+    w = inv_s**2
+    big_w = ca.sum1(w) + 1e-300
+    alpha = 1 - 1 / ca.sqrt(1 + big_w * shift_var)
+    dbar = ca.mtimes(d, w) / big_w  # (3, 1)
+    return ca.vec((d - alpha * ca.repmat(dbar, 1, d.shape[1])) * ca.repmat(inv_s.T, 3, 1))
 
 
 def match_misfit_mm(reference_mm: np.ndarray, targets_mm: np.ndarray, visible_cols: list[int],
@@ -133,6 +170,9 @@ class PosePrior:
         ``(K,)`` the matched pose's visible-limb misfit ``σ^{mp}(n)`` (:func:`match_misfit_mm`).
     disagreement:
         The take's ``r ≥ 1`` (:func:`prior_disagreement`): the IK runs at ``τ = τ_0 / √r``.
+    origin_var_mm2:
+        ``(K,)`` the variance (mm² per axis) left in the pose model's origin where it is a gap
+        fill (:attr:`.pose_model.PosePrediction.origin_var_mm2`), 0 where measured; ``None``: none.
     """
 
     model: PoseModel
@@ -140,6 +180,7 @@ class PosePrior:
     sigma_mm: np.ndarray
     misfit_mm: np.ndarray
     disagreement: float = 1.0
+    origin_var_mm2: np.ndarray | None = None
 
     def take_tau(self, tau0: float = PRIOR_TAU) -> float:
         """This take's ``τ = τ_0 / √r`` (module docstring)."""
@@ -148,6 +189,12 @@ class PosePrior:
     def inv_scales(self, tau0: float = PRIOR_TAU) -> np.ndarray:
         """``(K, H)`` ``1/s_h(n)`` per mm at ``τ = τ_0 / √r`` (module docstring); 0 where there is no prediction."""
         return prior_inv_scales(self.mean_mm, self.sigma_mm, self.misfit_mm, self.take_tau(tau0))
+
+    def shift_vars(self, tau0: float = PRIOR_TAU) -> np.ndarray | None:
+        """``(K,)`` ``γ(n)`` of the common offset at ``τ = τ_0 / √r`` (:func:`prior_shift_var`); ``None`` without one."""
+        if self.origin_var_mm2 is None:
+            return None
+        return prior_shift_var(self.origin_var_mm2, self.misfit_mm, self.take_tau(tau0))
 
     def fused_sigma_mm(self, kappa: float = MATCH_SIGMA_PER_MM, tau0: float = PRIOR_TAU) -> np.ndarray:
         """``(K, H)`` σ of the fused hidden joints of the IK at ``τ = τ_0 / √r`` (module docstring)."""
@@ -165,6 +212,20 @@ def prior_inv_scales(mean_mm: np.ndarray, sigma_pm_mm: np.ndarray, misfit_mm: np
     rel = np.where(np.isfinite(mis) & (typical > 0), mis / typical, 1.0)
     ok = np.isfinite(sig) & (sig > 0) & np.isfinite(np.asarray(mean_mm, float)).all(axis=2)
     return np.where(ok, rel[:, None] / (tau * np.where(ok, sig, 1.0)), 0.0)
+
+
+def prior_shift_var(origin_var_mm2: np.ndarray, misfit_mm: np.ndarray, tau: float = PRIOR_TAU) -> np.ndarray:
+    """``γ(n) = (τ \\overline{σ^{mp}} / σ^{mp}(n))^2 · v_o(n)`` (mm²): the origin's variance ``v_o``
+    scaled like the term's own ``s_h = τ σ^{pm}_h \\overline{σ^{mp}} / σ^{mp}`` (:func:`prior_inv_scales`),
+    so that the common offset is held as loosely, relative to its σ, as every joint's own error;
+    0 where ``v_o`` is 0 or missing."""
+    v = np.asarray(origin_var_mm2, float)
+    mis = np.asarray(misfit_mm, float)
+    typical = float(np.nanmedian(mis)) if np.isfinite(mis).any() else float("nan")
+    rel = np.where(np.isfinite(mis) & (typical > 0), mis / typical, 1.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g = v * (float(tau) / rel) ** 2
+    return np.where(np.isfinite(g) & (v > 0), g, 0.0)
 
 
 def fused_sigma_mm(sigma_pm_mm: np.ndarray, misfit_mm: np.ndarray, kappa: float = MATCH_SIGMA_PER_MM,
@@ -221,4 +282,5 @@ def pose_prior(suit_mm: np.ndarray, suit_fps: float, kimono_mm: np.ndarray, kimo
     mis = match_misfit_mm(reference_mm, targets_mm, vis_cols, joints.index(reference))
     ref_hidden = np.asarray(reference_mm, float)[:, [joints.index(h) for h in model.hidden]]
     return PosePrior(model=model, mean_mm=pred.mean_mm, sigma_mm=pred.sigma_mm, misfit_mm=mis,
-                     disagreement=prior_disagreement(pred.mean_mm, pred.sigma_mm, ref_hidden))
+                     disagreement=prior_disagreement(pred.mean_mm, pred.sigma_mm, ref_hidden),
+                     origin_var_mm2=pred.origin_var_mm2)

@@ -13,8 +13,10 @@ the reference configuration ``q_ref``, its joint positions ``X^ref`` (mm), the v
 ``X^c_j`` (mm), a mask ``m_j ∈ [0, 1]`` (1 for a measured target, 0 for one missing in that
 frame, ``min(1, σ_v / σ_j)`` for a gap-filled one with its cross-validated σ_j,
 :func:`.solution.target_weights`), and the pose
-model's prior on the hidden joints: means ``μ_h`` (mm) and inverse scales ``1/s_h`` (per mm; 0
-switches the term off, the default), and the hidden joints' floor heights ``z^{floor}_h`` (mm;
+model's prior on the hidden joints: means ``μ_h`` (mm), inverse scales ``1/s_h`` (per mm; 0
+switches the term off, the default) and the variance ``γ`` (mm²) of one offset the means may
+share (a filled head, the pose model's origin: :func:`.prior_term.prior_residuals`; 0, the
+default, none), and the hidden joints' floor heights ``z^{floor}_h`` (mm;
 :data:`.floor.NO_FLOOR_MM`, the default, switches it off).
 
 The objective is a sum of squares ``f = ‖r(x)‖²`` (visible residuals and the posture residuals of
@@ -29,7 +31,7 @@ well defined):
 .. math::
 
     \\min_x \\; w_v \\sum_{j ∈ J'} m_j^2 ‖X_j(x) − X^c_j‖^2 / σ^2 + P(x)
-        + \\sum_{h ∈ J∖J'} ‖X_h(x) − μ_h‖^2 / s_h^2
+        + \\min_t \\sum_{h ∈ J∖J'} ‖X_h(x) − μ_h − t‖^2 / s_h^2 + ‖t‖^2 / γ
         + \\sum_{h ∈ J∖J'} \\max(0, z^{floor}_h − X_{h,z}(x))^2 / σ_{floor}^2
 
 subject to the hard bound of §7.2 for every visible joint present in the frame,
@@ -149,8 +151,13 @@ class ParamLayout:
         return slice(s, s + self.n_hidden)
 
     @property
+    def prior_shift(self) -> slice:
+        s = self.nq + 3 * self.n_joints + 4 * self.n_visible + 5 * self.n_hidden
+        return slice(s, s + 1)
+
+    @property
     def size(self) -> int:
-        return self.nq + 3 * self.n_joints + 4 * self.n_visible + 5 * self.n_hidden
+        return self.nq + 3 * self.n_joints + 4 * self.n_visible + 5 * self.n_hidden + 1
 
 
 class FrameModel:
@@ -196,7 +203,7 @@ class FrameModel:
                                    self.hidden_cols, weights)
         mu = ca.reshape(p[self.params.prior], 3, len(self.hidden_cols))
         inv_s = p[self.params.prior_scale]
-        r_prior = prior_residuals(pos[:, self.hidden_cols], mu, inv_s)
+        r_prior = prior_residuals(pos[:, self.hidden_cols], mu, inv_s, p[self.params.prior_shift])
         r_floor = floor_residuals(pos[2, self.hidden_cols].T, p[self.params.floor])
         r = ca.vertcat(r_vis, r_post, r_prior, r_floor)
         g = mask * e2
@@ -234,12 +241,13 @@ class FrameModel:
     def pack(self, q_ref: np.ndarray, x_ref_mm: np.ndarray, targets_mm: np.ndarray, prior_mm: np.ndarray | None = None,
              prior_inv_s: np.ndarray | None = None,
              target_weight: np.ndarray | None = None,
-             floor_mm: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+             floor_mm: np.ndarray | None = None, prior_shift_var: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """Parameter vector and presence mask for one frame; NaN targets become masked zeros.
 
         ``x_ref_mm`` is ``(J, 3)``, ``targets_mm`` ``(V, 3)`` in the order of ``visible``;
         ``target_weight`` ``(V,)`` the mask value ``m_j`` of each present target (default 1);
-        ``floor_mm`` ``(H,)`` the hidden joints' floor heights (:mod:`.floor`; NaN or ``None``: none).
+        ``floor_mm`` ``(H,)`` the hidden joints' floor heights (:mod:`.floor`; NaN or ``None``: none);
+        ``prior_shift_var`` the prior's common-offset variance ``γ`` (mm²; 0 or NaN: none).
         """
         present = np.isfinite(targets_mm).all(axis=1)
         tg = np.where(present[:, None], targets_mm, 0.0)
@@ -251,5 +259,6 @@ class FrameModel:
         p = np.concatenate([np.asarray(q_ref, float), np.asarray(x_ref_mm, float).ravel(), tg.ravel(),
                             present * (1.0 if target_weight is None else np.asarray(target_weight, float)),
                             np.where(usable[:, None], mu, 0.0).ravel(),
-                            np.where(usable, inv_s, 0.0), floor_param(floor_mm, nh)])
+                            np.where(usable, inv_s, 0.0), floor_param(floor_mm, nh),
+                            [float(prior_shift_var) if np.isfinite(prior_shift_var) else 0.0]])
         return p, present

@@ -49,7 +49,9 @@ class IKProblem:
     target (no bound, weight :func:`target_weights`), one without a σ (``None``) as measured
     (still marked); optionally the pose-model
     prior of :mod:`.prior_term` on the hidden joints: ``prior_mm`` ``(K, H, 3)`` means and
-    ``prior_inv_s`` ``(K, H)`` inverse scales (per mm; ``None``: no prior term); ``floor_mm``
+    ``prior_inv_s`` ``(K, H)`` inverse scales (per mm; ``None``: no prior term) and
+    ``prior_shift_var`` ``(K,)`` the variance (mm²) of one offset its means may share
+    (:func:`.prior_term.prior_residuals`; ``None`` or 0: none); ``floor_mm``
     ``(H,)`` the hidden joints' floor heights of :mod:`.floor` (NaN for a joint without one;
     ``None``: no floor; COBYLA, the paper's solver on the paper's objective, ignores it)."""
 
@@ -64,6 +66,11 @@ class IKProblem:
     prior_mm: np.ndarray | None = None
     prior_inv_s: np.ndarray | None = None
     floor_mm: np.ndarray | None = None
+    prior_shift_var: np.ndarray | None = None
+
+    def prior_shift_at(self, i: int) -> float:
+        """γ of frame row ``i`` (0 without one)."""
+        return 0.0 if self.prior_shift_var is None else float(self.prior_shift_var[i])
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "d_mm", check_d(self.d_mm))
@@ -110,7 +117,8 @@ class IKProblem:
                        filled=None if self.filled is None else self.filled[rows],
                        filled_sigma_mm=None if self.filled_sigma_mm is None else self.filled_sigma_mm[rows],
                        prior_mm=None if self.prior_mm is None else self.prior_mm[rows],
-                       prior_inv_s=None if self.prior_inv_s is None else self.prior_inv_s[rows])
+                       prior_inv_s=None if self.prior_inv_s is None else self.prior_inv_s[rows],
+                       prior_shift_var=None if self.prior_shift_var is None else self.prior_shift_var[rows])
 
     def prior_at(self, i: int) -> tuple[np.ndarray | None, np.ndarray | None]:
         """``(μ, 1/s)`` of frame row ``i`` (``(None, None)`` without a prior)."""

@@ -126,7 +126,7 @@ def _solve_windows(ts: TrajectorySolver, problem: IKProblem) -> list[FrameSoluti
     for i in range(k):  # the one rule for filled targets (solution.target_weights): soft, no bound
         weight, bound[i] = problem.target_weights(i)
         p, pr = m.pack(q_ref[i], x_ref_mm[i], targets_mm[i], *problem.prior_at(i), target_weight=weight,
-                       floor_mm=problem.floor_mm)
+                       floor_mm=problem.floor_mm, prior_shift_var=problem.prior_shift_at(i))
         params.append(p)
         present[i] = pr
     bounded = present & np.isfinite(bound)
