@@ -439,11 +439,13 @@ def solve_ik(ik: IKInput, *, d_mm: float = 5.0, mode: str = "frame", weights: Po
 
     rig = ik.rig
     weights = weights if weights is not None else posture_weights(rig)
+    problem = ik_problem(ik, d_mm, prior=prior, prior_tau=prior_tau)
     solver = make_solver(mode, ik.fk, ik.layout, tuple(rig.joints), tuple(rig.visible), weights,
-                         settings=settings, window=window, overlap=overlap, progress=progress)
+                         settings=settings, window=window, overlap=overlap, progress=progress,
+                         shared_prior_shift=problem.has_prior_shift())
     use_prior = ik.prior is not None and prior
     tau = PRIOR_TAU if prior_tau is None else prior_tau
-    rec = mark_doubtful(solver.reconstruct(ik_problem(ik, d_mm, prior=prior, prior_tau=prior_tau)), ik.doubtful)
+    rec = mark_doubtful(solver.reconstruct(problem), ik.doubtful)
     if not use_prior:
         return rec
     from dataclasses import replace

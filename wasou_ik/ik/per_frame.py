@@ -117,6 +117,14 @@ def damped_step(h: np.ndarray, grad: np.ndarray, lam: float) -> np.ndarray | Non
     return step if info == 0 else None
 
 
+def require_shift_model(model: FrameModel, problem: IKProblem) -> None:
+    """Raise ``ValueError`` when ``problem`` has a prior offset (``γ > 0``) that ``model``'s plain
+    prior term would ignore (build the solver with ``shared_prior_shift``)."""
+    if problem.has_prior_shift() and not model.shared_shift:
+        raise ValueError("the problem's prior has a common offset (a filled head, gamma > 0) but the solver was "
+                         "built without shared_prior_shift: make_solver(..., shared_prior_shift=True)")
+
+
 class FrameSolver:
     """The per-frame NLP compiled once, solved for many frames (solver ``"frame"`` of :mod:`.solver`).
 
@@ -141,11 +149,12 @@ class FrameSolver:
 
     def __init__(self, fk: ca.Function, layout: QLayout, joints: tuple[str, ...], visible: tuple[str, ...],
                  weights: PostureWeights, settings: IpoptSettings | None = None,
-                 progress: Callable[[int], None] | None = None, warm_start: bool = True) -> None:
+                 progress: Callable[[int], None] | None = None, warm_start: bool = True,
+                 shared_prior_shift: bool = False) -> None:
         self.fk = fk
         self.joints, self.visible = tuple(joints), tuple(visible)
         self.progress, self.warm_start = progress, warm_start
-        self.model = FrameModel(fk, layout, joints, visible, weights)
+        self.model = FrameModel(fk, layout, joints, visible, weights, shared_shift=shared_prior_shift)
         self.settings = settings or IpoptSettings()
         x = ca.SX.sym("x", self.model.nx)
         p = ca.SX.sym("p", self.model.np_)
@@ -313,6 +322,7 @@ class FrameSolver:
     def frames(self, problem: IKProblem) -> Iterator[FrameSolution]:
         """:meth:`solve` one frame at a time (each timed in ``seconds``; a benchmark can alternate
         two solvers frame by frame, so both see the same machine load)."""
+        require_shift_model(self.model, problem)
         prev_q = None
         for i in range(problem.n_frames):
             x0 = None

@@ -73,9 +73,12 @@ predicted joint by the same vector, so ``Q`` lets the means share one offset ``t
 (:func:`prior_shift_var`: the offset scaled like ``s_h``, so it is held as loosely, for its σ, as
 each joint's own error). The pose model then says where the hidden joints sit relative to each
 other, and the measured wrists and ankles, through the skeleton, where the whole body is.
-``γ = 0`` (a measured head, every take without gaps) is the plain term (its residuals to the bit;
-the solver's Hessian pattern now couples the hidden joints, so the five shared pairs without gaps
-move by rounding only, at most 1e-9 mm). Measured on ``bench_gaps`` (rise of the occluded MPJPE over the
+``γ = 0`` (a measured head) is the plain term, to the bit. The coupled form is built only for a
+take that has a filled head somewhere (:class:`.problem.FrameModel` ``shared_shift``, chosen by
+:func:`wasou_ik.steps.solve_ik` from :meth:`.solution.IKProblem.has_prior_shift`): through ``d̄``
+every residual depends on every hidden joint, which made the IK about a quarter slower per frame
+on all five shared pairs when it was built for every take; a take without a filled head keeps
+the plain model, its figures bit-identical and its speed unchanged. Measured on ``bench_gaps`` (rise of the occluded MPJPE over the
 full take, seeds 0-4): the slow walk
 +11.8 / +12.1 / +15.6 / +0.9 / +7.0 % → +9.1 / +10.0 / +15.8 / +0.3 / +9.1 %, the dribble
 +18.3 / +4.1 / +5.8 / +29.1 / +17.5 → +18.9 / +4.3 / +5.8 / +28.9 / +17.9, the sword's medians +3.4 → +3.9,
@@ -131,6 +134,11 @@ def prior_residuals(x_hidden_mm: ca.SX, mu_mm: ca.SX, inv_s: ca.SX, shift_var: c
     (``2α − α² = β``), so ``ρ_h = (d_h − α d̄) / s_h``: as many residuals as without the offset, and
     at ``γ = 0`` (``α = 0``) the plain ``d_h / s_h``, to the bit."""
     d = x_hidden_mm - mu_mm
+    if isinstance(shift_var, (int, float)) and shift_var == 0:
+        # the frame model of a take without a filled head (:class:`.problem.FrameModel`,
+        # ``shared_shift=False``): the plain residuals, no coupling of the hidden joints in the
+        # Jacobian (the coupled form costs the IK about a quarter more time per frame)
+        return ca.vec(d * ca.repmat(inv_s.T, 3, 1))
     w = inv_s**2
     big_w = ca.sum1(w) + 1e-300
     alpha = 1 - 1 / ca.sqrt(1 + big_w * shift_var)

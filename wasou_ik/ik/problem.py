@@ -172,11 +172,17 @@ class FrameModel:
         visible distances ``e_j`` (mm); SX, so it can be expanded and mapped over frames.
     lbx, ubx:
         Variable bounds.
+    shared_shift:
+        Whether the prior term minimises over one offset common to its means (the ``γ`` of the
+        parameter vector, :func:`.prior_term.prior_residuals`). ``False`` (the default; takes
+        without a filled head) builds the plain term and ignores ``γ``: the hidden joints stay
+        uncoupled in the residual Jacobian, which keeps the solve as fast as before the offset.
     """
 
     def __init__(self, fk: ca.Function, layout: QLayout, joints: tuple[str, ...], visible: tuple[str, ...],
-                 weights: PostureWeights) -> None:
+                 weights: PostureWeights, shared_shift: bool = False) -> None:
         self.layout = layout
+        self.shared_shift = bool(shared_shift)
         self.joints = tuple(joints)
         self.visible = tuple(visible)
         self.weights = weights
@@ -203,7 +209,7 @@ class FrameModel:
                                    self.hidden_cols, weights)
         mu = ca.reshape(p[self.params.prior], 3, len(self.hidden_cols))
         inv_s = p[self.params.prior_scale]
-        r_prior = prior_residuals(pos[:, self.hidden_cols], mu, inv_s, p[self.params.prior_shift])
+        r_prior = prior_residuals(pos[:, self.hidden_cols], mu, inv_s, p[self.params.prior_shift] if self.shared_shift else 0.0)
         r_floor = floor_residuals(pos[2, self.hidden_cols].T, p[self.params.floor])
         r = ca.vertcat(r_vis, r_post, r_prior, r_floor)
         g = mask * e2

@@ -72,6 +72,12 @@ class IKProblem:
         """γ of frame row ``i`` (0 without one)."""
         return 0.0 if self.prior_shift_var is None else float(self.prior_shift_var[i])
 
+    def has_prior_shift(self) -> bool:
+        """Whether any frame's prior has a common offset (``γ > 0``: a filled head); the solver
+        must then be built with ``shared_prior_shift`` (:func:`.solver.make_solver`)."""
+        v = self.prior_shift_var
+        return v is not None and bool(np.any(np.nan_to_num(np.asarray(v, float)) > 0))
+
     def __post_init__(self) -> None:
         object.__setattr__(self, "d_mm", check_d(self.d_mm))
         shape = np.shape(self.targets_mm)[:2]

@@ -36,18 +36,21 @@ SOLVERS: tuple[str, ...] = ("frame", "trajectory", "cobyla")
 
 def make_solver(name: str, fk: ca.Function, layout: QLayout, joints: tuple[str, ...], visible: tuple[str, ...],
                 weights: PostureWeights, *, settings: object = None, window: int = 20, overlap: int = 6,
-                progress: Callable[[int], None] | None = None) -> IKSolver:
+                progress: Callable[[int], None] | None = None, shared_prior_shift: bool = False) -> IKSolver:
     """The solver ``name`` of :data:`SOLVERS` on one actor (``fk``, ``layout``) and rig.
 
     ``weights`` are the posture term's (:meth:`.posture.PostureWeights.for_rig`: the rig's own);
     ``settings`` (:class:`.per_frame.IpoptSettings`) configure the IPOPT solvers,
-    ``window``/``overlap`` the trajectory windows; ``progress(done)`` is called after each frame.
+    ``window``/``overlap`` the trajectory windows; ``progress(done)`` is called after each frame;
+    ``shared_prior_shift`` builds the IPOPT solvers' prior term with the common offset of a filled
+    head (:class:`.problem.FrameModel`; give it when :meth:`.solution.IKProblem.has_prior_shift`).
     """
     if name not in SOLVERS:
         raise InputError("IK", "solver", f"must be one of {', '.join(SOLVERS)}, got {name!r}")
     if name == "cobyla":
         return CobylaSolver(FrameModel(fk, layout, joints, visible, weights), fk)
-    fs = FrameSolver(fk, layout, joints, visible, weights, settings, progress=progress)  # type: ignore[arg-type]
+    fs = FrameSolver(fk, layout, joints, visible, weights, settings, progress=progress,  # type: ignore[arg-type]
+                     shared_prior_shift=shared_prior_shift)
     if name == "frame":
         return fs
     if window < 3:

@@ -32,7 +32,7 @@ import time
 import casadi as ca
 import numpy as np
 
-from .per_frame import FrameSolver
+from .per_frame import FrameSolver, require_shift_model
 from .result import FILLED, INFEASIBLE, NO_TARGETS, OK, PARTIAL, Reconstruction, within_d
 from .solution import FrameSolution, IKProblem, assemble
 
@@ -112,6 +112,7 @@ def _solve_windows(ts: TrajectorySolver, problem: IKProblem) -> list[FrameSoluti
     overlap = ts.overlap
     fs = ts.fs
     m = fs.model
+    require_shift_model(m, problem)
     k = len(q_ref)
     v = len(m.visible)
     overlap = int(min(max(overlap, 0), ts.window - 1))
