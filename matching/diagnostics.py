@@ -44,6 +44,28 @@ time for this purpose). ``s(c)`` is the dense map's suit time of kimono frame ``
   map with one pose); where one take stands still while the other moves, it crosses the stretch
   at half pace and the flag may fire there. Figures against the whole-body oracle (slope-
   constrained too): ``scripts/bench_matching.py --case pairs`` and the README.
+
+Measured in session 8 and not adopted (five shared pairs, walk / sword / dance / dribble; the slow
+walk has no far frame; "far" = more than 0.5 s off the whole-body oracle, % of far frames flagged /
+% of the other frames flagged, the plateau, jump and low-confidence flags as shipped, unmatched
+frames counted among the others): shipped 91.7 / 0.6, 100 / 8.9, 99.0 / 37.2, 15.8 / 0.9 %.
+
+* the posture map on every frame instead of every :data:`~matching.invariant.STEP`-th: 94.6 / 1.6,
+  100 / 5.4, 99.5 / 36.4, 21.1 / 0.9;
+* disagree only where the MRF's posture distance also exceeds the posture map's by more than half
+  its median ``ρ``: far flagged 17 / 38 / 3 / 13 %; that margin alone: 17 / 38 / 3 / 61 %, others
+  0 / 0 / 25 / 0.4 %;
+* half the time scale (0.25 s) for the disagreement: far flagged 97 / 100 / 100 / 100 %, others
+  22.5 / 33.9 / 65.4 / 4.0 %.
+
+On the dance the MRF's map has the lowest mean posture distance of the visible joints of the three
+maps (354 mm, the posture map 369, the oracle 378): the visible joints cannot tell which of them the
+hidden joints follow there, so no rule on them separates its far frames from the others. On the
+dribble the far frames (kimono frames 22-58 at 59.94 fps) are where the MRF runs ahead to where the
+suit actor stood: after the one rigid fit the two takes start about 900 mm apart for every suit frame
+(they cover different ground), and the position term pulls the map towards the suit moments nearer
+the kimono's place; the reconstruction's error there is the take's average (21-23 mm), so the
+map's error costs the IK little.
 """
 
 from __future__ import annotations

@@ -86,6 +86,13 @@ dance / dribble / slow walk; main 42.34 / 37.84 / 68.57 / 20.52 / 13.01, mean ra
   suit CV is 70.9 mm at 0.01 against 59.5 at 0.1). The CV scored by the median error: the same
   choices on the walk (slow walk 12.12); heading λ over (1e-3, 1e-2, 1e-1, 1): 43.30 / 38.44 /
   66.92 / 20.14 / 11.33.
+* *Kernel ridge on the hidden stage's residuals* (offline, on the takes as read by
+  ``load_take``, the slow walk with its T-pose frame):
+  an RBF kernel on the standardised inputs, bandwidth 0.5 / 1 / 2 × their median distance, λ
+  1e-3 / 1e-2 / 1e-1 per training frame, chosen by the same blocked cross-validation (which
+  prefers it on every pair): pose model alone 53.0 / 41.4 / 103.3 / 27.1 / 16.9 → 50.3 / 41.8 /
+  107.7 / 25.5 / 17.0 mm; the dance loses what the walk and the dribble gain (the suit take's
+  cross-validation does not foresee the second take's departure), so it was not fused.
 
 Where the walk's error is (session 8): from kimono frame ~280 to ~1040 (61 % of the take) the
 actor walks with the head bowed 40-55° at the neck (neck → head tilt median 43°; the suit take's
