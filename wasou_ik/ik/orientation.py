@@ -46,8 +46,12 @@ the kimono's head ``h = X^c_re`` first, using only visible joints:
    suit takes give 1.0 (walk, sword, dribble: slopes 1.03, 1.86, 1.03), 0.71 (dance), 0.76 (slow
    walk).
 
-Frames without the kimono head or either ankle keep the head-aligned pose. Measured (whole takes,
-default matching, occluded MPJPE / copy): ``cmu_sword`` 08→09 0.588 → 0.463, ``cmu_131`` 01→02
+Frames without the kimono head or either ankle keep the head-aligned pose. The split turns the
+hip sockets' angles without looking at the rig's joint limits; checked in session 8 on the five
+shared pairs, it never puts a hip outside them: the only reference angles outside the IK's bounds
+(knees and elbows on 1-66 frames of a pair, at most 0.033 rad beyond) are the same in the copy
+pose, i.e. the suit take's own fit, and the IK's start point is clipped into the bounds.
+Measured (whole takes, default matching, occluded MPJPE / copy): ``cmu_sword`` 08→09 0.588 → 0.463, ``cmu_131`` 01→02
 0.472 → 0.461 (axis only: 0.530 and 0.456; yaw with ``γ = 0``: walk 0.69; ``γ`` = 2, 3, 4:
 walk 0.477, 0.464, 0.460, sword 0.452, 0.463, 0.471; ``γ`` chosen as the smallest that keeps the
 walk at or below its previous figure).
