@@ -209,15 +209,21 @@ class PosePrior:
         return fused_sigma_mm(self.sigma_mm, self.misfit_mm, kappa, self.take_tau(tau0))
 
 
+def relative_misfit(misfit_mm: np.ndarray) -> np.ndarray:
+    """``(K,)`` ``σ^{mp}(n) / \\overline{σ^{mp}}``: each frame's matched-pose misfit over its median over
+    the take (module docstring); 1 where the misfit is missing or the median is not positive."""
+    mis = np.asarray(misfit_mm, float)
+    typical = float(np.nanmedian(mis)) if np.isfinite(mis).any() else float("nan")
+    return np.where(np.isfinite(mis) & (typical > 0), mis / typical, 1.0)
+
+
 def prior_inv_scales(mean_mm: np.ndarray, sigma_pm_mm: np.ndarray, misfit_mm: np.ndarray,
                      tau: float = PRIOR_TAU) -> np.ndarray:
     """``1/s_h(n) = σ^{mp}(n) / (τ σ^{pm}_h(n) \\overline{σ^{mp}})``; 0 where μ, σ or the misfit is missing."""
     if not (tau > 0 and np.isfinite(tau)):
         raise InputError("IK", "prior_tau", f"must be a positive number, got {tau!r}")
     sig = np.asarray(sigma_pm_mm, float)
-    mis = np.asarray(misfit_mm, float)
-    typical = float(np.nanmedian(mis)) if np.isfinite(mis).any() else float("nan")
-    rel = np.where(np.isfinite(mis) & (typical > 0), mis / typical, 1.0)
+    rel = relative_misfit(misfit_mm)
     ok = np.isfinite(sig) & (sig > 0) & np.isfinite(np.asarray(mean_mm, float)).all(axis=2)
     return np.where(ok, rel[:, None] / (tau * np.where(ok, sig, 1.0)), 0.0)
 
@@ -228,9 +234,7 @@ def prior_shift_var(origin_var_mm2: np.ndarray, misfit_mm: np.ndarray, tau: floa
     so that the common offset is held as loosely, relative to its σ, as every joint's own error;
     0 where ``v_o`` is 0 or missing."""
     v = np.asarray(origin_var_mm2, float)
-    mis = np.asarray(misfit_mm, float)
-    typical = float(np.nanmedian(mis)) if np.isfinite(mis).any() else float("nan")
-    rel = np.where(np.isfinite(mis) & (typical > 0), mis / typical, 1.0)
+    rel = relative_misfit(misfit_mm)
     with np.errstate(divide="ignore", invalid="ignore"):
         g = v * (float(tau) / rel) ** 2
     return np.where(np.isfinite(g) & (v > 0), g, 0.0)
