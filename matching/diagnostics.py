@@ -66,6 +66,31 @@ suit actor stood: after the one rigid fit the two takes start about 900 mm apart
 (they cover different ground), and the position term pulls the map towards the suit moments nearer
 the kimono's place; the reconstruction's error there is the take's average (21-23 mm), so the
 map's error costs the IK little.
+
+Measured in session 9 (same pairs and definitions; not adopted):
+
+* **The dribble's start is not visible.** The first pass (:mod:`matching.timemap`) already runs
+  ahead there (kimono frame 30 at suit 117, the oracle at 78), with ``w_d`` at 0.3 or 0.1 the far
+  share stays at 12.2 / 11.8 % (walk 44.8 / 90.4 mm), and the posture map, which ignores the place
+  on the floor, agrees with the MRF within 0.5 s on those frames. Both visible estimates pick the
+  same moments, so no rule on the visible joints can flag them.
+* **Plateau and jump without the residual scale.** On the sword the map holds suit frame 44 for
+  kimono frames 0-75, skips 400 suit frames (6.7 s) in 10 and holds the suit's last frame from
+  kimono frame 215 to the end; neither rule fires, since ``ρ`` = 289 mm there (the takes do not
+  repeat one choreography) exceeds every 0.5 s drift (median ``Δk`` 102 mm). The disagree flag
+  covers all three. Dropping ``ρ`` from the plateau rule (or replacing it by the 5th, 10th or 25th
+  percentile of ``Δk``) flags 72.5 % of the sword, 48-61 % of the dance and 11-13 % of the walk as
+  plateaus, among them 98 / 58 % of the sword's and the dance's frames near the oracle (the oracle
+  crawls there too). Judging a jump by the suit's own motion over the skipped frames (the sum of
+  its 0.5 s drifts) instead of the two ends' difference flags the sword's skip (22.7 % of its
+  frames) but also 9.6 % of the walk's frames near the oracle (its map skips 130 suit frames at
+  kimono frame 85 and creeps at a fifth of the pace for 7.5 s, the map the IK does best with).
+  Either would move the "others flagged" share past 5 % on a pair where it holds today.
+* **No map is the lever.** With the time map replaced, frame by frame, by the suit moment whose
+  placed pose fits the *hidden* joints best (the copy table's minimum, median-filtered over 9
+  frames, an oracle no method can have), default ``evaluate`` gives 39.98 / 36.48 / 79.21 / 19.95
+  / 11.77 mm (walk / sword / dance / dribble / slow walk; the MRF's map 42.34 / 37.84 / 68.57 /
+  20.52 / 13.01): the hidden joints' remaining error is not in the matching.
 """
 
 from __future__ import annotations
