@@ -22,8 +22,8 @@ IPOPT iterations per frame and the ratio.
 
 **Leave-one-pair-out.** The two numbers set on these pairs, ``τ`` (``τ_0`` of the pose-model
 term's scale: each take runs at ``τ_0 / √r``, ``r`` its two priors' disagreement, printed per pair)
-and ``κ`` (the matched pose's σ per mm of visible-limb misfit), are chosen for each pair on the
-other four only (:func:`held_out`): ``τ`` minimises their mean ratio to copy; ``κ`` minimises the
+and ``κ`` (the matched pose's σ per mm of visible-limb misfit, the frame's and the take's median in
+quadrature), are chosen for each pair on the other four only (:func:`held_out`): ``τ`` minimises their mean ratio to copy; ``κ`` minimises the
 largest distance of their 2σ coverages from :data:`COVERAGE_AIM` (the 85-99 % band is asked of
 every pair, so the choice must suit each, not their mean), with their IK run at the held-out
 pair's ``τ`` (``κ`` calibrates the σ of the IK that runs at that ``τ``: a larger ``τ`` leans on
@@ -59,7 +59,7 @@ from shared_pairs import FILES as PAIRS  # noqa: E402  (scripts/shared_pairs.py:
 
 #: Aim of the 2σ coverage when choosing κ (the centre of the 85-99 % band of issue 10).
 COVERAGE_AIM = 0.92
-KAPPAS = (0.15, 0.2, 0.25, 0.3, 0.4, 0.5, 0.6, 0.8)
+KAPPAS = (0.1, 0.125, 0.15, 0.175, 0.2, 0.25, 0.3, 0.4, 0.5)
 
 GROUPS = ("legs", "arms", "torso")
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -276,3 +278,50 @@ def test_conditioning_reports_the_origins_remaining_variance():
     wrist[:, VISIBLE.index("left_wrist")] = 30.0
     np.testing.assert_array_equal(model.predict(test, 60.0, wrist).origin_var_mm2, 0.0)
     assert model.predict(test, 60.0).origin_var_mm2 is None
+
+
+def test_a_joint_hanging_from_a_visible_one_is_predicted_from_it():
+    """A toe fixed 130 mm in front of the left ankle (in the body frame) with 2 mm noise, under a
+    strong ridge: relative to the head the toe's coordinates carry the ankle's whole stride, which
+    the ridge shrinks; relative to its ankle there is only the noise. The cross-validation must pick
+    the ankle as the toe's origin, the head for the others, and the prediction must follow a rigid
+    move of the body."""
+    from wasou_ik.ik.pose_model import visible_ancestors
+
+    rng = np.random.default_rng(11)
+    joints = JOINTS + ("toe_l",)
+    parents = (None, "hip", "hip", "hip", "hip", "knee_l", "hip", "hip", "left_ankle")
+    cands = visible_ancestors(joints, parents, VISIBLE)
+    assert cands == {"toe_l": ("left_ankle",)}  # hip, knee and elbow hang from no visible joint
+
+    def take(n):
+        pos = _actor(n, rng, *_relation(np.random.default_rng(3)))
+        head = pos[:, JOINTS.index("head")]
+        rot = heading_rotations(head, pos[:, [JOINTS.index("left_wrist"), JOINTS.index("left_ankle")]],
+                                pos[:, [JOINTS.index("right_wrist"), JOINTS.index("right_ankle")]])
+        off = np.array([0.0, 130.0, -40.0]) + 2.0 * rng.standard_normal((n, 3))
+        toe = pos[:, JOINTS.index("left_ankle")] + np.einsum("fik,fk->fi", rot, off)
+        return np.concatenate([pos, toe[:, None]], axis=1)
+
+    train, test = take(900), take(300)
+    st = PoseModelSettings(ridges=(1.0,), lag_sets=((),))
+    model = fit_pose_model(train, 60.0, joints, VISIBLE, "head", st, origin_candidates=cands)
+    plain = fit_pose_model(train, 60.0, joints, VISIBLE, "head", replace(st, limb_origins=False),
+                           origin_candidates=cands)
+    assert model.origins == ("head", "head", "head", "left_ankle")  # hidden order: hip, knee_l, elbow_r, toe_l
+    assert plain.origins == ("head",) * 4
+    k = model.hidden.index("toe_l")
+    e = np.linalg.norm(model.predict(test, 60.0).mean_mm[:, k] - test[:, -1], axis=1)
+    e_plain = np.linalg.norm(plain.predict(test, 60.0).mean_mm[:, k] - test[:, -1], axis=1)
+    # 2 mm per axis: a 3-D mean of 2·√(8/π) ≈ 3.2 mm (measured 3.16; the head-relative toe 74 mm)
+    assert e.mean() < 4.0 and e_plain.mean() > 50.0, (e.mean(), e_plain.mean())
+    assert model.sigma_mm[k] < 0.1 * plain.sigma_mm[k]  # 3.5 against 91.5 mm
+    # the other joints are the plain model's
+    np.testing.assert_allclose(model.predict(test, 60.0).mean_mm[:, :k], plain.predict(test, 60.0).mean_mm[:, :k])
+    # a rigid move of the whole body (turn about z, shift) moves the toe with it
+    c, s = np.cos(0.7), np.sin(0.7)
+    rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    moved = test @ rz.T + np.array([500.0, -300.0, 0.0])
+    np.testing.assert_allclose(model.predict(moved, 60.0).mean_mm[:, k],
+                               model.predict(test, 60.0).mean_mm[:, k] @ rz.T + np.array([500.0, -300.0, 0.0]),
+                               atol=1e-6)

@@ -59,13 +59,13 @@ def test_sigma_is_zero_on_measured_joints_and_reaches_the_files(pair, tmp_path):
     assert (rec.sigma_mm[:, vis] == 0).all()
     assert (rec.sigma_mm[:, hid] > 0).all() and np.isfinite(rec.sigma_mm[:, hid]).all()
     # fused σ is below either prior's own as the objective weighs them: the pose model's (τ σ^pm)
-    # and the matched pose's (κ × misfit)
-    from wasou_ik.ik.prior_term import MATCH_SIGMA_PER_MM, PRIOR_TAU
+    # and the matched pose's (κ √(misfit² + median misfit²))
+    from wasou_ik.ik.prior_term import PRIOR_TAU, matched_sigma_mm
 
     tau = ctx.ik.prior.take_tau(PRIOR_TAU)  # the take's τ = τ_0 / √r
     assert 1.0 <= ctx.ik.prior.disagreement and tau == pytest.approx(PRIOR_TAU / np.sqrt(ctx.ik.prior.disagreement))
     assert (rec.sigma_mm[:, hid] < tau * ctx.ik.prior.sigma_mm).all()
-    assert (rec.sigma_mm[:, hid] < MATCH_SIGMA_PER_MM * ctx.ik.prior.misfit_mm[:, None]).all()
+    assert (rec.sigma_mm[:, hid] < matched_sigma_mm(ctx.ik.prior.misfit_mm)[:, None]).all()
     back = read_npz(write_npz(rec, tmp_path / "r.npz"))
     np.testing.assert_array_equal(back.sigma_mm, rec.sigma_mm)
     pts = read_csv(write_csv(rec, tmp_path / "r.csv"))

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from wasou_ik.errors import InputError
-from wasou_ik.ik.prior_term import (PosePrior, fused_sigma_mm, heading_pair, match_misfit_mm, prior_disagreement,
-                                    prior_inv_scales, prior_residuals, prior_shift_var)
+from wasou_ik.ik.prior_term import (PosePrior, fused_sigma_mm, heading_pair, match_misfit_mm, matched_sigma_mm,
+                                    prior_disagreement, prior_inv_scales, prior_residuals, prior_shift_var)
 
 
 def test_inverse_scales_follow_both_uncertainties():
@@ -23,12 +23,19 @@ def test_inverse_scales_follow_both_uncertainties():
 
 
 def test_fused_sigma_is_the_product_of_gaussians():
-    sigma = np.array([[30.0, np.nan]])
-    misfit = np.array([100.0])
-    out = fused_sigma_mm(sigma, misfit, kappa=0.4, tau=1.0)  # matched pose σ = 40 mm
-    np.testing.assert_allclose(out, [[24.0, 40.0]])  # 1/√(1/30² + 1/40²) = 24; no pose model: 40
-    # the pose model as the objective weighs it, τ σ^pm: 1/√(1/45² + 1/60²) = 36
-    np.testing.assert_allclose(fused_sigma_mm(sigma, np.array([150.0]), kappa=0.4, tau=1.5), [[36.0, 60.0]])
+    sigma = np.array([[30.0, np.nan], [30.0, 30.0], [30.0, 30.0]])
+    misfit = np.array([30.0, 40.0, 96.0])  # the take's median misfit 40
+    # the matched pose's σ: κ √(misfit² + 40²) = 0.8 × 50 / 56.57 / 104 = 40 / 45.25 / 83.2 mm
+    np.testing.assert_allclose(matched_sigma_mm(misfit, 0.8), [40.0, 0.8 * 40.0 * np.sqrt(2.0), 83.2])
+    out = fused_sigma_mm(sigma, misfit, kappa=0.8, tau=1.0)
+    # 1/√(1/30² + 1/40²) = 24; no pose model: the matched pose's 40; 1/√(1/30² + 1/83.2²) = 28.22
+    np.testing.assert_allclose(out[0], [24.0, 40.0])
+    assert out[2, 0] == pytest.approx(28.2214, abs=1e-4)
+    # the pose model as the objective weighs it, τ σ^pm = 45: 1/√(1/45² + 1/83.2²) = 39.58
+    assert fused_sigma_mm(sigma, misfit, kappa=0.8, tau=1.5)[2, 1] == pytest.approx(39.5814, abs=1e-4)
+    # a frame that fits well is not certain: with the take's median in quadrature its σ stays
+    # above κ × its own misfit (0.8 × 30 = 24 mm), at 40
+    assert matched_sigma_mm(np.array([30.0, 40.0, 96.0]), 0.8)[0] > 0.8 * 30.0 + 15.0
 
 
 def test_disagreement_sets_the_takes_tau():

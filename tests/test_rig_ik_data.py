@@ -162,7 +162,7 @@ def test_renamed_rig_reaches_paper25_figures_on_a_renamed_pair(shared_data, tmp_
         ev_bare, _, _ = evaluate_pair(s_bare, k_bare, bare)
     lines = [r.getMessage() for r in caplog.records if "lacks IK data" in r.getMessage()]
     assert len(lines) == 1 and ev_bare.warnings == (lines[0],)
-    # with the pose model of issue 10 in the IK the tables matter less (12.6 vs 12.9 mm here; the
+    # with the pose model of issue 10 in the IK the tables matter less (12.83 vs 13.37 mm here; the
     # matched pose alone: more than 1 mm apart), but the bare rig is still worse
     assert ev_bare.ik.occluded_mpjpe_mm > a.occluded_mpjpe_mm + 0.1
 
@@ -273,3 +273,25 @@ def test_rig_naming_its_sides_otherwise_reconstructs_as_paper25(slowwalk_paper25
     assert np.isfinite(gap).all() and gap.max() <= 0.01
     assert ev_studio.ik.occluded_mpjpe_mm == pytest.approx(ev_paper.ik.occluded_mpjpe_mm, abs=1e-3)
     assert ev_studio.warnings == ev_paper.warnings == ()
+
+
+def test_pose_model_learns_the_act_not_the_suit_takes_t_pose(shared_data):
+    """cmu_slowwalk 007_04 read without its T-pose crop: the one T-pose frame the reader marks
+    (``meta.tpose_frames`` (0,)) is left out of the pose model's training, so its prior is the
+    cropped take's to the bit. Before, that frame's held-out error (250-740 mm, against a median
+    of 15) moved the cross-validation from the lag set (0.1 s) to none and raised the mean σ
+    from 16.2 to 24.5 mm."""
+    from wasou_ik.evaluation.evaluate import prepare_pair
+    from wasou_ik.io.plausibility import drop_leading_tpose
+
+    paper = load_rig("paper25")
+    suit = load_take(shared_data / "cmu_slowwalk" / "007_04.bvh", rig=paper)
+    second = drop_leading_tpose(load_take(shared_data / "cmu_slowwalk" / "007_05.bvh", rig=paper))
+    assert suit.meta.tpose_frames == (suit.first_frame,)
+    raw = prepare_pair(suit, second, paper).ik.prior
+    cropped = prepare_pair(drop_leading_tpose(suit), second, paper).ik.prior
+    assert raw.model.features.lags_s == cropped.model.features.lags_s == (0.1,)
+    assert raw.model.ridge == cropped.model.ridge == 0.1
+    np.testing.assert_array_equal(raw.model.sigma_mm, cropped.model.sigma_mm)
+    assert float(np.mean(raw.model.sigma_mm)) == pytest.approx(16.2, abs=0.05)
+    np.testing.assert_array_equal(raw.mean_mm, cropped.mean_mm)

@@ -349,15 +349,24 @@ def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, c
     fill_sigma = None if gaps is None or filled is None else gaps.sigma_of(rig.visible)
     prior = None
     if pose_model and rig.hidden:
+        from .ik.pose_model import visible_ancestors
         from .ik.prior_term import heading_pair, pose_prior
 
         kim_vis = kimono.select(list(rig.joints)).masked(list(rig.hidden))  # the truth is never read
+        # the pose model learns the act, not a prepended T-pose the reader marked (one such frame
+        # on the uncropped slow walk, 250 mm off in the cross-validation, moved its lag choice
+        # and doubled its σ; :func:`wasou_ik.io.plausibility.drop_leading_tpose`)
+        from .io.plausibility import drop_leading_tpose
+
+        suit_act = drop_leading_tpose(suit).select(list(rig.joints))
         try:
-            prior = pose_prior(suit_all.positions, suit_all.fps, kim_vis.positions, kim_vis.fps, ref.positions_mm,
+            prior = pose_prior(suit_act.positions, suit_act.fps, kim_vis.positions, kim_vis.fps, ref.positions_mm,
                                targets, tuple(rig.joints), tuple(rig.visible), rig.reference,
                                heading_joints=heading_pair(tuple(rig.joints), tuple(rig.hidden),
                                                            rig.children(rig.root), rig.sides),
-                               input_sigma_mm=input_sigma_mm(filled, fill_sigma), sides=rig.sides)
+                               input_sigma_mm=input_sigma_mm(filled, fill_sigma), sides=rig.sides,
+                               origin_candidates=visible_ancestors(tuple(rig.joints), tuple(rig.parents),
+                                                                   tuple(rig.visible)))
         except InputError as exc:  # e.g. a suit take too short to learn from: the matched pose alone
             log.warning("no pose model (%s): the IK uses the matched pose alone", exc)
     floor = foot_floor(suit, rig, kimono)

@@ -17,9 +17,35 @@ coordinates of every visible joint but the head, the head height ``X_h,z``, and,
    does not. The first stage learns, from ``φ_0`` (the features in the visible-joint frame
    ``R_0``), the yaw ``δ`` between the two: targets ``(cos δ, sin δ)``, ``δ̂ = atan2`` of the
    prediction, and the body frame becomes ``R = R_0 R_z(δ̂)``;
-2. *hidden joints*: their body-frame coordinates ``y = Rᵀ (X_h − X_head)`` from the features in
-   the corrected frame ``R`` together with ``φ_0``; the world prediction is
-   ``μ_h = X_head + R \\hat y_h``.
+2. *hidden joints*: their body-frame offsets ``y = Rᵀ (X_h − X_o)`` from an origin joint ``o``
+   (the head, or the visible joint the hidden one hangs from, below) from the features in the
+   corrected frame ``R`` together with ``φ_0``; the world prediction is ``μ_h = X_o + R \\hat y_h``.
+
+**Origins.** A hidden joint below a visible joint in the rig's tree (paper25: each toe below its
+ankle; :func:`visible_ancestors`) hangs from a measured point: the IK puts that joint on its target
+within ``d``, so what the prior must say is where the hidden joint sits *from there*, and the
+head-relative coordinates carry the whole leg's stride besides. For such a joint the blocked
+cross-validation scores both origins, ``X_head`` and ``X_a``, at every setting and keeps the
+better (its σ is then the error of the offset from the ankle). On the five shared pairs it picks
+the ankle for all four toes; pose model alone 53.0 / 41.4 / 103.3 / 27.1 / 18.5 →
+51.0 / 40.1 / 94.9 / 24.8 / 14.6 mm (walk / sword / dance / dribble / slow walk), fused IK
+42.34 / 37.84 / 68.57 / 20.52 / 13.01 → 42.34 / 37.55 / 66.80 / 20.14 / 11.76 (mean ratio to copy
+0.3024 → 0.2936). The walk's right toes gain (toe_base / toe_end 47.3 / 81.8 → 43.1 / 75.5 mm)
+what its left toes lose (58.9 / 95.1 → 63.1 / 100.8): the kimono take turns that foot in by ~30°
+against the suit take's (a style the suit never shows; toe_base yaw in the body frame, median,
+suit −89°, kimono −119°, predicted −84°), and the narrower ankle-relative σ pulls it harder to the
+suit's style. Held back in session 8 for three reasons, settled in session 9: the walk's held-out
+2σ coverage (82.5 %; the matched pose's σ now has the take's median misfit in quadrature,
+:func:`.prior_term.matched_sigma_mm`: 91.1 %), the slow walk read without its T-pose crop (the
+suit's T-pose frame moved the cross-validation; the pose model now learns the frames the reader's
+T-pose rule keeps, :func:`wasou_ik.steps.prepare_ik`: 13.13 → 12.83 mm, the bare rig 13.37), and
+the dance's IK speed (fused over matched 1.24 in session 8 on a loaded machine; 1.01-1.06 in
+session 9 against main's 1.00-1.02 in the same session, bench_accuracy 1.04: the per-frame median
+is unchanged; the mean IPOPT iterations 2.13 → 2.87 come from a few frames, dance 304 and sword
+210, that reach IPOPT's 300 iterations before the retry from the reference). Not adopted with
+it: the predicted toes put on the sphere of their bone length about the measured ankle (and the
+toe end at its bone length from there), 42.43 / 37.54 / 66.74 / 20.13 / 11.77 mm and the dance's
+IK 1.07 × the matched IK (the shrunk offsets are not what costs the iterations).
 
 Measured (pose model alone, occluded MPJPE / copy baseline, five shared pairs): 0.373 without the
 heading stage, 0.356 with it; adding velocity features to the heading stage did not help (0.358 to
@@ -57,21 +83,6 @@ in mm; pose model alone 53.0 / 41.4 / 103.3 / 27.1 / 18.5, fused IK 43.04 / 39.3
 Measured in session 8 and not adopted (fused IK, ``evaluate``, occluded MPJPE in mm, walk / sword /
 dance / dribble / slow walk; main 42.34 / 37.84 / 68.57 / 20.52 / 13.01, mean ratio to copy 0.3024):
 
-* *A hidden joint below a visible joint predicted from it*: ``y = Rᵀ (X_h − X_a)``,
-  ``μ_h = X_a + R \\hat y_h`` with ``a`` its nearest visible ancestor (paper25: each toe from its
-  ankle, which the IK holds within ``d``), the blocked cross-validation scoring both origins at
-  every setting and keeping the better per joint (it picks the ankle for all four toes on every
-  pair). Pose model alone 53.0 / 41.4 / 103.3 / 27.1 / 18.5 → 51.0 / 40.1 / 94.9 / 24.8 / 14.6;
-  fused **42.34 / 37.55 / 66.80 / 20.14 / 11.76** (mean ratio 0.2936; bench_accuracy held out
-  0.294, worst group dance torso 0.98). The walk's right toes gain (toe_base / toe_end 47.3 / 81.8
-  → 43.1 / 75.5) what its left toes lose (58.9 / 95.1 → 63.1 / 100.8: the kimono take turns that
-  foot in by ~30°, toe_base yaw in the body frame median −119° against the suit's −89°, predicted
-  −84°, and the narrower ankle-relative σ pulls it harder to the suit's style). Not adopted: the
-  other pairs' gain moves the walk's held-out κ (bench_accuracy, grid 0.15 / 0.2 / 0.25 / ...)
-  from 0.25 to 0.2, where its 2σ coverage is 82.5 % (88.6 % at the shipped κ; with κ in steps of
-  0.025 it is held out at 0.225, 85.7 %); and on the slow walk read without its T-pose crop
-  (``tests/test_rig_ik_data.py``) it is 12.41 → 13.13 mm (the suit's T-pose frame moves the
-  cross-validated λ, 0.003 without the toe origins, 0.1 with them).
 * *every hidden joint from its nearest visible joint in the tree* as the second candidate (knees
   and hip from the ankles, elbows, shoulders and clavicles from the wrists): 42.94 / 37.56 / 66.26
   / 19.88 / 11.82 (walk right elbow 54.7 → 64.3, right knee 50.1 → 52.8, although their suit CV
@@ -123,6 +134,7 @@ the suit take gets a larger σ.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -152,6 +164,9 @@ class PoseModelSettings:
         most a quarter of a block's length on short takes).
     neighbours:
         ``k`` of the novelty ``ν``.
+    limb_origins:
+        Let the cross-validation predict a hidden joint from the visible joint it hangs from
+        (``origin_candidates`` of :func:`fit_pose_model`) instead of the head (module docstring).
     """
 
     ridges: tuple[float, ...] = (1e-3, 3e-3, 1e-2, 3e-2, 1e-1)
@@ -160,6 +175,7 @@ class PoseModelSettings:
     folds: int = 5
     gap_s: float = 0.5
     neighbours: int = 5
+    limb_origins: bool = True
 
 
 @dataclass(frozen=True)
@@ -304,15 +320,42 @@ def _stage_inputs(feat: PoseFeatures, pos: np.ndarray, fps: float, head: np.ndar
 
 def _fit_maps(feat: PoseFeatures, pos: np.ndarray, fps: float, head: np.ndarray, rot0: np.ndarray, phi0: np.ndarray,
               hidden_cols: list[int], delta: np.ndarray | None, rows: np.ndarray, lam_heading: float,
-              lam: float) -> _Maps:
+              lam: float, origin_cols: list[int]) -> _Maps:
+    """Both stages fitted on ``rows``; output ``k`` is joint ``hidden_cols[k]`` relative to joint
+    ``origin_cols[k]`` in the body frame, ``Rᵀ (X_h − X_o)``."""
     heading = None
     rot = rot0[rows]
     if delta is not None:
         heading = _Linear.fit(phi0[rows], np.stack([np.cos(delta[rows]), np.sin(delta[rows])], axis=1), lam_heading)
         rot = _corrected(heading, phi0[rows], rot0[rows])
     x = _stage_inputs(feat, pos[rows], fps, head[rows], rot, phi0[rows], heading is not None)
-    y = to_body(pos[rows][:, hidden_cols], head[rows], rot).reshape(len(rows), -1)
+    y = _targets(pos[rows], hidden_cols, origin_cols, rot).reshape(len(rows), -1)
     return _Maps(heading, _Linear.fit(x, y, lam))
+
+
+def _targets(pos: np.ndarray, hidden_cols: list[int], origin_cols: list[int], rot: np.ndarray) -> np.ndarray:
+    """``(F, H, 3)`` body-frame offsets ``Rᵀ (X_h − X_o)`` of the hidden joints from their origins."""
+    return to_body_vectors(pos[:, hidden_cols] - pos[:, origin_cols], rot)
+
+
+def visible_ancestors(joints: tuple[str, ...], parents: tuple[str | None, ...],
+                      visible: tuple[str, ...]) -> dict[str, tuple[str, ...]]:
+    """For every hidden joint below a visible joint in the tree ``parents`` (each joint's parent
+    name, ``None`` at the root), that nearest visible ancestor: the candidate origin of
+    :func:`fit_pose_model` besides the reference (paper25: each toe its ankle; the head top's is
+    the head, the reference itself). Hidden joints with no visible ancestor are left out."""
+    joints, visible = tuple(joints), set(visible)
+    parent = dict(zip(joints, parents))
+    out: dict[str, tuple[str, ...]] = {}
+    for h in joints:
+        if h in visible:
+            continue
+        p = parent.get(h)
+        while p is not None and p not in visible:
+            p = parent.get(p)
+        if p is not None:
+            out[h] = (p,)
+    return out
 
 
 def _predict_maps(maps: _Maps, feat: PoseFeatures, pos: np.ndarray, fps: float, head: np.ndarray, rot0: np.ndarray,
@@ -392,6 +435,9 @@ class PoseModel:
         Held-out score of every candidate setting.
     cv_error_mm:
         ``(N, H)`` held-out 3-D errors at the chosen setting (NaN for frames without features).
+    origins:
+        ``(H,)`` the visible joint each hidden joint is predicted from (``μ_h = X_o + R ŷ_h``; the
+        reference joint unless the cross-validation chose a nearer one; empty: the reference).
     """
 
     features: PoseFeatures
@@ -406,6 +452,18 @@ class PoseModel:
     neighbours: int
     cv: tuple[CvScore, ...]
     cv_error_mm: np.ndarray
+    origins: tuple[str, ...] = ()
+
+    def origin_cols(self) -> list[int]:
+        """Columns (model joint order) of each hidden joint's origin."""
+        joints = self.features.joints
+        if not self.origins:
+            return [joints.index(self.features.reference)] * len(self.hidden)
+        return [joints.index(o) for o in self.origins]
+
+    def world(self, positions_mm: np.ndarray, rot: np.ndarray, body_mm: np.ndarray) -> np.ndarray:
+        """``(F, H, 3)`` world positions ``X_o + R y`` of body-frame offsets ``(F, H, 3)`` (origins from ``positions_mm``)."""
+        return np.asarray(positions_mm, float)[:, self.origin_cols()] + np.einsum("fik,fpk->fpi", rot, body_mm)
 
     def predict(self, positions_mm: np.ndarray, fps: float,
                 input_sigma_mm: np.ndarray | None = None) -> PosePrediction:
@@ -427,7 +485,7 @@ class PoseModel:
         phi0 = self.features.compute(masked, fps, head, rot0)
         y, rot, z = _predict_maps(self.maps, self.features, masked, fps, head, rot0, phi0)
         body = y.reshape(len(pos), len(self.hidden), 3)
-        mean = head[:, None, :] + np.einsum("fik,fpk->fpi", rot, body)
+        mean = self.world(masked, rot, body)
         nu = _novelty(cKDTree(self.train_z), z, self.neighbours)
         a, b = self.novelty_fit
         sigma = self.sigma_mm[None, :] * np.sqrt(a + b * nu**2)[:, None]
@@ -512,8 +570,8 @@ def condition_on_estimates(model: PoseModel, positions_mm: np.ndarray, fps: floa
             r2 = maps.frames(p02, r02)
             x2 = _stage_inputs(feat, moved, fps, h2, r2, p02, maps.heading is not None)
             jac[:, :, 3 * v + ax] = (lin.z(x2)[rows] - z[rows]) / _STEP_MM
-            mu2 = h2[rows, None, :] + np.einsum("fik,fpk->fpi", r2[rows], y_body[rows])
-            mu1 = head[rows, None, :] + np.einsum("fik,fpk->fpi", rot[rows], y_body[rows])
+            mu2 = model.world(moved[rows], r2[rows], y_body[rows])
+            mu1 = model.world(pos[rows], rot[rows], y_body[rows])
             kmat[:, :, 3 * v + ax] = ((mu2 - mu1) / _STEP_MM).reshape(len(rows), -1)
     for i, r in enumerate(rows):
         est = np.flatnonzero(sig_in[r] > 0)
@@ -541,10 +599,14 @@ def condition_on_estimates(model: PoseModel, positions_mm: np.ndarray, fps: floa
 def fit_pose_model(positions_mm: np.ndarray, fps: float, joints: tuple[str, ...], visible: tuple[str, ...],
                    reference: str, settings: PoseModelSettings | None = None,
                    heading_joints: tuple[str, str] | None = None,
-                   sides: tuple[tuple[str, str], ...] = ()) -> PoseModel:
+                   sides: tuple[tuple[str, str], ...] = (),
+                   origin_candidates: Mapping[str, tuple[str, ...]] | None = None) -> PoseModel:
     """Fit the pose model on a suit take's ``(N, J, 3)`` positions (every joint measured).
 
     ``sides``: the rig's explicit left/right pairs (:attr:`wasou_ik.rig.Rig.sides`) for the body frame.
+    ``origin_candidates``: per hidden joint, visible joints it may be predicted from besides the
+    reference (:func:`visible_ancestors` of the rig's tree); with ``settings.limb_origins`` the
+    cross-validation picks one per joint (module docstring).
 
     ``heading_joints`` (two hidden joints, left then right, e.g. the pelvis pair) turn on the
     learned heading correction. Frames where a feature or a hidden joint is missing are left out
@@ -557,6 +619,13 @@ def fit_pose_model(positions_mm: np.ndarray, fps: float, joints: tuple[str, ...]
         raise InputError("pose model", "reference", f"reference joint {reference!r} is not visible")
     hidden = tuple(j for j in joints if j not in visible)
     hcols = [joints.index(h) for h in hidden]
+    # every (hidden joint, origin) pair the cross-validation scores; the reference first
+    extra = (origin_candidates or {}) if st.limb_origins else {}
+    pairs = [(h, o) for h in hidden for o in (reference,) + tuple(
+        o for o in extra.get(h, ()) if o in visible and o != reference)]
+    pair_h = [joints.index(h) for h, _ in pairs]
+    pair_o = [joints.index(o) for _, o in pairs]
+    of_joint = [[k for k, (h2, _) in enumerate(pairs) if h2 == h] for h in hidden]
     if heading_joints is not None and any(j not in hidden for j in heading_joints):
         raise InputError("pose model", "heading_joints", f"{list(heading_joints)} must be hidden joints")
     pos = np.asarray(positions_mm, float)
@@ -583,35 +652,40 @@ def fit_pose_model(positions_mm: np.ndarray, fps: float, joints: tuple[str, ...]
         gap = min(int(round(st.gap_s * fps)), len(rows) // (4 * st.folds))
         for lam_h in (st.ridges_heading if delta is not None else (0.0,)):
             for lam in st.ridges:
-                err = np.full((len(pos), len(hidden)), np.nan)
+                err_pairs = np.full((len(pos), len(pairs)), np.nan)
                 for train, test in _blocks(len(rows), st.folds, gap):
                     tr, te = rows[train], rows[test]
-                    maps = _fit_maps(feat, pos, fps, head, rot0, phi0, hcols, delta, tr, lam_h, lam)
+                    maps = _fit_maps(feat, pos, fps, head, rot0, phi0, pair_h, delta, tr, lam_h, lam, pair_o)
                     y, rot, _ = _predict_maps(maps, feat, pos[te], fps, head[te], rot0[te], phi0[te])
-                    truth = to_body(pos[te][:, hcols], head[te], rot)
-                    err[te] = np.linalg.norm(y.reshape(len(te), -1, 3) - truth, axis=2)
+                    truth = _targets(pos[te], pair_h, pair_o, rot)
+                    err_pairs[te] = np.linalg.norm(y.reshape(len(te), -1, 3) - truth, axis=2)
+                # each hidden joint from the origin it is best predicted from at this setting
+                pick = [ks[int(np.argmin(np.nanmean(err_pairs[rows][:, ks], axis=0)))] for ks in of_joint]
+                err = err_pairs[:, pick]
                 score = float(np.nanmean(err))
                 cands.append(CvScore(ridge=float(lam), lags_s=tuple(lags), mpjpe_mm=score, ridge_heading=float(lam_h)))
                 if best is None or score < best[0]:
-                    best = (score, lam, lam_h, feat, head, rot0, phi0, delta, rows, err)
-    _, lam, lam_h, feat, head, rot0, phi0, delta, rows, err = best
+                    best = (score, lam, lam_h, feat, head, rot0, phi0, delta, rows, err, pick)
+    _, lam, lam_h, feat, head, rot0, phi0, delta, rows, err, pick = best
+    ocols = [pair_o[k] for k in pick]
     gap = min(int(round(st.gap_s * fps)), len(rows) // (4 * st.folds))
     sigma = np.sqrt(np.nanmean(err[rows] ** 2, axis=0))
     # novelty of every held-out frame against its own fold's training frames
     nu = np.full(len(pos), np.nan)
     for train, test in _blocks(len(rows), st.folds, gap):
         tr, te = rows[train], rows[test]
-        maps = _fit_maps(feat, pos, fps, head, rot0, phi0, hcols, delta, tr, lam_h, lam)
+        maps = _fit_maps(feat, pos, fps, head, rot0, phi0, hcols, delta, tr, lam_h, lam, ocols)
         z_tr = _predict_maps(maps, feat, pos[tr], fps, head[tr], rot0[tr], phi0[tr])[2]
         z_te = _predict_maps(maps, feat, pos[te], fps, head[te], rot0[te], phi0[te])[2]
         nu[te] = _novelty(cKDTree(z_tr), z_te, st.neighbours)
     r2 = np.mean(err[rows] ** 2 / sigma[None, :] ** 2, axis=1)
     a, b = _nonneg_line(nu[rows] ** 2, r2)
-    maps = _fit_maps(feat, pos, fps, head, rot0, phi0, hcols, delta, rows, lam_h, lam)
+    maps = _fit_maps(feat, pos, fps, head, rot0, phi0, hcols, delta, rows, lam_h, lam, ocols)
     z = _predict_maps(maps, feat, pos[rows], fps, head[rows], rot0[rows], phi0[rows])[2]
     return PoseModel(features=feat, hidden=hidden, heading_joints=heading_joints, ridge=float(lam),
                      ridge_heading=float(lam_h), maps=maps, sigma_mm=sigma, novelty_fit=(a, b), train_z=z,
-                     neighbours=st.neighbours, cv=tuple(cands), cv_error_mm=err)
+                     neighbours=st.neighbours, cv=tuple(cands), cv_error_mm=err,
+                     origins=tuple(joints[c] for c in ocols))
 
 
 def _nonneg_line(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:

@@ -92,17 +92,34 @@ the two priors *as the objective weighs them*: the pose model enters ``Q`` with 
 
 .. math::
 
-    σ_h(n) = \\big((τ σ^{pm}_h(n))^{-2} + σ^{mp}_h(n)^{-2}\\big)^{-1/2}, \\qquad σ^{mp}_h(n) = κ · σ^{mp}(n),
+    σ_h(n) = \\big((τ σ^{pm}_h(n))^{-2} + σ^{mp}_h(n)^{-2}\\big)^{-1/2}, \\qquad
+    σ^{mp}_h(n) = κ \\sqrt{σ^{mp}(n)^2 + \\overline{σ^{mp}}^2},
 
 with the take's ``τ = τ_0 / \\sqrt{r}`` and ``κ`` (mm of matched-pose σ per mm of visible-limb misfit)
 one global number chosen leave-one-pair-out like ``τ_0``, at the same ``τ_0``; 0 for the measured
-visible joints. A larger
+visible joints. The take's typical misfit ``\\overline{σ^{mp}}`` (its median) is added in quadrature
+because a frame whose visible limbs happen to fit well is not, in its hidden joints, a better match
+than the take's typical one: the visible misfit is the part of the matched pose's error that shows,
+and the rest does not vanish with it. Measured (session 9, toes from their ankle, bench_accuracy's
+leave-one-pair-out κ, 2σ coverage walk / sword / dance / dribble / slow walk): with ``κ σ^{mp}(n)``
+alone the walk's first 100 frames (misfit 46 mm against the take's 203) were covered 53 % (σ 12
+against an error of 22 mm) and the walk's held-out coverage was 82.5 % (κ 0.2 on the grid 0.15 /
+0.2 / 0.25 / ...; 85.7 % at 0.225 with steps of 0.025, the rest 94.3 / 94.4 / 97.2 / 92.5): one
+κ could not suit the walk and the dribble at once. With the quadrature floor: held out κ 0.15 on
+every pair, on the coarse grid and in steps of 0.025, coverage 91.1 / 95.9 / 92.3 / 96.9 / 95.7 %
+(all five in the 85-99 % band for any κ from 0.125 to 0.175). Tried as well (same protocol, held
+out walk coverage): the honest variance of the IK's weighted average ``w² σ^{pm 2} + (1 − w)²
+(κ σ^{mp})²``, 87.7 % but at κ 0.2 81.7 %; the matched pose's σ shaped per joint by the pose
+model's ``(σ^{pm}_h / \\bar σ^{pm})^p``, p 0.25-1: 80.0-83.9 %; a floor of the pose model's own
+``σ^{pm}_h`` (``\\sqrt{(κσ^{mp})^2 + σ^{pm 2}}``): the dribble 100 %; the take's median misfit at
+half weight: 91.0 % coarse but 87.2 % fine. A larger
 ``τ`` leans on the matched pose more, and σ grows with it (with the pose model's own σ in place of
 ``τ σ^{pm}`` the 2σ coverage fell below 85 % on the sword pair whenever its held-out ``τ`` was 4).
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import casadi as ca
@@ -116,8 +133,9 @@ from .pose_model import PoseModel, PoseModelSettings, fit_pose_model
 #: ``τ = τ_0 / √r``; leave-one-pair-out, bench_accuracy.py).
 PRIOR_TAU = 4.5
 
-#: ``κ``: the matched pose's σ in mm per mm of visible-limb misfit (leave-one-pair-out, bench_accuracy.py).
-MATCH_SIGMA_PER_MM = 0.25
+#: ``κ``: the matched pose's σ in mm per mm of visible-limb misfit, the frame's and the take's
+#: median in quadrature (:func:`matched_sigma_mm`; leave-one-pair-out, bench_accuracy.py).
+MATCH_SIGMA_PER_MM = 0.15
 
 
 def prior_residuals(x_hidden_mm: ca.SX, mu_mm: ca.SX, inv_s: ca.SX, shift_var: ca.SX | float = 0.0) -> ca.SX:
@@ -240,11 +258,21 @@ def prior_shift_var(origin_var_mm2: np.ndarray, misfit_mm: np.ndarray, tau: floa
     return np.where(np.isfinite(g) & (v > 0), g, 0.0)
 
 
+def matched_sigma_mm(misfit_mm: np.ndarray, kappa: float = MATCH_SIGMA_PER_MM) -> np.ndarray:
+    """``(K,)`` the matched pose's σ ``κ \\sqrt{σ^{mp}(n)^2 + \\overline{σ^{mp}}^2}`` (module docstring:
+    the frame's visible-limb misfit and, in quadrature, the take's median misfit); NaN where the
+    frame's misfit is missing (the median alone where the take has no misfit at all is NaN too)."""
+    mis = np.asarray(misfit_mm, float)
+    typical = float(np.nanmedian(mis)) if np.isfinite(mis).any() else float("nan")
+    return float(kappa) * np.sqrt(mis**2 + typical**2)
+
+
 def fused_sigma_mm(sigma_pm_mm: np.ndarray, misfit_mm: np.ndarray, kappa: float = MATCH_SIGMA_PER_MM,
                    tau: float = PRIOR_TAU) -> np.ndarray:
-    """``((τ σ^{pm}_h(n))^{-2} + (κ σ^{mp}(n))^{-2})^{-1/2}``; the matched pose's σ alone where the pose model has none."""
+    """``((τ σ^{pm}_h(n))^{-2} + σ^{mp}(n)^{-2})^{-1/2}`` with the matched pose's σ of
+    :func:`matched_sigma_mm`; the matched pose's σ alone where the pose model has none."""
     sig = tau * np.asarray(sigma_pm_mm, float)
-    s_mp = kappa * np.asarray(misfit_mm, float)[:, None] * np.ones_like(sig)
+    s_mp = matched_sigma_mm(misfit_mm, kappa)[:, None] * np.ones_like(sig)
     ok = np.isfinite(sig) & (sig > 0)
     with np.errstate(divide="ignore", invalid="ignore"):
         both = 1.0 / np.sqrt(1.0 / np.where(ok, sig, 1.0) ** 2 + 1.0 / s_mp**2)
@@ -277,7 +305,8 @@ def pose_prior(suit_mm: np.ndarray, suit_fps: float, kimono_mm: np.ndarray, kimo
                reference_mm: np.ndarray, targets_mm: np.ndarray, joints: tuple[str, ...], visible: tuple[str, ...],
                reference: str, heading_joints: tuple[str, str] | None = None,
                settings: PoseModelSettings | None = None, input_sigma_mm: np.ndarray | None = None,
-               sides: tuple[tuple[str, str], ...] = ()) -> PosePrior:
+               sides: tuple[tuple[str, str], ...] = (),
+               origin_candidates: Mapping[str, tuple[str, ...]] | None = None) -> PosePrior:
     """Fit the pose model on the suit take and predict every kimono frame (module docstring).
 
     ``suit_mm`` ``(N, J, 3)`` and ``kimono_mm`` ``(K, J, 3)`` in rig order (the kimono's hidden
@@ -285,10 +314,11 @@ def pose_prior(suit_mm: np.ndarray, suit_fps: float, kimono_mm: np.ndarray, kimo
     ``targets_mm`` ``(K, V, 3)`` the visible targets, for the misfit and the disagreement ``r``;
     ``input_sigma_mm`` ``(K, V)`` the σ of visible samples that are estimates (gap fills; 0 =
     measured, ``inf`` = unknown), on which the prediction is conditioned
-    (:func:`.pose_model.condition_on_estimates`).
+    (:func:`.pose_model.condition_on_estimates`); ``origin_candidates`` the visible joints each
+    hidden joint may be predicted from besides the reference (:func:`.pose_model.visible_ancestors`).
     """
     model = fit_pose_model(suit_mm, suit_fps, joints, visible, reference, settings, heading_joints=heading_joints,
-                           sides=sides)
+                           sides=sides, origin_candidates=origin_candidates)
     pred = model.predict(kimono_mm, kimono_fps, input_sigma_mm)
     vis_cols = [joints.index(j) for j in visible]
     mis = match_misfit_mm(reference_mm, targets_mm, vis_cols, joints.index(reference))
