@@ -242,7 +242,7 @@ def test_evaluation_fills_marks_and_reports_gaps(shared_data):
     nofill, rec0, _ = evaluate_pair(suit, dropped, rig)
     ev, rec, ctx = evaluate_pair(suit, dropped, rig, gaps=GapLimits(spline_max_frames=10, pattern_max_frames=60))
     assert ev.gaps == {"gaps": 2, "spline_samples": 8, "pattern_samples": 40, "window_samples": 0, "missing_samples": 0,
-                       "doubted_gaps": 0, "longest_unfilled_gap": 0}
+                       "doubted_gaps": 0, "outvoted_gaps": 0, "longest_unfilled_gap": 0}
     v = rig.visible.index("right_wrist")
     assert rec.filled[:, v].sum() == 48 and rec.filled.sum() == 48
     assert (rec.status[rec.filled[:, v]] == FILLED).all() and ev.status_counts["filled"] == 48
@@ -424,3 +424,70 @@ def test_a_fill_far_from_the_runner_up_gets_the_sigma_of_the_disagreement():
     err = np.sqrt(np.mean(np.sum((filled - x[200:230]) ** 2, axis=1)))
     assert np.sqrt(np.mean(out.sigma_mm[200:230, 0] ** 2)) <= err  # a lower bound: still not above the true error
     assert np.sqrt(np.mean(choice.sigma**2)) < 0.1 * err  # the cross-validation alone was far too sure
+
+
+def test_outvoted_is_the_two_minkowski_tests_on_known_distances():
+    """Constant 3-D offsets along a 30-frame gap, every σ̄ = 20 mm: a fill 300 mm from the check and
+    290 mm from a third that is 10 mm from the check is outvoted (290 > 20 + 20, 10 <= 20 + 20); a
+    third 10 mm from the fill instead, or 50 mm from the check (> 40), does not outvote it; nor does
+    a check that leaves a sample missing."""
+    from wasou_ik.gap_filling import outvoted, rms_distance_mm
+
+    check = _circle(30)
+    sig = np.full(30, 20.0)
+    fill = check + np.array([180.0, 240.0, 0.0])  # 300 mm
+    near_check = check + np.array([0.0, 0.0, 10.0])
+    assert rms_distance_mm(fill, near_check) == pytest.approx(np.hypot(300.0, 10.0), rel=1e-12)
+    assert outvoted(fill, sig, check, sig, near_check, sig)
+    assert not outvoted(fill, sig, check, sig, fill + np.array([0.0, 0.0, 10.0]), sig)  # the third sides with the fill
+    assert not outvoted(fill, sig, check, sig, check + np.array([0.0, 0.0, 50.0]), sig)  # 50 > 20 + 20: no majority
+    assert outvoted(fill, sig, check, sig, check + np.array([0.0, 0.0, 40.0]), sig)  # 40 = 20 + 20: still agree
+    holed = np.array(check)
+    holed[3] = np.nan
+    assert not outvoted(fill, sig, holed, sig, near_check, sig)
+    assert not outvoted(fill, np.full(30, np.nan), check, sig, near_check, sig)
+
+
+def test_a_doubted_fill_that_a_third_family_contradicts_is_replaced_by_the_check():
+    """Uniform circular motion, a 30-frame gap. The matched pattern (the motion 3 frames ahead) is
+    the best cross-validated fill but 500 mm off inside the real gap only; the window fill (the
+    motion 4 frames behind) is the runner-up and the cubic spline the best interpolant. The
+    pattern is doubted by the window fill, the spline sides with the window fill (uniform motion:
+    each fill's error is the same on every gap, so D_ct <= σ̄_c + σ̄_t by Minkowski), so the window
+    fill fills the gap alone with its own σ (no doubt left), and its error is its σ. With the
+    window fill the one that is off instead, the spline sides with the pattern: it stays, doubted."""
+    from wasou_ik.gap_filling import best_fill, checked_fill
+
+    n = 400
+    x = _circle(n)
+    ahead, behind = _circle(n + 3)[3:], np.concatenate([np.full((4, 3), np.nan), _circle(n)[:-4]])
+    bad_ahead, bad_behind = np.array(ahead), np.array(behind)
+    bad_ahead[200:230, 0] += 500.0
+    bad_behind[200:230, 0] += 500.0
+    g = np.array(x)
+    g[200:230] = np.nan
+    measured = np.isfinite(g).all(axis=1)
+
+    def fills(donor, window):
+        fns = {"pattern": lambda xx, a, b: pattern_fill(xx, donor, a, b),
+               "window": lambda xx, a, b: pattern_fill(xx, window, a, b)}
+        choice = best_fill(g, measured, 30, donor=donor, others={"window": fns["window"]}, blend=False)
+        from wasou_ik.gap_filling import INTERPOLANTS
+        fns.update(INTERPOLANTS)
+        return choice, (lambda k: np.asarray(fns[k](g, 200, 230), float))
+
+    choice, fill_of = fills(bad_ahead, behind)
+    assert [k for k, _, _ in choice.ranked][:2] == ["pattern", "window"]
+    assert choice.runner_up()[0] == "window" and choice.third_opinion("window")[0] == "cubic"
+    out = checked_fill(choice, fill_of("pattern"), choice.sigma, fill_of)
+    assert out.outvoted == "pattern" and out.choice.kind == "window" and out.doubt == 1.0
+    np.testing.assert_array_equal(out.values, pattern_fill(g, behind, 200, 230))
+    np.testing.assert_array_equal(out.sigma, choice.sigma_of("window"))
+    err = np.linalg.norm(out.values - x[200:230], axis=1)
+    np.testing.assert_allclose(out.sigma, err, rtol=1e-3)  # uniform motion: the CV σ is the error (made symmetric)
+    assert err.max() < 0.05 * np.linalg.norm(fill_of("pattern") - x[200:230], axis=1).min()
+
+    choice, fill_of = fills(ahead, bad_behind)  # now the window fill (the check) is the one that is off
+    out = checked_fill(choice, fill_of("pattern"), choice.sigma, fill_of)
+    assert out.outvoted == "" and out.choice.kind == "pattern" and out.doubt > 1.0
+    np.testing.assert_array_equal(out.values, pattern_fill(g, ahead, 200, 230))

@@ -86,7 +86,14 @@ where that exceeds the fill's RMS σ, its σ is scaled up to it (:func:`doubted_
 factor is :attr:`Gap.doubt`, the count ``doubted_gaps`` in :meth:`GapFill.summary`): a matched
 suit motion copied from a stretch the time map got wrong (the dribble's 22-frame ankle gap at
 frames 12-34 of seed 4 of ``bench_gaps``: 158 mm RMS off with σ 34 mm, where the cubic spline is
-about 9 mm off; σ 85 mm with the check) is then held as loosely as the disagreement says. Nothing is tuned: the only numbers are the count of placements and
+about 9 mm off; σ 85 mm with the check) is then held as loosely as the disagreement says. A
+doubted fill also meets a **third opinion**, the best cross-validated fill of a third family
+(interpolants, window fill, pattern: each sees different data): where the third and the check
+can both be as good as their σ (``D_{ct} ≤ σ̄_c + σ̄_t``) and the fill and the third cannot
+(``D_{ft} > σ̄_f + σ̄_t``), the fill is the odd one out, and the check fills the gap alone with
+its own σ (:func:`outvoted`, :func:`checked_fill`; :attr:`Gap.outvoted`, ``outvoted_gaps``): that
+dribble ankle gap is then filled by the cubic spline, 9 mm off (the window fill, 0.8 mm from the
+spline, agreed). Nothing is tuned: the only numbers are the count of placements and
 the fewest accepted (``CV_MIN_PLACEMENTS``; with fewer, the samples stay filled but their σ is
 NaN and the IK gives them no weight). The IK treats a filled
 sample as a soft target with this σ (:mod:`wasou_ik.ik.problem`), not as a measurement, and the
@@ -154,6 +161,7 @@ class Gap:
     interpolant: str = ""  # the spline's interpolant (INTERPOLANTS), chosen by cross-validation
     blend: str = ""  # a blend of two fills (FillChoice.label, e.g. "0.62 akima + 0.38 window"); method = the first
     doubt: float = 1.0  # factor on the cross-validated σ where the fill disagrees with the runner-up (doubted_sigma)
+    outvoted: str = ""  # the best fill (FillChoice.label) that the runner-up and a third opinion outvoted (outvoted)
 
     @property
     def length(self) -> int:
@@ -214,6 +222,7 @@ class GapFill:
         return {"gaps": len(self.gaps), "spline_samples": self.count(SPLINE), "pattern_samples": self.count(PATTERN),
                 "window_samples": self.count(WINDOW), "missing_samples": self.count(""),
                 "doubted_gaps": sum(1 for g in self.gaps if g.doubt > 1.0),
+                "outvoted_gaps": sum(1 for g in self.gaps if g.outvoted),
                 "longest_unfilled_gap": max((g.length for g in self.gaps if g.filled < g.length), default=0)}
 
 
@@ -475,6 +484,22 @@ class FillChoice:
     single_sigma: np.ndarray | None = None  # σ of ``kind`` alone (a blend's fallback, :meth:`trusts`)
     max_disagreement: float = float("inf")  # (σ̄_kind + σ̄_other)², mm² (σ̄ = RMS of each one's σ alone)
     ranked: tuple[tuple[str, float, float], ...] = ()  # every single fill cross-validated: (kind, σ̄, e_max), best first
+    singles: tuple[tuple[str, np.ndarray], ...] = ()  # every single fill's σ (L,), in the order of ``ranked``
+
+    def sigma_of(self, kind: str) -> np.ndarray | None:
+        """The cross-validated σ ``(L,)`` of the single fill ``kind`` (``None`` if it was not cross-validated)."""
+        return next((s for k, s in self.singles if k == kind), None)
+
+    def families(self) -> set[str]:
+        """The :func:`family` of each fill this one is made of."""
+        return {family(k) for k in (self.kind, self.other) if k}
+
+    def third_opinion(self, check: str) -> tuple[str, float, float]:
+        """``(kind, σ̄, e_max)`` of the best cross-validated single fill of a :func:`family` that is
+        neither this fill's nor ``check``'s (``("", nan, nan)`` when there is none): the tie-break of
+        :func:`outvoted`."""
+        taken = self.families() | {family(check)}
+        return next((c for c in self.ranked if family(c[0]) not in taken), ("", float("nan"), float("nan")))
 
     def runner_up(self) -> tuple[str, float]:
         """``(kind, e_max)`` of the best cross-validated single fill that takes no part in this one
@@ -499,6 +524,54 @@ class FillChoice:
     def label(self) -> str:
         """``kind``, or ``"0.62 akima + 0.38 window"`` for a blend."""
         return self.kind if not self.other else f"{self.weight:.2f} {self.kind} + {1 - self.weight:.2f} {self.other}"
+
+
+def family(kind: str) -> str:
+    """The family of a fill: ``"interpolant"`` for every one of :data:`INTERPOLANTS` (they see the
+    same edge samples and fail alike), else the fill's own kind (``"pattern"``, ``"window"``)."""
+    return "interpolant" if kind in INTERPOLANTS else kind
+
+
+def rms_distance_mm(a: np.ndarray, b: np.ndarray) -> float:
+    """RMS 3-D distance between two fills ``(L, 3)`` of one gap over the rows where both are finite
+    (NaN when there is none)."""
+    d = np.asarray(a, float) - np.asarray(b, float)
+    ok = np.isfinite(d).all(axis=1)
+    return float(np.sqrt(np.mean(np.sum(d[ok] ** 2, axis=1)))) if ok.any() else float("nan")
+
+
+def outvoted(fill: np.ndarray, sigma: np.ndarray, check: np.ndarray, check_sigma: np.ndarray,
+             third: np.ndarray, third_sigma: np.ndarray) -> bool:
+    """Whether a doubted fill (:func:`doubted_sigma`: ``fill`` and its ``check`` disagree beyond
+    what the cross-validation allows, so one of the two is off beyond its σ) is the one that is off,
+    by a third opinion: ``third``, the best cross-validated fill of a family (:func:`family`) that
+    is neither the fill's nor the check's.
+
+    Two fills ``a``, ``b`` of a gap can both be as good as their cross-validated σ says only if
+    their RMS distance over the gap is at most ``σ̄_a + σ̄_b`` (Minkowski; σ̄ = the RMS of each one's
+    σ; the test of :meth:`FillChoice.trusts`). The fill is outvoted when the third is compatible
+    with the check and not with the fill,
+
+    .. math::
+
+        D_{ct} ≤ σ̄_c + σ̄_t \\qquad\\text{and}\\qquad D_{ft} > σ̄_f + σ̄_t,
+
+    so that of the three pairwise tests the only one that passes is the check's with the third:
+    either the fill is off beyond its σ, or both others are (the check and the third, of different
+    families, see different data: the interpolants the gap's edges, the window fill the other
+    joints' motion, the pattern the matched time map). The fill the cross-validation did not see
+    fail is then the odd one out (a matched suit motion copied from a stretch the time map got
+    wrong: the dribble's right-ankle gap at frames 12-34 of seed 4 of ``bench_gaps``, 162 mm from
+    both the cubic spline and the window fill, which are 0.8 mm apart; 158 mm off, the spline 9).
+    ``False`` where the check or the third leaves a sample of the gap missing or a σ is undefined."""
+    c, t = np.asarray(check, float), np.asarray(third, float)
+    if not (np.isfinite(c).all() and np.isfinite(t).all()):
+        return False
+    s_f, s_c, s_t = (float(np.sqrt(np.mean(np.asarray(v, float) ** 2))) for v in (sigma, check_sigma, third_sigma))
+    if not (np.isfinite(s_f) and np.isfinite(s_c) and np.isfinite(s_t)):
+        return False
+    d_ft, d_ct = rms_distance_mm(fill, t), rms_distance_mm(c, t)
+    return bool(d_ft > (s_f + s_t) * (1 + 1e-9) and d_ct <= (s_c + s_t) * (1 + 1e-9))
 
 
 def worst_error(residuals: np.ndarray) -> float:
@@ -540,6 +613,50 @@ def doubted_sigma(fill: np.ndarray, check: np.ndarray, sigma: np.ndarray,
     if s_bar <= 0:
         return np.full(sg.shape, bound), float("inf")
     return sg * (bound / s_bar), bound / s_bar
+
+
+@dataclass(frozen=True)
+class CheckedFill:
+    """A gap's fill after the checks of :func:`checked_fill`: the fill that stands (``choice``, its
+    values ``(L, 3)`` and σ ``(L,)``), the factor :func:`doubted_sigma` put on that σ, and the label
+    of the fill it replaced where that one was :func:`outvoted` (``""`` otherwise)."""
+
+    choice: "FillChoice"
+    values: np.ndarray
+    sigma: np.ndarray
+    doubt: float = 1.0
+    outvoted: str = ""
+
+
+def checked_fill(choice: "FillChoice", values: np.ndarray, sigma: np.ndarray,
+                 fill_of: Callable[[str], np.ndarray]) -> CheckedFill:
+    """The checks of a gap's fill ``values`` ``(L, 3)`` (σ ``(L,)``, from ``choice``) against the other
+    cross-validated fills of the same gap (``fill_of(kind)``: that single fill of the real gap).
+
+    1. The runner-up ``c`` (:meth:`FillChoice.runner_up`) checks it: where the two disagree beyond
+       what the cross-validation allows, σ is raised to the Minkowski bound (:func:`doubted_sigma`).
+    2. A doubted fill meets a third opinion ``t`` (:meth:`FillChoice.third_opinion`, another
+       family): where ``t`` sides with ``c`` (:func:`outvoted`), ``c`` fills the gap alone with its
+       own cross-validated σ, checked in turn against ``t`` by :func:`doubted_sigma` (which leaves
+       it as it is, since ``D_{ct} ≤ σ̄_c + σ̄_t ≤ σ̄_c + e_t``); otherwise the doubted fill stays.
+    """
+    check, check_worst = choice.runner_up()
+    if not check:
+        return CheckedFill(choice, values, sigma)
+    check_values = fill_of(check)
+    sig, doubt = doubted_sigma(values, check_values, sigma, check_worst)
+    if doubt <= 1.0:
+        return CheckedFill(choice, values, sig, doubt)
+    third, _, third_worst = choice.third_opinion(check)
+    s_c, s_t = choice.sigma_of(check), choice.sigma_of(third) if third else None
+    if not third or s_c is None or s_t is None:
+        return CheckedFill(choice, values, sig, doubt)
+    third_values = fill_of(third)
+    if not outvoted(values, sigma, check_values, s_c, third_values, s_t):
+        return CheckedFill(choice, values, sig, doubt)
+    sig_c, doubt_c = doubted_sigma(check_values, third_values, s_c, third_worst)
+    return CheckedFill(FillChoice(check, s_c, ranked=choice.ranked, singles=choice.singles), check_values, sig_c,
+                       doubt_c, outvoted=choice.label)
 
 
 def loo_blend(r_a: np.ndarray, r_b: np.ndarray) -> tuple[float, np.ndarray]:
@@ -604,7 +721,8 @@ def best_fill(x: np.ndarray, measured: np.ndarray, length: int, donor: np.ndarra
         return FillChoice("" if edge else "cubic", np.full(length, np.nan))
     ranked = tuple(sorted(((k, float(np.sqrt(np.mean(v**2))), worst_error(res[k])) for k, v in sigs.items()
                            if np.isfinite(v).all()), key=lambda c: c[1]))
-    choice = FillChoice(best[1], best[2], ranked=ranked)
+    singles = tuple((k, sigs[k]) for k, _, _ in ranked)
+    choice = FillChoice(best[1], best[2], ranked=ranked, singles=singles)
     if blend:
         top = best[0]
         for kind in cands:
@@ -617,7 +735,8 @@ def best_fill(x: np.ndarray, measured: np.ndarray, length: int, donor: np.ndarra
                 s_b = sigs[kind]  # the other fill alone
                 bound = float(np.sqrt(np.mean(best[2] ** 2)) + np.sqrt(np.mean(s_b**2))) ** 2
                 choice = FillChoice(best[1], sig, other=kind, weight=w, single_sigma=best[2],
-                                    max_disagreement=bound if np.isfinite(bound) else 0.0, ranked=ranked)
+                                    max_disagreement=bound if np.isfinite(bound) else 0.0, ranked=ranked,
+                                    singles=singles)
     return choice
 
 
@@ -708,17 +827,17 @@ def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.
                 values = np.asarray(fns[kind](x, start, stop), float)
                 second = np.asarray(fns[choice.other](x, start, stop), float) if choice.other else None
                 if second is not None and not choice.trusts(values, second):  # beyond what the CV saw
-                    choice = FillChoice(choice.kind, choice.single_sigma, ranked=choice.ranked)
+                    choice = FillChoice(choice.kind, choice.single_sigma, ranked=choice.ranked, singles=choice.singles)
                     sig = choice.sigma
                 elif second is not None:  # the blend; where one of the two left a sample missing, the other
                     mix = choice.weight * values + (1.0 - choice.weight) * second
                     values = np.where(np.isfinite(mix), mix, np.where(np.isfinite(values), values, second))
-            doubt = 1.0
+            doubt, beaten = 1.0, ""
             if values is not None:
-                check, check_worst = choice.runner_up()
-                if check:
-                    sig, doubt = doubted_sigma(values, np.asarray(fns[check](x, start, stop), float), sig,
-                                               check_worst)
+                checked = checked_fill(choice, values, sig, lambda k: np.asarray(fns[k](x, start, stop), float))
+                choice, values, sig, doubt, beaten = (checked.choice, checked.values, checked.sigma, checked.doubt,
+                                                      checked.outvoted)
+                kind = choice.kind
             got = 0
             if values is not None:
                 good = np.isfinite(values).all(axis=1)
@@ -730,7 +849,7 @@ def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.
             gaps.append(Gap(joint=joint, start=start, stop=stop, method=method, filled=got,
                             interpolant=kind if method == SPLINE else "",
                             blend=choice.label if got and choice.other else "",
-                            doubt=doubt if got else 1.0))
+                            doubt=doubt if got else 1.0, outvoted=beaten if got else ""))
     any_filled = bool(np.isfinite(sigma).any() or any(g.filled for g in gaps))
     return GapFill(take=replace(take, positions=pos, filled=filled), gaps=tuple(gaps), limits=limits,
                    sigma_mm=sigma if any_filled else None)
