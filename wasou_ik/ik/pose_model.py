@@ -105,6 +105,21 @@ dance / dribble / slow walk; main 42.34 / 37.84 / 68.57 / 20.52 / 13.01, mean ra
   107.7 / 25.5 / 17.0 mm; the dance loses what the walk and the dribble gain (the suit take's
   cross-validation does not foresee the second take's departure), so it was not fused.
 
+Measured in session 9 (fused IK, occluded MPJPE in mm, walk / sword / dance / dribble / slow
+walk; 42.34 / 37.55 / 66.80 / 20.14 / 11.76 with the toes from their ankle) and not adopted, robust
+cross-validation scores (the suit take's T-pose is left out by :func:`wasou_ik.steps.prepare_ik`
+instead):
+
+* *Tukey's fence*: each setting scored on the frames whose held-out error is within
+  ``Q_3 + k (Q_3 − Q_1)`` of that setting's errors (σ still from every frame): k 3 (the
+  far-out fence) 41.67 / 37.55 / 65.26 / 20.14 / 11.76 (mean ratio 0.2908; the walk at λ 0.03, the
+  dance at heading λ 0.1), but k 1.5 leaves every choice as it is and k 5 gives the walk back
+  (42.34 / 37.55 / 65.26 / 20.14 / 11.76): the walk's gain sits on one value of k (13 frames of
+  its suit take near frame 374 are 202 mm off at every setting, the fence 194 mm);
+* *the median of the five fold means*: 42.34 / 37.55 / 66.80 / 20.14 / 11.46 (the slow walk's
+  heading λ 0.1 → 0.01); on the uncropped slow walk it keeps the lag set but its σ (RMS over every
+  frame, the T-pose's 250-740 mm included) is 96 mm against 16.
+
 Where the walk's error is (session 8): from kimono frame ~280 to ~1040 (61 % of the take) the
 actor walks with the head bowed 40-55° at the neck (neck → head tilt median 43°; the suit take's
 p90 is 24°). There the hidden joints are 48 mm off against 34 mm elsewhere (head top 72 / 10,

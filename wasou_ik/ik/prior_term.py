@@ -53,6 +53,22 @@ shipped τ, κ; the bowed head makes the walk's neck and head top miss); the two
 added, ``σ_h² + w(1 − w) ‖μ_h − X^{ref}_h‖²`` with ``w`` the pose model's share of the product:
 walk 85.1 % but sword 99.3 % held out.
 
+Measured in session 9 (toes from their ankle, the matched pose's σ of :func:`matched_sigma_mm`;
+42.34 / 37.55 / 66.80 / 20.14 / 11.76 mm, mean ratio 0.2936) and not adopted:
+
+* *a disagreement per hidden joint*, ``τ_h = τ_0 / \\sqrt{r_h}`` with ``r_h`` the median over
+  frames of ``‖μ_h − X^{ref}_h‖ / σ^{pm}_h`` (1.0-1.5 on the walk's trunk and arms, 1.7-11.6 on
+  the toes of every pair, whose reference lies as far off as its ankle): 42.45 / 37.24 / 64.64 /
+  20.36 / 11.87 (mean 0.2927; the walk's right toes gain 2-3 mm, its turned-in left toes lose 4-6);
+* *the weight's misfit factor in the σ's own form*, ``\\sqrt{(σ^{mp}/\\overline{σ^{mp}})^2 + 1} / \\sqrt 2``
+  in place of ``σ^{mp}/\\overline{σ^{mp}}``: 42.40 / 37.07 / 67.36 / 20.15 / 11.75 (mean 0.2937);
+* *the head height above the take's own floor* (the kimono's input heights shifted by the
+  ankles' 1 % drop from the suit take, :func:`.floor.floor_shift_mm`, −1 to −7 mm on the five
+  pairs): 42.34 / 37.56 / 66.87 / 19.99 / 11.89;
+* for scale, offline on the outputs (not a reconstruction: bone lengths break): the fused joints
+  moved 20 % of the way to ``μ_h`` give 41.74 / 36.52 / 65.24 / 20.18 / 12.04, a Gaussian
+  smoothing in time of 0.03 s 42.15 / 37.35 / 65.94 / 20.07 / 11.99.
+
 A joint or frame without a prediction (a visible joint missing) gets weight 0: the IK of that
 frame is exactly the matched-pose IK.
 
