@@ -118,7 +118,16 @@ instead):
   its suit take near frame 374 are 202 mm off at every setting, the fence 194 mm);
 * *the median of the five fold means*: 42.34 / 37.55 / 66.80 / 20.14 / 11.46 (the slow walk's
   heading λ 0.1 → 0.01); on the uncropped slow walk it keeps the lag set but its σ (RMS over every
-  frame, the T-pose's 250-740 mm included) is 96 mm against 16.
+  frame, the T-pose's 250-740 mm included) is 96 mm against 16;
+* *importance-weighted cross-validation* (each suit frame's held-out error weighted by a density
+  ratio of the kimono take's visible features to the suit's, from the share of kimono frames
+  among its k nearest neighbours in the pooled standardised features; offline, the choices only):
+  k 10 keeps the walk's and the sword's settings and moves the dance and the dribble to the lag
+  set; k 30 moves the walk to the lag set, the sword to λ 0.001 and the dribble to λ 0.03 (the
+  choice follows k, and never to the walk's less shrunk λ 0.03), so it was not fused;
+* *the toes from both origins averaged*, ``w μ^{head} + (1 − w) μ^{ankle}``: the pose model alone
+  is worse at every w > 0 on every pair (walk toes 44 / 75 / 76 / 120 mm at w 0, 47 / 80 / 78 / 123
+  at 0.5).
 
 Where the walk's error is (session 8): from kimono frame ~280 to ~1040 (61 % of the take) the
 actor walks with the head bowed 40-55° at the neck (neck → head tilt median 43°; the suit take's
