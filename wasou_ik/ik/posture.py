@@ -37,6 +37,11 @@ walk 0.73, although sword 0.48; the gated re-orientation of :mod:`.orientation` 
 The ankles 5 → 1/rad² came with the floor term of :mod:`.floor` (session 7, all five shared
 pairs, leave-one-pair-out; figures there): a foot lifted out of the floor should pitch at its
 ankle, not turn with the thigh.
+Re-checked in session 9 with the toes predicted from their ankle (fused IK, walk / sword / dance /
+dribble / slow walk; ankles 1: 42.34 / 37.55 / 66.80 / 20.14 / 11.76 mm, mean ratio 0.2936): 0.5 →
+42.23 / 37.57 / 66.10 / 20.20 / 11.84 (0.2933), 2 → 42.53 / 37.54 / 67.30 / 20.16 / 11.67 (0.2941);
+leave-one-pair-out over {0.5, 1, 2} the other four's mean ratios are within 0.0002 of each other
+(the walk's held-out choice 0.5 by 0.0002), so the ankles stay at 1.
 
 The neck, session 8 (fused IK, occluded MPJPE in mm, walk / sword / dance / dribble / slow walk;
 neck 20: 42.34 / 37.84 / 68.57 / 20.52 / 13.01): neck 10 / 5 / 2 → 42.21 / 37.95 / 68.72 / 20.54 /
