@@ -98,6 +98,26 @@ the fewest accepted (``CV_MIN_PLACEMENTS``; with fewer, the samples stay filled 
 NaN and the IK gives them no weight). The IK treats a filled
 sample as a soft target with this σ (:mod:`wasou_ik.ik.problem`), not as a measurement, and the
 pose model is conditioned on it as a noisy input with this σ (:mod:`wasou_ik.ik.prior_term`).
+
+**Measured in session 9** (``bench_gaps``, rise of the occluded MPJPE in %, seeds 0-4). Where the
+dribble's rise is, each joint's dropped truth put back as a measurement (the pose model
+conditioned again), on main bf1e31e (18.9 / 4.3 / 5.8 / 28.9 / 17.9): all of them 0.7 / 1.7 /
+−0.4 / 1.2 / 2.0; the head alone 7.4 / 3.5 / 1.3 / 18.2 / 16.3; the right wrist alone 17.2 / 4.5 /
+6.3 / 28.3 / 16.1. The dribbling wrist's 36-53-frame gaps (108-242 mm off at σ 85-198) are held
+about as loosely as a missing wrist already (their σ > 80 mm set to 10⁴ mm: 18.3 / 5.6 / 6.6 /
+27.2 / 17.9; those samples dropped: 23.2 / 4.2 / 11.3 / 43.0 / 20.0); what costs is the head, and
+several long fills at once: head and right wrist together 3.0 on seed 4 (12.2 and 11.8 alone:
+their gaps overlap at frames 45-79), head and left ankle 7.0 on seed 3. The slow walk on main
+b9f1e6a (seeds 1 / 2 / 4: 11.1 / 17.3 / 14.5) is its head: the true head 0.9 / 5.1 / 5.9, given to
+the pose model only 1.3 / 5.1 / 5.9, to the IK only 3.1 / 7.9 / 9.0 (its fills 20-35 mm off at σ
+22-33, honest). Tried and not landed (on b9f1e6a with the third opinion; medians over the five
+seeds): the re-orientation of :mod:`wasou_ik.ik.orientation` fed the filled limbs as missing
+(every one, σ > 40, σ > 80 mm): dribble 12.9 → 13.8 / 13.5 / 13.0; the filled head held more
+loosely by the IK alone (σ × 2 / 4 / 1000, the pose model's conditioning unchanged): slow walk
+11.1 → 10.9 / 11.4 / 11.3, dribble 12.9 → 12.7 / 12.5 / 12.5, every filled joint × 2: 11.5 /
+12.8; the head filled again after the matching with one more candidate, the matched suit motion
+carried by the centroid of the other visible joints: the head gaps' RMS error on the slow walk
+21 / 35 / 25 / 17, 11 / 20 → 47 / 28 / 25 / 11, 13 / 25 mm, on the dribble within 4 mm.
 """
 
 from __future__ import annotations
