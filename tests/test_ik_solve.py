@@ -221,3 +221,58 @@ def test_predictor_normal_matrix_is_jtj(setup):
     _, jac = solver._residuals(x, p)
     assert len(solver._multi_rows) < jac.shape[0]  # some rows do take the short cut
     np.testing.assert_allclose(solver._normal_matrix(jac), jac.T @ jac, rtol=1e-12, atol=1e-9)
+
+
+def test_bound_constraint_is_in_the_visible_terms_sigma_units(setup):
+    """``g_j = m_j e_j² / σ²`` (σ = BOUND_UNIT_MM = 10 mm), its upper bound ``m_j d² / σ²``."""
+    from wasou_ik.ik.problem import BOUND_UNIT_MM
+
+    actor, fk, layout, rig, solver, truth_q, truth, vis = setup
+    m = solver.model
+    assert BOUND_UNIT_MM == 10.0
+    tg = truth[0, vis].copy()
+    tg[0] += [3.0, 4.0, 0.0]  # the first visible joint 5 mm off its target
+    p, present = m.pack(truth_q[0], truth[0], tg)
+    g = np.array(m.terms(m.x_from_q(truth_q[0], truth_q[0]), p)[1]).ravel()
+    assert g[0] == pytest.approx(25.0 / 100.0, rel=1e-9)
+    assert np.abs(g[1:]).max() < 1e-12
+    ub = m.upper_g(np.array([1.0, 0.5, 1.0]), np.array([5.0, 5.0, np.inf]), np.array([True, True, False]))
+    assert ub[:2] == pytest.approx([0.25, 0.125]) and ub[2] == np.inf
+
+
+def test_previous_pose_outside_the_new_chart_starts_from_the_reference(setup, monkeypatch):
+    """A reference whose root turns by more than DELTA_BOUND (1.2 rad) between two frames: the
+    previous pose is not representable (its δ would be clipped), so that frame starts from the
+    reference (``x0=None``); the other frames stay warm-started."""
+    from wasou_ik.ik.solution import IKProblem
+
+    actor, fk, layout, rig, solver, truth_q, truth, vis = setup
+    m = solver.model
+
+    def yawed(q, phi):
+        out = q.copy()
+        out[3:7] = [0.0, 0.0, np.sin(phi / 2), np.cos(phi / 2)]
+        return out
+
+    base = yawed(truth_q[0], 0.0)
+    assert m.in_chart(yawed(base, 1.1), base) and m.in_chart(yawed(base, -1.19), base)
+    assert not m.in_chart(yawed(base, 1.3), base) and not m.in_chart(yawed(base, -2.3), base)
+    # clipped: the x of an out-of-chart pose is another pose, 1.3 - 1.2 = 0.1 rad of yaw off
+    x = m.x_from_q(yawed(base, 1.3), base)
+    assert x[5] == pytest.approx(1.2)
+
+    # the actor (and its reference) turns by 2.3 rad between frames 1 and 2
+    q_ref = np.array([yawed(q, 0.0 if i < 2 else 2.3) for i, q in enumerate(truth_q[:4])])
+    x_ref = batch_positions_mm(fk, q_ref)
+    tg = x_ref[:, vis]
+    starts = []
+    orig = type(solver).solve_frame
+
+    def spy(self, q_ref_i, x_ref_i, targets, d, x0=None, *args, **kw):
+        starts.append(x0)
+        return orig(self, q_ref_i, x_ref_i, targets, d, x0, *args, **kw)
+
+    monkeypatch.setattr(type(solver), "solve_frame", spy)
+    sols = solver.solve(IKProblem(q_ref, x_ref, tg, np.arange(4), 120.0, D))
+    assert [s is None for s in starts] == [True, False, True, False]
+    assert all(s.status == OK for s in sols)

@@ -2,8 +2,19 @@
 
 For every frame ``n`` the parametric NLP of :mod:`.problem` is solved with the frame's reference
 pose and targets. The start point is the previous frame's solution re-expressed relative to the
-new reference (``x_0 = x(q_{n−1}; q_ref(n))``); the first frame and frames after a gap start at
-the reference itself (``t = t_ref, δ = 0, θ = θ_ref``).
+new reference (``x_0 = x(q_{n−1}; q_ref(n))``); the first frame, frames after a gap and frames
+whose previous pose lies outside the new reference's ``δ`` box start at the reference itself
+(``t = t_ref, δ = 0, θ = θ_ref``).
+
+**Start point outside the chart.** ``δ`` is bounded (``|δ_i| ≤ 1.2`` rad,
+:data:`.problem.DELTA_BOUND`), so when the reference's root turns by more between two frames (the
+matched suit frame jumps: dance frame 303 → 304, the reference root turned by (0.77, −0.91, −2.30)
+rad while the targets moved 42 mm) ``x(q_{n−1}; q_ref(n))`` clips ``δ`` and is another pose, its
+visible joints 0.24-0.91 m off their targets. The predictor's 30 steps then stopped in a region of
+negative curvature (least eigenvalue of the exact Hessian −29), IPOPT hit its 300 iterations and
+the retry from the reference solved the frame in 9. :meth:`.problem.FrameModel.in_chart` detects
+it and the frame starts from the reference (dance: 309 → 15 iterations with the bound in σ² units
+of :mod:`.problem`, the retry's solution; the walk has one such frame, 170: 6 → 4).
 
 Honest infeasibility (issue 5): IPOPT's ``return_status`` is kept for every frame. A frame whose
 solve does not end with every present visible joint within ``d`` (checked on the returned
@@ -27,7 +38,7 @@ from scipy.linalg import lapack
 from .buffered import BufferedFunction
 from .layout import QLayout
 from .posture import PostureWeights
-from .problem import FrameModel
+from .problem import BOUND_UNIT_MM, FrameModel
 from .result import FILLED, INFEASIBLE, NO_TARGETS, OK, PARTIAL, SOLVER_FAILED, Reconstruction, within_d
 from .solution import FrameSolution, IKProblem, assemble, check_d, target_weights
 
@@ -63,12 +74,24 @@ class IpoptSettings:
     saved one iteration of four (about 8 %) but left 0.15 mm on an exact start: rejected. Measured with
     ``scripts/bench_ik.py``; CasADi ``jit`` with the system gcc was tried and rejected: 66 s of
     compilation per actor for 15 % per frame.
+
+    The constraint tolerances are in the bound's σ² units (:data:`.problem.BOUND_UNIT_MM`): 10⁻⁴ and
+    10⁻² mm², as when the bound was written in mm². Writing it in σ² units and starting a frame whose
+    previous pose is outside the new chart from the reference (module docstring) took the mean IPOPT
+    iterations per frame of ``evaluate``'s fused IK from walk / sword / dance / dribble / slow walk
+    0.496 / 0.857 / 2.874 / 0.277 / 0.267 to 0.495 / 0.304 / 1.892 / 0.277 / 0.267, the most per
+    frame from 12 / 302 / 309 / 5 / 6 to 12 / 16 / 71 / 5 / 6 (no frame reaches ``max_iter``, no
+    retry; the captured problems re-solved frame by frame alternately, same run), every returned
+    ``q`` within 10⁻⁶ of before. Rejected, on sword frame 210 / dance frame 304 from the same start:
+    ``mu_init`` 10⁻⁴ (300 / 86 iterations), ``mu_strategy`` adaptive (77 / 85),
+    ``nlp_scaling_method`` none (300 / 103), ``constr_mult_init_max`` 1000 (78 / 39); the bound in
+    ``d²`` units does the same as σ² (16 / 33) but would tie the NLP to one ``d``.
     """
 
     tol: float = 1e-5
     acceptable_tol: float = 1e-3
     max_iter: int = 300
-    constr_viol_tol: float = 1e-4
+    constr_viol_tol: float = 1e-4 / BOUND_UNIT_MM**2
     mu_init: float = 1e-6
     mu_strategy: str = "monotone"
     linear_solver: str = "mumps"
@@ -78,7 +101,7 @@ class IpoptSettings:
     constr_mult_init_max: float = 0.0
     max_soc: int = 0
     acceptable_iter: int = 15
-    acceptable_constr_viol_tol: float = 1e-2
+    acceptable_constr_viol_tol: float = 1e-2 / BOUND_UNIT_MM**2
 
     @classmethod
     def untuned(cls) -> "IpoptSettings":
@@ -272,7 +295,7 @@ class FrameSolver:
             return FrameSolution(q=np.full(self.model.layout.nq, np.nan), status=NO_TARGETS,
                                  error_mm=np.full(len(self.visible), np.nan))
         bounded = present & np.isfinite(bound)  # a soft (filled) target has no bound
-        ubg = np.where(bounded, weight * np.where(bounded, bound, 0.0) ** 2, np.inf)
+        ubg = self.model.upper_g(weight, bound, bounded)
         start = self.reference_x(q_ref) if x0 is None else x0
 
         def within(e: np.ndarray) -> bool:
@@ -326,7 +349,9 @@ class FrameSolver:
         prev_q = None
         for i in range(problem.n_frames):
             x0 = None
-            if self.warm_start and prev_q is not None:
+            # a previous pose outside the new reference's δ box would be clipped into another pose
+            # (module docstring, "Start point"): start from the reference, as after a gap
+            if self.warm_start and prev_q is not None and self.model.in_chart(prev_q, problem.q_ref[i]):
                 x0 = self.model.x_from_q(prev_q, problem.q_ref[i])
             t0 = time.perf_counter()
             r = self.solve_frame(problem.q_ref[i], problem.x_ref_mm[i], problem.targets_mm[i], problem.d_mm, x0,

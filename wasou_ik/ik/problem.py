@@ -38,9 +38,24 @@ subject to the hard bound of §7.2 for every visible joint present in the frame,
 
 .. math::
 
-    g_j(x) = m_j ‖X_j(x) − X^c_j‖^2 ≤ m_j d_j^2 \\quad (mm^2)
+    g_j(x) = m_j ‖X_j(x) − X^c_j‖^2 ≤ m_j d_j^2
 
-with ``d_j = d`` for a measured target. A gap-filled target is not a measurement: it has no
+with ``d_j = d`` for a measured target, and written to IPOPT in the visible term's units,
+``g_j / σ^2 ≤ m_j d_j^2 / σ^2`` (σ = ``BOUND_UNIT_MM``, :meth:`FrameModel.upper_g`).
+
+**Why the bound is in σ² units.** In mm² the constraint's Hessian per unit multiplier,
+``2 m_j J_jᵀ J_j`` with ``J_j = ∂X_j/∂x`` ≈ 10³ mm per rad, is ``σ² = 100`` times that of the joint's
+own term in ``f`` (``2 w_v m_j² J_jᵀ J_j / σ²``), and IPOPT's gradient-based scaling divides each
+constraint by ``max(1, ‖∇g_j(x_0)‖_∞ / 100)``, ``∇g_j = 2 m_j (X_j − X^c_j)ᵀ J_j``: a factor set by
+how far the joint happens to sit from its target at the start. Before convergence the multiplier
+estimates have either sign, so a small negative one put a large negative curvature into the
+Lagrangian's Hessian: sword frame 210 (its reference's angles jumped by up to 2.0 rad) needed
+inertia corrections of 10⁵-10¹⁰, its line search backtracked 6-11 times per iteration and
+IPOPT hit its 300 iterations before a retry from the reference solved the frame. In σ² units the
+multiplier is a weight on the scale of the visible term's own (1 per ``w_v m_j²``) and ``∇g_j`` stays
+below 100 near the targets, so no start-dependent scaling applies: the frame takes 16 iterations,
+the dance's slowest frames 134 / 123 → 52 / 39 (mean IPOPT iterations per frame over the five
+pairs in :mod:`.per_frame`'s docstring; solutions within 10⁻⁶ of the mm² form's where both converge). A gap-filled target is not a measurement: it has no
 bound (``+∞``) and is a soft target, ``‖X_j − X^c_j‖² / σ_j^2`` in the objective (σ_v = σ
 above), so where the fill is unsure the priors carry the joint. A missing joint gets the upper bound ``+∞``
 (and ``m_j = 0``), and a re-solve "without the bound" sets every upper bound to ``+∞``. ``P`` is the posture term of :mod:`.posture` (the
@@ -65,6 +80,10 @@ from .prior_term import prior_residuals
 
 #: Bound on the relative root rotation angles δ (rad).
 DELTA_BOUND = 1.2
+
+#: Unit of the hard bound's constraint (mm): ``g_j`` is a squared distance over ``BOUND_UNIT_MM²``,
+#: the visible term's own σ (module docstring, "Why the bound is in σ² units").
+BOUND_UNIT_MM = SIGMA_MM
 
 _MM_PER_M = m_to_mm(1.0)
 
@@ -168,8 +187,8 @@ class FrameModel:
     nx, np_:
         Sizes of ``x`` and ``p``.
     terms:
-        ``ca.Function("terms", [x, p], [f, g, e])``: objective, constraint vector (mm²) and the
-        visible distances ``e_j`` (mm); SX, so it can be expanded and mapped over frames.
+        ``ca.Function("terms", [x, p], [f, g, e])``: objective, constraint vector (``m_j e_j² / σ_b²``,
+        dimensionless; :meth:`upper_g` gives its upper bounds) and the visible distances ``e_j`` (mm); SX, so it can be expanded and mapped over frames.
     lbx, ubx:
         Variable bounds.
     shared_shift:
@@ -212,7 +231,8 @@ class FrameModel:
         r_prior = prior_residuals(pos[:, self.hidden_cols], mu, inv_s, p[self.params.prior_shift] if self.shared_shift else 0.0)
         r_floor = floor_residuals(pos[2, self.hidden_cols].T, p[self.params.floor])
         r = ca.vertcat(r_vis, r_post, r_prior, r_floor)
-        g = mask * e2
+        self.bound_unit_mm = float(BOUND_UNIT_MM)
+        g = mask * e2 / self.bound_unit_mm**2
         self.terms = ca.Function("terms", [x, p], [ca.sumsqr(r), g, ca.sqrt(e2 + 1e-300)])
         # residuals and their Jacobian for the Levenberg-Marquardt predictor (f = ‖r‖²)
         self.residuals = ca.Function("residuals", [x, p], [r, ca.jacobian(r, x)])
@@ -222,6 +242,12 @@ class FrameModel:
         lbx[3:6], ubx[3:6] = -DELTA_BOUND, DELTA_BOUND
         lbx[6:], ubx[6:] = layout.lower[7:], layout.upper[7:]
         self.lbx, self.ubx = lbx, ubx
+
+    def upper_g(self, weight: np.ndarray, bound_mm: np.ndarray, bounded: np.ndarray) -> np.ndarray:
+        """``(V,)`` upper bounds of :attr:`terms`' ``g``: ``m_j d_j² / σ_b²`` where ``bounded``, ``+∞``
+        elsewhere (``weight`` the mask values ``m_j``, ``bound_mm`` the ``d_j``)."""
+        b = np.where(bounded, np.asarray(bound_mm, float), 0.0)
+        return np.where(bounded, np.asarray(weight, float) * b**2 / self.bound_unit_mm**2, np.inf)
 
     @staticmethod
     def q_expr(x: ca.SX, q_ref: ca.SX) -> ca.SX:
@@ -239,6 +265,11 @@ class FrameModel:
         delta = np.clip(_rel_euler_xyz(q_ref[3:7], q[3:7]), -DELTA_BOUND, DELTA_BOUND)
         theta = np.clip(q[7:], self.lbx[6:], self.ubx[6:])
         return np.concatenate([q[0:3], delta, theta])
+
+    def in_chart(self, q: np.ndarray, q_ref: np.ndarray) -> bool:
+        """Whether ``q``'s root rotation relative to ``q_ref``'s lies inside the ``δ`` box
+        (``|δ_i| ≤ DELTA_BOUND``): otherwise :meth:`x_from_q` clips ``δ`` and its ``x`` is another pose."""
+        return bool(np.all(np.abs(_rel_euler_xyz(q_ref[3:7], q[3:7])) <= DELTA_BOUND))
 
     def q_from_x(self, x: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
         """Configuration ``q`` of unknowns ``x`` (numeric)."""

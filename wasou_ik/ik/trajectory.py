@@ -131,7 +131,7 @@ def _solve_windows(ts: TrajectorySolver, problem: IKProblem) -> list[FrameSoluti
         params.append(p)
         present[i] = pr
     bounded = present & np.isfinite(bound)
-    ubg_all = np.where(bounded, np.where(bounded, bound, 0.0) ** 2, np.inf)  # weight 1 on every bounded target
+    ubg_all = m.upper_g(np.ones_like(bound), bound, bounded)  # weight 1 on every bounded target
     params = np.array(params)
     # start every window from the per-frame solutions (feasible, near the optimum): the window
     # NLP then only trades the per-frame optimum against smoothness
