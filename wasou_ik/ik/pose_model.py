@@ -138,6 +138,30 @@ head forward. With the toes curled ~35° further down than in the suit take (toe
 median, 89 / 66 mm in the reconstruction against 42 / 29) and the left foot's turn above, most of the walk's
 remaining error is style the suit take never shows.
 
+The walk's head top and neck (session 11; 47.6 / 32.0 mm against 6-34 / 2-15 on the other pairs)
+are the bow, not a per-take constant: the bones upper spine → neck → head → head top are 91.1 /
+90.3 / 92.2 mm in the suit fit, the reconstruction and the kimono's truth alike, and the head sits
+within 0.7 mm of its target. On the 740 kimono frames with the neck → head tilt above 35° (median
+48° against 6° elsewhere; reconstruction 17 / 8°, pose model 18 / 10°, reference 12 / 10°) the neck
+is 49 mm off against 8 and the head top 73 against 11 (trunk hip → upper spine 19.9° against the
+truth's 11.9° there). Oracles on the output (walk 42.34): the take's mean body-frame error of
+neck and head top removed 41.25 (with the upper spine, clavicles and shoulders 39.41); one mean
+per stretch (bowed / upright, split by the truth) 39.48; the truth's neck and head top 38.36.
+Nothing visible tells the bow, as the suit take has learned it: the pose model's σ (neck 16, head
+top 21 mm; suit CV RMS 20 / 26) is the same in both stretches (the novelty does not flag them)
+while its error there is 46 / 68 mm; in the suit take the head's forward offset from the wrists'
+midpoint goes with the trunk's lean (correlation −0.42), not the neck's (−0.01), and the kimono's
+bowed stretch (head 83 mm further forward of the wrists, 85 mm lower above them than in its
+upright stretch) sits at the suit's 9th and 45th percentiles of those two (the upright stretch at
+the 64th and 58th): poses the suit take shows, with its neck upright. A balance prior
+cannot tell either: the reconstruction's centre of mass (Dempster's segment masses) sits 1.5 mm
+(mean; sd 7) from the truth's, forward of the ankles' midpoint, on the bowed frames (suit spread
+sd 89 mm). At equal angle weights the posture term makes the neck ~130 × dearer than the trunk per
+mm² of head travel (lever 90 mm against ~590, the lean shared by three spine joints), and the neck weight re-checked on main (20: 42.34 /
+37.55 / 66.80 / 20.14 / 11.76, mean ratio 0.2936; 10: 42.20 / 37.66 / 67.06 / 20.14 / 11.75,
+0.2936; 5: 42.01 / 37.76 / 67.31 / 20.17 / 11.75, 0.2937) trades the walk against the sword and
+the dance as in session 8: leave-one-pair-out over {5, 10, 20} keeps 20 for the walk.
+
 **Hyper-parameters** (``λ`` and the lag set) are chosen by blocked cross-validation in time inside
 the suit take only: ``folds`` contiguous blocks, each predicted by a model fitted on the frames
 more than ``gap_s`` away from it; the choice minimises the held-out mean 3-D error over the hidden

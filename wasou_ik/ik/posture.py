@@ -42,6 +42,13 @@ dribble / slow walk; ankles 1: 42.34 / 37.55 / 66.80 / 20.14 / 11.76 mm, mean ra
 42.23 / 37.57 / 66.10 / 20.20 / 11.84 (0.2933), 2 → 42.53 / 37.54 / 67.30 / 20.16 / 11.67 (0.2941);
 leave-one-pair-out over {0.5, 1, 2} the other four's mean ratios are within 0.0002 of each other
 (the walk's held-out choice 0.5 by 0.0002), so the ankles stay at 1.
+The toes' own joint (``toe_base``: the toe end about the toe base), session 11, same base (1/rad²):
+0.3 → 42.34 / 37.55 / 66.77 / 20.14 / 11.76 (0.2936), 3 → 42.33 / 37.55 / 66.20 / 20.13 / 11.75
+(0.2930), 10 → 42.33 / 37.55 / 66.94 / 20.13 / 11.75 (0.2937), 30 the same as 10. Only the dance
+moves, and not along the weight: at 3 its gain is IK solutions switching on a few frames (405-412
+gain 21-32 mm each, 437-446 lose 12-16; left toe base / end −17.6 / −18.9 mm but left knee +15.4);
+leave-one-pair-out picks 3 for the four others and 30 for the dance held out (the others' mean
+ratio 0.28879 against 0.28880 at 3; dance held out 66.94), held-out mean 0.2937: the toes stay at 1.
 
 The neck, session 8 (fused IK, occluded MPJPE in mm, walk / sword / dance / dribble / slow walk;
 neck 20: 42.34 / 37.84 / 68.57 / 20.52 / 13.01): neck 10 / 5 / 2 → 42.21 / 37.95 / 68.72 / 20.54 /
@@ -49,6 +56,9 @@ neck 20: 42.34 / 37.84 / 68.57 / 20.52 / 13.01): neck 10 / 5 / 2 → 42.21 / 37.
 lets the walk's bowed head (:mod:`.pose_model`) bend at the neck instead of leaning the trunk, but
 leave-one-pair-out over {2, 5, 10, 20} picks 20 for the walk (10 sword, 5 dance and dribble, 20 slow
 walk; held out the walk stays at 42.34), so the neck stays at 20.
+Re-checked in session 11 on main (10 / 5: walk 42.20 / 42.01, sword 37.66 / 37.76, dance 67.06 /
+67.31; :mod:`.pose_model` has where the walk's bowed head comes from): leave-one-pair-out over {5, 10,
+20} keeps 20 for the walk.
 
 Re-checked on the sword after the re-orientation (whole take, IK occluded MPJPE 92.7 mm): root
 rotation 20 / 100 → 94.0 / 92.2, spine 10 / 40 → 95.0 / 92.4, clavicles 20 → 92.5, neck 10 →
