@@ -118,6 +118,33 @@ loosely by the IK alone (σ × 2 / 4 / 1000, the pose model's conditioning uncha
 12.8; the head filled again after the matching with one more candidate, the matched suit motion
 carried by the centroid of the other visible joints: the head gaps' RMS error on the slow walk
 21 / 35 / 25 / 17, 11 / 20 → 47 / 28 / 25 / 11, 13 / 25 mm, on the dribble within 4 mm.
+
+**Measured in session 11** (on 0c2db73, whose ``bench_gaps`` medians over seeds 0-4 are dribble
++12.9 % (worst seed +30.7), slow walk +11.1 % (+17.3)). Tried and not landed: a fourth family, the
+*cross-joint* (conditional) fill, one more cross-validated candidate of :func:`best_fill` (blend,
+doubt and third opinion unchanged): the joint predicted at each frame from the other visible
+joints at the same frame, ``P_j(k) = c(k) + W u(k)`` (``c`` the others' centroid, ``u`` their
+offsets from it), ``W`` by least squares on the take's own frames where the joint and the others
+are present, the misfit carried across the gap by the cubic spline as in :func:`pattern_fill`.
+(a) ``W`` restricted to the maps that commute with turns about the vertical (one complex weight
+per other joint on the horizontal offsets, a real one on the heights, plus a height offset: no
+heading needed): the full take's head fitted in-sample to 63 mm RMS on the dribble (53 of it
+faster than 1 s), 43 on the slow walk; (b) ``W`` general in the take's frame plus a constant: 26 /
+19 mm in-sample, 14 / 12 with the others' velocities. On the head's real gaps it is often nearer
+than the chosen fill (dribble seed 0 frames 18-68: (b) 37 mm against 50, seed 3 13-66: 41 against
+59) but as often farther (seed 2 63-112: 48 against 27), and its cross-validated σ on the head's
+41-53-frame gaps is 53-75 mm ((a) 68-81) against Akima's 30-44, so it is rarely chosen or
+blended. ``bench_gaps`` medians (worst seed), the others as the window fill sees them (their own
+gaps interpolated, or filled by the first call): (a) dribble 12.9 → 13.0 (30.7 → 30.7), slow walk
+11.1 → 10.8 (17.3 → 16.2); (a) fitted on the frames where the others are measured only: 13.5
+(30.7), 10.7 (17.5); (b) 13.0 (32.7), 11.1 (17.3); with velocities the CV σ is 61-90 mm on those
+gaps (not run). Only the others measured throughout the gap, a fixed subset per gap, cannot be
+cross-validated: with 20 % of every joint missing, 0-16 of the 32 placements have that subset
+measured (usually fewer than :data:`CV_MIN_PLACEMENTS` for a long gap), and a candidate that
+falls back to the spline where the subset is missing is cross-validated as the spline. A wider
+interpolant context (the gap's length, or half of it, instead of :data:`SPLINE_CONTEXT`) moves the
+head's σ and fills by < 0.1 mm (Akima is local; the not-a-knot spline's far knots decay). The code
+is on branch ``gaps11-cross-exp`` (behind environment switches, not for landing).
 """
 
 from __future__ import annotations
