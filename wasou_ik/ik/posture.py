@@ -58,7 +58,10 @@ leave-one-pair-out over {2, 5, 10, 20} picks 20 for the walk (10 sword, 5 dance 
 walk; held out the walk stays at 42.34), so the neck stays at 20.
 Re-checked in session 11 on main (10 / 5: walk 42.20 / 42.01, sword 37.66 / 37.76, dance 67.06 /
 67.31; :mod:`.pose_model` has where the walk's bowed head comes from): leave-one-pair-out over {5, 10,
-20} keeps 20 for the walk.
+20} keeps 20 for the walk. A softer head (the head top about the head; 5/rad²): 1 → 42.32 / 37.56 /
+67.04 / 20.16 / 11.76 (0.2938), 0.2 → 42.34 / 37.57 / 67.71 / 20.21 / 11.76 (0.2947): the walk's
+head top follows its pose model either way (47.3 mm alone), and the dance's pose model is far
+worse there (73.7 against the IK's 33.5), so the head stays at 5.
 
 Re-checked on the sword after the re-orientation (whole take, IK occluded MPJPE 92.7 mm): root
 rotation 20 / 100 → 94.0 / 92.2, spine 10 / 40 → 95.0 / 92.4, clavicles 20 → 92.5, neck 10 →
