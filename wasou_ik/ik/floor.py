@@ -65,6 +65,17 @@ walk; before: 42.84 / 38.08 / 70.96 / 21.15 / 13.00, mean ratio to copy 0.3077):
   bound becomes active) and one sword frame ended infeasible; at 5 mm the per-frame median is
   1.02-1.37 × the floorless IK's over the five pairs (solved alternately frame by frame, same
   run), and no frame is flagged.
+
+**Why no floor or stance-contact prior fixes the walk's toes** (sessions 10-11, main b9f1e6a; the
+walk's largest errors are its toes: left toe_end 101 mm, toe_base 63, right toe_end 76). In stance
+(ankle speed in the slowest third) the kimono walk's toe_end sits 27-34 mm above the floor against
+64-72 mm in the suit walk: the second performance puts the foot down flatter, a style the suit
+take never shows, so a floor taken from the suit take sits *below* those toes and is inactive, and
+a contact prior at the suit's stance height would hold them up where they are not. The error is
+mostly horizontal, not vertical: the left toe_end in stance 77.7 mm horizontal against 37.4 mm
+vertical, i.e. the foot's yaw (turned in), which no height prior sees; the stance error of the
+left and right toe_end is 65 and 77 mm. Nothing visible (the ankle is the only measured foot
+joint) constrains a foot's yaw about the shank.
 """
 
 from __future__ import annotations
