@@ -283,6 +283,38 @@ def test_fill_sigma_sees_a_neighbouring_gap_as_the_real_fill_does():
     assert gap_surround(clean, 100, 130) == ((), ())
 
 
+def test_the_cross_validation_sees_the_take_end_the_real_gap_sees():
+    """A 9-frame gap of uniform circular motion ending one frame before the take does (8 measured
+    samples before it, 1 after): its cubic spline extrapolates from the one sample, far worse than
+    a spline through eight on each side. With the gap's reach (:func:`gap_reach`: 1 row after),
+    every artificial gap sees the same (all rows beyond one after it hidden), and its σ is exactly
+    the real fill's error at every position (a time shift is a rotation); without it the
+    cross-validation sees a full context and its σ is too small (about half). The same at the
+    take's start; a gap with full context on both sides has no reach."""
+    from wasou_ik.gap_filling import best_fill, gap_reach
+
+    x = _circle(400)
+    g = np.array(x)
+    g[390:399] = np.nan
+    ok = np.isfinite(g).all(axis=1)
+    assert gap_reach(ok, 390, 399) == (None, 1)
+    err = np.linalg.norm(spline_fill(g, 390, 399) - x[390:399], axis=1)
+    sig = fill_sigma_mm(g, ok, 9, spline_fill, reach=(None, 1))
+    np.testing.assert_allclose(sig, err, rtol=1e-6, atol=1e-9)
+    full = fill_sigma_mm(g, ok, 9, spline_fill)
+    assert full.max() < 0.6 * err.max()
+    h = np.array(x)
+    h[1:12] = np.nan  # one measured row before it
+    ok_h = np.isfinite(h).all(axis=1)
+    err_h = np.linalg.norm(spline_fill(h, 1, 12) - x[1:12], axis=1)
+    assert gap_reach(ok_h, 1, 12) == (1, None)
+    np.testing.assert_allclose(fill_sigma_mm(h, ok_h, 11, spline_fill, reach=(1, None)), err_h, rtol=1e-6, atol=1e-9)
+    assert gap_reach(ok, 100, 130) == (None, None)
+    assert gap_reach(np.ones(400, bool), 50, 60) == (None, None)
+    chosen = best_fill(g, ok, 9, reach=(None, 1))  # every candidate of the choice is cross-validated so
+    np.testing.assert_allclose(chosen.sigma_of("cubic"), err, rtol=1e-6, atol=1e-9)
+
+
 
 def test_loo_blend_finds_the_weight_that_cancels_two_opposite_errors():
     """Residuals r_a = 2 v_p and r_b = −v_p on every artificial gap (v_p random): the blend

@@ -46,7 +46,9 @@ IK reports them (status ``filled``).
 cross-validated on the same take (:func:`fill_sigma_mm`): for a gap of length ``L`` of joint
 ``j`` filled by method ``M``, up to ``CV_PLACEMENTS`` artificial gaps of the same length are cut
 into the joint's *measured* stretches of the take (evenly spread over every possible place,
-each with the fill's full context of measured samples on both sides),
+each with the fill's full context of measured samples on both sides; where the real gap has
+another gap or the take's start or end within its fill's reach, the same samples are hidden
+around each artificial gap, :func:`gap_surround`, :func:`gap_reach`),
 filled by ``M`` exactly as the real gap was, and compared with the samples they hid:
 
 .. math::
@@ -144,7 +146,15 @@ measured (usually fewer than :data:`CV_MIN_PLACEMENTS` for a long gap), and a ca
 falls back to the spline where the subset is missing is cross-validated as the spline. A wider
 interpolant context (the gap's length, or half of it, instead of :data:`SPLINE_CONTEXT`) moves the
 head's σ and fills by < 0.1 mm (Akima is local; the not-a-knot spline's far knots decay). The code
-is on branch ``gaps11-cross-exp`` (behind environment switches, not for landing).
+is on branch ``gaps11-cross-exp`` (behind environment switches, not for landing). Landed: the
+cross-validation sees the take's start or end where the real gap does (:func:`gap_reach`, the
+``reach`` of :func:`cv_residuals`): the dribble's right-ankle gap at frames 249-263 of seed 3
+(eight measured samples before it, one after) had a σ of 15 mm cross-validated with eight on
+each side and was 82 mm off (cubic); seen as it is, 0.81 Akima + 0.19 cubic, 35 mm off at σ 25
+(the seed's z 2.74 → 1.53). ``bench_gaps`` per seed, only these moved: dribble 3 +30.7 → +29.3 %,
+sword 1 +7.6 → +7.7, sword 4 +6.2 → +6.0, slow walk 0 +9.4 → +9.6, 3 +1.7 → +1.5, 4 +14.5 → +14.4;
+medians unchanged (walk +2.3, sword +3.9, dance +7.9, dribble +12.9, slow walk +11.1), mean rise
+over the 25 runs 8.89 → 8.83 %.
 """
 
 from __future__ import annotations
@@ -381,10 +391,12 @@ FillFn = Callable[[np.ndarray, int, int], np.ndarray]
 def fill_sigma_mm(x: np.ndarray, measured: np.ndarray, length: int, fill: FillFn,
                   placements: int = CV_PLACEMENTS, min_placements: int = CV_MIN_PLACEMENTS,
                   context: int = SPLINE_CONTEXT, edge: str = "",
-                  surround: tuple[tuple[bool, ...], tuple[bool, ...]] = ((), ())) -> np.ndarray:
+                  surround: tuple[tuple[bool, ...], tuple[bool, ...]] = ((), ()),
+                  reach: tuple[int | None, int | None] = (None, None)) -> np.ndarray:
     """``(length,)`` cross-validated σ (mm) of ``fill`` on a gap of ``length`` frames (module docstring):
     :func:`cv_sigma` of :func:`cv_residuals` (same arguments)."""
-    res, symmetric = cv_residuals(x, measured, length, fill, placements, min_placements, context, edge, surround)
+    res, symmetric = cv_residuals(x, measured, length, fill, placements, min_placements, context, edge, surround,
+                                  reach)
     return cv_sigma(res, symmetric, min_placements, length)
 
 
@@ -408,7 +420,8 @@ def cv_sigma(residuals: np.ndarray, symmetric: bool = True, min_placements: int 
 def cv_residuals(x: np.ndarray, measured: np.ndarray, length: int, fill: FillFn,
                  placements: int = CV_PLACEMENTS, min_placements: int = CV_MIN_PLACEMENTS,
                  context: int = SPLINE_CONTEXT, edge: str = "",
-                 surround: tuple[tuple[bool, ...], tuple[bool, ...]] = ((), ())) -> tuple[np.ndarray, bool]:
+                 surround: tuple[tuple[bool, ...], tuple[bool, ...]] = ((), ()),
+                 reach: tuple[int | None, int | None] = (None, None)) -> tuple[np.ndarray, bool]:
     """``(P, length, 3)`` residuals ``fill − truth`` (mm) of ``fill`` on the ``P`` artificial gaps of
     ``length`` frames of the cross-validation (module docstring; a row of NaN where the fill
     failed or left samples missing); ``(0, length, 3)`` when fewer than ``min_placements`` places fit.
@@ -429,6 +442,12 @@ def cv_residuals(x: np.ndarray, measured: np.ndarray, length: int, fill: FillFn,
     row just after), when another gap lies within its fill's context (:func:`gap_surround`):
     the artificial gaps are placed where that whole reach is measured and the same samples are
     hidden around each, so that its fill sees what the real one saw (σ then not symmetric).
+    ``reach``: how many rows the real gap has before it (after it) up to the farthest measured
+    one, where the take's start (end) leaves it fewer than ``context`` measured samples on that
+    side (:func:`gap_reach`; ``None`` = a full context): every row farther than that from the
+    artificial gap is hidden too, so that its fill sees the take end where the real one does
+    (an interpolant through eight samples before a gap and one after it is not the one through
+    eight and eight; σ then not symmetric). ``edge`` is the case of no row at all.
     """
     miss_b, miss_a = (np.asarray(v, bool) for v in surround)
     x = np.asarray(x, float)
@@ -461,7 +480,8 @@ def cv_residuals(x: np.ndarray, measured: np.ndarray, length: int, fill: FillFn,
         before = np.cumsum(m)
         starts = starts[(starts > 0) & (starts + length < n)]
         starts = starts[(before[starts - 1] > 0) & (before[-1] - before[starts + length - 1] > 0)]
-    symmetric = not (edge or miss_b.any() or miss_a.any())
+    cut_b, cut_a = reach
+    symmetric = not (edge or miss_b.any() or miss_a.any() or cut_b is not None or cut_a is not None)
     if len(starts) < min_placements:
         return out, symmetric
     pick = starts[np.unique(np.linspace(0, len(starts) - 1, min(placements, len(starts))).round().astype(int))]
@@ -476,6 +496,10 @@ def cv_residuals(x: np.ndarray, measured: np.ndarray, length: int, fill: FillFn,
         if miss_b.any() or miss_a.any():
             xx[s0 - lo + np.flatnonzero(miss_b)] = np.nan
             xx[s0 + length + np.flatnonzero(miss_a)] = np.nan
+        if cut_b is not None:
+            xx[:max(0, s0 - cut_b)] = np.nan
+        if cut_a is not None:
+            xx[s0 + length + cut_a:] = np.nan
         try:
             got = fill(xx, int(s0), int(s0) + length)
         except ValueError:
@@ -495,6 +519,17 @@ def gap_surround(ok: np.ndarray, start: int, stop: int,
     b = tuple(bool(v) for v in ~ok[before[0]:start])
     a = tuple(bool(v) for v in ~ok[stop:after[-1] + 1])
     return ((), ()) if not (any(b) or any(a)) else (b, a)
+
+
+def gap_reach(ok: np.ndarray, start: int, stop: int,
+              context: int = SPLINE_CONTEXT) -> tuple[int | None, int | None]:
+    """The rows the fill of the interior gap ``start:stop`` can see before it and after it, up to
+    the farthest measured one, on a side where the take's start (end) leaves fewer than
+    ``context`` measured rows; ``None`` on a side with a full context (the usual case). The
+    ``reach`` of :func:`cv_residuals`."""
+    before, after = _context_rows(ok, start, stop, context)
+    return (start - int(before[0]) if len(before) < context else None,
+            int(after[-1]) + 1 - stop if len(after) < context else None)
 
 
 def _pattern(donor: np.ndarray) -> FillFn:
@@ -736,7 +771,7 @@ def loo_blend(r_a: np.ndarray, r_b: np.ndarray) -> tuple[float, np.ndarray]:
 def best_fill(x: np.ndarray, measured: np.ndarray, length: int, donor: np.ndarray | None = None,
               others: dict[str, FillFn] | None = None, edge: str = "",
               surround: tuple[tuple[bool, ...], tuple[bool, ...]] = ((), ()),
-              blend: bool = True) -> FillChoice:
+              blend: bool = True, reach: tuple[int | None, int | None] = (None, None)) -> FillChoice:
     """The fill of a gap of ``length`` frames with the smallest cross-validated mean square error
     (module docstring): each of :data:`INTERPOLANTS` (interior gaps), the pattern fill given the
     joint's ``donor`` ``(F, 3)`` (``"pattern"``), and ``others`` (e.g. the window fill of
@@ -748,7 +783,8 @@ def best_fill(x: np.ndarray, measured: np.ndarray, length: int, donor: np.ndarra
     the best single fill only when its leave-one-out mean square error is smaller. ``edge``
     (``"start"`` / ``"end"``): a gap at that end of the take, which only the fills that copy
     motion can fill, cross-validated as such; ``surround``: the real gap's neighbouring missing
-    samples (:func:`fill_sigma_mm`). With no candidate cross-validated: the cubic spline (interior)
+    samples (:func:`fill_sigma_mm`); ``reach``: the rows it sees up to a near end of the take
+    (:func:`gap_reach`). With no candidate cross-validated: the cubic spline (interior)
     or nothing (``""``, at an edge), σ = NaN."""
     cands: dict[str, FillFn] = {} if edge else dict(INTERPOLANTS)
     if donor is not None:
@@ -759,7 +795,7 @@ def best_fill(x: np.ndarray, measured: np.ndarray, length: int, donor: np.ndarra
     symmetric = True
     best: tuple[float, str, np.ndarray] | None = None
     for kind, fn in cands.items():
-        r, symmetric = cv_residuals(x, measured, length, fn, edge=edge, surround=surround)
+        r, symmetric = cv_residuals(x, measured, length, fn, edge=edge, surround=surround, reach=reach)
         sig = cv_sigma(r, symmetric, length=length)
         res[kind], sigs[kind] = r, sig
         if np.isfinite(sig).all() and (best is None or float(np.mean(sig**2)) < best[0]):
@@ -853,9 +889,11 @@ def fill_gaps(take: Take, joints: tuple[str, ...], limits: GapLimits, donor: np.
             d_v = None if donor is None or broken else donor[:, v]
             if interior and n <= limits.spline_max_frames:  # the best of the interpolants (and the pattern)
                 around = gap_surround(ok, start, stop)  # another gap within reach: the CV sees it too
-                if (SPLINE, n, around, d_v is None) not in cv:
-                    cv[SPLINE, n, around, d_v is None] = best_fill(x, measured, n, d_v, others, surround=around)
-                choice = cv[SPLINE, n, around, d_v is None]
+                near = gap_reach(ok, start, stop)  # the take's end within reach: the CV sees it too
+                if (SPLINE, n, around, near, d_v is None) not in cv:
+                    cv[SPLINE, n, around, near, d_v is None] = best_fill(x, measured, n, d_v, others, surround=around,
+                                                                          reach=near)
+                choice = cv[SPLINE, n, around, near, d_v is None]
             elif not interior and n <= limits.spline_max_frames and (others or d_v is not None):
                 side = "start" if start == 0 else "end"  # the copied-motion fills, cross-validated at this end
                 if (side, n, d_v is None) not in cv:
