@@ -154,7 +154,14 @@ each side and was 82 mm off (cubic); seen as it is, 0.81 Akima + 0.19 cubic, 35 
 (the seed's z 2.74 → 1.53). ``bench_gaps`` per seed, only these moved: dribble 3 +30.7 → +29.3 %,
 sword 1 +7.6 → +7.7, sword 4 +6.2 → +6.0, slow walk 0 +9.4 → +9.6, 3 +1.7 → +1.5, 4 +14.5 → +14.4;
 medians unchanged (walk +2.3, sword +3.9, dance +7.9, dribble +12.9, slow walk +11.1), mean rise
-over the 25 runs 8.89 → 8.83 %.
+over the 25 runs 8.89 → 8.83 %. Also measured on the head's gaps and not landed (dribble and slow
+walk, seeds 0-4): the matched suit head in the take's space (the matching's rigid map, blended to
+the edges as :func:`pattern_fill`, cross-validated) has a σ of 37-58 mm on the ≥ 40-frame gaps
+against Akima's 30-44 (slow walk seed 0: 39 against 40) and is up to 234 mm off (dribble seed 3,
+frames 13-66); the convex blend of all five single fills (four interpolants and the window fill)
+with weights fitted on the artificial gaps (leave-one-out σ, as :func:`loo_blend` for two) is
+within −0.8 / +0.4 mm of the chosen fill's σ on all eleven ≥ 15-frame head gaps, its real errors
+no better (dribble seed 2, frames 63-112: 41 mm against 27).
 """
 
 from __future__ import annotations
