@@ -165,3 +165,17 @@ def test_run_result_summary_is_typed_and_as_dict_is_summary_json(demo_run):
     import pickle
 
     assert pickle.loads(pickle.dumps(s)).as_dict() == doc  # travels to worker processes and back
+
+
+def test_the_default_demo_keeps_every_frame_within_d(tmp_path):
+    """``wasou-ik demo`` as a newcomer runs it (seed 0, 4 s): frame 57's predictor point is the
+    unbounded optimum, 15.3 mm off one target, and IPOPT's restoration failed from it and from the
+    predictor run from the reference; the retry from the reference itself solves it within d
+    (:class:`wasou_ik.ik.per_frame.FrameSolver`, step 5). Without that retry: 1 infeasible frame."""
+    s = run_take(demo_config(tmp_path / "out", seed=0)).summary.as_dict()
+    assert s["ik"]["frames"] == 251
+    assert s["ik"]["infeasible_frames"] == 0 and s["ik"]["visible_within_d_fraction"] == 1.0
+    # the known answer of this seed: the hidden joints 0.64x the copy baseline (22.958 / 35.67 mm)
+    gt = s["ground_truth"]
+    assert gt["occluded_mpjpe_mm"] == pytest.approx(22.958, abs=0.05)
+    assert gt["copy_baseline"]["occluded_mpjpe_mm"] == pytest.approx(35.67, abs=0.01)

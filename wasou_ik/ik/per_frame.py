@@ -158,9 +158,15 @@ class FrameSolver:
     conditions are those of the box-constrained least squares): no IPOPT call, status
     ``ipopt_status = "predictor"``, ``iterations = 0``; (3) otherwise IPOPT on the full NLP with
     the hard bound, exact Hessian, small initial barrier, from the predictor's point; (4) if the
-    returned point violates the bound: a longer predictor run from the reference and IPOPT again;
-    (5) if still violated: IPOPT without the bound from the best point, flagged ``infeasible``
-    (``solver_failed`` if that fails too). The bound is always checked on the returned point.
+    returned point violates the bound: a longer predictor run from the reference and IPOPT again
+    (``retry:``); (5) if still violated, IPOPT from the reference itself (``retry_ref:``): where
+    the bound is active the predictor's point is the unbounded optimum, and a predictor run from
+    the reference often ends at that same point, so both IPOPT runs start where the bound is
+    violated (the demo, ``wasou-ik demo --seed 0``, frame 57: the predictor's point 15.3 mm off
+    one target against d = 5, IPOPT's restoration phase failed from it twice, while from the
+    reference it solved the frame within d in 15 iterations); (6) if still violated: IPOPT
+    without the bound from the best point, flagged ``infeasible`` (``solver_failed`` if that fails
+    too). The bound is always checked on the returned point.
 
     ``weights`` are the posture term's (:meth:`PostureWeights.for_rig` for the rig's own).
 
@@ -317,11 +323,15 @@ class FrameSolver:
         status = OK if present.all() else PARTIAL
         if status == OK and filled is not None and np.any(np.asarray(filled, bool) & present):
             status = FILLED
-        if not within(err):
-            start2, _ = self.predict(self.reference_x(q_ref), p, iterations=RETRY_LM_ITERATIONS)
+        for retry in ("retry", "retry_ref"):  # two more starts before the frame is called infeasible
+            if within(err):
+                break
+            start2 = self.reference_x(q_ref)
+            if retry == "retry":
+                start2, _ = self.predict(start2, p, iterations=RETRY_LM_ITERATIONS)
             x2, st2, err2 = self._run(self.solver, start2, p, ubg)
             iters += int(st2.get("iter_count", 0))
-            statuses.append("retry:" + str(st2.get("return_status", "")))
+            statuses.append(retry + ":" + str(st2.get("return_status", "")))
             if within(err2) or np.nanmax(err2[bounded]) < np.nanmax(err[bounded]):
                 x, st, err = x2, st2, err2
         if not within(err):
