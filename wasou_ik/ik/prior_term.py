@@ -102,6 +102,42 @@ the dance's +7.5 → +7.1, the walk's +2.2 → +2.3 (README, gaps section); an
 offset free on every frame with a filled head (``γ = ∞``) +8.8 / +9.9 / +16.1 / +2.0 / +13.6 on the
 slow walk and +20.7 / +5.5 / +6.2 / +29.0 / +19.2 on the dribble.
 
+Measured in session 12 and not landed (``bench_gaps``, rise in %, seeds 0-4; main: walk +0.9 / +5.8
+/ +2.35 / +2.3 / +1.6, sword +2.5 / +7.9 / +3.7 / +2.3 / +6.1, dance +21.1 / +4.8 / +25.4 / +8.0 /
++4.4, dribble +21.6 / +3.1 / +5.4 / +29.3 / +12.95, slow walk +9.6 / +11.1 / +17.3 / +1.5 / +14.4):
+
+* *the pose model re-anchored at the IK's own head*: on the frames whose head is filled, solve,
+  re-predict with the solved head in place of the fill (still conditioned on with the fill's σ),
+  solve again and take those frames from the second solve (every other frame kept): walk +0.9 /
+  +5.8 / +2.3 / +2.3 / +1.6 (median +2.3), sword +2.5 / +7.9 / +3.7 / +2.3 / +6.1 (+3.7), dance
+  +14.6 / +4.8 / +25.4 / +8.0 / +5.2 (+8.0), dribble +21.2 / +3.1 / +5.4 / +28.0 / +13.02 (+13.0
+  against +12.95), slow walk +9.2 / +9.2 / +16.1 / +1.2 / +14.0 (+9.2 against +11.1), the IK run
+  twice on a take with a filled head.
+  The dribble's median seed (4) does not move: its rise sits on 29 frames where the head, the
+  right wrist (81 mm off) and the left ankle are filled at once (excess 15-35 mm on every hidden
+  joint, the measured left wrist's arm included: the whole body shifted, with only the left
+  wrist and right ankle measured), and there no estimate of the head differs (the fill 20.7 mm
+  off, the IK's head 19.8, the conditioning's posterior head 20.8). A second round moves every
+  seed < 0.1; the solved head as a measurement (σ 0) in the re-prediction: slow walk seeds 1 / 2 /
+  4 +13.5 / +19.8 / +13.4; every filled input re-anchored at the IK's joint: dribble seeds 0 / 3 /
+  4 +21.3 / +27.8 / +14.2, slow walk 1 / 2 / 4 +9.3 / +16.4 / +13.7. The code is on branch
+  ``head12-reanchor`` (:meth:`PosePrior.reanchored`, not for landing as it is).
+* *the conditioning's posterior head as the IK's head target*: the filled head moved by the
+  head's block of ``ê`` (:func:`.pose_model.condition_on_estimates`) is nearer the truth than the
+  fill (mean 3-D error on the filled frames, slow walk seeds 1 / 2 / 4: 25.1 / 20.6 / 16.3 →
+  20.7 / 13.8 / 8.9 mm, dribble 0 / 3 / 4: 42.3 / 53.4 / 20.7 → 35.3 / 38.7 / 20.8; its σ,
+  10.9-20.5 mm, is over-confident by up to 1.9 ×) and than the IK's solved head (slow walk 2 / 4:
+  15.8 / 11.1, dribble 0 / 3 / 4: 37.7 / 43.4 / 19.8), but as the target (with the fill's σ) the
+  slow walk 1 / 2 / 4 rise +12.7 / +16.8 / +11.8 and the dribble 0 / 3 / 4 +20.8 / +27.5 / +13.0
+  (with its own σ: +13.0 / +16.9 / +12.6, +21.0 / +27.7 / +13.1; with the re-anchoring as well:
+  +10.7 / +15.4 / +11.3, +19.9 / +27.3 / +13.7).
+
+The dance's seeds 0 and 4 move +21.1 → +14.6 and +4.4 → +5.2 with the re-anchoring, and seed 0
+re-predicted over every frame (the lags' neighbours of the filled frames changed too) gives +14.6
+re-solved over the whole take but +21.1 with the filled-head frames alone taken from the re-solve:
+a few points of the dance's rise are the per-frame solver's warm-start path (a frame started
+elsewhere ends in another minimum), not the fills.
+
 **Output uncertainty.** The reconstructed hidden joint's σ is the product-of-Gaussians fusion of
 the two priors *as the objective weighs them*: the pose model enters ``Q`` with the scale
 ``τ σ^{pm}_h(n)``, so
