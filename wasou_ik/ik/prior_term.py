@@ -102,16 +102,17 @@ the dance's +7.5 → +7.1, the walk's +2.2 → +2.3 (README, gaps section); an
 offset free on every frame with a filled head (``γ = ∞``) +8.8 / +9.9 / +16.1 / +2.0 / +13.6 on the
 slow walk and +20.7 / +5.5 / +6.2 / +29.0 / +19.2 on the dribble.
 
-Measured in session 12 and not landed (``bench_gaps``, rise in %, seeds 0-4; main: walk +0.9 / +5.8
-/ +2.35 / +2.3 / +1.6, sword +2.5 / +7.9 / +3.7 / +2.3 / +6.1, dance +21.1 / +4.8 / +25.4 / +8.0 /
-+4.4, dribble +21.6 / +3.1 / +5.4 / +29.3 / +12.95, slow walk +9.6 / +11.1 / +17.3 / +1.5 / +14.4):
+Measured in session 11 and not landed (``bench_gaps``, rise in %, seeds 0-4; main b3fbdb3: walk
++0.9 / +5.8 / +2.4 / +2.3 / +1.6, sword +2.6 / +7.7 / +3.9 / +2.3 / +6.0, dance +14.6 / +5.0 / +25.5
+/ +7.9 / +6.0, dribble +21.6 / +3.1 / +5.4 / +29.3 / +12.9, slow walk +9.6 / +11.1 / +17.3 / +1.5 /
++14.4):
 
 * *the pose model re-anchored at the IK's own head*: on the frames whose head is filled, solve,
   re-predict with the solved head in place of the fill (still conditioned on with the fill's σ),
   solve again and take those frames from the second solve (every other frame kept): walk +0.9 /
   +5.8 / +2.3 / +2.3 / +1.6 (median +2.3), sword +2.5 / +7.9 / +3.7 / +2.3 / +6.1 (+3.7), dance
   +14.6 / +4.8 / +25.4 / +8.0 / +5.2 (+8.0), dribble +21.2 / +3.1 / +5.4 / +28.0 / +13.02 (+13.0
-  against +12.95), slow walk +9.2 / +9.2 / +16.1 / +1.2 / +14.0 (+9.2 against +11.1), the IK run
+  against +12.9), slow walk +9.2 / +9.2 / +16.1 / +1.2 / +14.0 (+9.2 against +11.1), the IK run
   twice on a take with a filled head.
   The dribble's median seed (4) does not move: its rise sits on 29 frames where the head, the
   right wrist (81 mm off) and the left ankle are filled at once (excess 15-35 mm on every hidden
@@ -132,11 +133,12 @@ Measured in session 12 and not landed (``bench_gaps``, rise in %, seeds 0-4; mai
   (with its own σ: +13.0 / +16.9 / +12.6, +21.0 / +27.7 / +13.1; with the re-anchoring as well:
   +10.7 / +15.4 / +11.3, +19.9 / +27.3 / +13.7).
 
-The dance's seeds 0 and 4 move +21.1 → +14.6 and +4.4 → +5.2 with the re-anchoring, and seed 0
-re-predicted over every frame (the lags' neighbours of the filled frames changed too) gives +14.6
-re-solved over the whole take but +21.1 with the filled-head frames alone taken from the re-solve:
-a few points of the dance's rise are the per-frame solver's warm-start path (a frame started
-elsewhere ends in another minimum), not the fills.
+The experiment's own baseline (its branch with the re-anchoring off) gave dance seeds 0 / 4 +21.1 /
++4.4 where main gives +14.6 / +6.0 (main reproduced twice), and seed 0 re-predicted over every frame
+(the lags' neighbours of the filled frames changed too) gave +14.6 re-solved over the whole take but
++21.1 with the filled-head frames alone taken from the re-solve: a few points of the dance's rise are
+the per-frame solver's warm-start path (a frame started elsewhere ends in another minimum), not the
+fills.
 
 **Output uncertainty.** The reconstructed hidden joint's σ is the product-of-Gaussians fusion of
 the two priors *as the objective weighs them*: the pose model enters ``Q`` with the scale
