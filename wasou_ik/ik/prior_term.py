@@ -281,11 +281,17 @@ class PosePrior:
         return fused_sigma_mm(self.sigma_mm, self.misfit_mm, kappa, self.take_tau(tau0))
 
 
+def typical_misfit_mm(misfit_mm: np.ndarray) -> float:
+    """``\\overline{σ^{mp}}``: the take's median matched-pose misfit (mm), NaN where no frame has one."""
+    mis = np.asarray(misfit_mm, float)
+    return float(np.nanmedian(mis)) if np.isfinite(mis).any() else float("nan")
+
+
 def relative_misfit(misfit_mm: np.ndarray) -> np.ndarray:
     """``(K,)`` ``σ^{mp}(n) / \\overline{σ^{mp}}``: each frame's matched-pose misfit over its median over
     the take (module docstring); 1 where the misfit is missing or the median is not positive."""
     mis = np.asarray(misfit_mm, float)
-    typical = float(np.nanmedian(mis)) if np.isfinite(mis).any() else float("nan")
+    typical = typical_misfit_mm(mis)
     return np.where(np.isfinite(mis) & (typical > 0), mis / typical, 1.0)
 
 
@@ -317,8 +323,7 @@ def matched_sigma_mm(misfit_mm: np.ndarray, kappa: float = MATCH_SIGMA_PER_MM) -
     the frame's visible-limb misfit and, in quadrature, the take's median misfit); NaN where the
     frame's misfit is missing (the median alone where the take has no misfit at all is NaN too)."""
     mis = np.asarray(misfit_mm, float)
-    typical = float(np.nanmedian(mis)) if np.isfinite(mis).any() else float("nan")
-    return float(kappa) * np.sqrt(mis**2 + typical**2)
+    return float(kappa) * np.sqrt(mis**2 + typical_misfit_mm(mis) ** 2)
 
 
 def fused_sigma_mm(sigma_pm_mm: np.ndarray, misfit_mm: np.ndarray, kappa: float = MATCH_SIGMA_PER_MM,
