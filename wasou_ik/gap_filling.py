@@ -605,9 +605,8 @@ class FillChoice:
         a larger disagreement means that at least one of the two is off beyond what the
         cross-validation says of it (e.g. a copied motion across a break of the time map): the
         fitted weight no longer applies, and the gap takes ``kind`` alone."""
-        d = np.asarray(fill_a, float) - np.asarray(fill_b, float)
-        ok = np.isfinite(d).all(axis=1)
-        return bool(ok.any()) and float(np.mean(np.sum(d[ok] ** 2, axis=1))) <= self.max_disagreement * (1 + 1e-9)
+        dist = rms_distance_mm(fill_a, fill_b)
+        return bool(np.isfinite(dist)) and dist**2 <= self.max_disagreement * (1 + 1e-9)
 
     @property
     def label(self) -> str:
@@ -690,12 +689,11 @@ def doubted_sigma(fill: np.ndarray, check: np.ndarray, sigma: np.ndarray,
     that bound (its shape along the gap kept; a σ of 0 becomes the bound throughout), so the IK
     and the pose model hold the fill as loosely as the disagreement says. Unchanged (factor 1)
     when the two agree within ``σ̄ + e_c``, or where either is undefined."""
-    d = np.asarray(fill, float) - np.asarray(check, float)
-    ok = np.isfinite(d).all(axis=1)
+    dist = rms_distance_mm(fill, check)
     sg = np.asarray(sigma, float)
-    if not ok.any() or not np.isfinite(sg).all() or not np.isfinite(check_worst_mm):
+    if not np.isfinite(dist) or not np.isfinite(sg).all() or not np.isfinite(check_worst_mm):
         return sg, 1.0
-    bound = float(np.sqrt(np.mean(np.sum(d[ok] ** 2, axis=1)))) - float(check_worst_mm)
+    bound = dist - float(check_worst_mm)
     s_bar = float(np.sqrt(np.mean(sg**2)))
     if bound <= s_bar:
         return sg, 1.0
