@@ -124,3 +124,50 @@ def test_shift_variance_is_scaled_like_the_prior():
     np.testing.assert_allclose(prior.shift_vars(4.0), prior_shift_var(v, mis, tau=2.0))  # τ = τ_0 / √r
     assert PosePrior(model=None, mean_mm=np.zeros((4, 1, 3)), sigma_mm=np.ones((4, 1)),
                      misfit_mm=mis).shift_vars() is None
+
+
+def test_reanchored_prior_is_predicted_from_the_iks_head_on_filled_head_frames_only():
+    """Known answers on the linear synthetic actor of test_ik_pose_model (hidden joints exactly
+    linear in the body frame): the head filled 80 mm off on frames 10-29 with σ 5 mm; re-anchored
+    at the true head those frames' hidden joints are the truth within the input σ (the relation is
+    exact), at the fill itself the prior is unchanged to the bit (a fixed point), every frame with a
+    measured head keeps its prediction to the bit, and a take without a filled head is returned as is."""
+    from test_ik_pose_model import HIDDEN, JOINTS, VISIBLE, _actor, _relation
+    from wasou_ik.ik.pose_model import PoseModelSettings, fit_pose_model
+    from wasou_ik.ik.prior_term import model_inputs
+
+    rng = np.random.default_rng(8)
+    a, b = _relation(rng)
+    model = fit_pose_model(_actor(3000, rng, a, b), 60.0, JOINTS, VISIBLE, "head",
+                           PoseModelSettings(ridges=(1e-6,), lag_sets=((),)))
+    test = _actor(40, rng, a, b)
+    head = JOINTS.index("head")
+    filled = np.array(test)
+    filled[10:30, head] += np.array([40.0, -40.0, 56.6])
+    sigma_in = np.zeros((len(test), len(VISIBLE)))
+    sigma_in[10:30, VISIBLE.index("head")] = 5.0
+    pred = model.predict(filled, 60.0, sigma_in)
+    inputs = model_inputs(filled, JOINTS, model.hidden)
+    assert np.isnan(inputs[:, [JOINTS.index(h) for h in HIDDEN]]).all()  # the prior keeps no hidden joint
+    prior = PosePrior(model=model, mean_mm=pred.mean_mm, sigma_mm=pred.sigma_mm, misfit_mm=np.ones(len(test)),
+                      origin_var_mm2=pred.origin_var_mm2, inputs_mm=inputs, fps=60.0, input_sigma_mm=sigma_in)
+    np.testing.assert_array_equal(prior.filled_origin(), np.isin(np.arange(len(test)) // 10, (1, 2)))
+    truth = test[:, [JOINTS.index(h) for h in HIDDEN]]
+    before = np.linalg.norm(prior.mean_mm - truth, axis=2)
+    assert before[10:30].mean() > 40.0  # the filled head carries the hidden joints with it
+    again = prior.reanchored(test[:, head])
+    after = np.linalg.norm(again.mean_mm - truth, axis=2)
+    assert after[10:30].max() < 5.0 and after[10:30].mean() < 1.0  # within the input σ of the truth
+    keep = np.r_[0:10, 30:40]
+    np.testing.assert_array_equal(again.mean_mm[keep], prior.mean_mm[keep])
+    np.testing.assert_array_equal(again.sigma_mm[keep], prior.sigma_mm[keep])
+    assert again.disagreement == prior.disagreement
+    np.testing.assert_array_equal(again.misfit_mm, prior.misfit_mm)
+    same = prior.reanchored(filled[:, head])
+    np.testing.assert_array_equal(same.mean_mm, prior.mean_mm)
+    np.testing.assert_array_equal(same.origin_var_mm2, prior.origin_var_mm2)
+    measured = PosePrior(model=model, mean_mm=pred.mean_mm, sigma_mm=pred.sigma_mm, misfit_mm=np.ones(len(test)),
+                         inputs_mm=test, fps=60.0, input_sigma_mm=np.zeros_like(sigma_in))
+    assert not measured.filled_origin().any() and measured.reanchored(test[:, head]) is measured
+    bare = PosePrior(model=model, mean_mm=pred.mean_mm, sigma_mm=pred.sigma_mm, misfit_mm=np.ones(len(test)))
+    assert bare.reanchored(test[:, head]) is bare  # inputs not kept: nothing to re-predict

@@ -58,8 +58,9 @@ if TYPE_CHECKING:  # the step packages are imported lazily (fast CLI start)
 
 log = logging.getLogger(__name__)
 
-#: Progress callback: called with the number of items done so far.
-ProgressFn = Callable[[int], None]
+#: Progress callback: called with the number of items done so far, and with the new total as a
+#: second argument where the work grows (the re-anchored re-solve of :func:`reanchor`).
+ProgressFn = Callable[..., None]
 
 
 # ---------------------------------------------------------------------------------------- ground
@@ -441,7 +442,9 @@ def solve_ik(ik: IKInput, *, d_mm: float = 5.0, mode: str = "frame", weights: Po
     matched pose alone) at scale ``prior_tau`` (``τ_0``, default ``PRIOR_TAU``; the take runs at
     ``τ_0 / √r``, :meth:`~wasou_ik.ik.prior_term.PosePrior.take_tau`), and the reconstruction
     carries ``sigma_mm``: the fused σ of the hidden joints at that ``τ`` (``κ = match_sigma_per_mm``,
-    default ``MATCH_SIGMA_PER_MM``), 0 on the measured visible joints.
+    default ``MATCH_SIGMA_PER_MM``), 0 on the measured visible joints. On the frames whose head
+    (the pose model's origin) is a gap fill, the pose model is re-anchored at the first solve's
+    head and those frames are solved again (:func:`reanchor`).
     """
     from .ik.prior_term import MATCH_SIGMA_PER_MM, PRIOR_TAU
     from .ik.solver import make_solver
@@ -459,12 +462,53 @@ def solve_ik(ik: IKInput, *, d_mm: float = 5.0, mode: str = "frame", weights: Po
         return rec
     from dataclasses import replace
 
+    ik, rec = reanchor(ik, rec, solver, mode, d_mm, prior_tau, progress)
+
     kappa = MATCH_SIGMA_PER_MM if match_sigma_per_mm is None else float(match_sigma_per_mm)
     sigma = np.full(rec.positions.shape[:2], np.nan)
     sigma[:, [rig.index(j) for j in rig.hidden]] = ik.prior.fused_sigma_mm(kappa, float(tau))
     sigma[:, [rig.index(j) for j in rig.visible]] = np.where(np.isfinite(ik.targets_mm).all(axis=2), 0.0, np.nan)
     sigma[~np.isfinite(rec.positions).all(axis=2)] = np.nan
     return replace(rec, sigma_mm=sigma)
+
+
+def reanchor(ik: IKInput, rec: Reconstruction, solver, mode: str, d_mm: float, prior_tau: float | None,
+             progress: ProgressFn | None = None) -> tuple[IKInput, Reconstruction]:
+    """The pose model's origin at the IK's own head, on the frames whose head is a gap fill.
+
+    The pose model predicts the hidden joints from the head (its origin) and the limbs; where the
+    head is filled, the fill's error moves every prediction (:mod:`wasou_ik.ik.prior_term`). The
+    first solve places the head from the measured wrists and ankles through the skeleton and
+    both priors, ``X̂_head = X_head(x^{(1)})``; the prior is predicted again with ``X̂_head`` as
+    the origin (still conditioned on as an estimate with the fill's σ,
+    :meth:`~wasou_ik.ik.prior_term.PosePrior.reanchored`), and those frames are solved again,
+    each from its first solution (``start_q``); every other frame keeps its first solve. This is
+    one step of the fixed point ``X_head = X_head(x*(μ(X_head)))``: a second step moves the
+    ``bench_gaps`` rise by at most 0.2 points (module docstring of :mod:`.ik.prior_term`).
+
+    In trajectory mode, whose windows couple neighbouring frames, the whole take is solved again
+    with the re-anchored prior; COBYLA (the paper's objective, no prior term) is never re-solved.
+    In per-frame mode ``progress(done, total)`` counts the re-solved frames after the take's.
+    Returns the input with the re-anchored prior and the reconstruction; both unchanged on a take
+    without a filled head."""
+    from dataclasses import replace
+
+    rig = ik.rig
+    head = np.asarray(rec.positions[:, rig.index(rig.reference)], float)
+    prior = ik.prior.reanchored(head) if ik.prior is not None and mode != "cobyla" else None
+    if prior is None or prior is ik.prior:
+        return ik, rec
+    again_ik = replace(ik, prior=prior)
+    problem = ik_problem(again_ik, d_mm, prior=True, prior_tau=prior_tau)
+    n = rec.n_frames
+    if mode != "frame":
+        again = mark_doubtful(solver.reconstruct(problem), ik.doubtful)
+        return again_ik, replace(again, iterations=again.iterations + rec.iterations, seconds=again.seconds + rec.seconds)
+    rows = np.flatnonzero(prior.filled_origin() & np.isfinite(head).all(axis=1))
+    sub = replace(problem.subset(rows), start_q=np.asarray(rec.q)[rows])
+    solver.progress = None if progress is None else (lambda i: progress(n + i, n + len(rows)))
+    again = mark_doubtful(solver.reconstruct(sub), None if ik.doubtful is None else np.asarray(ik.doubtful)[rows])
+    return again_ik, rec.with_rows(rows, again)
 
 
 def ik_problem(ik: IKInput, d_mm: float = 5.0, *, prior: bool = True, prior_tau: float | None = None) -> IKProblem:

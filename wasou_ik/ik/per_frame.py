@@ -344,7 +344,8 @@ class FrameSolver:
                              ipopt_status=";".join(statuses), iterations=iters, x=x)
 
     def solve(self, problem: IKProblem) -> list[FrameSolution]:
-        """Every frame of ``problem`` in order, warm-started from the previous frame's solution."""
+        """Every frame of ``problem`` in order, warm-started from the previous frame's solution
+        (or from the row's :attr:`~.solution.IKProblem.start_q` where the problem gives one)."""
         out = list(self.frames(problem))
         n_inf = sum(r.status == INFEASIBLE for r in out)
         if n_inf:
@@ -361,7 +362,10 @@ class FrameSolver:
             x0 = None
             # a previous pose outside the new reference's δ box would be clipped into another pose
             # (module docstring, "Start point"): start from the reference, as after a gap
-            if self.warm_start and prev_q is not None and self.model.in_chart(prev_q, problem.q_ref[i]):
+            start = problem.start_at(i)
+            if start is not None and self.model.in_chart(start, problem.q_ref[i]):
+                x0 = self.model.x_from_q(start, problem.q_ref[i])  # a re-solve: from the frame's first solution
+            elif self.warm_start and prev_q is not None and self.model.in_chart(prev_q, problem.q_ref[i]):
                 x0 = self.model.x_from_q(prev_q, problem.q_ref[i])
             t0 = time.perf_counter()
             r = self.solve_frame(problem.q_ref[i], problem.x_ref_mm[i], problem.targets_mm[i], problem.d_mm, x0,

@@ -102,43 +102,50 @@ the dance's +7.5 → +7.1, the walk's +2.2 → +2.3 (README, gaps section); an
 offset free on every frame with a filled head (``γ = ∞``) +8.8 / +9.9 / +16.1 / +2.0 / +13.6 on the
 slow walk and +20.7 / +5.5 / +6.2 / +29.0 / +19.2 on the dribble.
 
-Measured in session 11 and not landed (``bench_gaps``, rise in %, seeds 0-4; main b3fbdb3: walk
-+0.9 / +5.8 / +2.4 / +2.3 / +1.6, sword +2.6 / +7.7 / +3.9 / +2.3 / +6.0, dance +14.6 / +5.0 / +25.5
-/ +7.9 / +6.0, dribble +21.6 / +3.1 / +5.4 / +29.3 / +12.9, slow walk +9.6 / +11.1 / +17.3 / +1.5 /
-+14.4):
+**Re-anchoring at the IK's own head** (:func:`wasou_ik.steps.reanchor`, session 12). The shared
+offset lets the means move with what is left of the filled head's error, but the prediction itself
+(the body frame, the features, the origin) is still made at the fill. The IK's solve places the head
+from the measured wrists and ankles through the skeleton and both priors; on the frames whose head
+is filled the prior is predicted again with that solved head ``X̂_head = X_head(x^{(1)})`` as the
+head input (still conditioned on as an estimate with the fill's σ, :meth:`PosePrior.reanchored`), and
+those frames alone are solved again, each from its first solution; every other frame keeps its
+first solve to the bit (a take without a filled head is not touched: ``evaluate`` on the five shared
+pairs is bit-identical). It is one step of the fixed point ``X_head = X_head(x^*(μ(X_head)))``: a
+second step moves every seed of ``bench_gaps`` on the slow walk and the dribble by at most 0.2
+points (slow walk seeds 0 / 1 +9.2 / +9.2 → +9.1 / +9.0 %, the medians +9.2 → +9.1 and +13.0 → +13.0). Measured (``bench_gaps``, rise in
+%, seeds 0-4, main 2250d3c → this): walk +0.9 / +5.8 / +2.4 / +2.3 / +1.6 → +0.9 / +5.8 / +2.3 / +2.3
+/ +1.6 (median +2.3), sword +2.6 / +7.7 / +3.9 / +2.3 / +6.0 → +2.5 / +7.9 / +3.7 / +2.3 / +6.1 (+3.9 →
++3.7), dance +14.6 / +5.0 / +25.5 / +7.9 / +6.0 → +14.6 / +4.9 / +25.4 / +8.0 / +5.8 (+7.9 → +8.0),
+dribble +21.6 / +3.1 / +5.4 / +29.3 / +12.9 → +21.2 / +3.1 / +5.4 / +28.0 / +13.0 (+12.9 → +13.0), slow
+walk +9.6 / +11.1 / +17.3 / +1.5 / +14.4 → +9.2 / +9.2 / +16.1 / +1.2 / +14.0 (+11.1 → +9.2). On seeds
+5-19 as well the slow walk gains on 14 of 15 seeds (0.1-4.3 points; seed 11 +7.9 → +8.0): median over
+seeds 0-19 +10.7 → +9.75 %; the dribble is flat (seeds 0-19 median +15.8 → +15.8 %, within ±0.7 on every
+seed). Not a gain on every gap: the slow walk with its head missing on frames 0-44 and the left wrist
+and ankle on 28-57 and 45-89 has the first solve's head 18.9 mm off against the fill's 16.3, and those
+frames lose 1.2 mm (``tests/test_ik_resolve.py``). The cost is one more solve of the filled-head
+frames (a fifth of the frames of a ``bench_gaps`` take).
+Tried in session 11 with it and not adopted: the solved head as a measurement (σ 0) in the
+re-prediction, slow walk seeds 1 / 2 / 4 +13.5 / +19.8 / +13.4; every filled input re-anchored at
+the IK's joint, dribble seeds 0 / 3 / 4 +21.3 / +27.8 / +14.2, slow walk 1 / 2 / 4 +9.3 / +16.4 /
++13.7; the filled-head frames taken from a re-solve of the whole take warm-started frame to frame
+(session 11): the same medians. The dribble's median seed (4) does not move: its rise sits on 29 frames where the
+head, the right wrist (81 mm off) and the left ankle are filled at once (excess 15-35 mm on every
+hidden joint, the measured left wrist's arm included: the whole body shifted, with only the left
+wrist and right ankle measured), and there no estimate of the head differs (the fill 20.7 mm off,
+the IK's head 19.8, the conditioning's posterior head 20.8).
 
-* *the pose model re-anchored at the IK's own head*: on the frames whose head is filled, solve,
-  re-predict with the solved head in place of the fill (still conditioned on with the fill's σ),
-  solve again and take those frames from the second solve (every other frame kept): walk +0.9 /
-  +5.8 / +2.3 / +2.3 / +1.6 (median +2.3), sword +2.5 / +7.9 / +3.7 / +2.3 / +6.1 (+3.7), dance
-  +14.6 / +4.8 / +25.4 / +8.0 / +5.2 (+8.0), dribble +21.2 / +3.1 / +5.4 / +28.0 / +13.02 (+13.0
-  against +12.9), slow walk +9.2 / +9.2 / +16.1 / +1.2 / +14.0 (+9.2 against +11.1), the IK run
-  twice on a take with a filled head.
-  The dribble's median seed (4) does not move: its rise sits on 29 frames where the head, the
-  right wrist (81 mm off) and the left ankle are filled at once (excess 15-35 mm on every hidden
-  joint, the measured left wrist's arm included: the whole body shifted, with only the left
-  wrist and right ankle measured), and there no estimate of the head differs (the fill 20.7 mm
-  off, the IK's head 19.8, the conditioning's posterior head 20.8). A second round moves every
-  seed < 0.1; the solved head as a measurement (σ 0) in the re-prediction: slow walk seeds 1 / 2 /
-  4 +13.5 / +19.8 / +13.4; every filled input re-anchored at the IK's joint: dribble seeds 0 / 3 /
-  4 +21.3 / +27.8 / +14.2, slow walk 1 / 2 / 4 +9.3 / +16.4 / +13.7. The code is on branch
-  ``head12-reanchor`` (:meth:`PosePrior.reanchored`, not for landing as it is).
-* *the conditioning's posterior head as the IK's head target*: the filled head moved by the
-  head's block of ``ê`` (:func:`.pose_model.condition_on_estimates`) is nearer the truth than the
-  fill (mean 3-D error on the filled frames, slow walk seeds 1 / 2 / 4: 25.1 / 20.6 / 16.3 →
-  20.7 / 13.8 / 8.9 mm, dribble 0 / 3 / 4: 42.3 / 53.4 / 20.7 → 35.3 / 38.7 / 20.8; its σ,
-  10.9-20.5 mm, is over-confident by up to 1.9 ×) and than the IK's solved head (slow walk 2 / 4:
-  15.8 / 11.1, dribble 0 / 3 / 4: 37.7 / 43.4 / 19.8), but as the target (with the fill's σ) the
-  slow walk 1 / 2 / 4 rise +12.7 / +16.8 / +11.8 and the dribble 0 / 3 / 4 +20.8 / +27.5 / +13.0
-  (with its own σ: +13.0 / +16.9 / +12.6, +21.0 / +27.7 / +13.1; with the re-anchoring as well:
-  +10.7 / +15.4 / +11.3, +19.9 / +27.3 / +13.7).
-
-The experiment's own baseline (its branch with the re-anchoring off) gave dance seeds 0 / 4 +21.1 /
-+4.4 where main gives +14.6 / +6.0 (main reproduced twice), and seed 0 re-predicted over every frame
-(the lags' neighbours of the filled frames changed too) gave +14.6 re-solved over the whole take but
-+21.1 with the filled-head frames alone taken from the re-solve: a few points of the dance's rise are
-the per-frame solver's warm-start path (a frame started elsewhere ends in another minimum), not the
-fills.
+Measured in session 11 and not adopted, *the conditioning's posterior head as the IK's head
+target*: the filled head moved by the head's block of ``ê`` (:func:`.pose_model.condition_on_estimates`)
+is nearer the truth than the fill (mean 3-D error on the filled frames, slow walk seeds 1 / 2 / 4:
+25.1 / 20.6 / 16.3 → 20.7 / 13.8 / 8.9 mm, dribble 0 / 3 / 4: 42.3 / 53.4 / 20.7 → 35.3 / 38.7 / 20.8;
+its σ, 10.9-20.5 mm, is over-confident by up to 1.9 ×) and than the IK's solved head (slow walk 2 / 4:
+15.8 / 11.1, dribble 0 / 3 / 4: 37.7 / 43.4 / 19.8), but as the target (with the fill's σ) the slow
+walk 1 / 2 / 4 rise +12.7 / +16.8 / +11.8 and the dribble 0 / 3 / 4 +20.8 / +27.5 / +13.0 (with its own
+σ: +13.0 / +16.9 / +12.6, +21.0 / +27.7 / +13.1; with the re-anchoring as well: +10.7 / +15.4 / +11.3,
++19.9 / +27.3 / +13.7). A few points of the dance's rise are the per-frame solver's warm-start path
+(a frame started elsewhere ends in another minimum), not the fills: its seed 0 gave +14.6 re-solved
+over the whole take but +21.1 with the filled-head frames alone taken from a re-solve warm-started
+frame to frame (each frame started from its own first solution, as landed: +14.6).
 
 **Output uncertainty.** The reconstructed hidden joint's σ is the product-of-Gaussians fusion of
 the two priors *as the objective weighs them*: the pose model enters ``Q`` with the scale
@@ -174,7 +181,7 @@ half weight: 91.0 % coarse but 87.2 % fine. A larger
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -253,6 +260,11 @@ class PosePrior:
     origin_var_mm2:
         ``(K,)`` the variance (mm² per axis) left in the pose model's origin where it is a gap
         fill (:attr:`.pose_model.PosePrediction.origin_var_mm2`), 0 where measured; ``None``: none.
+    inputs_mm, fps, input_sigma_mm:
+        What the prediction was made from: ``(K, J, 3)`` positions in the model's joint order (the
+        hidden columns are never read), their rate, and ``(K, V)`` the visible inputs' σ of
+        :meth:`.pose_model.PoseModel.predict` (0 = measured), kept for :meth:`reanchored`;
+        ``None``: not kept (the prior cannot be re-anchored).
     """
 
     model: PoseModel
@@ -261,6 +273,41 @@ class PosePrior:
     misfit_mm: np.ndarray
     disagreement: float = 1.0
     origin_var_mm2: np.ndarray | None = None
+    inputs_mm: np.ndarray | None = None
+    fps: float = 0.0
+    input_sigma_mm: np.ndarray | None = None
+
+    def filled_origin(self) -> np.ndarray:
+        """``(K,)`` bool: the frames whose origin (the model's reference joint, the head) is an
+        estimate, a gap fill with ``σ > 0`` in :attr:`input_sigma_mm`, and that have a prediction;
+        all False when the inputs were not kept."""
+        k = len(self.mean_mm)
+        if self.input_sigma_mm is None or self.inputs_mm is None:
+            return np.zeros(k, bool)
+        feat = self.model.features
+        sig = np.nan_to_num(np.asarray(self.input_sigma_mm, float)[:, feat.visible.index(feat.reference)], nan=0.0)
+        return (sig > 0) & np.isfinite(np.asarray(self.mean_mm, float)).all(axis=(1, 2))
+
+    def reanchored(self, origin_mm: np.ndarray) -> "PosePrior":
+        """The prior re-predicted from the IK's own origin on the frames whose origin is filled
+        (module docstring, *re-anchoring*): there the reference joint's input becomes
+        ``origin_mm`` ``(K, 3)`` (the IK's solved head), still conditioned on as an estimate with
+        the fill's σ; every other frame, the misfit and the disagreement ``r`` are kept to the bit.
+        ``self`` when no origin is filled (or ``origin_mm`` is missing on every such frame)."""
+        origin_mm = np.asarray(origin_mm, float)
+        rows = self.filled_origin() & np.isfinite(origin_mm).all(axis=1)
+        if not rows.any():
+            return self
+        feat = self.model.features
+        pos = np.array(self.inputs_mm, float)
+        pos[rows, feat.joints.index(feat.reference)] = origin_mm[rows]
+        pred = self.model.predict(pos, self.fps, self.input_sigma_mm)
+        mean, sigma = np.array(self.mean_mm), np.array(self.sigma_mm)
+        mean[rows], sigma[rows] = pred.mean_mm[rows], pred.sigma_mm[rows]
+        origin = None if self.origin_var_mm2 is None else np.array(self.origin_var_mm2)
+        if origin is not None and pred.origin_var_mm2 is not None:
+            origin[rows] = pred.origin_var_mm2[rows]
+        return replace(self, mean_mm=mean, sigma_mm=sigma, origin_var_mm2=origin)
 
     def take_tau(self, tau0: float = PRIOR_TAU) -> float:
         """This take's ``τ = τ_0 / √r`` (module docstring)."""
@@ -384,4 +431,13 @@ def pose_prior(suit_mm: np.ndarray, suit_fps: float, kimono_mm: np.ndarray, kimo
     ref_hidden = np.asarray(reference_mm, float)[:, [joints.index(h) for h in model.hidden]]
     return PosePrior(model=model, mean_mm=pred.mean_mm, sigma_mm=pred.sigma_mm, misfit_mm=mis,
                      disagreement=prior_disagreement(pred.mean_mm, pred.sigma_mm, ref_hidden),
-                     origin_var_mm2=pred.origin_var_mm2)
+                     origin_var_mm2=pred.origin_var_mm2, inputs_mm=model_inputs(kimono_mm, joints, model.hidden),
+                     fps=float(kimono_fps), input_sigma_mm=input_sigma_mm)
+
+
+def model_inputs(kimono_mm: np.ndarray, joints: tuple[str, ...], hidden: tuple[str, ...]) -> np.ndarray:
+    """``(K, J, 3)`` copy of the kimono take's positions with the hidden columns NaN: what a
+    :class:`PosePrior` keeps for :meth:`PosePrior.reanchored` (it cannot read a hidden joint)."""
+    out = np.array(kimono_mm, float)
+    out[:, [joints.index(h) for h in hidden]] = np.nan
+    return out

@@ -126,6 +126,39 @@ class Reconstruction:
         """Number of frames ``F``."""
         return int(self.positions.shape[0])
 
+    def with_rows(self, rows: np.ndarray, again: "Reconstruction") -> "Reconstruction":
+        """This reconstruction with the frames ``rows`` (indices, in order) taken from ``again``, a
+        re-solve of those frames alone (``again.n_frames == len(rows)``): positions, ``q``, status,
+        errors, IPOPT status, σ and fill marks from the re-solve; ``iterations`` and ``seconds``
+        summed over both solves of each re-solved frame."""
+        from dataclasses import replace
+
+        rows = np.asarray(rows, dtype=np.int64)
+        if again.n_frames != len(rows) or not np.array_equal(again.frames, np.asarray(self.frames)[rows]):
+            raise ValueError(f"a re-solve of {len(rows)} frames must hold exactly those frames")
+
+        def put(a, b):
+            if a is None or b is None:
+                return a if b is None else b
+            out = np.array(a)
+            out[rows] = b
+            return out
+
+        status = list(self.ipopt_status) if self.ipopt_status else [""] * self.n_frames
+        for i, r in enumerate(rows):
+            status[r] = again.ipopt_status[i] if again.ipopt_status else ""
+        iters, secs = np.array(self.iterations), np.array(self.seconds, float)
+        if len(iters) == self.n_frames and len(again.iterations) == len(rows):
+            iters[rows] += again.iterations
+        if len(secs) == self.n_frames and len(again.seconds) == len(rows):
+            secs[rows] += again.seconds
+        return replace(self, positions=put(self.positions, again.positions), q=put(self.q, again.q),
+                       status=put(self.status, again.status),
+                       visible_error_mm=put(self.visible_error_mm, again.visible_error_mm),
+                       ipopt_status=tuple(status), iterations=iters, seconds=secs,
+                       sigma_mm=put(self.sigma_mm, again.sigma_mm), filled=put(self.filled, again.filled),
+                       filled_sigma_mm=put(self.filled_sigma_mm, again.filled_sigma_mm))
+
     @property
     def flagged(self) -> np.ndarray:
         """``(F,)`` bool: frames whose status is not ``ok`` (IK flags, gap-filled and doubtful references alike)."""

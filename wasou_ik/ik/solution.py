@@ -53,7 +53,10 @@ class IKProblem:
     ``prior_shift_var`` ``(K,)`` the variance (mm²) of one offset its means may share
     (:func:`.prior_term.prior_residuals`; ``None`` or 0: none); ``floor_mm``
     ``(H,)`` the hidden joints' floor heights of :mod:`.floor` (NaN for a joint without one;
-    ``None``: no floor; COBYLA, the paper's solver on the paper's objective, ignores it)."""
+    ``None``: no floor; COBYLA, the paper's solver on the paper's objective, ignores it);
+    ``start_q`` ``(K, nq)`` a start configuration per row for the per-frame solver (a re-solve
+    starts each frame from its first solution, :func:`wasou_ik.steps.solve_ik`; a NaN row, or
+    ``None``, the solver's own rule: the previous frame's solution)."""
 
     q_ref: np.ndarray
     x_ref_mm: np.ndarray
@@ -67,6 +70,14 @@ class IKProblem:
     prior_inv_s: np.ndarray | None = None
     floor_mm: np.ndarray | None = None
     prior_shift_var: np.ndarray | None = None
+    start_q: np.ndarray | None = None
+
+    def start_at(self, i: int) -> np.ndarray | None:
+        """``start_q`` of frame row ``i``, ``None`` where there is none (or it is not finite)."""
+        if self.start_q is None:
+            return None
+        q = np.asarray(self.start_q[i], float)
+        return q if np.isfinite(q).all() else None
 
     def prior_shift_at(self, i: int) -> float:
         """γ of frame row ``i`` (0 without one)."""
@@ -124,7 +135,8 @@ class IKProblem:
                        filled_sigma_mm=None if self.filled_sigma_mm is None else self.filled_sigma_mm[rows],
                        prior_mm=None if self.prior_mm is None else self.prior_mm[rows],
                        prior_inv_s=None if self.prior_inv_s is None else self.prior_inv_s[rows],
-                       prior_shift_var=None if self.prior_shift_var is None else self.prior_shift_var[rows])
+                       prior_shift_var=None if self.prior_shift_var is None else self.prior_shift_var[rows],
+                       start_q=None if self.start_q is None else np.asarray(self.start_q)[rows])
 
     def prior_at(self, i: int) -> tuple[np.ndarray | None, np.ndarray | None]:
         """``(μ, 1/s)`` of frame row ``i`` (``(None, None)`` without a prior)."""
