@@ -174,3 +174,61 @@ def test_trunk_legs_are_the_hip_sockets_on_paper25(toy):
     from wasou_ik.ik.orientation import trunk_legs
 
     assert trunk_legs(toy[2]) == ("right_pelvis", "left_pelvis")
+
+
+def _brute_share(x, fps, rig, exclude_s=0.5):
+    """A second implementation of trunk_share: every frame's nearest neighbour more than
+    ``exclude_s`` away, by brute force over all frames."""
+    from wasou_ik.ik.orientation import _min_rotvec
+
+    j = list(rig.joints)
+    h, hip = x[:, j.index(rig.reference)], x[:, j.index(rig.root)]
+    fm = 0.5 * (x[:, j.index(rig.feet[0])] + x[:, j.index(rig.feet[1])])
+    vis = [j.index(v) for v in rig.visible if v != rig.reference]
+    feat = (x[:, vis] - h[:, None]).reshape(len(x), -1)
+    gap = max(1, int(round(exclude_s * fps)))
+    d = np.linalg.norm(feat[:, None] - feat[None], axis=2)
+    far = np.abs(np.arange(len(x))[:, None] - np.arange(len(x))[None]) > gap
+    nn = np.where(far, d, np.inf).argmin(axis=1)
+    a = _min_rotvec(fm - h, fm[nn] - h[nn])
+    b = _min_rotvec(h - hip, h[nn] - hip[nn])
+    return float(np.clip(np.sum(a * b) / np.sum(a * a), 0.0, 1.0))
+
+
+@pytest.mark.parametrize("fps", [30.0, 120.0, 240.0])
+def test_trunk_share_pairs_each_frame_with_its_nearest_far_neighbour_at_any_rate(fps):
+    """A slow random motion (neighbours in time are neighbours in pose), a trunk lean that is not a
+    fixed share of the body lean (so the pairing decides f): trunk_share equals the brute-force
+    nearest neighbour more than 0.5 s away at every rate (a fixed 64 nearest candidates found none
+    for most frames once 0.5 s spans more than 31 frames)."""
+    from wasou_ik.ik.orientation import trunk_share
+
+    x, rig = _leaning_suit(0.6, n=int(6 * fps), fps=fps)
+    rng = np.random.default_rng(int(fps))
+    j = list(rig.joints)
+    slow = np.cumsum(rng.normal(0.0, 1.0, (len(x), 3)), axis=0) * (30.0 / fps) ** 0.5 * 10.0
+    for name in ("left_wrist", "right_wrist"):
+        x[:, j.index(name)] += slow
+    x[:, j.index("hip")] += np.cumsum(rng.normal(0.0, 1.0, (len(x), 3)), axis=0) * (30.0 / fps) ** 0.5 * 0.5
+    got = trunk_share(x, fps, tuple(rig.joints), tuple(rig.visible), rig.reference, rig.feet, rig.root)
+    assert 0.0 < got < 1.0
+    assert got == pytest.approx(_brute_share(x, fps, rig), abs=1e-12)
+
+
+def test_trunk_share_of_a_real_suit_take_does_not_depend_on_its_rate(shared_data):
+    """cmu_dance 005_19 (the shared pair whose share is neither 0 nor 1): at its own 60 fps and
+    resampled to 120 and 240 fps f is 0.71 / 0.71 / 0.70 (a fixed 64 nearest candidates gave 0.28
+    at 120 fps, and the dance's IK 73.3 mm against 66.8)."""
+    from wasou_ik import steps
+    from wasou_ik.ik.orientation import trunk_share
+    from wasou_ik.rig import load_rig
+
+    rig = load_rig()
+    suit = steps.load_side(shared_data / "cmu_dance" / "005_19.bvh", rig)
+    got = []
+    for fps in (60.0, 120.0, 240.0):
+        s = (suit if fps == 60.0 else suit.resample(fps)).select(list(rig.joints))
+        got.append(trunk_share(s.positions, s.fps, tuple(rig.joints), tuple(rig.visible), rig.reference, rig.feet,
+                               rig.root))
+    assert got[0] == pytest.approx(0.713, abs=0.005)
+    assert max(got) - min(got) < 0.02, got

@@ -236,7 +236,10 @@ def trunk_share(suit_mm: np.ndarray, fps: float, joints: tuple[str, ...], visibl
     gap = max(1, int(round(exclude_s * fps)))
     if len(good) < 2:
         return 1.0
-    kq = min(len(good), 64)
+    # the window |t_i - t_j| <= gap holds at most 2 gap + 1 frames, so the 2 gap + 2 nearest hold
+    # the nearest frame outside it: exact at any rate (a fixed 64 was exact only up to 31 frames of
+    # gap, 60 fps; the dance's suit take resampled to 120 fps gave f 0.28 against 0.71 at 60)
+    kq = min(len(good), 2 * gap + 2)
     _, nn = cKDTree(feat[good]).query(feat[good], k=kq)
     nn = np.asarray(nn).reshape(len(good), kq)
     far = np.abs(good[nn] - good[:, None]) > gap
