@@ -8,6 +8,8 @@ motion does not change when the actor lays out ``q`` in another order.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from wasou_ik.rig import Rig, load_rig
@@ -24,6 +26,34 @@ def make_actor(rig: Rig | None = None, offsets_mm: dict | None = None):
     text = urdf_text(rig, offsets_mm or typical_offsets_mm(rig))
     actor = load_actor(rig=rig, text=text)
     return actor, casadi_fk(actor)
+
+
+@dataclass(frozen=True)
+class ToyTake:
+    """The toy actor moving: ``q`` ``(n, nq)``, its joint positions ``x`` ``(n, J, 3)`` mm, and the
+    rig's visible / hidden joint columns of ``x``."""
+
+    actor: object
+    fk: object
+    rig: Rig
+    layout: object
+    q: np.ndarray
+    x: np.ndarray
+    vis: list[int]
+    hid: list[int]
+
+
+def toy_take(n: int, seed: int, fps: float = 60.0) -> ToyTake:
+    """The default actor (:func:`make_actor`) on an ``n``-frame :func:`smooth_motion` drawn from ``seed``."""
+    from wasou_ik.ik.kinematics import batch_positions_mm
+    from wasou_ik.ik.layout import q_layout
+
+    actor, fk = make_actor()
+    rig = actor.rig
+    q = smooth_motion(actor.model, n, np.random.default_rng(seed), fps=fps)
+    return ToyTake(actor=actor, fk=fk, rig=rig, layout=q_layout(actor.model), q=q, x=batch_positions_mm(fk, q),
+                   vis=[rig.joints.index(j) for j in rig.visible],
+                   hid=[rig.joints.index(j) for j in rig.joints if j not in rig.visible])
 
 
 def by_name(model, draws: np.ndarray) -> np.ndarray:

@@ -10,9 +10,7 @@ a problem that has one.
 import numpy as np
 import pytest
 
-from ik_toy import make_actor, smooth_motion
-from wasou_ik.ik.kinematics import batch_positions_mm
-from wasou_ik.ik.layout import q_layout
+from ik_toy import toy_take
 from wasou_ik.ik.per_frame import FrameSolver
 from wasou_ik.ik.posture import PostureWeights
 from wasou_ik.ik.problem import FrameModel
@@ -24,14 +22,8 @@ D = 5.0
 
 @pytest.fixture(scope="module")
 def toy():
-    actor, fk = make_actor()
-    rig = actor.rig
-    layout = q_layout(actor.model)
-    q = smooth_motion(actor.model, 12, np.random.default_rng(5), fps=60.0)
-    x = batch_positions_mm(fk, q)
-    vis = [rig.joints.index(j) for j in rig.visible]
-    hid = [rig.joints.index(j) for j in rig.joints if j not in rig.visible]
-    return actor, fk, rig, layout, q, x, vis, hid
+    t = toy_take(12, 5)
+    return t.actor, t.fk, t.rig, t.layout, t.q, t.x, t.vis, t.hid
 
 
 def test_plain_model_ignores_gamma_and_shared_model_absorbs_a_common_offset(toy):

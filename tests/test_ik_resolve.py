@@ -17,9 +17,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from ik_toy import make_actor, smooth_motion
-from wasou_ik.ik.kinematics import batch_positions_mm
-from wasou_ik.ik.layout import q_layout
+from ik_toy import toy_take
 from wasou_ik.ik.posture import PostureWeights
 from wasou_ik.ik.solution import IKProblem
 from wasou_ik.ik.solver import make_solver
@@ -29,13 +27,8 @@ D = 5.0
 
 @pytest.fixture(scope="module")
 def toy():
-    actor, fk = make_actor()
-    rig = actor.rig
-    layout = q_layout(actor.model)
-    q = smooth_motion(actor.model, 10, np.random.default_rng(3), fps=60.0)
-    x = batch_positions_mm(fk, q)
-    vis = [rig.joints.index(j) for j in rig.visible]
-    return fk, rig, layout, q, x, vis
+    t = toy_take(10, 3)
+    return t.fk, t.rig, t.layout, t.q, t.x, t.vis
 
 
 def test_a_frame_started_at_its_solution_is_solved_again_to_the_same_pose(toy):
