@@ -54,7 +54,7 @@ if TYPE_CHECKING:  # the step packages are imported lazily (fast CLI start)
     from .ik.prior_term import PosePrior
     from .ik.reference import ReferencePoses
     from .ik.result import Reconstruction
-    from .ik.solution import IKProblem
+    from .ik.solution import IKProblem, IKSolver
 
 log = logging.getLogger(__name__)
 
@@ -472,7 +472,7 @@ def solve_ik(ik: IKInput, *, d_mm: float = 5.0, mode: str = "frame", weights: Po
     return replace(rec, sigma_mm=sigma)
 
 
-def reanchor(ik: IKInput, rec: Reconstruction, solver, mode: str, d_mm: float, prior_tau: float | None,
+def reanchor(ik: IKInput, rec: Reconstruction, solver: IKSolver, mode: str, d_mm: float, prior_tau: float | None,
              progress: ProgressFn | None = None) -> tuple[IKInput, Reconstruction]:
     """The pose model's origin at the IK's own head, on the frames whose head is a gap fill.
 
