@@ -76,6 +76,7 @@ def test_the_reanchoring_resolves_the_filled_head_frames_and_brings_them_nearer_
     from wasou_ik.rig import load_rig
     from wasou_ik.take import Take
 
+    reanchor = steps.reanchor
     rig = load_rig()
     suit = steps.load_side(shared_data / "cmu_slowwalk" / "007_04.bvh", rig)
     second = steps.load_side(shared_data / "cmu_slowwalk" / "007_05.bvh", rig)
@@ -85,13 +86,23 @@ def test_the_reanchoring_resolves_the_filled_head_frames_and_brings_them_nearer_
     ctx = prepare_pair(suit, dropped, rig, gaps=GapLimits())
     rows = ctx.ik.prior.filled_origin()
     np.testing.assert_array_equal(np.flatnonzero(rows), np.arange(45))
+    from wasou_ik.ik.per_frame import FrameSolver
+
+    solved = []
+    plain_solve_frame = FrameSolver.solve_frame
+
+    def counted(self, *args, **kwargs):
+        solved.append(1)
+        return plain_solve_frame(self, *args, **kwargs)
+
+    monkeypatch.setattr(FrameSolver, "solve_frame", counted)
     ev, rec, _ = evaluate_pair(suit, dropped, rig, ctx=ctx)
+    assert len(solved) == ctx.ik.targets_mm.shape[0] + 45  # the take once, the filled-head frames again
     monkeypatch.setattr(steps, "reanchor", lambda ik, rec, *a, **k: (ik, rec))
     ev0, rec0, _ = evaluate_pair(suit, dropped, rig, ctx=ctx)
     keep = ~rows
     np.testing.assert_array_equal(rec.positions[keep], rec0.positions[keep])
     np.testing.assert_array_equal(rec.iterations[keep], rec0.iterations[keep])
-    assert (rec.seconds[rows] > rec0.seconds[rows]).all()  # solved twice (most frames end in the predictor)
     assert np.abs(rec.positions[rows] - rec0.positions[rows]).max() > 1.0
     hid = [rig.index(j) for j in rig.hidden]
     err = np.linalg.norm(rec.positions[:, hid] - second.positions[:, hid], axis=2)[rows].mean()
@@ -101,7 +112,7 @@ def test_the_reanchoring_resolves_the_filled_head_frames_and_brings_them_nearer_
     assert rec.within_bound().all()
     # trajectory mode re-solves the whole take (its windows couple the frames), from the same prior
     traj0 = evaluate_pair(suit, dropped, rig, ctx=ctx, mode="trajectory")[1]
-    monkeypatch.undo()
+    monkeypatch.setattr(steps, "reanchor", reanchor)
     traj = evaluate_pair(suit, dropped, rig, ctx=ctx, mode="trajectory")[1]
     assert (traj.iterations >= traj0.iterations).all() and traj.iterations.sum() > traj0.iterations.sum()
     assert np.abs(traj.positions[rows] - traj0.positions[rows]).max() > 1.0
