@@ -504,7 +504,7 @@ def reanchor(ik: IKInput, rec: Reconstruction, solver: IKSolver, mode: str, d_mm
     if mode != "frame":
         again = mark_doubtful(solver.reconstruct(problem), ik.doubtful)
         return again_ik, replace(again, iterations=again.iterations + rec.iterations, seconds=again.seconds + rec.seconds)
-    rows = np.flatnonzero(prior.filled_origin() & np.isfinite(head).all(axis=1))
+    rows = np.flatnonzero(ik.prior.reanchor_rows(head))  # the frames whose prior was predicted again
     sub = replace(problem.subset(rows), start_q=np.asarray(rec.q)[rows])
     solver.progress = None if progress is None else (lambda i: progress(n + i, n + len(rows)))
     again = mark_doubtful(solver.reconstruct(sub), None if ik.doubtful is None else np.asarray(ik.doubtful)[rows])

@@ -288,14 +288,21 @@ class PosePrior:
         sig = np.nan_to_num(np.asarray(self.input_sigma_mm, float)[:, feat.visible.index(feat.reference)], nan=0.0)
         return (sig > 0) & np.isfinite(np.asarray(self.mean_mm, float)).all(axis=(1, 2))
 
+    def reanchor_rows(self, origin_mm: np.ndarray) -> np.ndarray:
+        """``(K,)`` bool: the frames :meth:`reanchored` predicts again from ``origin_mm`` ``(K, 3)``,
+        those with a filled origin (:meth:`filled_origin`) where ``origin_mm`` is finite; the frames
+        the IK then solves again (:func:`wasou_ik.steps.reanchor`)."""
+        return self.filled_origin() & np.isfinite(np.asarray(origin_mm, float)).all(axis=1)
+
     def reanchored(self, origin_mm: np.ndarray) -> "PosePrior":
         """The prior re-predicted from the IK's own origin on the frames whose origin is filled
-        (module docstring, *re-anchoring*): there the reference joint's input becomes
-        ``origin_mm`` ``(K, 3)`` (the IK's solved head), still conditioned on as an estimate with
-        the fill's σ; every other frame, the misfit and the disagreement ``r`` are kept to the bit.
+        (module docstring, *re-anchoring*; the frames of :meth:`reanchor_rows`): there the
+        reference joint's input becomes ``origin_mm`` ``(K, 3)`` (the IK's solved head), still
+        conditioned on as an estimate with the fill's σ; every other frame, the misfit and the
+        disagreement ``r`` are kept to the bit.
         ``self`` when no origin is filled (or ``origin_mm`` is missing on every such frame)."""
         origin_mm = np.asarray(origin_mm, float)
-        rows = self.filled_origin() & np.isfinite(origin_mm).all(axis=1)
+        rows = self.reanchor_rows(origin_mm)
         if not rows.any():
             return self
         feat = self.model.features
