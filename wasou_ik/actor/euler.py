@@ -38,6 +38,17 @@ def euler_xyz_matrix(a: float, b: float, c: float) -> np.ndarray:
     return rot_x(a) @ rot_y(b) @ rot_z(c)
 
 
+def euler_xyz_matrices(angles: np.ndarray) -> np.ndarray:
+    """``(…, 3, 3)`` matrices ``R_x(a) R_y(b) R_z(c)`` of ``(…, 3)`` angles (the expansion above)."""
+    ang = np.asarray(angles, dtype=float)
+    ca, cb, cc = np.cos(ang[..., 0]), np.cos(ang[..., 1]), np.cos(ang[..., 2])
+    sa, sb, sc = np.sin(ang[..., 0]), np.sin(ang[..., 1]), np.sin(ang[..., 2])
+    rows = [[cb * cc, -cb * sc, sb],
+            [sa * sb * cc + ca * sc, -sa * sb * sc + ca * cc, -sa * cb],
+            [-ca * sb * cc + sa * sc, ca * sb * sc + sa * cc, ca * cb]]
+    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+
+
 def euler_xyz_angles(r: np.ndarray) -> tuple[float, float, float]:
     """``(a, b, c)`` with ``R_x(a) R_y(b) R_z(c) = r`` (see the module docstring)."""
     sb = float(np.clip(r[0, 2], -1.0, 1.0))
