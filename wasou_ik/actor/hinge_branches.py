@@ -34,9 +34,26 @@ choice ``b(n)`` minimises the motion of the three rotations,
 the branch nearer the rest pose). A half turn between neighbouring frames costs about ``π²``, a
 frame's true motion a few degrees, so the path crosses to the other branch only where the
 fitted one jumps by a half turn and back. A frame without a fit (``NaN``) cuts the path. Where a
-fit never jumps, ``E`` is smallest for the fitted path itself and nothing changes (the five shared
-pairs at their recorded rates; a rule "nearer the rest pose on every frame" instead moved the
-dance's fit, and its IK 66.80 → 67.09 mm).
+fit never jumps, the fitted path itself is the minimum and nothing changes.
+
+**Measured** (session 13): the slow walk's suit take at 120 fps, 26 → 0 frames with the right
+thigh turned beyond 90°; ``bench_invariance`` slow walk with both takes at 120 fps 1.1016 → 0.9985
+of the native figure, every other variant within 0.3 % of before. ``evaluate`` on the five pairs
+as recorded: the dance's suit fit had 9 such frames (right knee, frames 118-165), its occluded
+MPJPE 66.798 → 66.786 mm; the other four are bit-identical. The rule "nearer the rest pose on
+every frame" (no continuity) moved more of the dance: 66.80 → 67.09.
+
+Not adopted (branch ``twist13-exp``): the same idea for the *continuous* twist, every joint with
+one child turned about that bone (``R_j Rot(u, φ)``, the child ``Rot(u, φ)ᵀ R_c``, every joint in
+place) to the split with the least total rotation ``Σ (3 − tr R)`` (closed form per pair,
+coordinate ascent then Newton). The fit's free twists are large (the dance's suit fitted at 60
+and at 120 fps: up to 175° apart at the right ankle and toe, 118° at the shoulders, every joint
+within a micrometre) and the split removes them (median 0.00°, ≤ 8 frames over 10°), so the
+dance's rate variants agree within 0.06 % (both at 120 fps 1.0447 → 1.0006). But the least
+rotation rests the knees' and elbows' side angles on their ±45° bounds (the sword's references:
+79 → 276 of 750 frames within 1° of a bound), the IK is 10 % slower per frame, and the five pairs
+as recorded lose a little: 42.68 / 37.29 / 66.89 / 20.17 / 11.74 mm (mean ratio 0.2935 → 0.2941;
+weighted by the rig's posture weights 0.2940; the free joints only 0.2947).
 """
 
 from __future__ import annotations
