@@ -88,3 +88,27 @@ def angles_within(angles: tuple[float, ...], lower: np.ndarray, upper: np.ndarra
         if viol < best_v:
             best, best_v = out, viol
     return np.array(best)
+
+
+def euler_xyz_angles_near(r: np.ndarray, near: np.ndarray, lower: np.ndarray,
+                          upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Angles ``(F, 3)`` of ``(F, 3, 3)`` rotations inside ``[lower, upper]``, of both branches
+    ``(a, b, c)``, ``(a + π, π − b, c + π)`` and every ``2π`` shift the nearest to ``near``, and
+    ``(F,)`` True where such angles exist (elsewhere the rows are clipped and not exact)."""
+    sb = np.clip(r[:, 0, 2], -1.0, 1.0)
+    b = np.arcsin(sb)
+    lock = np.abs(sb) >= 1.0 - 1e-12
+    a = np.where(lock, np.arctan2(r[:, 2, 1], r[:, 1, 1]), np.arctan2(-r[:, 1, 2], r[:, 2, 2]))
+    c = np.where(lock, 0.0, np.arctan2(-r[:, 0, 1], r[:, 0, 0]))
+    best = np.zeros((len(r), 3))
+    best_d = np.full(len(r), np.inf)
+    two_pi = 2.0 * np.pi
+    for br in (np.stack([a, b, c], 1), np.stack([a + np.pi, np.pi - b, c + np.pi], 1)):
+        shifted = br + two_pi * np.round((near - br) / two_pi)
+        shifted = np.where(shifted < lower - 1e-12, shifted + two_pi, shifted)
+        shifted = np.where(shifted > upper + 1e-12, shifted - two_pi, shifted)
+        inside = ((shifted >= lower - 1e-12) & (shifted <= upper + 1e-12)).all(axis=1)
+        d = np.where(inside, ((shifted - near) ** 2).sum(axis=1), np.inf)
+        take = d < best_d
+        best[take], best_d[take] = shifted[take], d[take]
+    return np.clip(best, lower, upper), np.isfinite(best_d)

@@ -18,10 +18,12 @@ outward is held fixed for that step: the active set of a projected Gauss–Newto
 else ``λ`` grows tenfold. Each frame starts from the previous frame's solution (warm start);
 the first frame, and any frame after a gap or a poor warm-started fit (see :func:`fit_suit`),
 also starts from the closed-form pose of :mod:`wasou_ik.actor.initial_pose` and keeps the better result.
-A restart can land a nearly straight knee or elbow on its other branch (the thigh or upper arm
-turned half about its own bone, every joint in the same place), which the warm start then
-carries on: after the last frame each hinge is put on the continuous path of its two branches
-(:func:`wasou_ik.actor.hinge_branches.continuous_branches`; the joint positions are unchanged).
+Joint positions leave the twist of a thigh or upper arm against its knee's or elbow's roll
+free, and a restart can land a nearly straight knee or elbow on its other branch (the bone
+turned half about itself, every joint in the same place), which the warm start then carries
+on: after the last frame every hinge is made a pure flexion about its axis, on the continuous
+path of its two branches (:func:`wasou_ik.actor.hinges.fit_hinges`; the joint positions are
+unchanged).
 
 A joint missing in a frame is left out of that frame's sum; a frame without any joint gets ``NaN``
 angles and the status ``"no_joints"``.
@@ -38,7 +40,7 @@ import pinocchio as pin
 from ..errors import InputError, RigMismatchError
 from ..take import Take
 from ..units import m_to_mm, mm_to_m
-from .hinge_branches import continuous_branches
+from .hinges import fit_hinges
 from .initial_pose import initial_configuration, rest_offsets
 from .model import ActorModel
 
@@ -258,10 +260,10 @@ def fit_suit(actor: ActorModel, take: Take, max_iter: int = 50, tol_mm: float = 
         iters[n] = sum(f[2] for f in fits)
         prev = q
         prev_err = _max_err(pts, x, rows)
-    branches = continuous_branches(actor, qs)
+    branches = fit_hinges(actor, qs)
     qs = branches.q
     if branches.n_flipped:
-        log.info("%s: %s moved to the continuous branch (the same joint positions)", src,
+        log.info("%s: %s moved to the continuous branch of the hinge (the same joint positions)", src,
                  ", ".join(f"{h} on {len(v)} frames" for h, v in branches.flipped.items()))
     bad = int(np.sum(status != STATUS_OK))
     if bad:

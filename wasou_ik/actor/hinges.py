@@ -1,25 +1,59 @@
-"""The two branches of a nearly straight hinge, and the one a fitted motion keeps: continuity.
+"""Knees and elbows in the suit fit: a hinge turns about its flexion axis, on its continuous branch.
 
-A hinge ``h`` (knee, elbow: :func:`wasou_ik.actor.initial_pose.hinge_joints`) whose parent ``p``
-has no other child has, near the straight hinge, a second configuration that puts every joint
-exactly where the first does. With ``A = Rot(u_h, π)`` the half turn about the bone ``p → h``
-(``u_h`` its rest direction in ``p``'s frame) and ``B = Rot(u_c, π)`` the half turn about ``h``'s bone
-to its one child ``c``, the local rotations
+Joint positions do not fix every angle. A hinge ``h`` (knee, elbow:
+:func:`wasou_ik.actor.initial_pose.hinge_joints`) whose parent ``p`` (hip joint, shoulder) has no
+other child and which has one child ``c`` (ankle, wrist) can be turned about the bone ``p → h`` by
+any ``α`` and about the bone ``h → c`` by any ``γ``, and no joint moves: with ``a`` the unit rest
+direction of ``h`` in ``p``'s frame and ``a'`` that of ``c`` in ``h``'s,
 
 .. math::
 
-    R_p' = R_p A, \\qquad R_h' = A^{\\mathsf T} R_h B, \\qquad R_c' = B^{\\mathsf T} R_c
+    R_p' = R_p \\mathrm{Rot}(a, α), \\qquad R_h' = \\mathrm{Rot}(a, α)^{\\mathsf T} R_h \\mathrm{Rot}(a', γ),
+    \\qquad R_c' = \\mathrm{Rot}(a', γ)^{\\mathsf T} R_c
 
-give the same world positions (``A`` fixes ``h``'s offset, ``B`` fixes ``c``'s, and the world
-rotation of ``c`` is unchanged: the foot or hand keeps its orientation). For a hinge about one
-axis this is the hinge angle ``θ → −θ`` with the thigh or upper arm turned half about its own
-bone; within the hinge's limits (the knee's ``[−10°, 160°]``) it exists only where ``|θ|`` is
-inside both bounds, where the twist of the thigh or upper arm is not observable from joint
-positions. A frame-by-frame fit (:mod:`wasou_ik.actor.suit_fit`) can come out of a restart on the
-other branch and carry it on by its warm start (the slow walk's suit take resampled to 120 fps:
-26 frames with the right thigh turned beyond 90°, then 55 frames of the kimono IK's reference
-inherited it; ``scripts/bench_invariance.py``), and the kimono IK's posture term then pulls the
-hidden knee towards a pose the actor never took.
+keeps ``h``'s offset, ``c``'s offset and ``c``'s world rotation (hence the foot or hand and every
+joint below). A rig that gives its knees ±45° of side angles (paper25) leaves the fit free to
+put any of the thigh's twist into the knee's roll; a frame-by-frame fit
+(:mod:`wasou_ik.actor.suit_fit`) then keeps whatever its warm start drifted to. The same suit
+take fitted at 60 and at 120 fps came out up to 157° apart at the dance's right hip, 73° at its
+knee, 119° at the shoulders, with every joint within a micrometre, and the kimono IK's posture
+term, which pulls the hidden angles towards the matched suit frame's (:mod:`wasou_ik.ik.posture`),
+got another prior from the rate alone (``scripts/bench_invariance.py``: the dance +4.5 % with both
+takes at 120 fps).
+
+**Pure flexion** (:func:`pure_hinges`). Where the bones are collinear at rest and perpendicular to
+the hinge's flexion axis ``b`` (the hinge's limited angle of widest range,
+:func:`wasou_ik.actor.initial_pose.hinge_axis`; paper25's knees and elbows), every ``R_h`` has the
+proper Euler decomposition about ``(a, b, a)``,
+
+.. math::
+
+    R_h = \\mathrm{Rot}(a, α)\\, \\mathrm{Rot}(b, β)\\, \\mathrm{Rot}(a, γ), \\qquad
+    \\tilde R = B^{\\mathsf T} R_h B = R_z(α) R_y(β) R_z(γ), \\quad B = [\\,b × a,\\ b,\\ a\\,],
+
+``β = arccos R̃_{33}``, ``α = atan2(R̃_{23}, R̃_{13})``, ``γ = atan2(R̃_{32}, −R̃_{31})`` (the other
+solution ``(α + π, −β, γ + π)``; at ``sin β = 0`` only ``α + γ`` is defined and ``γ = 0``). The
+hinge keeps ``Rot(b, β)``, its flexion and nothing else; the parent takes ``Rot(a, α)`` (the thigh's
+or upper arm's own twist) and the child ``Rot(a, γ)`` (a child without angles, the wrist, drops
+it: nothing hangs below). ``β`` is the one of the two solutions inside the hinge's range; where
+both are (``|β|`` within the knee's −10° of hyperextension), the one nearer the fitted angle, and
+the continuity below decides. A frame whose parent or child would leave its limits keeps its
+fit. This is what the rig's limits say a knee is (side angles an allowance, not a pose), it is
+a function of the frame's joint positions alone, and it takes 10 ms per take.
+
+**The two branches of a nearly straight hinge.** The half turns ``A = Rot(a, π)``,
+``B = Rot(a', π)`` (``α = γ = π`` above) give the pure hinge ``−β``: the thigh or upper arm turned
+half about its own bone and the knee bent the other way, which the limits admit only where
+``|β|`` is inside both bounds, near the straight hinge,
+
+.. math::
+
+    R_p' = R_p A, \\qquad R_h' = A^{\\mathsf T} R_h B, \\qquad R_c' = B^{\\mathsf T} R_c.
+
+A fit can come out of a restart on the other branch and carry it on by its warm start (the slow
+walk's suit take resampled to 120 fps: 26 frames with the right thigh turned beyond 90°, then 55
+frames of the kimono IK's reference inherited it; ``scripts/bench_invariance.py``), and the kimono
+IK's posture term then pulls the hidden knee towards a pose the actor never took.
 
 **Which branch: the continuous path** (:func:`continuous_branches`). Per hinge, every frame has
 the fitted branch ``b = 0`` and, where it is exact within the limits, the other ``b = 1``. The
@@ -62,9 +96,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .euler import angles_within, euler_xyz_angles, euler_xyz_matrices, euler_xyz_matrix
-from .initial_pose import _euler_ids, hinge_joints, rest_offsets
+from .euler import angles_within, euler_xyz_angles, euler_xyz_angles_near, euler_xyz_matrices, euler_xyz_matrix
+from .initial_pose import _euler_ids, hinge_axis, hinge_joints, rest_offsets
+from ..units import m_to_mm
 from .model import ActorModel
+
+#: A frame fixes a hinge's twist where the child lies at least this far (mm) off the line of the
+#: parent's bone: the paper's d, within which two positions are the same.
+PLANE_MIN_MM = 5.0
 
 
 @dataclass(frozen=True)
@@ -232,3 +271,80 @@ def continuous_branches(actor: ActorModel, q: np.ndarray, flips: list[HingeFlip]
         if rows.size:
             moved[flip.hinge] = rows
     return BranchChoice(q=q, flipped=moved)
+
+
+def _axis_rot(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """``(F, 3, 3)`` ``Rot(axis, angle)`` (Rodrigues)."""
+    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    c, s = np.cos(angle)[:, None, None], np.sin(angle)[:, None, None]
+    return c * np.eye(3) + s * k + (1.0 - c) * np.outer(axis, axis)
+
+
+def pure_hinges(actor: ActorModel, q: np.ndarray, flips: list[HingeFlip] | None = None) -> np.ndarray:
+    """``q`` ``(F, nq)`` with every hinge of ``flips`` turned about its flexion axis only, the twist
+    moved to its parent and child (module docstring); the joint positions are unchanged.
+
+    A frame fixes the twist where the child lies at least :data:`PLANE_MIN_MM` off the line of
+    the parent's bone (``L_c |sin β|``); on the others (a nearly straight knee) the parent's twist
+    is interpolated in time between the frames that fix it, and the hinge keeps the rest as a
+    flexion about the turned axis (module docstring). Hinges whose bones are not collinear and
+    perpendicular to the flexion axis, and rows with ``NaN``, are left as they are."""
+    q = np.array(q, dtype=float)
+    flips = hinge_flips(actor) if flips is None else flips
+    rest = rest_offsets(actor)
+    rig = actor.rig
+    rows = np.flatnonzero(np.isfinite(q).all(axis=1))
+    for flip in flips:
+        h = flip.hinge
+        c = rig.children(h)[0]
+        a = rest[h] / np.linalg.norm(rest[h])
+        a2 = rest[c] / np.linalg.norm(rest[c])
+        ax = hinge_axis(actor, h)
+        b = np.eye(3)[ax]
+        if rows.size == 0 or abs(a @ a2 - 1.0) > 1e-9 or abs(a @ b) > 1e-9:
+            continue
+        basis = np.stack([np.cross(b, a), b, a], axis=1)  # columns x' = y' × z', y' = b, z' = a
+        qs = q[rows]
+        ids_p, ids_h = list(flip.ids_p), list(flip.ids_h)
+        rt = basis.T @ euler_xyz_matrices(qs[:, ids_h]) @ basis
+        beta = np.arccos(np.clip(rt[:, 2, 2], -1.0, 1.0))
+        lock = np.sin(beta) < 1e-9
+        alpha = np.where(lock, np.arctan2(rt[:, 1, 0], rt[:, 0, 0]), np.arctan2(rt[:, 1, 2], rt[:, 0, 2]))
+        gamma = np.where(lock, 0.0, np.arctan2(rt[:, 2, 1], -rt[:, 2, 0]))
+        lo, hi = actor.lower[ids_h[ax]], actor.upper[ids_h[ax]]
+        own = qs[:, ids_h[ax]]
+        ok1, ok2 = beta <= hi + 1e-12, -beta >= lo - 1e-12
+        second = ~ok1 | (ok2 & (np.abs(-beta - own) < np.abs(beta - own)))
+        alpha = np.where(second, alpha + np.pi, alpha)
+        beta = np.where(second, -beta, beta)
+        gamma = np.where(second, gamma + np.pi, gamma)
+        # the parent's twist where the frame fixes it, else interpolated in time
+        fixed = ~lock & (m_to_mm(np.linalg.norm(rest[c])) * np.abs(np.sin(beta)) >= PLANE_MIN_MM)
+        twist = alpha
+        if fixed.any() and not fixed.all():
+            keep = np.flatnonzero(fixed)
+            twist = np.where(fixed, alpha, np.interp(rows, rows[keep], np.unwrap(alpha[keep])))
+        delta = alpha - twist
+        rp = euler_xyz_matrices(qs[:, ids_p]) @ _axis_rot(a, twist)
+        rh = _axis_rot(a, delta) @ _axis_rot(b, beta) @ _axis_rot(a, -delta)
+        ang_p, feasible = euler_xyz_angles_near(rp, qs[:, ids_p], actor.lower[ids_p], actor.upper[ids_p])
+        ang_h, ok_h = euler_xyz_angles_near(rh, qs[:, ids_h], actor.lower[ids_h], actor.upper[ids_h])
+        feasible &= ok_h & (beta >= lo - 1e-12) & (beta <= hi + 1e-12)
+        if flip.ids_c is not None:
+            ids_c = list(flip.ids_c)
+            rc = _axis_rot(a, delta + gamma) @ euler_xyz_matrices(qs[:, ids_c])
+            ang_c, ok_c = euler_xyz_angles_near(rc, qs[:, ids_c], actor.lower[ids_c], actor.upper[ids_c])
+            feasible &= ok_c
+        sel = rows[feasible]
+        q[np.ix_(sel, ids_p)] = ang_p[feasible]
+        q[np.ix_(sel, ids_h)] = ang_h[feasible]
+        if flip.ids_c is not None:
+            q[np.ix_(sel, ids_c)] = ang_c[feasible]
+    return q
+
+
+def fit_hinges(actor: ActorModel, q: np.ndarray) -> BranchChoice:
+    """A fitted motion's hinges as pure flexion (:func:`pure_hinges`) on their continuous branch
+    (:func:`continuous_branches`); the joint positions of every frame are unchanged."""
+    flips = hinge_flips(actor)
+    return continuous_branches(actor, pure_hinges(actor, q, flips), flips)
