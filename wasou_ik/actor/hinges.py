@@ -38,7 +38,13 @@ or upper arm's own twist) and the child ``Rot(a, γ)`` (a child without angles, 
 it: nothing hangs below). ``β`` is the one of the two solutions inside the hinge's range; where
 both are (``|β|`` within the knee's −10° of hyperextension), the one nearer the fitted angle, and
 the continuity below decides. A frame whose parent or child would leave its limits keeps its
-fit. This is what the rig's limits say a knee is (side angles an allowance, not a pose), it is
+fit. **Near the straight hinge** the split is not observable: a knee within 0.04° of straight
+leaves the plane to a 0.3 mm offset of the ankle, and the hip would turn by 90° from one frame to
+the next. Where the child lies less than :data:`PLANE_MIN_MM` (5 mm, the paper's d) off the line of
+the parent's bone, the parent's twist ``α'`` is interpolated in time (the frame numbers, so at any
+rate alike) between the frames that fix it, and the hinge keeps the difference ``δ = α − α'`` as a
+flexion about its turned axis, ``R_h' = Rot(a, δ) Rot(b, β) Rot(a, −δ)``, ``R_c' = Rot(a, δ + γ) R_c``
+(its side angles are at most about ``β``, small there; the joints stay where they were). This is what the rig's limits say a knee is (side angles an allowance, not a pose), it is
 a function of the frame's joint positions alone, and it takes 10 ms per take.
 
 **The two branches of a nearly straight hinge.** The half turns ``A = Rot(a, π)``,
@@ -65,21 +71,30 @@ choice ``b(n)`` minimises the motion of the three rotations,
 
 (``∠`` the geodesic angle), by dynamic programming over the two states (ties: the smaller
 ``Σ θ²`` of the three joints' Euler angles, each wrapped to ``(−π, π]``, summed over the path, i.e.
-the branch nearer the rest pose). A half turn between neighbouring frames costs about ``π²``, a
+the branch nearer the rest pose; it enters at weight :data:`TIE`, so that rounding in the motion
+term cannot decide instead). A half turn between neighbouring frames costs about ``π²``, a
 frame's true motion a few degrees, so the path crosses to the other branch only where the
 fitted one jumps by a half turn and back. A frame without a fit (``NaN``) cuts the path. Where a
 fit never jumps, the fitted path itself is the minimum and nothing changes.
 
-**Measured** (session 13): the slow walk's suit take at 120 fps, 26 → 0 frames with the right
-thigh turned beyond 90°; ``bench_invariance`` slow walk with both takes at 120 fps 1.1016 → 0.9985
-of the native figure, every other variant within 0.3 % of before. ``evaluate`` on the five pairs
-as recorded: the dance's suit fit had 9 such frames (right knee, frames 118-165), its occluded
-MPJPE 66.798 → 66.786 mm; the other four are bit-identical. The rule "nearer the rest pose on
-every frame" (no continuity) moved more of the dance: 66.80 → 67.09.
+**Measured** (session 13, five shared pairs; the fit's joint positions unchanged to 1e-12 mm).
+``evaluate``, occluded MPJPE walk / sword / dance / dribble / slow walk: 42.34 / 37.55 / 66.80 /
+20.14 / 11.76 → 41.57 / 37.37 / 66.92 / 20.12 / 11.76 mm, mean ratio to copy 0.2936 → 0.2920 (the
+continuity alone: the dance 66.79, the rest bit-identical); ``bench_accuracy`` leave-one-pair-out
+fused 0.295 → 0.293, the matched-pose IK alone 0.423 → 0.418, the dance's torso 0.98 → 0.91 of
+copy. ``bench_invariance`` (the same pair at another rate): the dance with both takes at 120 fps
+1.0440 → 0.9996 of the recorded rate's figure, its second take alone at 120 1.0147 → 0.9994, the
+slow walk with both at 120 1.1016 → 0.9986; the worst rate variant is now the walk's suit at 60 fps,
+1.0144. The sword's references with a knee or elbow angle within 1° of its bound: 79 → 0 of 750
+frames. Without :data:`PLANE_MIN_MM` (the frame's own split wherever ``sin β > 0``) the walk's and
+the slow walk's hips turned by 90° from one frame to the next on 2-4 frames where the knee is
+within 0.04° of straight (a 0.3 mm offset deciding the plane), walk 41.65 mm; at 2 mm and at
+10 mm every figure is as at 5. The rule "the branch nearer the rest pose on every frame" instead
+of the continuity moved the dance's fit onto another path: 66.80 → 67.09 (session 12).
 
-Not adopted (branch ``twist13-exp``): the same idea for the *continuous* twist, every joint with
-one child turned about that bone (``R_j Rot(u, φ)``, the child ``Rot(u, φ)ᵀ R_c``, every joint in
-place) to the split with the least total rotation ``Σ (3 − tr R)`` (closed form per pair,
+Not adopted (branch ``twist13-exp``, measured before the pure hinge, not with it): every joint
+with one child turned about that bone (``R_j Rot(u, φ)``, the child ``Rot(u, φ)ᵀ R_c``, every joint
+in place) to the split with the least total rotation ``Σ (3 − tr R)`` (closed form per pair,
 coordinate ascent then Newton). The fit's free twists are large (the dance's suit fitted at 60
 and at 120 fps: up to 175° apart at the right ankle and toe, 118° at the shoulders, every joint
 within a micrometre) and the split removes them (median 0.00°, ≤ 8 frames over 10°), so the
@@ -100,6 +115,9 @@ from .euler import angles_within, euler_xyz_angles, euler_xyz_angles_near, euler
 from .initial_pose import _euler_ids, hinge_axis, hinge_joints, rest_offsets
 from ..units import m_to_mm
 from .model import ActorModel
+
+#: Weight of the rest term ``Σ θ²`` against the motion term in :func:`continuous_branches`: a tie-break.
+TIE = 1e-9
 
 #: A frame fixes a hinge's twist where the child lies at least this far (mm) off the line of the
 #: parent's bone: the paper's d, within which two positions are the same.
@@ -137,10 +155,17 @@ class BranchChoice:
         return int(sum(len(v) for v in self.flipped.values()))
 
 
+def _axis_rot(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """``(F, 3, 3)`` ``Rot(axis, angle)`` (Rodrigues)."""
+    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    c, s = np.cos(angle)[:, None, None], np.sin(angle)[:, None, None]
+    return c * np.eye(3) + s * k + (1.0 - c) * np.outer(axis, axis)
+
+
 def half_turn(u: np.ndarray) -> np.ndarray:
     """``Rot(u, π) = 2 û ûᵀ − I``."""
     v = np.asarray(u, float) / np.linalg.norm(u)
-    return 2.0 * np.outer(v, v) - np.eye(3)
+    return _axis_rot(v, np.array([np.pi]))[0]
 
 
 def hinge_flips(actor: ActorModel) -> list[HingeFlip]:
@@ -193,21 +218,12 @@ def other_branch(actor: ActorModel, flip: HingeFlip, q: np.ndarray) -> tuple[np.
     return out, new
 
 
-def _may_exist(actor: ActorModel, flip: HingeFlip, turned: list[np.ndarray]) -> np.ndarray:
-    """``(F,)``: frames where every turned rotation has Euler angles (either branch, any ``2π``
-    shift) inside the limits: a cheap filter in front of :func:`other_branch`, which decides."""
+def _may_exist(actor: ActorModel, flip: HingeFlip, turned: list[np.ndarray], q: np.ndarray) -> np.ndarray:
+    """``(F,)``: frames where every turned rotation has Euler angles inside the limits (a cheap
+    vectorised filter in front of :func:`other_branch`, which decides)."""
     ok = np.ones(turned[0].shape[0], dtype=bool)
     for ids, r in zip(flip.groups, turned):
-        lo, hi = actor.lower[list(ids)], actor.upper[list(ids)]
-        b = np.arcsin(np.clip(r[:, 0, 2], -1.0, 1.0))
-        a = np.arctan2(-r[:, 1, 2], r[:, 2, 2])
-        c = np.arctan2(-r[:, 0, 1], r[:, 0, 0])
-        fits = np.zeros_like(ok)
-        for br in (np.stack([a, b, c], 1), np.stack([a + np.pi, np.pi - b, c + np.pi], 1)):
-            k_lo = np.ceil((lo - br) / (2 * np.pi) - 1e-9)
-            k_hi = np.floor((hi - br) / (2 * np.pi) + 1e-9)
-            fits |= (k_lo <= k_hi).all(axis=1)
-        ok &= fits
+        ok &= euler_xyz_angles_near(r, q[:, list(ids)], actor.lower[list(ids)], actor.upper[list(ids)])[1]
     return ok
 
 
@@ -224,7 +240,7 @@ def continuous_branches(actor: ActorModel, q: np.ndarray, flips: list[HingeFlip]
         own = [euler_xyz_matrices(np.where(fitted[:, None], q[:, list(g)], 0.0)) for g in flip.groups]
         alt_m = _turned(flip, own)
         alt_q: dict[int, np.ndarray] = {}
-        for n in np.flatnonzero(fitted & _may_exist(actor, flip, alt_m)):
+        for n in np.flatnonzero(fitted & _may_exist(actor, flip, alt_m, np.where(fitted[:, None], q, 0.0))):
             alt = other_branch(actor, flip, q[n])
             if alt is not None:
                 alt_q[int(n)] = alt[0]
@@ -242,24 +258,25 @@ def continuous_branches(actor: ActorModel, q: np.ndarray, flips: list[HingeFlip]
         for sa in (0, 1):
             for sb in (0, 1):
                 step[1:, sa, sb] = sum(_geodesic_sq(states[sa][i][:-1], states[sb][i][1:]) for i in range(len(own)))
-        # Viterbi over (continuity, rest), compared lexicographically; an unfitted frame starts a new path
-        cost: list[list[tuple[float, float]]] = [[(np.inf, np.inf)] * 2 for _ in range(nf)]
+        # Viterbi over continuity + TIE · rest (the rest only breaks ties: its sum over a take stays
+        # far below one half turn's π²); an unfitted frame starts a new path
+        node = np.where(np.isfinite(rest), TIE * rest, np.inf)
+        cost = np.full((nf, 2), np.inf)
         back = np.full((nf, 2), -1, dtype=np.int8)
         for n in np.flatnonzero(fitted):
-            for b in (0, 1) if has[n] else (0,):
-                if n == 0 or not fitted[n - 1]:
-                    cost[n][b] = (0.0, rest[n, b])
-                    continue
-                cands = [((cost[n - 1][a][0] + step[n, a, b], cost[n - 1][a][1] + rest[n, b]), a)
-                         for a in (0, 1) if cost[n - 1][a][0] < np.inf]
-                cost[n][b], back[n, b] = min(cands)
+            if n == 0 or not fitted[n - 1]:
+                cost[n] = node[n]
+                continue
+            tot = cost[n - 1][:, None] + step[n]  # [a, b]
+            back[n] = np.argmin(tot, axis=0)
+            cost[n] = tot[back[n], [0, 1]] + node[n]
         chosen = np.zeros(nf, dtype=np.int8)
         n = nf - 1
         while n >= 0:
             if not fitted[n]:
                 n -= 1
                 continue
-            b = 0 if cost[n][0] <= cost[n][1] else 1
+            b = 0 if cost[n, 0] <= cost[n, 1] else 1
             while True:  # back along this path to its start
                 chosen[n] = b
                 b, n = int(back[n, b]), n - 1
@@ -271,13 +288,6 @@ def continuous_branches(actor: ActorModel, q: np.ndarray, flips: list[HingeFlip]
         if rows.size:
             moved[flip.hinge] = rows
     return BranchChoice(q=q, flipped=moved)
-
-
-def _axis_rot(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """``(F, 3, 3)`` ``Rot(axis, angle)`` (Rodrigues)."""
-    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    c, s = np.cos(angle)[:, None, None], np.sin(angle)[:, None, None]
-    return c * np.eye(3) + s * k + (1.0 - c) * np.outer(axis, axis)
 
 
 def pure_hinges(actor: ActorModel, q: np.ndarray, flips: list[HingeFlip] | None = None) -> np.ndarray:
