@@ -107,14 +107,17 @@ weighted by the rig's posture weights 0.2940; the free joints only 0.2947).
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..units import m_to_mm
 from .euler import angles_within, euler_xyz_angles, euler_xyz_angles_near, euler_xyz_matrices, euler_xyz_matrix
 from .initial_pose import _euler_ids, hinge_axis, hinge_joints, rest_offsets
-from ..units import m_to_mm
 from .model import ActorModel
+
+log = logging.getLogger(__name__)
 
 #: Weight of the rest term ``Σ θ²`` against the motion term in :func:`continuous_branches`: a tie-break.
 TIE = 1e-9
@@ -126,8 +129,9 @@ PLANE_MIN_MM = 5.0
 
 @dataclass(frozen=True)
 class HingeFlip:
-    """One hinge with a second branch: ``q`` indices of the Euler angles of the parent ``p``, the
-    hinge ``h`` and its child ``c`` (``None``: a child without angles), and the half turns ``A``, ``B``."""
+    """One hinge of the rig whose parent has it as its only child and which has one child (module
+    docstring): ``q`` indices of the Euler angles of the parent ``p``, the hinge ``h`` and its child
+    ``c`` (``None``: a child without angles), and the half turns ``A``, ``B`` of its second branch."""
 
     hinge: str
     ids_p: tuple[int, int, int]
@@ -311,7 +315,11 @@ def pure_hinges(actor: ActorModel, q: np.ndarray, flips: list[HingeFlip] | None 
         a2 = rest[c] / np.linalg.norm(rest[c])
         ax = hinge_axis(actor, h)
         b = np.eye(3)[ax]
-        if rows.size == 0 or abs(a @ a2 - 1.0) > 1e-9 or abs(a @ b) > 1e-9:
+        if rows.size == 0:
+            continue
+        if abs(a @ a2 - 1.0) > 1e-9 or abs(a @ b) > 1e-9:
+            log.warning("%s: hinge %s left as fitted: its bones to %s and to %s are not collinear and perpendicular "
+                        "to its flexion axis %s at rest", actor.rig.name, h, rig.parent(h), c, "xyz"[ax])
             continue
         basis = np.stack([np.cross(b, a), b, a], axis=1)  # columns x' = y' × z', y' = b, z' = a
         qs = q[rows]
