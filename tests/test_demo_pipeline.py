@@ -175,7 +175,7 @@ def test_the_default_demo_keeps_every_frame_within_d(tmp_path):
     s = run_take(demo_config(tmp_path / "out", seed=0)).summary.as_dict()
     assert s["ik"]["frames"] == 251
     assert s["ik"]["infeasible_frames"] == 0 and s["ik"]["visible_within_d_fraction"] == 1.0
-    # the known answer of this seed: the hidden joints 0.64x the copy baseline (22.958 / 35.67 mm)
+    # the known answer of this seed: the hidden joints 0.64x the copy baseline (22.956 / 35.67 mm)
     gt = s["ground_truth"]
-    assert gt["occluded_mpjpe_mm"] == pytest.approx(22.958, abs=0.05)
+    assert gt["occluded_mpjpe_mm"] == pytest.approx(22.956, abs=0.05)
     assert gt["copy_baseline"]["occluded_mpjpe_mm"] == pytest.approx(35.67, abs=0.01)
