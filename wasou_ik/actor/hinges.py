@@ -250,9 +250,7 @@ def continuous_branches(actor: ActorModel, q: np.ndarray, flips: list[HingeFlip]
                 alt_q[int(n)] = alt[0]
         if not alt_q:
             continue
-        has = np.zeros(nf, dtype=bool)
-        has[list(alt_q)] = True
-        rest = np.full((nf, 2), np.inf)
+        rest = np.full((nf, 2), np.inf)  # Σ θ² of each state (inf: no such state)
         rest[fitted, 0] = [_wrapped_sq(q[n, idx]) for n in np.flatnonzero(fitted)]
         for n, qa in alt_q.items():
             rest[n, 1] = _wrapped_sq(qa[idx])
