@@ -18,9 +18,10 @@ import importlib
 #: import the solvers and SciPy.
 _HOMES = {"match": "api", "MatchParams": "params", "Anchor": "anchors", "Correspondence": "correspondence",
           "Energy": "correspondence", "FlagSummary": "correspondence", "MatchRecord": "correspondence",
-          "MatchingInputError": "errors"}
+          "MatchingInputError": "errors", "Handedness": "handedness"}
 
-__all__ = ["match", "MatchParams", "Anchor", "Correspondence", "Energy", "FlagSummary", "MatchRecord", "MatchingInputError"]
+__all__ = ["match", "MatchParams", "Anchor", "Correspondence", "Energy", "FlagSummary", "MatchRecord", "MatchingInputError",
+           "Handedness"]
 
 
 def __getattr__(name: str) -> object:

@@ -32,6 +32,7 @@ from .dense import dense_maps
 from .dp import solve_chain
 from .errors import MatchingInputError
 from .graph import build_graph
+from .handedness import Handedness, mirror_image, mirror_test
 from .invariant import invariant_map
 from .icm import icm
 from .neighbours import neighbour_table
@@ -89,7 +90,7 @@ def _pins(at_rate: Sequence[Anchor], given: Sequence[Anchor], joints: Sequence[s
 def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: float, suit_first_frame: int = 0,
           kimono_first_frame: int = 0, params: MatchParams | None = None, anchors: Sequence[Anchor] = (),
           solver: str = "trws", kimono_fps: float | None = None, up_axis: str = "z",
-          reference: str | None = None) -> Correspondence:
+          reference: str | None = None, mirror_pairs: Sequence[tuple[str, str]] = ()) -> Correspondence:
     """Match two performances of the same act on their visible joints (the paper's STEP 2).
 
     Parameters
@@ -117,6 +118,11 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
         The joint onto which the IK translates the matched suit pose (the rig's reference, the
         head), one of ``joints``; the disagree flag (:mod:`matching.diagnostics`) judges the map
         by the posture seen from it. ``None``: the frame's mean joint stands in.
+    mirror_pairs:
+        ``(left, right)`` pairs of ``joints`` (e.g. the wrists and the ankles). With them, and with
+        :attr:`MatchParams.mirror`, the kimono take is tested for being the suit take's mirror
+        image (:mod:`matching.handedness`, at the matching rate) and, if it is, matched against
+        that mirror image (:attr:`Correspondence.handedness`; its note joins the notes).
 
     Raises
     ------
@@ -136,6 +142,12 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
     if reference is not None and reference not in joints:
         raise MatchingInputError("reference", "reference", f"{reference!r} is not one of the joints {list(joints)}")
     ref = None if reference is None else list(joints).index(reference)
+    pairs = []
+    for pair in mirror_pairs:
+        if len(pair) != 2 or pair[0] == pair[1] or any(j not in joints for j in pair):
+            raise MatchingInputError("mirror_pairs", "mirror_pairs",
+                                     f"{pair!r} is not a (left, right) pair of two of the joints {list(joints)}")
+        pairs.append((list(joints).index(pair[0]), list(joints).index(pair[1])))
     P = MatchParams.default() if params is None else params
     P.validate()
     rate = float(P.rate)
@@ -151,6 +163,11 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
     at_rate = [Anchor(a.joint, int(round(float(convert(a.suit_frame, fps, rate)))),
                       int(round(float(convert(a.kimono_frame, kfps, rate))))) for a in anchors]
     pins = _pins(at_rate, anchors, joints, nm, nc, s0, k0, s_in0, k_in0, suit_in.shape[0], kimono_in.shape[0])
+    hand = Handedness.not_tested()
+    if P.mirror and pairs:
+        hand = mirror_test(suit, kimono, pairs, up, ref)
+        if hand.mirrored:  # the act performed to the other side: match it against the suit's mirror image
+            suit = mirror_image(suit, pairs, up)
     feats = Features.of(suit, kimono)
 
     rigid = Rigid.identity(up)
@@ -239,4 +256,5 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
         suit_to_kimono=s2k_out, fps=float(fps), kimono_fps=kfps, match_fps=rate, offset_mm=rigid.offset_mm,
         yaw_deg=float(rigid.yaw_deg), up_axis=up_axis, confidence=diag.confidence[nearest_v],
         flags=diag.flags[nearest_v], energy=energy, lower_bound=lower_bound, crossings=crossings,
-        iterations=iterations, seconds=time.perf_counter() - t0, solver=solver, params=rec, notes=diag.notes)
+        iterations=iterations, seconds=time.perf_counter() - t0, solver=solver, params=rec,
+        notes=((hand.note,) if hand.note else ()) + tuple(diag.notes), handedness=hand)

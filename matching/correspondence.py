@@ -8,7 +8,7 @@ caller did), the suit's at :attr:`Correspondence.fps` and the kimono's at
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 import math
 from pathlib import Path
@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .diagnostics import FLAG_NAMES, flag_ranges
+from .handedness import Handedness, mirror_image
 from .params import MatchParams
 
 
@@ -191,6 +192,10 @@ class Correspondence:
     flags:
         ``(Nc,)`` uint8 bit set per kimono frame (:data:`matching.diagnostics.FLAGS`): plateau,
         jump, low confidence. A flagged frame's reference is doubtful.
+    handedness:
+        :class:`matching.handedness.Handedness`: whether the kimono take was found to be the suit
+        take's mirror image (then the suit frames, labels and alignment refer to that mirror image,
+        :meth:`suit_as_matched`), and how sure the test was. Not tested for results saved before it.
     notes:
         One line per way the diagnostics are weaker than usual (``()``: none; e.g. the posture
         map's unconstrained fallback behind the disagree flag); the pipeline's summary, ``evaluate
@@ -234,6 +239,7 @@ class Correspondence:
     confidence: np.ndarray | None = None
     flags: np.ndarray | None = None
     notes: tuple[str, ...] = ()
+    handedness: Handedness = field(default_factory=Handedness.not_tested)
 
     def __post_init__(self) -> None:
         if self.kimono_fps is None:
@@ -263,6 +269,20 @@ class Correspondence:
                            ranges=tuple((a + k0, b + k0) for a, b in flag_ranges(f != 0)),
                            by_kind={name: int(np.count_nonzero(f & bit)) for bit, name in FLAG_NAMES.items()})
 
+    @property
+    def mirrored(self) -> bool:
+        """The kimono take was matched against the suit take's mirror image (:mod:`matching.handedness`)."""
+        return bool(self.handedness.mirrored)
+
+    def suit_as_matched(self, suit_points: np.ndarray, pairs: Sequence[tuple[int, int]]) -> np.ndarray:
+        """The suit take's ``(N, J, 3)`` points as the matching saw them: unchanged, or their mirror image
+        (:func:`matching.handedness.mirror_image` about :attr:`up_axis`, the ``(left, right)`` column
+        ``pairs`` of these points exchanged) when the correspondence is :attr:`mirrored`. The suit
+        frames, the labels and the alignment (:meth:`to_kimono_space`) refer to these points."""
+        if not self.mirrored:
+            return np.asarray(suit_points, float)
+        return mirror_image(suit_points, pairs, "xyz".index(self.up_axis))
+
     def to_suit_space(self, kimono_points: np.ndarray) -> np.ndarray:
         """Kimono-frame points ``(..., 3)`` mm in the suit's frame: ``R^T (x - offset)``."""
         from .alignment import Rigid
@@ -287,6 +307,7 @@ class Correspondence:
             "flags": self.flag_summary().as_dict(),
             "confidence_median": float(np.nanmedian(conf)) if conf is not None and np.isfinite(conf).any() else None,
             "notes": list(self.notes),
+            "handedness": self.handedness.as_dict(),
         }
 
     def summary_line(self) -> str:
@@ -295,6 +316,8 @@ class Correspondence:
         return (f"matched {len(self.kimono_frames)} kimono frames to {len(self.suit_frames)} suit frames "
                 f"at {self.match_fps:g} fps: energy {self.energy.total:.0f}, "
                 f"crossings {self.crossings}, yaw {self.yaw_deg:.1f} deg, offset ({off}) mm, "
+                + ("mirror image of the suit take, " if self.mirrored else "")
+                + ""
                 + self.flag_summary().line() + "".join(f"; {n}" for n in self.notes))
 
     def save(self, path: str | Path) -> None:
@@ -312,7 +335,7 @@ class Correspondence:
             energy=json.dumps(self.energy.as_dict()), lower_bound=np.float64(self.lower_bound),
             crossings=np.int64(self.crossings), iterations=np.int64(self.iterations),
             seconds=np.float64(self.seconds), solver=self.solver, params=json.dumps(self.params.as_dict(), default=str),
-            notes=json.dumps(list(self.notes)),
+            notes=json.dumps(list(self.notes)), handedness=json.dumps(self.handedness.as_dict()),
         )
 
     @classmethod
@@ -337,4 +360,6 @@ class Correspondence:
                 confidence=z["confidence"] if "confidence" in has else None,
                 flags=z["flags"] if "flags" in has else None,
                 notes=tuple(json.loads(str(z["notes"]))) if "notes" in has else (),
+                handedness=Handedness.from_dict(json.loads(str(z["handedness"]))) if "handedness" in has
+                else Handedness.not_tested(),
             )

@@ -82,6 +82,11 @@ class MatchParams:
     rate:
         The matching rate (fps) at which the weights are defined; both takes are resampled to it
         (:mod:`matching.rate`). The paper's 59.94 fps.
+    mirror:
+        Test whether the kimono take is the suit take's mirror image (the act performed to the
+        other side; :mod:`matching.handedness`) and, if so, match it against the suit take's
+        mirror image (not in the paper). Needs the left/right pairs (``mirror_pairs`` of
+        :func:`matching.match`).
     """
 
     w_d: float = 1.0
@@ -104,11 +109,12 @@ class MatchParams:
     global_alignment: bool = True
     realign_mm: float = 10.0
     rate: float = PAPER_RATE
+    mirror: bool = True
 
     @classmethod
     def paper(cls) -> "MatchParams":
-        """§8.2.1 exactly: raw frame numbers, k = 200, no alignment, 10 TRW-S iterations."""
-        return cls(k=200, time_map="none", global_alignment=False)
+        """§8.2.1 exactly: raw frame numbers, k = 200, no alignment, no mirror test, 10 TRW-S iterations."""
+        return cls(k=200, time_map="none", global_alignment=False, mirror=False)
 
     @classmethod
     def default(cls) -> "MatchParams":

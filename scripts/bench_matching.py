@@ -34,7 +34,9 @@ Two accuracy tables follow (issue 11):
   worse than the oracle (copy error above the oracle's by more than its spread within ±2 frames);
   the copy error (hidden joints, mm) of the matching's map, of the three candidate oracles
   (head-relative = the oracle, world positions, per-frame shape) and of the visible-joint posture map;
-  how often the world and shape oracles are more than 0.5 s from the head-relative one. Nothing in the
+  how often the world and shape oracles are more than 0.5 s from the head-relative one; and how often the
+  visible-joint posture map (the oracle's own slope-constrained DTW on the visible joints alone) is more than
+  0.5 s from the oracle: what a map that sees no hidden joint cannot help. Nothing in the
   matching is tuned on these pairs, so there is no leave-one-pair-out split.
 
 Run::
@@ -71,6 +73,8 @@ from matching.rate import PAPER_RATE  # noqa: E402
 
 RATE = PAPER_RATE
 VISIBLE = ("head", "right_wrist", "left_wrist", "right_ankle", "left_ankle")
+#: The visible left/right pairs, as :func:`wasou_ik.steps.match_takes` passes them (the mirror test).
+PAIRS_LR = (("left_wrist", "right_wrist"), ("left_ankle", "right_ankle"))
 #: Runs per timing on the paper case (and for DTW); the median is printed (the first run is cold).
 REPEATS = 3
 
@@ -158,7 +162,7 @@ def run_one(case: str, preset: str, solver: str) -> dict:
     times = []
     for _ in range(REPEATS if case == "paper" else 1):
         t0 = time.perf_counter()
-        corr = match(suit, kim, joints=VISIBLE, fps=RATE, params=params, solver=solver)
+        corr = match(suit, kim, joints=VISIBLE, fps=RATE, params=params, solver=solver, mirror_pairs=PAIRS_LR)
         times.append(time.perf_counter() - t0)
     sec = float(np.median(times))
     out = {"case": case, "preset": preset, "solver": solver, "n_suit": len(suit), "n_kimono": len(kim),
@@ -236,6 +240,7 @@ def speed_table(cases: tuple[str, ...]) -> None:
 def hard_table(seed_base: int = 0) -> None:
     """Generated hard pairs from 131_01 (see the module docstring); the same cases as tests/test_matching_hard.py."""
     from matching import match
+    from matching.handedness import mirror_image
     from matching.warp import hard_pair
     from wasou_ik.io import load_take
 
@@ -244,21 +249,27 @@ def hard_table(seed_base: int = 0) -> None:
     print()
     print("hard pairs from cmu_131/131_01 (file frames 260:800, ±20 % warp, 2 s standing prefix, 0.7 m shift); "
           "errors in frames at the matching rate over the non-prefix frames")
-    print(f"{'solver':6} {'yaw':>5} {'kim fps':>7} {'med err':>7} {'<=2f %':>7} {'max':>6} {'cross':>5} {'yaw err':>7} "
-          f"{'flagged':>7} {'sec':>6}  pass")
+    print(f"{'solver':6} {'mirror':>6} {'ratio':>5} {'yaw':>5} {'kim fps':>7} {'med err':>7} {'<=2f %':>7} {'max':>6} "
+          f"{'cross':>5} {'yaw err':>7} {'flagged':>7} {'sec':>6}  pass")
     shift = np.array([700.0, 0.0, 0.0])
+    cols = [(VISIBLE.index(a), VISIBLE.index(b)) for a, b in PAIRS_LR]
     for solver in ("trws", "dp"):
-        for yaw in (0, 30, 90, 180):
-            for kfps in (120.0, 60.0):
-                kim, truth, npre = hard_pair(suit, fps, kfps, yaw_deg=yaw, shift_mm=shift, prefix_s=2.0,
-                                             rng=np.random.default_rng(seed_base + yaw + int(kfps)))
-                c = match(suit, kim, joints=VISIBLE, fps=fps, kimono_fps=kfps, solver=solver, reference="head")
-                e = np.abs(c.kimono_to_suit - truth)[npre:] * c.match_fps / fps
-                dy = (c.yaw_deg - yaw + 180) % 360 - 180
-                ok = np.median(e) <= 0.5 and np.mean(e <= 2) >= 0.99 and c.crossings == 0 and abs(dy) <= 3
-                print(f"{solver:6} {yaw:5d} {kfps:7.0f} {np.median(e):7.3f} {100 * np.mean(e <= 2):7.1f} {e.max():6.1f} "
-                      f"{c.crossings:5d} {dy:7.2f} {c.flag_summary().count:7d} {c.seconds:6.2f}  {'yes' if ok else 'NO'}",
-                      flush=True)
+        for mirrored in (False, True):  # the act as recorded, and performed to the other side
+            for yaw in (0, 30, 90, 180):
+                for kfps in (120.0, 60.0):
+                    kim, truth, npre = hard_pair(suit, fps, kfps, yaw_deg=yaw, shift_mm=shift, prefix_s=2.0,
+                                                 rng=np.random.default_rng(seed_base + yaw + int(kfps)))
+                    kim = mirror_image(kim, cols) if mirrored else kim
+                    c = match(suit, kim, joints=VISIBLE, fps=fps, kimono_fps=kfps, solver=solver, reference="head",
+                              mirror_pairs=PAIRS_LR)
+                    e = np.abs(c.kimono_to_suit - truth)[npre:] * c.match_fps / fps
+                    dy = (c.yaw_deg - (-yaw if mirrored else yaw) + 180) % 360 - 180  # M R(ψ) = R(-ψ) M
+                    ok = (np.median(e) <= 0.5 and np.mean(e <= 2) >= 0.99 and c.crossings == 0 and abs(dy) <= 3
+                          and c.mirrored == mirrored)
+                    print(f"{solver:6} {'yes' if mirrored else 'no':>6} {c.handedness.ratio:5.2f} {yaw:5d} {kfps:7.0f} "
+                          f"{np.median(e):7.3f} {100 * np.mean(e <= 2):7.1f} {e.max():6.1f} "
+                          f"{c.crossings:5d} {dy:7.2f} {c.flag_summary().count:7d} {c.seconds:6.2f}  "
+                          f"{'yes' if ok else 'NO'}", flush=True)
     kim, truth, npre = hard_pair(suit, fps, 120.0, yaw_deg=90, shift_mm=shift, prefix_s=2.0,
                                  rng=np.random.default_rng(seed_base + 90 + 120))
     a = match(suit, kim, joints=VISIBLE, fps=120.0)
@@ -280,7 +291,7 @@ def pairs_table() -> None:
     from matching.posture_map import posture_map
     from wasou_ik.evaluation.match_oracle import PLACEMENTS, agreement, copy_error, copy_table, oracle, placement_of
     from wasou_ik.rig import load_rig
-    from wasou_ik.steps import load_side
+    from wasou_ik.steps import load_side, suit_as_matched
 
     rig = load_rig()
     vis = list(rig.visible)
@@ -297,7 +308,7 @@ def pairs_table() -> None:
           f"{'others fl. %':>12} {'unmatched %':>11} {'flagged %':>9} {'worse %':>7} {'flagged %':>9} "
           f"{'others fl. %':>12}  {'map':>5} " + " ".join(f"{k:>6}" for k in PLACEMENTS)
           + f" {'vis map':>7}  {'world/shape far from head %':>27}  flags (plateau/jump/low conf./disagree)"
-          + "  oracle held % / slowest pace % / span %")
+          + "  oracle held % / slowest pace % / span %  vis map far %")
     tot = {k: 0 for k in ("far", "far_fl", "near", "near_fl", "worse", "worse_fl", "nw", "nw_fl")}
     for name, (sp, kp) in PAIRS.items():
         suit = load_side(shared_data() / sp, rig)  # as evaluate reads them (a leading T-pose dropped)
@@ -305,7 +316,10 @@ def pairs_table() -> None:
         rate = RATE
         s_m, k_m = suit.resample(rate), second.resample(rate)
         c = match(suit.select(vis).positions, second.select(vis).positions, joints=tuple(vis), fps=suit.fps,
-                  kimono_fps=second.fps, up_axis=suit.up_axis, reference=rig.reference)
+                  kimono_fps=second.fps, up_axis=suit.up_axis, reference=rig.reference,
+                  mirror_pairs=rig.lateral_pairs(vis))
+        suit = suit_as_matched(suit, c, rig)  # its mirror image when the second take mirrors it
+        s_m = suit.resample(rate)
         k_own = k_m.frames * (second.fps / rate)
         tau = c.suit_time(k_own) * (rate / suit.fps) - s_m.first_frame
         flagged = c.flagged(k_own)
@@ -329,6 +343,8 @@ def pairs_table() -> None:
         vm = posture_map(k_m.positions[:, vis_idx], turn(s_m.positions[:, vis_idx], pl.yaw_deg, pl.up), ref)
         copies = [float(copy_error(s_m.positions, k_m.positions, o.tau, hid_idx, pl).mean()) for o in orcs.values()]
         vis_copy = float(copy_error(s_m.positions, k_m.positions, vm, hid_idx, pl).mean())
+        # the oracle's own DTW on the visible joints alone: how far a map that sees no hidden joint must stay
+        vis_far = float(np.mean(np.abs(vm - orc.tau) > 0.5 * rate))
         apart = [100 * float(np.mean(np.abs(orcs[k].tau - orc.tau) > 0.5 * rate)) for k in PLACEMENTS[1:]]
         k = c.flag_summary().by_kind
         print(f"{name:20} {len(tau):6d} {c.yaw_deg:6.1f} {a.median_frames:6.1f} {a.p95_frames:6.1f} "
@@ -338,8 +354,8 @@ def pairs_table() -> None:
               + " ".join(f"{e:6.0f}" for e in copies) + f" {vis_copy:7.0f}  "
               + f"{'/'.join(f'{x:.0f}' for x in apart):>27}  "
               f"{k['plateau']}/{k['jump']}/{k['low_confidence']}/{k.get('disagree', 0)}"
-              f"  {pct(a.oracle_held_fraction)} / {pct(a.oracle_slowest_fraction)} / {pct(a.oracle_span_fraction)}",
-              flush=True)
+              f"  {pct(a.oracle_held_fraction)} / {pct(a.oracle_slowest_fraction)} / {pct(a.oracle_span_fraction)}"
+              f"  {pct(vis_far):>8}", flush=True)
     sh = lambda a, b: f"{100 * tot[a] / max(tot[b], 1):.1f}"  # noqa: E731
     print(f"{'all five (pooled)':20} {'':6} {'':6} {'':6} {'':6} {'':7} {sh('far_fl', 'far'):>9} {sh('near_fl', 'near'):>12} "
           f"{'':11} {'':9} {'':7} {sh('worse_fl', 'worse'):>9} {sh('nw_fl', 'nw'):>12}")

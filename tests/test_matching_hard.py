@@ -12,11 +12,15 @@ import numpy as np
 import pytest
 
 from matching import MatchParams, match
+from matching.handedness import mirror_image
 from matching.warp import hard_pair
 from matching_data import VISIBLE, real_visible_native
 
 SHIFT = np.array([700.0, 0.0, 0.0])
 RATE = MatchParams().rate
+#: The visible left/right pairs: the mirror test's (matching.handedness).
+PAIRS = (("left_wrist", "right_wrist"), ("left_ankle", "right_ankle"))
+PAIR_COLS = [(VISIBLE.index(a), VISIBLE.index(b)) for a, b in PAIRS]
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +41,9 @@ CASES = [(s, y, k) for s in ("trws", "dp") for y in (0, 30, 90, 180) for k in (1
 @pytest.mark.parametrize("solver,yaw,kfps", CASES)
 def test_hard_pair(suit, solver, yaw, kfps):
     pos, fps, kim, truth, npre = _case(suit, yaw, kfps)
-    corr = match(pos, kim, joints=VISIBLE, fps=fps, kimono_fps=kfps, solver=solver, reference="head")
+    corr = match(pos, kim, joints=VISIBLE, fps=fps, kimono_fps=kfps, solver=solver, reference="head",
+                 mirror_pairs=PAIRS)
+    assert not corr.mirrored and corr.handedness.ratio > 1.0 and not corr.handedness.unsure
     assert corr.fps == fps and corr.kimono_fps == kfps and corr.match_fps == pytest.approx(RATE)
     err = np.abs(corr.kimono_to_suit - truth)[npre:] * RATE / fps
     assert np.median(err) <= 0.5
@@ -52,6 +58,36 @@ def test_hard_pair(suit, solver, yaw, kfps):
     f = (truth[i] - lo)[:, None, None]
     ref = pos[lo] * (1 - f) + pos[np.minimum(lo + 1, len(pos) - 1)] * f
     assert np.nanmedian(np.linalg.norm(back - ref, axis=2)) < 6.0
+
+
+@pytest.mark.parametrize("yaw,kfps", [(0, 120.0), (30, 60.0), (180, 120.0)])
+def test_mirrored_hard_pair_is_matched_against_the_suit_mirror_image(suit, yaw, kfps):
+    """The same hard pair performed to the other side (its mirror image, left and right exchanged):
+    the mirror test finds it, and the map is as good as the unmirrored pair's, with the turn -yaw
+    (a reflection M turns the other way: M R(ψ) = R(-ψ) M). Without the test the map fails."""
+    pos, fps, kim, truth, npre = _case(suit, yaw, kfps)
+    kim_m = mirror_image(kim, PAIR_COLS)
+    corr = match(pos, kim_m, joints=VISIBLE, fps=fps, kimono_fps=kfps, reference="head", mirror_pairs=PAIRS)
+    assert corr.mirrored and corr.handedness.ratio < 0.8 and not corr.handedness.unsure
+    assert any("mirrors the suit take" in n for n in corr.notes)
+    err = np.abs(corr.kimono_to_suit - truth)[npre:] * RATE / fps
+    assert np.median(err) <= 0.5
+    assert np.mean(err <= 2.0) >= 0.99
+    assert corr.crossings == 0
+    assert abs((corr.yaw_deg + yaw + 180) % 360 - 180) <= 3.0
+    # the alignment maps the kimono onto the suit's mirror image: residual at the true times is the noise
+    i = np.arange(npre, len(truth), 7)
+    back = corr.to_suit_space(kim_m[i])
+    lo = np.floor(truth[i]).astype(int)
+    f = (truth[i] - lo)[:, None, None]
+    pm = corr.suit_as_matched(pos, PAIR_COLS)
+    ref = pm[lo] * (1 - f) + pm[np.minimum(lo + 1, len(pos) - 1)] * f
+    assert np.nanmedian(np.linalg.norm(back - ref, axis=2)) < 6.0
+    off = match(pos, kim_m, joints=VISIBLE, fps=fps, kimono_fps=kfps, reference="head", mirror_pairs=PAIRS,
+                params=MatchParams.default().with_(mirror=False))
+    assert not off.mirrored and not off.handedness.tested
+    e_off = np.abs(off.kimono_to_suit - truth)[npre:] * RATE / fps
+    assert np.mean(e_off <= 2.0) < 0.9  # matched to the wrong side, the map does not hold
 
 
 def test_rate_policy_same_map_at_120_and_60_fps(suit):

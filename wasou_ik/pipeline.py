@@ -432,15 +432,16 @@ def _fit_summary(fit: SuitFit) -> dict:
 
 
 # ---------------------------------------------------------------------------------------- outputs
-def correspondence_figures(folder: Path, prepared: PreparedTakes, corr: Correspondence) -> list:
+def correspondence_figures(folder: Path, prepared: PreparedTakes, corr: Correspondence, rig: Rig) -> list:
     """Fig. 6/7 per visible joint and the time map, drawn by :mod:`matching.figures` into
-    ``folder`` (``correspondence_<joint>.png``, ``time_map.png``); returned as report sections."""
+    ``folder`` (``correspondence_<joint>.png``, ``time_map.png``); returned as report sections. The
+    suit trajectories are the suit take as matched (its mirror image when the kimono take mirrors it)."""
     from matching.figures import plot_joint, plot_time_map
 
     from .report import ReportSection
 
     folder.mkdir(parents=True, exist_ok=True)
-    suit, kimono = prepared.suit, prepared.kimono
+    suit, kimono = steps.suit_as_matched(prepared.suit, corr, rig), prepared.kimono
     s_rows = np.asarray(corr.suit_frames) - suit.first_frame
     k_rows = np.asarray(corr.kimono_frames) - kimono.first_frame
     truth = None
@@ -586,7 +587,7 @@ def write_outputs(folder: Path, cfg: TakeConfig, rig: Rig, prepared: PreparedTak
                 overlay_pngs.append((f"{cam.name}: {caption}", buf.tobytes()))
     from .report import build_report, match_flag_masks
 
-    figures = correspondence_figures(folder / "figures", prepared, corr)
+    figures = correspondence_figures(folder / "figures", prepared, corr, rig)
     html = build_report(rec, summary, figures, overlay_pngs, edges=rig.edges, hidden=rig.hidden, truth_mm=truth,
                         suit_mm=copy_pos, match_flags=match_flag_masks(corr, rec.frames), rig=rig)
     with atomic_file(folder / "report.html") as p:

@@ -345,6 +345,15 @@ def _flag_text(flags: dict) -> str:
     return f"{flags['count']} kimono frames ({kinds}): {ranges}" + (" …" if len(flags.get("ranges", [])) > 6 else "")
 
 
+def _handedness_text(h: dict) -> str:
+    """The matching's mirror test (:mod:`matching.handedness`): the side and how sure."""
+    if h.get("ratio") is None:
+        return "not tested"
+    side = "mirror image of the suit take" if h.get("mirrored") else "as recorded"
+    return (f"{side}: nearest-pose distance ratio {_fmt(h['ratio'])}, t = {_fmt(h.get('t'))}"
+            + (" (unsure)" if h.get("unsure") else ""))
+
+
 def summary_rows(summary: dict) -> tuple[tuple[str, ...], ...]:
     """The headline numbers of a run's ``summary.json`` as ``(label, value, what counts as good)``."""
     ik = summary.get("ik", {})
@@ -367,6 +376,9 @@ def summary_rows(summary: dict) -> tuple[tuple[str, ...], ...]:
         ("rigid alignment", f"turn {_fmt(m.get('yaw_deg', 0.0))} deg, offset "
                             + ", ".join(f"{v:.1f}" for v in m.get("offset_mm", [])) + " mm",
          "where the two takes stand and which way the actor faces; it should be stable, not the size of a step"),
+        ("handedness", _handedness_text(m.get("handedness", {})),
+         "as recorded, or the mirror image (the act to the other side) with a ratio well below 1; unsure is a "
+         "warning"),
         ("doubtful time map", _flag_text(m.get("flags", {})),
          "few frames; flagged ranges are shaded in the time map and their IK status is doubtful_ref"),
         ("IK", f"d = {d} mm, {ik.get('frames')} frames, "

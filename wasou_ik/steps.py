@@ -184,10 +184,26 @@ def match_takes(suit: Take, kimono: Take, rig: Rig | str | None = None, params: 
                               kimono_fps=float(kimono.fps), suit_first_frame=s_m.first_frame,
                               kimono_first_frame=k_m.first_frame, params=params, anchors=tuple(anchors),
                               solver=solver, up_axis=suit.up_axis,
-                              reference=r.reference if r.reference in joints else None)
+                              reference=r.reference if r.reference in joints else None,
+                              mirror_pairs=r.lateral_pairs(joints))
     except matching.MatchingInputError as exc:
         src = {"suit": suit.source or "suit", "kimono": kimono.source or "kimono"}.get(exc.source, exc.source)
         raise InputError(src, exc.field, exc.problem) from None
+
+
+def suit_as_matched(suit: Take, corr: Correspondence, rig: Rig) -> Take:
+    """The suit take as ``corr`` matched it: ``suit`` itself, or, when the kimono take was found to
+    be its mirror image (:attr:`matching.Correspondence.mirrored`, the act performed to the other
+    side), its mirror image, every joint of every ``(left, right)`` pair of the rig
+    (:meth:`Rig.lateral_pairs`) exchanged (:meth:`matching.Correspondence.suit_as_matched`). The
+    matched suit times, the alignment and every suit pose the IK copies refer to this take; the
+    actor's bone lengths stay those measured on ``suit`` (its left and right limbs may differ)."""
+    if not corr.mirrored:
+        return suit
+    from dataclasses import replace
+
+    pairs = [(suit.index(a), suit.index(b)) for a, b in rig.lateral_pairs(suit.joints)]
+    return replace(suit, positions=corr.suit_as_matched(suit.positions, pairs))
 
 
 # ---------------------------------------------------------------------------------------- STEP 3
@@ -274,6 +290,8 @@ def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = Non
 
     from .window_fill import MotionLibrary
 
+    if suit is not None and corr is not None:  # the suit motion as matched (its mirror image, if so)
+        suit = suit_as_matched(suit, corr, rig)
     joints = tuple(j for j in rig.visible if j in kimono.joints)
     library = None
     gappy = bool(joints) and not kimono.select(list(joints)).measured.all()  # missing or filled earlier
@@ -318,6 +336,10 @@ def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, c
     ``gaps``: the gap filling that made ``kimono`` (:func:`fill_gaps`), whose σ turns the filled
     targets into soft ones (without it, filled targets are held like measured ones).
 
+    When ``corr`` matched the kimono take against the suit take's mirror image
+    (:func:`suit_as_matched`), that mirror image is what is copied and learned from: ``suit_fit``
+    (of ``suit`` as recorded) is replaced by the fit of the mirror image on the same ``actor``.
+
     A rig without its IK tables gets one warning line naming the joints and the defaults used."""
     from .actor.casadi_fk import casadi_fk
     from .ik.layout import q_layout
@@ -327,6 +349,11 @@ def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, c
     warning = rig.ik_defaults_warning()
     if warning:
         log.warning("%s", warning)
+    if corr.mirrored:
+        suit = suit_as_matched(suit, corr, rig)
+        suit_fit = fit_suit(actor, suit)
+        log.info("%s: the kimono take mirrors the suit take: the IK copies and learns from the suit take's "
+                    "mirror image (fitted on the same actor)", kimono.source or "kimono")
     fk = casadi_fk(actor)
     layout = q_layout(actor.model)
     ref_i = rig.index(rig.reference)

@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     import matching
     from matching.figures import plot_joint, plot_time_map
 
-    from ..steps import match_takes, rig_of
+    from ..steps import match_takes, rig_of, suit_as_matched
 
     if args.match_fps < 0:
         raise InputError("--match-fps", "fps", f"must be >= 0, got {args.match_fps}")
@@ -75,6 +75,7 @@ def run(args: argparse.Namespace) -> int:
     corr = match_takes(suit, kimono, rig, params=params, anchors=anchors, solver=args.solver,
                        fps=args.match_fps or None)
     joints = list(corr.joints)
+    suit = suit_as_matched(suit, corr, rig)  # its mirror image when the kimono take mirrors it
     suit, kimono = suit.select(joints), kimono.select(joints)
     summary = {
         "suit": str(args.suit), "kimono": str(args.kimono), "joints": list(joints), "fps": corr.match_fps,

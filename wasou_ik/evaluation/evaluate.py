@@ -76,7 +76,8 @@ class PairContext:
 
     ``ik`` is the production IK input (:class:`wasou_ik.steps.IKInput`); ``truth_mm`` the
     second take's every joint, the hidden ground truth; ``gaps`` what gap filling did (``None``:
-    not run).
+    not run). ``suit`` and ``q_suit`` are the suit take as the correspondence matched it and its
+    fit: its mirror image when the second take mirrors it (:func:`wasou_ik.steps.suit_as_matched`).
     """
 
     rig: Rig
@@ -163,6 +164,9 @@ def prepare_pair(suit: Take, second: Take, rig: Rig, *, match_fps: float | None 
     t0 = time.perf_counter()
     ik = steps.prepare_ik(actor, suit, fit, kimono, corr, rig, align=align, gaps=filled)
     secs["reference"] = time.perf_counter() - t0
+    if corr.mirrored:  # the suit take as matched (its mirror image) for the oracle and the diagnostics
+        suit = steps.suit_as_matched(suit, corr, rig)
+        fit = steps.fit_suit(actor, suit)
     return PairContext(rig=rig, suit=suit, second=second, q_suit=fit.q, correspondence=corr, ik=ik,
                        truth_mm=np.array(second.positions), seconds=secs, gaps=filled)
 
