@@ -119,6 +119,7 @@ class Row:
     within: float = float("nan")
     flagged: int = 0
     doubtful: int = 0
+    hidden_mm: np.ndarray | None = None  # the solution's hidden joints (fused rows: for their σ)
 
 
 def main() -> int:
@@ -160,7 +161,8 @@ def main() -> int:
         for tau in taus:
             rec = steps.solve_ik(ik, prior_tau=tau)
             fused_by_tau[name][tau] = Row(err(rec.positions), float(rec.within_bound().mean()),
-                                          int(rec.ik_flagged.sum()), int(rec.match_doubtful.sum()))
+                                          int(rec.ik_flagged.sum()), int(rec.match_doubtful.sum()),
+                                          np.asarray(rec.positions)[:, hcols])
         res[name] = rows
         if not args.no_timing:
             timing[name] = paired_timing(ik, PRIOR_TAU)
@@ -174,8 +176,9 @@ def main() -> int:
         return float(np.nanmean(e) / np.nanmean(res[name]["copy"].err))
 
     def coverage(name: str, tau: float, kappa: float) -> float:
-        sig = priors[name].fused_sigma_mm(kappa, tau)  # at the take's τ = τ_0 / √r
-        e = fused_by_tau[name][tau].err
+        row = fused_by_tau[name][tau]
+        sig = priors[name].output_sigma_mm(row.hidden_mm, kappa)  # what the reconstruction reports
+        e = row.err
         ok = np.isfinite(e) & np.isfinite(sig)
         return float(np.mean(e[ok] < 2 * sig[ok]))
 

@@ -53,8 +53,19 @@ def test_disagreement_sets_the_takes_tau():
     prior = PosePrior(model=None, mean_mm=mean, sigma_mm=sigma, misfit_mm=misfit, disagreement=4.0)
     assert prior.take_tau(4.5) == pytest.approx(2.25)  # τ_0 / √r
     np.testing.assert_allclose(prior.inv_scales(4.5), prior_inv_scales(mean, sigma, misfit, tau=2.25))
-    np.testing.assert_allclose(prior.fused_sigma_mm(0.4, 4.5), fused_sigma_mm(sigma, misfit, 0.4, 2.25))
+    # the output σ fuses the two priors' own σ: the take's τ weighs the solve, not the uncertainty
+    np.testing.assert_allclose(prior.fused_sigma_mm(0.4), fused_sigma_mm(sigma, misfit, 0.4, 1.0))
+    np.testing.assert_allclose(prior.fused_sigma_mm(0.4), 1.0 / np.sqrt(1 / 10.0**2 + 1 / (0.4 * 100 * np.sqrt(2)) ** 2))
     np.testing.assert_allclose(prior.inv_scales(4.5), 1.0 / 22.5)  # misfit at its median: 1/(τ σ)
+    # the reported σ adds the solution's distance from the pose model's prediction in quadrature
+    solved = mean.copy()
+    solved[0, 0] += [3.0, 4.0, 0.0]  # 5 mm from the prediction
+    out = prior.output_sigma_mm(solved, 0.4)
+    base = prior.fused_sigma_mm(0.4)
+    assert out[0, 0] == pytest.approx(np.hypot(base[0, 0], 5.0))
+    np.testing.assert_allclose(out[[0, 1, 1], [1, 0, 1]], base[[0, 1, 1], [1, 0, 1]])  # on the prediction: fused
+    solved[1, 1] = np.nan  # no solution there: the fused σ stays
+    assert prior.output_sigma_mm(solved, 0.4)[1, 1] == pytest.approx(base[1, 1])
 
 
 def test_misfit_and_heading_pair():

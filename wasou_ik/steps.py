@@ -468,12 +468,14 @@ def solve_ik(ik: IKInput, *, d_mm: float = 5.0, mode: str = "frame", weights: Po
     the pose-model term of :mod:`wasou_ik.ik.prior_term` joins the objective (``prior=False``: the
     matched pose alone) at scale ``prior_tau`` (``τ_0``, default ``PRIOR_TAU``; the take runs at
     ``τ_0 / √r``, :meth:`~wasou_ik.ik.prior_term.PosePrior.take_tau`), and the reconstruction
-    carries ``sigma_mm``: the fused σ of the hidden joints at that ``τ`` (``κ = match_sigma_per_mm``,
-    default ``MATCH_SIGMA_PER_MM``), 0 on the measured visible joints. On the frames whose head
+    carries ``sigma_mm``: the σ of the hidden joints, the two priors' own σ fused (``κ =
+    match_sigma_per_mm``, default ``MATCH_SIGMA_PER_MM``) with the solution's distance from the pose
+    model's prediction in quadrature (:meth:`~wasou_ik.ik.prior_term.PosePrior.output_sigma_mm`), 0 on
+    the measured visible joints. On the frames whose head
     (the pose model's origin) is a gap fill, the pose model is re-anchored at the first solve's
     head and those frames are solved again (:func:`reanchor`).
     """
-    from .ik.prior_term import MATCH_SIGMA_PER_MM, PRIOR_TAU
+    from .ik.prior_term import MATCH_SIGMA_PER_MM
     from .ik.solver import make_solver
 
     rig = ik.rig
@@ -483,7 +485,6 @@ def solve_ik(ik: IKInput, *, d_mm: float = 5.0, mode: str = "frame", weights: Po
                          settings=settings, window=window, overlap=overlap, progress=progress,
                          shared_prior_shift=problem.has_prior_shift())
     use_prior = ik.prior is not None and prior
-    tau = PRIOR_TAU if prior_tau is None else prior_tau
     rec = mark_doubtful(solver.reconstruct(problem), ik.doubtful)
     if not use_prior:
         return rec
@@ -493,7 +494,9 @@ def solve_ik(ik: IKInput, *, d_mm: float = 5.0, mode: str = "frame", weights: Po
 
     kappa = MATCH_SIGMA_PER_MM if match_sigma_per_mm is None else float(match_sigma_per_mm)
     sigma = np.full(rec.positions.shape[:2], np.nan)
-    sigma[:, [rig.index(j) for j in rig.hidden]] = ik.prior.fused_sigma_mm(kappa, float(tau))
+    hid = [rig.index(j) for j in ik.prior.model.hidden] if ik.prior.model is not None else \
+        [rig.index(j) for j in rig.hidden]
+    sigma[:, hid] = ik.prior.output_sigma_mm(np.asarray(rec.positions)[:, hid], kappa)
     sigma[:, [rig.index(j) for j in rig.visible]] = np.where(np.isfinite(ik.targets_mm).all(axis=2), 0.0, np.nan)
     sigma[~np.isfinite(rec.positions).all(axis=2)] = np.nan
     return replace(rec, sigma_mm=sigma)

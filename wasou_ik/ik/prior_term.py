@@ -148,17 +148,44 @@ over the whole take but +21.1 with the filled-head frames alone taken from a re-
 frame to frame (each frame started from its own first solution, as landed: +14.6).
 
 **Output uncertainty.** The reconstructed hidden joint's σ is the product-of-Gaussians fusion of
-the two priors *as the objective weighs them*: the pose model enters ``Q`` with the scale
-``τ σ^{pm}_h(n)``, so
+the two priors' own uncertainties: the pose model's predictive σ (its cross-validated, novelty-scaled
+``σ^{pm}_h(n)``) and the matched pose's,
 
 .. math::
 
-    σ_h(n) = \\big((τ σ^{pm}_h(n))^{-2} + σ^{mp}_h(n)^{-2}\\big)^{-1/2}, \\qquad
+    σ_h(n) = \\big(σ^{pm}_h(n)^{-2} + σ^{mp}_h(n)^{-2}\\big)^{-1/2}, \\qquad
     σ^{mp}_h(n) = κ \\sqrt{σ^{mp}(n)^2 + \\overline{σ^{mp}}^2},
 
-with the take's ``τ = τ_0 / \\sqrt{r}`` and ``κ`` (mm of matched-pose σ per mm of visible-limb misfit)
-one global number chosen leave-one-pair-out like ``τ_0``, at the same ``τ_0``; 0 for the measured
-visible joints. The take's typical misfit ``\\overline{σ^{mp}}`` (its median) is added in quadrature
+with ``κ`` (mm of matched-pose σ per mm of visible-limb misfit) one global number chosen
+leave-one-pair-out (bench_accuracy.py); 0 for the measured visible joints. The reported σ adds, in
+quadrature, how far the IK's solution ``X_h(n)`` lies from the pose model's prediction,
+
+.. math::
+
+    σ^{out}_h(n) = \\sqrt{σ_h(n)^2 + ‖X_h(n) − μ_h(n)‖^2}
+
+(:meth:`PosePrior.output_sigma_mm`): the fusion above holds if both priors are unbiased with the σ
+they claim; where the matched pose, the skeleton and the d-bound pulled a joint away from the pose
+model's prediction, that pull is evidence of a bias of the size of the distance, and of unknown sign.
+No weight is fitted on it (its factor is 1). Until session 14 the
+pose model entered with the objective's stretched scale ``τ σ^{pm}_h(n)`` (the take's ``τ = τ_0 /
+\\sqrt{r}``, about 4.5), which left the output σ the matched pose's alone wherever the pose model is
+sure: once the dance pair was matched against the suit take's mirror image
+(:mod:`matching.handedness`) its visible misfit fell from 344 to 92 mm (median) while its hidden
+errors stayed near 41 mm, and 2σ covered 68.9 % of them (κ 0.15; walk / sword / dribble / slow walk
+91.8 / 95.9 / 96.9 / 95.9 %); no one κ suits both (held out: 99.0 / 99.1 / 68.9 / 100 / 99.6 % at
+κ 0.25 / 0.25 / 0.15 / 0.25 / 0.25). With the pose model's own σ: at κ 0.25, 89.0 / 88.7 / 86.3 /
+98.9 / 93.8 %; held out (grid of ``KAPPAS``), κ 0.25 / 0.25 / 0.2 / 0.3 / 0.25 give 89.0 / 88.7 /
+79.8 / 99.5 / 93.8 %: the dance and the dribble sit at the two ends (the dance's pose-model σ, from
+the blocked cross-validation of a phrase that never repeats inside its suit take, is twice its real
+error, 107 against 54 mm; the dribble's 1.4 times). The distance from the pose model's prediction
+tells them apart (IK to pose model 43.7 mm on the dance against its error of 40.8, 15.9 against 20.1
+on the dribble): with it, held out κ 0.125 / 0.125 / 0.125 / 0.15 / 0.125 give 87.4 / 93.5 / 93.2 /
+98.7 / 88.4 %, and the shipped 0.125 87.4 / 93.5 / 93.2 / 97.6 / 88.4 %. Measured beside it (held
+out, walk / sword / dance / dribble / slow walk): the distance from the matched pose added as well
+(factor 0.1: 86.3 / 98.3 / 94.0 / 97.2 / 88.7 %, factor 0.25: 86.0 / 98.6 / 94.9 / 96.6 / 88.1 %)
+and instead (factor 0.25: 90.8 / 98.4 / 81.9 / 99.5 / 95.6 %), or half of the pose model's
+(85.1 / 91.6 / 89.5 / 99.0 / 89.9 %). The take's typical misfit ``\\overline{σ^{mp}}`` (its median) is added in quadrature
 because a frame whose visible limbs happen to fit well is not, in its hidden joints, a better match
 than the take's typical one: the visible misfit is the part of the matched pose's error that shows,
 and the rest does not vanish with it. Measured (session 9, toes from their ankle, bench_accuracy's
@@ -196,7 +223,7 @@ PRIOR_TAU = 4.5
 
 #: ``κ``: the matched pose's σ in mm per mm of visible-limb misfit, the frame's and the take's
 #: median in quadrature (:func:`matched_sigma_mm`; leave-one-pair-out, bench_accuracy.py).
-MATCH_SIGMA_PER_MM = 0.15
+MATCH_SIGMA_PER_MM = 0.125
 
 
 def prior_residuals(x_hidden_mm: ca.SX, mu_mm: ca.SX, inv_s: ca.SX, shift_var: ca.SX | float = 0.0) -> ca.SX:
@@ -330,9 +357,19 @@ class PosePrior:
             return None
         return prior_shift_var(self.origin_var_mm2, self.misfit_mm, self.take_tau(tau0))
 
-    def fused_sigma_mm(self, kappa: float = MATCH_SIGMA_PER_MM, tau0: float = PRIOR_TAU) -> np.ndarray:
-        """``(K, H)`` σ of the fused hidden joints of the IK at ``τ = τ_0 / √r`` (module docstring)."""
-        return fused_sigma_mm(self.sigma_mm, self.misfit_mm, kappa, self.take_tau(tau0))
+    def fused_sigma_mm(self, kappa: float = MATCH_SIGMA_PER_MM) -> np.ndarray:
+        """``(K, H)`` the two priors' own σ fused (module docstring, *Output uncertainty*; the
+        objective's ``τ`` weighs the solve, not the uncertainty)."""
+        return fused_sigma_mm(self.sigma_mm, self.misfit_mm, kappa, 1.0)
+
+    def output_sigma_mm(self, hidden_mm: np.ndarray, kappa: float = MATCH_SIGMA_PER_MM) -> np.ndarray:
+        """``(K, H)`` σ of the reconstructed hidden joints ``hidden_mm`` ``(K, H, 3)`` (the IK's solution,
+        columns :attr:`PoseModel.hidden`): :meth:`fused_sigma_mm` and, in quadrature, how far the IK
+        put each joint from the pose model's prediction, ``\\sqrt{σ_h^2 + ‖X_h − μ_h‖^2}`` (module
+        docstring); the fused σ alone where the pose model has no prediction."""
+        base = self.fused_sigma_mm(kappa)
+        moved = np.linalg.norm(np.asarray(hidden_mm, float) - self.mean_mm, axis=2)
+        return np.where(np.isfinite(moved), np.sqrt(base**2 + np.where(np.isfinite(moved), moved, 0.0) ** 2), base)
 
 
 def typical_misfit_mm(misfit_mm: np.ndarray) -> float:
