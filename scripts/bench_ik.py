@@ -179,23 +179,25 @@ def main() -> int:
         fs = FrameSolver(ctx.fk, ctx.layout, rig.joints, rig.visible, PostureWeights.for_rig(rig), settings)
         return solve_frames(fs, ref.q[sl], ref.positions_mm[sl], tg[sl], ctx.second.frames[sl], ctx.second.fps, 5.0)
 
-    # 1. tuned vs untuned IPOPT, same frames, interleaved order of runs
+    # 1. tuned vs untuned IPOPT, same frames, interleaved order of runs (--untuned 0: the full run alone)
     n = min(args.untuned, len(ref.q))
-    sl = slice(0, n)
-    untuned = run(IpoptSettings.untuned(), sl)
-    tuned = run(IpoptSettings(), sl)
     full = run(IpoptSettings(), slice(0, len(ref.q)))
-    mt, mu = np.median(tuned.seconds) * 1e3, np.median(untuned.seconds) * 1e3
     print("\n1. IPOPT time per frame (median, ms)        tuned   untuned   ratio")
-    print(f"   first {n} frames                         {mt:6.2f}  {mu:7.2f}   {mt / mu:5.2f}")
-    print(f"   iterations (median)                      {np.median(tuned.iterations):6.0f}  "
-          f"{np.median(untuned.iterations):7.0f}")
+    if n > 0:
+        sl = slice(0, n)
+        untuned = run(IpoptSettings.untuned(), sl)
+        tuned = run(IpoptSettings(), sl)
+        mt, mu = np.median(tuned.seconds) * 1e3, np.median(untuned.seconds) * 1e3
+        print(f"   first {n} frames                         {mt:6.2f}  {mu:7.2f}   {mt / mu:5.2f}")
+        print(f"   iterations (median)                      {np.median(tuned.iterations):6.0f}  "
+              f"{np.median(untuned.iterations):7.0f}")
     print(f"   all {full.n_frames} frames (tuned): median {np.median(full.seconds) * 1e3:.2f} ms, "
           f"p90 {np.percentile(full.seconds, 90) * 1e3:.2f} ms, total {full.seconds.sum():.1f} s, "
           f"flagged {int(full.ik_flagged.sum())}")
-    fu = figures(untuned.positions, truth[sl], rig.joints, *hid, 5.0, untuned.visible_error_mm)
-    ft = figures(tuned.positions, truth[sl], rig.joints, *hid, 5.0, tuned.visible_error_mm)
-    print(f"   occluded MPJPE mm                        {ft.occluded_mpjpe_mm:6.1f}  {fu.occluded_mpjpe_mm:7.1f}")
+    if n > 0:
+        fu = figures(untuned.positions, truth[sl], rig.joints, *hid, 5.0, untuned.visible_error_mm)
+        ft = figures(tuned.positions, truth[sl], rig.joints, *hid, 5.0, tuned.visible_error_mm)
+        print(f"   occluded MPJPE mm                        {ft.occluded_mpjpe_mm:6.1f}  {fu.occluded_mpjpe_mm:7.1f}")
 
     # 2. COBYLA vs IPOPT on sampled frames
     if args.cobyla > 0:
@@ -211,8 +213,10 @@ def main() -> int:
         print(f"   visible max mm                           {fi.visible_max_mm:8.2f}  {fc.visible_max_mm:9.2f}")
         print(f"   occluded MPJPE mm                        {fi.occluded_mpjpe_mm:8.1f}  {fc.occluded_mpjpe_mm:9.1f}")
 
-    # 3. per-frame vs trajectory
+    # 3. per-frame vs trajectory (--frames 0: skipped)
     m = min(args.frames, len(ref.q))
+    if m <= 0:
+        return 0
     a = (len(ref.q) - m) // 2
     sl = slice(a, a + m)
     fs = FrameSolver(ctx.fk, ctx.layout, rig.joints, rig.visible, PostureWeights.for_rig(rig))
