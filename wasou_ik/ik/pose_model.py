@@ -162,6 +162,40 @@ mm² of head travel (lever 90 mm against ~590, the lean shared by three spine jo
 0.2936; 5: 42.01 / 37.76 / 67.31 / 20.17 / 11.75, 0.2937) trades the walk against the sword and
 the dance as in session 8: leave-one-pair-out over {5, 10, 20} keeps 20 for the walk.
 
+Measured in session 14 and not adopted (fused IK, ``evaluate``, occluded MPJPE in mm, walk / sword /
+dance / dribble / slow walk; main 41.57 / 37.37 / 66.92 / 20.12 / 11.76, mean ratio to copy 0.2920,
+pose model alone 51.0 / 40.1 / 94.9 / 24.8 / 14.6): **the suit take's mirror image as more training
+data** (mirrored in a vertical plane, left and right columns swapped: an actor is nearly symmetric,
+and a linear map learned from one take picks up couplings that are only the phrase's). It is the
+strongest lever on the dance yet seen, and wrong for one-sided acts:
+
+* both stages on both takes, settings as chosen without it: 41.53 / 40.04 / 61.87 / 27.40 / 11.80
+  (0.3114); alone 50.5 / 41.9 / **51.2** / 31.1 / 14.2 (the dance's hip 112 → 46, knees 115 / 144 →
+  62 / 69 mm; the dribble's trunk 19-22 → 32-39 mm: the right-handed dribble's lean is averaged away);
+* the hidden stage alone: 40.59 / 35.47 / 61.68 / 27.05 / 11.92 (0.3046); the heading stage alone:
+  40.46 / 41.33 / 66.09 / 20.58 / 11.22 (0.2917); the mirror images at weight 0.25 / 0.5 in a
+  weighted ridge (hidden stage, re-cross-validated): 0.3091 / 0.3118, the dribble 25.4 / 26.8;
+* *centred* (the slopes from both takes, the means from the suit take alone, so a constant lean is
+  kept): 40.04 / 43.01 / 61.42 / 22.55 / 12.65 (0.3005);
+* mirror or not chosen per take by the same blocked cross-validation: held-out 59.45 / 29.41 / 112.77
+  / 34.43 / 14.74 mm without, 60.20 / 30.71 / 93.71 / 34.54 / 13.51 with, so it picks the mirror on
+  the dance and the slow walk: 41.57 / 37.37 / 59.50 / 20.12 / 13.76 (0.2944), centred 41.57 / 37.37 /
+  61.42 / 20.12 / 12.65 (0.2910); the slow walk's second take loses what its suit take's
+  cross-validation promised (11.76 → 12.65-13.76), and the dribble's cross-validation (34.43 against
+  34.54) does not foresee that its second take loses 5-7 mm with the mirror;
+* both models, per frame the one with the smaller predictive σ: 40.82 / 37.56 / 56.99 / 24.91 / 13.79
+  (0.3051): the mirror model's σ is the smaller on 213 of the dribble's 264 frames, where it is worse.
+
+The best of these per pair, chosen with the truth (walk centred 40.04, sword hidden stage 35.47, dance
+per frame 56.99, dribble without 20.12, slow walk heading stage 11.22), would give a mean ratio of
+0.276 against issue 10's 0.28 (the walk still 0.385). **Why the dance gains**: its second take is the
+first one performed to the other side. Its visible poses are nearer the suit take's mirror image than
+the suit take on 96 % of its frames (median nearest-pose distance ratio 0.44; 0.77-0.91 of the frames
+the other way on the other four pairs), so a model that has seen the mirror image predicts it. That is
+now found and handled in the matching (:mod:`matching.handedness`; the suit take's mirror image is
+then what the pose model learns, :func:`wasou_ik.steps.suit_as_matched`): the dance's pose model alone
+94.9 → 54.1 mm and its IK 66.9 → 40.8 mm, without touching the other four.
+
 **Hyper-parameters** (``λ`` and the lag set) are chosen by blocked cross-validation in time inside
 the suit take only: ``folds`` contiguous blocks, each predicted by a model fitted on the frames
 more than ``gap_s`` away from it; the choice minimises the held-out mean 3-D error over the hidden
