@@ -58,14 +58,19 @@ def test_sigma_is_zero_on_measured_joints_and_reaches_the_files(pair, tmp_path):
     assert rec.sigma_mm.shape == (rec.n_frames, len(rig.joints))
     assert (rec.sigma_mm[:, vis] == 0).all()
     assert (rec.sigma_mm[:, hid] > 0).all() and np.isfinite(rec.sigma_mm[:, hid]).all()
-    # fused σ is below either prior's own as the objective weighs them: the pose model's (τ σ^pm)
-    # and the matched pose's (κ √(misfit² + median misfit²))
+    # the fused part is below either prior's own σ: the pose model's (σ^pm) and the matched pose's
+    # (κ √(misfit² + median misfit²)); the reported σ adds the solution's distance from the pose
+    # model's prediction in quadrature
     from wasou_ik.ik.prior_term import PRIOR_TAU, matched_sigma_mm
 
-    tau = ctx.ik.prior.take_tau(PRIOR_TAU)  # the take's τ = τ_0 / √r
-    assert 1.0 <= ctx.ik.prior.disagreement and tau == pytest.approx(PRIOR_TAU / np.sqrt(ctx.ik.prior.disagreement))
-    assert (rec.sigma_mm[:, hid] < tau * ctx.ik.prior.sigma_mm).all()
-    assert (rec.sigma_mm[:, hid] < matched_sigma_mm(ctx.ik.prior.misfit_mm)[:, None]).all()
+    pr = ctx.ik.prior
+    tau = pr.take_tau(PRIOR_TAU)  # the take's τ = τ_0 / √r (it weighs the solve, not σ)
+    assert 1.0 <= pr.disagreement and tau == pytest.approx(PRIOR_TAU / np.sqrt(pr.disagreement))
+    fused = pr.fused_sigma_mm()
+    assert (fused < pr.sigma_mm).all() and (fused < matched_sigma_mm(pr.misfit_mm)[:, None]).all()
+    moved = np.linalg.norm(np.asarray(rec.positions)[:, hid] - pr.mean_mm, axis=2)
+    np.testing.assert_allclose(rec.sigma_mm[:, hid], np.sqrt(fused**2 + moved**2), rtol=1e-12)
+    assert (rec.sigma_mm[:, hid] >= moved).all()
     back = read_npz(write_npz(rec, tmp_path / "r.npz"))
     np.testing.assert_array_equal(back.sigma_mm, rec.sigma_mm)
     pts = read_csv(write_csv(rec, tmp_path / "r.csv"))
