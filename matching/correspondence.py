@@ -317,7 +317,6 @@ class Correspondence:
                 f"at {self.match_fps:g} fps: energy {self.energy.total:.0f}, "
                 f"crossings {self.crossings}, yaw {self.yaw_deg:.1f} deg, offset ({off}) mm, "
                 + ("mirror image of the suit take, " if self.mirrored else "")
-                + ""
                 + self.flag_summary().line() + "".join(f"; {n}" for n in self.notes))
 
     def save(self, path: str | Path) -> None:

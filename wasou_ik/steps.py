@@ -203,7 +203,11 @@ def suit_as_matched(suit: Take, corr: Correspondence, rig: Rig) -> Take:
     from dataclasses import replace
 
     pairs = [(suit.index(a), suit.index(b)) for a, b in rig.lateral_pairs(suit.joints)]
-    return replace(suit, positions=corr.suit_as_matched(suit.positions, pairs))
+    perm = np.arange(len(suit.joints))
+    for a, b in pairs:
+        perm[a], perm[b] = b, a
+    filled = None if suit.filled is None else np.asarray(suit.filled)[:, perm]  # the marks go with their samples
+    return replace(suit, positions=corr.suit_as_matched(suit.positions, pairs), filled=filled)
 
 
 # ---------------------------------------------------------------------------------------- STEP 3
