@@ -119,10 +119,11 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
         head), one of ``joints``; the disagree flag (:mod:`matching.diagnostics`) judges the map
         by the posture seen from it. ``None``: the frame's mean joint stands in.
     mirror_pairs:
-        ``(left, right)`` pairs of ``joints`` (e.g. the wrists and the ankles). With them, and with
-        :attr:`MatchParams.mirror`, the kimono take is tested for being the suit take's mirror
-        image (:mod:`matching.handedness`, at the matching rate) and, if it is, matched against
-        that mirror image (:attr:`Correspondence.handedness`; its note joins the notes).
+        ``(left, right)`` pairs of ``joints`` (e.g. the wrists and the ankles). With them, and
+        unless :attr:`MatchParams.mirror` is ``"off"``, the kimono take is tested for being the
+        suit take's mirror image (:mod:`matching.handedness`, at the matching rate) and, if it is
+        (or ``mirror`` says so), matched against that mirror image (:attr:`Correspondence.handedness`;
+        its note joins the notes).
 
     Raises
     ------
@@ -164,8 +165,8 @@ def match(suit: np.ndarray, kimono: np.ndarray, *, joints: Sequence[str], fps: f
                       int(round(float(convert(a.kimono_frame, kfps, rate))))) for a in anchors]
     pins = _pins(at_rate, anchors, joints, nm, nc, s0, k0, s_in0, k_in0, suit_in.shape[0], kimono_in.shape[0])
     hand = Handedness.not_tested()
-    if P.mirror and pairs:
-        hand = mirror_test(suit, kimono, pairs, up, ref)
+    if P.mirror != "off" and pairs:
+        hand = mirror_test(suit, kimono, pairs, up, ref).set_by(P.mirror)
         if hand.mirrored:  # the act performed to the other side: match it against the suit's mirror image
             suit = mirror_image(suit, pairs, up)
     feats = Features.of(suit, kimono)

@@ -27,6 +27,10 @@ where either take stands or which way it faces:
   when, besides, the doubt statistic below settles it (``t ≤ −2``). An unsure test leaves the suit
   take as recorded and says so.
 
+**A studio that knows the side** sets it: :attr:`matching.MatchParams.mirror` ``"mirrored"`` or
+``"recorded"`` (take-file key ``[matching] mirror``) decides, the test still runs and its figures
+are reported beside the setting, with a warning where they disagree; ``"off"`` runs no test.
+
 **Doubt.** The kimono take is cut into :data:`BLOCKS` contiguous blocks (neighbouring frames are
 alike, blocks much less so), and the block medians ``b_i`` of ``log(ν_m / ν_s)`` give the
 statistic ``t = mean(b) / (sd(b) / √B)``. When ``|t| < 2`` (the textbook two standard errors) the
@@ -74,6 +78,10 @@ class Handedness:
         Blocks of the kimono take it was taken over.
     frames:
         Kimono frames judged (every joint present).
+    setting:
+        :attr:`matching.MatchParams.mirror`: ``"test"`` (the test decided :attr:`mirrored`), or
+        ``"mirrored"`` / ``"recorded"`` (the take file set the side; the test's figures are kept
+        beside it, :meth:`set_by`).
     """
 
     mirrored: bool
@@ -82,11 +90,25 @@ class Handedness:
     t: float
     blocks: int
     frames: int
+    setting: str = "test"
 
     @classmethod
     def not_tested(cls) -> "Handedness":
         """No test was run (no left/right pair, or the test turned off)."""
         return cls(False, float("nan"), float("nan"), float("nan"), 0, 0)
+
+    def set_by(self, setting: str) -> "Handedness":
+        """This test's result with the side set by ``setting`` (``"test"``: as the test decided)."""
+        from dataclasses import replace
+
+        if setting == "test":
+            return self
+        return replace(self, mirrored=setting == "mirrored", setting=setting)
+
+    @property
+    def test_says_mirrored(self) -> bool:
+        """What the test alone decides (``ratio < 1`` and not unsure)."""
+        return bool(self.tested and self.ratio < 1.0 and self.t <= -DOUBT_T)
 
     @property
     def tested(self) -> bool:
@@ -101,6 +123,15 @@ class Handedness:
     @property
     def note(self) -> str:
         """One line for the correspondence's notes: ``""`` unless mirrored or unsure."""
+        if self.setting != "test":
+            side = "the suit take's mirror image" if self.mirrored else "the suit take as recorded"
+            test = ("not run" if not self.tested else "unsure" if self.unsure else
+                    "the mirror image" if self.test_says_mirrored else "as recorded")
+            agree = "" if test in ("not run", "unsure") or (test == "the mirror image") == self.mirrored else \
+                " (the test disagrees)"
+            return (f"the side is set by the take file (mirror = {self.setting!r}): matched against {side}; the "
+                    f"mirror test says {test}" + (f" (ratio {self.ratio:.2f}, t = {self.t:.1f})" if self.tested else "")
+                    + agree)
         if not self.tested:
             return ""
         head = (f"the kimono take mirrors the suit take (left and right exchanged; nearest-pose distance "
@@ -117,13 +148,14 @@ class Handedness:
         """Inverse of :meth:`as_dict` (``unsure`` is derived)."""
         f = lambda k: float("nan") if d.get(k) is None else float(d[k])  # noqa: E731
         return cls(bool(d.get("mirrored", False)), f("ratio"), f("nearer_mirror"), f("t"), int(d.get("blocks", 0)),
-                   int(d.get("frames", 0)))
+                   int(d.get("frames", 0)), str(d.get("setting", "test")))
 
     def as_dict(self) -> dict:
         """Plain values for JSON (NaN as ``None``)."""
         g = lambda v: float(v) if np.isfinite(v) else None  # noqa: E731
         return {"mirrored": self.mirrored, "ratio": g(self.ratio), "nearer_mirror": g(self.nearer_mirror),
-                "t": g(self.t), "blocks": self.blocks, "frames": self.frames, "unsure": self.unsure}
+                "t": g(self.t), "blocks": self.blocks, "frames": self.frames, "unsure": self.unsure,
+                "setting": self.setting}
 
 
 def _horizontal(up: int) -> tuple[int, int]:

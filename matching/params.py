@@ -30,6 +30,8 @@ from .errors import MatchingInputError
 from .rate import PAPER_RATE
 
 _WEIGHTS = ("w_d", "w_f", "w_v", "w_chi", "w_c1", "w_c2", "w_o")
+#: Values of :attr:`MatchParams.mirror`.
+MIRROR_SETTINGS = ("test", "mirrored", "recorded", "off")
 
 
 @dataclass(frozen=True)
@@ -83,10 +85,12 @@ class MatchParams:
         The matching rate (fps) at which the weights are defined; both takes are resampled to it
         (:mod:`matching.rate`). The paper's 59.94 fps.
     mirror:
-        Test whether the kimono take is the suit take's mirror image (the act performed to the
-        other side; :mod:`matching.handedness`) and, if so, match it against the suit take's
-        mirror image (not in the paper). Needs the left/right pairs (``mirror_pairs`` of
-        :func:`matching.match`).
+        Which side the kimono take performs the act to (not in the paper; :mod:`matching.handedness`;
+        needs the left/right pairs, ``mirror_pairs`` of :func:`matching.match`): ``"test"`` finds out
+        (the kimono take is matched against the suit take's mirror image when the test says it is
+        one), ``"mirrored"`` and ``"recorded"`` set it (the test still runs and is reported beside
+        the setting: for a take whose side the studio knows and the test cannot tell), ``"off"``
+        runs no test and matches as recorded.
     """
 
     w_d: float = 1.0
@@ -109,12 +113,12 @@ class MatchParams:
     global_alignment: bool = True
     realign_mm: float = 10.0
     rate: float = PAPER_RATE
-    mirror: bool = True
+    mirror: str = "test"
 
     @classmethod
     def paper(cls) -> "MatchParams":
         """§8.2.1 exactly: raw frame numbers, k = 200, no alignment, no mirror test, 10 TRW-S iterations."""
-        return cls(k=200, time_map="none", global_alignment=False, mirror=False)
+        return cls(k=200, time_map="none", global_alignment=False, mirror="off")
 
     @classmethod
     def default(cls) -> "MatchParams":
@@ -153,6 +157,8 @@ class MatchParams:
             raise MatchingInputError("params", "iterations", f"must be an integer >= 0, got {self.iterations!r}")
         if not (self.max_distance > 0):
             raise MatchingInputError("params", "max_distance", f"must be > 0, got {self.max_distance!r}")
+        if self.mirror not in MIRROR_SETTINGS:
+            raise MatchingInputError("params", "mirror", f"must be one of {', '.join(MIRROR_SETTINGS)}, got {self.mirror!r}")
         if self.time_map not in ("none", "dp"):
             raise MatchingInputError("params", "time_map", f"must be 'none' or 'dp', got {self.time_map!r}")
         if not (self.rate > 0 and math.isfinite(self.rate)):

@@ -122,3 +122,28 @@ def test_shared_pairs_handedness(shared_data, name):
     else:
         assert h.ratio > 1.05
         assert h.unsure == (name == "sword")
+
+
+def test_a_studio_can_set_the_side_and_the_test_is_reported_beside_it(walk):
+    """``MatchParams.mirror``: "mirrored" / "recorded" decide, the test still runs and a disagreement is said;
+    "off" runs no test; anything else is refused naming the field."""
+    from matching import MatchParams
+
+    pos, fps = walk
+    kim = mirror_image(pos[::2], COLS)
+    kw = dict(joints=VISIBLE, fps=fps, kimono_fps=fps / 2, mirror_pairs=PAIRS, reference="head")
+    tested = match(pos, kim, **kw)
+    forced = match(pos, kim, params=MatchParams.default().with_(mirror="mirrored"), **kw)
+    wrong = match(pos, kim, params=MatchParams.default().with_(mirror="recorded"), **kw)
+    off = match(pos, kim, params=MatchParams.default().with_(mirror="off"), **kw)
+    assert tested.mirrored and tested.handedness.setting == "test"
+    assert forced.mirrored and forced.handedness.ratio == pytest.approx(tested.handedness.ratio)
+    np.testing.assert_array_equal(forced.kimono_to_suit, tested.kimono_to_suit)  # the same map
+    assert "set by the take file (mirror = 'mirrored')" in forced.notes[0] and "disagrees" not in forced.notes[0]
+    assert not wrong.mirrored and "the test disagrees" in wrong.notes[0]
+    assert not off.mirrored and not off.handedness.tested and not any("mirror" in n for n in off.notes)
+    assert MatchParams.paper().mirror == "off"
+    back = Handedness.from_dict(forced.handedness.as_dict())
+    assert back.setting == "mirrored" and back.mirrored
+    with pytest.raises(MatchingInputError, match="mirror"):
+        MatchParams.default().with_(mirror="yes")

@@ -84,7 +84,7 @@ def test_mirrored_hard_pair_is_matched_against_the_suit_mirror_image(suit, yaw, 
     ref = pm[lo] * (1 - f) + pm[np.minimum(lo + 1, len(pos) - 1)] * f
     assert np.nanmedian(np.linalg.norm(back - ref, axis=2)) < 6.0
     off = match(pos, kim_m, joints=VISIBLE, fps=fps, kimono_fps=kfps, reference="head", mirror_pairs=PAIRS,
-                params=MatchParams.default().with_(mirror=False))
+                params=MatchParams.default().with_(mirror="off"))
     assert not off.mirrored and not off.handedness.tested
     e_off = np.abs(off.kimono_to_suit - truth)[npre:] * RATE / fps
     assert np.mean(e_off <= 2.0) < 0.9  # matched to the wrong side, the map does not hold

@@ -44,7 +44,7 @@ def test_mirrored_second_take_is_matched_copied_and_learned_from_the_mirror_imag
 
 def test_without_the_mirror_test_the_dance_is_matched_to_the_wrong_side(dance):
     rig, suit, second = dance
-    ctx = prepare_pair(suit, second, rig, match_params=MatchParams.default().with_(mirror=False))
+    ctx = prepare_pair(suit, second, rig, match_params=MatchParams.default().with_(mirror="off"))
     ev, _, _ = evaluate_pair(suit, second, rig, ctx=ctx)
     assert not ctx.correspondence.mirrored and not ctx.correspondence.handedness.tested
     assert ev.baselines["copy"].occluded_mpjpe_mm > 180.0

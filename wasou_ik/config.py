@@ -38,6 +38,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from matching.params import MIRROR_SETTINGS
+
 from .data_files import read_toml_file
 from .errors import InputError
 
@@ -154,6 +156,7 @@ MATCH_LIMITS: dict[str, dict[str, Any]] = {
     "iterations": {"minimum": 0, "maximum": 1000}, "bound_every": {"minimum": 0, "maximum": 1000},
     "smooth_frames": {"minimum": 1, "maximum": 1000}, "max_distance": {"minimum": 0.0, "exclusive": True},
     "tolerance": {"minimum": 0.0}, "realign_mm": {"minimum": 0.0}, "time_map": {"choices": ("none", "dp")},
+    "mirror": {"choices": MIRROR_SETTINGS},
     "rate": {"minimum": 1.0, "maximum": 2000.0},
 }
 

@@ -350,7 +350,8 @@ def _handedness_text(h: dict) -> str:
     if h.get("ratio") is None:
         return "not tested"
     side = "mirror image of the suit take" if h.get("mirrored") else "as recorded"
-    return (f"{side}: nearest-pose distance ratio {_fmt(h['ratio'])}, t = {_fmt(h.get('t'))}"
+    how = "" if h.get("setting", "test") == "test" else f" (set by the take file, mirror = {h['setting']!r})"
+    return (f"{side}{how}: nearest-pose distance ratio {_fmt(h['ratio'])}, t = {_fmt(h.get('t'))}"
             + (" (unsure)" if h.get("unsure") else ""))
 
 
