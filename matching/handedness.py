@@ -46,7 +46,7 @@ walk (the sword unsure, ``t`` 1.2: kept as recorded, and said so). The two halve
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
@@ -99,8 +99,6 @@ class Handedness:
 
     def set_by(self, setting: str) -> "Handedness":
         """This test's result with the side set by ``setting`` (``"test"``: as the test decided)."""
-        from dataclasses import replace
-
         if setting == "test":
             return self
         return replace(self, mirrored=setting == "mirrored", setting=setting)
@@ -122,7 +120,7 @@ class Handedness:
 
     @property
     def note(self) -> str:
-        """One line for the correspondence's notes: ``""`` unless mirrored or unsure."""
+        """One line for the correspondence's notes: ``""`` unless mirrored, unsure or set by the take file."""
         if self.setting != "test":
             side = "the suit take's mirror image" if self.mirrored else "the suit take as recorded"
             test = ("not run" if not self.tested else "unsure" if self.unsure else
@@ -235,6 +233,6 @@ def mirror_test(suit: np.ndarray, kimono: np.ndarray, pairs: Sequence[tuple[int,
     t = float("nan")
     if med.size > 1:  # a standard error of 0 (identical blocks) is held at 1e-12: t stays finite
         t = float(np.mean(med) / max(float(np.std(med, ddof=1)) / np.sqrt(med.size), 1e-12))
-    mirrored = bool(ratio < 1.0 and t <= -DOUBT_T)
-    return Handedness(mirrored=mirrored, ratio=ratio, nearer_mirror=float(np.mean(q < 1.0)), t=t,
-                      blocks=int(med.size), frames=int(ok_k.sum()))
+    h = Handedness(mirrored=False, ratio=ratio, nearer_mirror=float(np.mean(q < 1.0)), t=t,
+                   blocks=int(med.size), frames=int(ok_k.sum()))
+    return replace(h, mirrored=h.test_says_mirrored)  # the one decision rule
