@@ -161,15 +161,19 @@ def _horizontal(up: int) -> tuple[int, int]:
     return [(1, 2), (2, 0), (0, 1)][up]
 
 
+def mirror_permutation(n_joints: int, pairs: Sequence[tuple[int, int]]) -> np.ndarray:
+    """``(J,)`` column order of the mirror image: every ``(left, right)`` pair exchanged, the rest in place."""
+    perm = np.arange(n_joints)
+    for a, b in pairs:
+        perm[a], perm[b] = b, a
+    return perm
+
+
 def mirror_image(positions: np.ndarray, pairs: Sequence[tuple[int, int]], up: int = 2) -> np.ndarray:
     """``(N, J, 3)`` positions reflected in the vertical plane through the origin normal to the first
     horizontal axis (``x`` for ``up`` = z), with the columns of every ``(left, right)`` pair exchanged:
     the same act performed to the other side."""
-    out = np.array(positions, dtype=float, copy=True)
-    perm = np.arange(out.shape[1])
-    for a, b in pairs:
-        perm[a], perm[b] = b, a
-    out = out[:, perm]
+    out = np.array(positions, dtype=float, copy=True)[:, mirror_permutation(np.shape(positions)[1], pairs)]
     out[..., _horizontal(up)[0]] *= -1.0
     return out
 

@@ -314,7 +314,7 @@ def pairs_table() -> None:
         suit = load_side(shared_data() / sp, rig)  # as evaluate reads them (a leading T-pose dropped)
         second = load_side(shared_data() / kp, rig)
         rate = RATE
-        s_m, k_m = suit.resample(rate), second.resample(rate)
+        k_m = second.resample(rate)
         c = match(suit.select(vis).positions, second.select(vis).positions, joints=tuple(vis), fps=suit.fps,
                   kimono_fps=second.fps, up_axis=suit.up_axis, reference=rig.reference,
                   mirror_pairs=rig.lateral_pairs(vis))

@@ -202,10 +202,10 @@ def suit_as_matched(suit: Take, corr: Correspondence, rig: Rig) -> Take:
         return suit
     from dataclasses import replace
 
+    from matching.handedness import mirror_permutation
+
     pairs = [(suit.index(a), suit.index(b)) for a, b in rig.lateral_pairs(suit.joints)]
-    perm = np.arange(len(suit.joints))
-    for a, b in pairs:
-        perm[a], perm[b] = b, a
+    perm = mirror_permutation(len(suit.joints), pairs)
     filled = None if suit.filled is None else np.asarray(suit.filled)[:, perm]  # the marks go with their samples
     return replace(suit, positions=corr.suit_as_matched(suit.positions, pairs), filled=filled)
 
@@ -240,7 +240,9 @@ class IKInput:
     flagged (their IK status becomes ``doubtful_ref``); ``prior`` the pose model's prediction of
     the hidden joints (``None``: the IK uses the matched pose alone); ``floor_mm`` ``(H,)`` each
     hidden joint's floor height (:func:`foot_floor`: the feet's lowest in the suit take, lowered
-    with the kimono's ankles; :mod:`wasou_ik.ik.floor`; ``None``: no floor).
+    with the kimono's ankles; :mod:`wasou_ik.ik.floor`; ``None``: no floor); ``suit`` and
+    ``suit_fit`` the suit take as matched (:func:`suit_as_matched`) and its fit, which the copy poses
+    and the pose model came from.
     """
 
     rig: Rig
@@ -257,6 +259,8 @@ class IKInput:
     doubtful: np.ndarray | None = None
     prior: PosePrior | None = None
     floor_mm: np.ndarray | None = None
+    suit: Take | None = None
+    suit_fit: SuitFit | None = None
 
 
 def fill_gaps(kimono: Take, rig: Rig, limits: GapLimits, suit: Take | None = None,
@@ -405,7 +409,8 @@ def prepare_ik(actor: ActorModel, suit: Take, suit_fit: SuitFit, kimono: Take, c
     return IKInput(rig=rig, actor=actor, fk=fk, layout=layout, reference=ref, copy=copy, targets_mm=targets,
                    frames=np.asarray(kimono.frames, dtype=np.int64), fps=float(kimono.fps),
                    filled=filled, filled_sigma_mm=fill_sigma,
-                   doubtful=np.asarray(corr.flagged(kimono.frames), bool), prior=prior, floor_mm=floor)
+                   doubtful=np.asarray(corr.flagged(kimono.frames), bool), prior=prior, floor_mm=floor,
+                   suit=suit, suit_fit=suit_fit)
 
 
 def foot_floor_joints(rig: Rig) -> tuple[str, ...]:

@@ -164,10 +164,8 @@ def prepare_pair(suit: Take, second: Take, rig: Rig, *, match_fps: float | None 
     t0 = time.perf_counter()
     ik = steps.prepare_ik(actor, suit, fit, kimono, corr, rig, align=align, gaps=filled)
     secs["reference"] = time.perf_counter() - t0
-    if corr.mirrored:  # the suit take as matched (its mirror image) for the oracle and the diagnostics
-        suit = steps.suit_as_matched(suit, corr, rig)
-        fit = steps.fit_suit(actor, suit)
-    return PairContext(rig=rig, suit=suit, second=second, q_suit=fit.q, correspondence=corr, ik=ik,
+    # the suit take as matched (its mirror image, if so) and its fit, for the oracle and the diagnostics
+    return PairContext(rig=rig, suit=ik.suit, second=second, q_suit=ik.suit_fit.q, correspondence=corr, ik=ik,
                        truth_mm=np.array(second.positions), seconds=secs, gaps=filled)
 
 
