@@ -13,8 +13,8 @@ where either take stands or which way it faces:
 
 * the body frame of a frame: origin the reference joint ``r`` (the head; else the joints' mean),
   lateral axis the horizontal part of ``Σ_p (x_{l_p} − x_{r_p})`` over the left/right pairs ``p``
-  (wrists, ankles), vertical axis ``up``; the features ``φ`` are the other joints' coordinates
-  relative to ``r`` in that frame (3 per joint);
+  (wrists, ankles), vertical axis ``up`` (:mod:`matching.body_frame`, the pose model's frame too);
+  the features ``φ`` are the other joints' coordinates relative to ``r`` in that frame (3 per joint);
 * the suit take's mirror image ``M(x)``: every point reflected in the vertical plane through the
   origin normal to the first horizontal axis, the columns of each pair exchanged
   (:func:`mirror_image`); its features ``φ^M`` come from the same recipe;
@@ -50,6 +50,8 @@ from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
+
+from .body_frame import heading_rotations, horizontal_axes, to_body
 
 #: Nearest neighbours averaged in ``ν`` (the pose model's novelty uses the same count).
 NEIGHBOURS = 5
@@ -156,11 +158,6 @@ class Handedness:
                 "setting": self.setting}
 
 
-def _horizontal(up: int) -> tuple[int, int]:
-    """The two horizontal axes ``(a, b)`` with ``(a, b, up)`` right-handed."""
-    return [(1, 2), (2, 0), (0, 1)][up]
-
-
 def mirror_permutation(n_joints: int, pairs: Sequence[tuple[int, int]]) -> np.ndarray:
     """``(J,)`` column order of the mirror image: every ``(left, right)`` pair exchanged, the rest in place."""
     perm = np.arange(n_joints)
@@ -174,31 +171,21 @@ def mirror_image(positions: np.ndarray, pairs: Sequence[tuple[int, int]], up: in
     horizontal axis (``x`` for ``up`` = z), with the columns of every ``(left, right)`` pair exchanged:
     the same act performed to the other side."""
     out = np.array(positions, dtype=float, copy=True)[:, mirror_permutation(np.shape(positions)[1], pairs)]
-    out[..., _horizontal(up)[0]] *= -1.0
+    out[..., horizontal_axes(up)[0]] *= -1.0
     return out
 
 
 def body_features(positions: np.ndarray, pairs: Sequence[tuple[int, int]], up: int = 2,
                   reference: int | None = None) -> np.ndarray:
-    """``(N, 3 (J − 1))`` features ``φ`` of the module docstring (NaN rows where a joint is missing or
-    the lateral axis has no horizontal length); ``J`` features of 3 when ``reference`` is ``None``."""
+    """``(N, 3 (J − 1))`` features ``φ`` of the module docstring: the joints other than ``reference`` in
+    each frame's body frame (:mod:`matching.body_frame`, origin the reference joint), NaN rows where a
+    joint is missing or the lateral axis has no horizontal length; ``J`` features of 3, the origin the
+    frame's mean joint, when ``reference`` is ``None``."""
     x = np.asarray(positions, dtype=float)
-    a, b = _horizontal(up)
     origin = x[:, reference] if reference is not None else x.mean(axis=1)
-    lat = np.zeros((x.shape[0], 3))
-    for l, r in pairs:
-        lat += x[:, l] - x[:, r]
-    c, s = lat[:, a], lat[:, b]
-    n = np.hypot(c, s)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        c, s = c / n, s / n
+    rot = heading_rotations(origin, x[:, [l for l, _ in pairs]], x[:, [r for _, r in pairs]], up)
     keep = [j for j in range(x.shape[1]) if j != reference]
-    rel = x[:, keep] - origin[:, None]
-    along = rel[..., a] * c[:, None] + rel[..., b] * s[:, None]  # lateral coordinate
-    across = -rel[..., a] * s[:, None] + rel[..., b] * c[:, None]  # forward (or backward) coordinate
-    phi = np.stack([along, across, rel[..., up]], axis=2).reshape(x.shape[0], -1)
-    phi[~(n > 1e-9)] = np.nan
-    return phi
+    return to_body(x[:, keep], origin, rot).reshape(x.shape[0], -1)
 
 
 def _nu(tree, z: np.ndarray) -> np.ndarray:

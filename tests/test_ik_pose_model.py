@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from wasou_ik.errors import InputError
-from wasou_ik.ik.body_frame import from_body, heading_rotations, to_body
+from matching.body_frame import from_body, heading_rotations, to_body
 from wasou_ik.ik.pose_model import PoseModelSettings, fit_pose_model
 
 JOINTS = ("hip", "knee_l", "head", "left_wrist", "right_wrist", "left_ankle", "right_ankle", "elbow_r")

@@ -18,7 +18,7 @@ other joints. Code holding a rig asks :meth:`wasou_ik.rig.Rig.lateral_pairs` /
 :meth:`wasou_ik.rig.Rig.side`, which pass the table as ``explicit`` to the functions below.
 
 Used by the automatic name map (:mod:`wasou_ik.auto_map`), the IK's body frame and heading pair
-(:mod:`wasou_ik.ik.body_frame`), the camera joint sets' flip pairs, the bone plausibility check and
+(:mod:`matching.body_frame`), the camera joint sets' flip pairs, the bone plausibility check and
 the drawings' side colours.
 """
 

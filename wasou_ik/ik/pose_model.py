@@ -2,7 +2,7 @@
 
 The suit take is a full-body recording of the same actor doing the same act, so it shows how this
 actor's hidden joints sit given where the head, wrists and ankles are. Everything happens in the
-head-relative, heading-normalised body frame of :mod:`.body_frame` (``x = Rᵀ (X − X_h)``).
+head-relative, heading-normalised body frame of :mod:`matching.body_frame` (``x = Rᵀ (X − X_h)``).
 
 **Features** ``φ(n)`` (visible joints only; nothing reads a hidden joint): the body-frame
 coordinates of every visible joint but the head, the head height ``X_h,z``, and, for each lag
@@ -224,7 +224,7 @@ from scipy.spatial import cKDTree
 
 from ..errors import InputError
 from ..sides import lateral_pairs
-from .body_frame import heading_rotations, to_body, to_body_vectors
+from matching.body_frame import heading_rotations, to_body, to_body_vectors
 
 
 @dataclass(frozen=True)
