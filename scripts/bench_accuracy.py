@@ -31,9 +31,17 @@ the matched pose more, and its errors grow). The table prints the held-out choic
 next to each pair's figures; the shipped defaults (``PRIOR_TAU``, ``MATCH_SIGMA_PER_MM``) are
 printed with the all-pairs choice.
 
+**Held-out direction** (``--reverse``): each pair with its roles exchanged, the second take playing
+the suit take and the first the kimono take. Nothing was chosen on these ten takes in this order,
+so the fused rows run at the shipped ``τ_0`` and ``κ`` (no leave-one-pair-out choice is made on
+them): a check that the figures and the σ carry over to a suit take that is not the one the
+defaults were set with (a shorter suit take than the kimono take, a different performance as
+the model's data).
+
 Usage::
 
-    python scripts/bench_accuracy.py [--data ../shared/data] [--pairs walk,sword,...] [--taus 3,4,4.5,5,6] [--no-timing]
+    python scripts/bench_accuracy.py [--data ../shared/data] [--pairs walk,sword,...] [--taus 3,4,4.5,5,6]
+                                     [--no-timing] [--reverse]
 """
 
 from __future__ import annotations
@@ -128,9 +136,13 @@ def main() -> int:
     ap.add_argument("--pairs", default=",".join(PAIRS))
     ap.add_argument("--taus", default="3,4,4.5,5,6", help="grid of the pose-model term's scale τ_0 (a take's τ = τ_0 / √r)")
     ap.add_argument("--no-timing", action="store_true", help="skip the matched/fused speed comparison")
+    ap.add_argument("--reverse", action="store_true",
+                    help="exchange each pair's takes (the second plays the suit take); fused at the shipped τ_0 and κ")
     args = ap.parse_args()
     names = [n for n in args.pairs.split(",") if n]
     taus = [float(t) for t in args.taus.split(",")]
+    if args.reverse and PRIOR_TAU not in taus:
+        taus.append(PRIOR_TAU)
     rig = load_rig()
     hidden = list(rig.hidden)
     hcols = [rig.index(j) for j in hidden]
@@ -141,7 +153,7 @@ def main() -> int:
     timing: dict[str, tuple[float, float, float, float]] = {}
     t_all = time.perf_counter()
     for name in names:
-        s_path, k_path = PAIRS[name]
+        s_path, k_path = PAIRS[name][::-1] if args.reverse else PAIRS[name]
         suit = steps.load_side(Path(args.data) / s_path, rig)
         second = steps.load_side(Path(args.data) / k_path, rig)
         ctx = prepare_pair(suit, second, rig)
@@ -185,14 +197,19 @@ def main() -> int:
     def tau_score(pool: list[str], t: float) -> float:
         return float(np.mean([ratio(n, fused_by_tau[n][t].err) for n in pool]))
 
-    held_tau = held_out(names, taus, tau_score)
-    held_kappa = held_out_kappa(names, held_tau, KAPPAS, coverage)
+    if args.reverse:  # held out as a whole: the shipped values, chosen on the pairs in their own order
+        held_tau = {n: PRIOR_TAU for n in names}
+        held_kappa = {n: MATCH_SIGMA_PER_MM for n in names}
+    else:
+        held_tau = held_out(names, taus, tau_score)
+        held_kappa = held_out_kappa(names, held_tau, KAPPAS, coverage)
     for n in names:
         res[n]["fused"] = fused_by_tau[n][held_tau[n]]
 
-    print(f"\nOccluded MPJPE (mm) and ratio to copy; fused at the held-out τ (leave-one-pair-out); "
-          f"σ coverage = share of hidden-joint errors below 2σ at the held-out κ. One run, "
-          f"{time.perf_counter() - t_all:.0f} s.\n")
+    held = ("the shipped τ_0 and κ (pairs reversed: the second take plays the suit take)" if args.reverse else
+            "the held-out τ and κ (leave-one-pair-out)")
+    print(f"\nOccluded MPJPE (mm) and ratio to copy; fused at {held}; σ coverage = share of hidden-joint "
+          f"errors below 2σ. One run, {time.perf_counter() - t_all:.0f} s.\n")
     head = f"{'pair':9s} {'method':11s} {'all':>6s} {'ratio':>6s} " + " ".join(f"{g:>6s} {'/copy':>5s}" for g in GROUPS)
     print(head + f" {'within d':>8s} {'IKflag':>6s} {'doubt':>5s} {'τ':>4s} {'κ':>5s} {'<2σ':>6s}")
     ratios: dict[str, list[float]] = {m: [] for m in ("copy", "matched IK", "pose model", "fused")}
@@ -220,7 +237,7 @@ def main() -> int:
     print(f"worst fused joint group against copy: {w[1]} {w[2]} {w[0]:.2f}")
     all_tau = min(taus, key=lambda t: tau_score(names, t))
     all_kappa = min(KAPPAS, key=lambda k: max(abs(coverage(n, all_tau, k) - COVERAGE_AIM) for n in names))
-    print(f"all-pairs choice: τ {all_tau:g} (shipped PRIOR_TAU {PRIOR_TAU:g}), κ {all_kappa:g} "
+    print(f"{'choice on these reversed pairs' if args.reverse else 'all-pairs choice'}: τ {all_tau:g} (shipped PRIOR_TAU {PRIOR_TAU:g}), κ {all_kappa:g} "
           f"(shipped MATCH_SIGMA_PER_MM {MATCH_SIGMA_PER_MM:g})")
     if PRIOR_TAU in taus:
         print(f"σ coverage (<2σ) at the shipped τ {PRIOR_TAU:g}, κ {MATCH_SIGMA_PER_MM:g} (what evaluate and run use): "

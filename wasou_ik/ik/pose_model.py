@@ -211,7 +211,13 @@ at the chosen setting, ``σ_h = \\sqrt{mean_n e_h(n)^2}``, scaled by the frame's
 
 where ``α, β ≥ 0`` are the least-squares fit of ``mean_h e_h(n)^2 / σ_h^2 ≈ α + β ν(n)^2`` over the
 held-out frames (ν measured against the fold's own training frames). A pose unlike anything in
-the suit take gets a larger σ.
+the suit take gets a larger σ. Measured in session 15 (``bench_accuracy.py --reverse``, README):
+the fit is held down by the few held-out frames of very large ν (on ``002_09`` as the suit take, 78
+of 517 at ν ≥ 12 with a relative error² of about 4 give β 0.0074), so at ν 8-12 it predicts 1.1
+where those held-out frames show 1.2 and the reversed sword's kimono frames 11.5: a different
+performance is worse at the same ν than a held-out stretch of the same one (walk, ν 2-3: 0.36 in
+the cross-validation, 1.04 on ``131_02``), and the reversed sword's pose-model σ covers 59 % of its
+errors at 2σ. Not changed: the forward pairs' output σ is in the 85-99 % band with it.
 """
 
 from __future__ import annotations

@@ -203,6 +203,14 @@ model's ``(σ^{pm}_h / \\bar σ^{pm})^p``, p 0.25-1: 80.0-83.9 %; a floor of the
 half weight: 91.0 % coarse but 87.2 % fine. A larger
 ``τ`` leans on the matched pose more, and σ grows with it (with the pose model's own σ in place of
 ``τ σ^{pm}`` the 2σ coverage fell below 85 % on the sword pair whenever its held-out ``τ`` was 4).
+Measured in session 15 and not adopted (README, *Held-out direction*): ``κ`` per take by the method
+of moments from the two priors' disagreement ``D_h(n) = ‖μ_h(n) − X^{ref}_h(n)‖``, ``E D² = σ^{pm 2} +
+σ^{mp 2}`` for independent errors, ``κ² = Σ (D² − σ^{pm 2}) / Σ (σ^{mp}(n)^2 + \overline{σ^{mp}}^2)``
+over the take's samples (no number set on the pairs): its matched-pose σ is near that pose's real
+error (RMS 126 / 203 / 0 / 76 / 81 mm against 143 / 205 / 84 / 85 / 85), but the output σ then covers
+92.8 / 97.3 / 87.7 / 100 / 97.0 % (the dribble above the band), and on the pairs reversed
+(``bench_accuracy.py --reverse``) 96.6 / 81.9 / 87.9 / 99.3 / 98.3 % against the shipped κ's 92.2 /
+73.8 / 84.5 / 93.6 / 87.7 %; the same with medians instead of sums is unstable (κ 0.05 on the walk).
 """
 
 from __future__ import annotations
