@@ -29,14 +29,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .body_frame import horizontal_axes
+
 #: Tukey biweight tuning constant (95 % asymptotic efficiency) and the MAD-to-sigma factor.
 TUKEY_C = 4.685
 MAD_SIGMA = 1.4826
-
-
-def _axes(up: int) -> tuple[int, int]:
-    """The two horizontal axes ``(a, b)`` such that ``(a, b, up)`` is right-handed."""
-    return [(1, 2), (2, 0), (0, 1)][up]
 
 
 @dataclass(frozen=True)
@@ -79,7 +76,7 @@ class Rigid:
 
 def turn(x: np.ndarray, yaw_deg: float, up: int = 2) -> np.ndarray:
     """``x`` ``(..., 3)`` turned by ``yaw_deg`` about axis ``up`` through the origin (counter-clockwise seen from above)."""
-    a, b = _axes(up)
+    a, b = horizontal_axes(up)
     c, s = np.cos(np.radians(yaw_deg)), np.sin(np.radians(yaw_deg))
     x = np.asarray(x, dtype=float)
     out = np.array(x)
@@ -107,7 +104,7 @@ def _centred(x: np.ndarray, frame: np.ndarray) -> np.ndarray:
 
 
 def _weighted_fit(p: np.ndarray, q: np.ndarray, w: np.ndarray, up: int, frame: np.ndarray) -> Rigid:
-    a, b = _axes(up)
+    a, b = horizontal_axes(up)
     pc, qc = _centred(p, frame), _centred(q, frame)
     cross = float((w * (pc[:, a] * qc[:, b] - pc[:, b] * qc[:, a])).sum())
     dot = float((w * (pc[:, a] * qc[:, a] + pc[:, b] * qc[:, b])).sum())

@@ -30,14 +30,12 @@ from __future__ import annotations
 
 import numpy as np
 
-
-def _axes(up: int) -> tuple[int, int]:
-    return [(1, 2), (2, 0), (0, 1)][up]
+from .body_frame import horizontal_axes
 
 
 def shape_distance(a: np.ndarray, b: np.ndarray, up: int = 2) -> np.ndarray:
     """``(Na, Nb)`` shape distance (mm, see the module) between the frames of ``a`` ``(Na, J, 3)`` and ``b`` ``(Nb, J, 3)``."""
-    h1, h2 = _axes(up)
+    h1, h2 = horizontal_axes(up)
     a = np.asarray(a, float)
     b = np.asarray(b, float)
     J = a.shape[1]
@@ -54,7 +52,7 @@ def shape_distance(a: np.ndarray, b: np.ndarray, up: int = 2) -> np.ndarray:
 
 def shape_pairs(a: np.ndarray, b: np.ndarray, up: int = 2) -> np.ndarray:
     """``(N,)`` shape distance of frame ``a[i]`` to frame ``b[i]`` (both ``(N, J, 3)``), the diagonal of :func:`shape_distance`."""
-    h1, h2 = _axes(up)
+    h1, h2 = horizontal_axes(up)
     ac = np.asarray(a, float) - np.mean(a, axis=1, keepdims=True)
     bc = np.asarray(b, float) - np.mean(b, axis=1, keepdims=True)
     P = (ac[..., h1] * bc[..., h1] + ac[..., h2] * bc[..., h2]).sum(axis=1)
