@@ -97,6 +97,24 @@ def test_sigma_is_the_noise_of_the_relation():
     np.testing.assert_allclose(np.sqrt(np.mean(err**2, axis=0)), noise * np.sqrt(3), rtol=0.1)
 
 
+def test_a_short_suit_take_keeps_the_lag_sets_it_can_afford():
+    """150 frames: enough for the 13 features without lags (8 per feature: 104), not for the lagged
+    set's 28 (224); the model is learned without lags instead of not at all (a 3-s suit take at 60 fps
+    lost its pose model before), and a take too short for every set names each one's need."""
+    rng = np.random.default_rng(11)
+    a, b = _relation(rng)
+    model = fit_pose_model(_actor(150, rng, a, b), 60.0, JOINTS, VISIBLE, "head")
+    assert model.features.lags_s == ()
+    assert {c.lags_s for c in model.cv} == {()}  # the lagged set was not scored
+    test = _actor(200, rng, a, b)
+    err = np.linalg.norm(model.predict(test, 60.0).mean_mm - test[:, [JOINTS.index(h) for h in HIDDEN]], axis=2)
+    assert err.max() < 2.0, err.max()
+    with pytest.raises(InputError, match=r"too few complete frames to learn the pose model from \(lags \(\): 90 "
+                                         r"complete frames for 13 features, at least 104 needed; lags \(0\.1,\): 90 "
+                                         r"complete frames for 28 features, at least 224 needed\)"):
+        fit_pose_model(_actor(90, rng, a, b), 60.0, JOINTS, VISIBLE, "head")
+
+
 def test_prediction_ignores_hidden_joints_and_follows_the_body():
     rng = np.random.default_rng(3)
     a, b = _relation(rng)

@@ -719,6 +719,7 @@ def fit_pose_model(positions_mm: np.ndarray, fps: float, joints: tuple[str, ...]
     pos = np.asarray(positions_mm, float)
     cands: list[CvScore] = []
     best = None
+    short: list[str] = []  # the lag sets left out for want of frames
     for lags in st.lag_sets:
         feat = PoseFeatures(joints=joints, visible=visible, reference=reference, lags_s=tuple(lags),
                             sides=tuple(sides))
@@ -734,8 +735,11 @@ def fit_pose_model(positions_mm: np.ndarray, fps: float, joints: tuple[str, ...]
         if delta is not None:
             ok &= np.isfinite(delta)
         rows = np.flatnonzero(ok)
-        if len(rows) < max(8 * phi0.shape[1], 10 * st.folds):
-            raise InputError("pose model", "suit take", f"only {len(rows)} complete frames to learn the pose model from")
+        need = max(8 * phi0.shape[1], 10 * st.folds)  # 8 frames per feature, 10 per fold
+        if len(rows) < need:  # this lag set has too many features for so short a take: the others compete
+            short.append(f"lags {tuple(lags)}: {len(rows)} complete frames for {phi0.shape[1]} features, "
+                         f"at least {need} needed")
+            continue
         # the gap never takes more than half of the training frames away (short suit takes)
         gap = min(int(round(st.gap_s * fps)), len(rows) // (4 * st.folds))
         for lam_h in (st.ridges_heading if delta is not None else (0.0,)):
@@ -754,6 +758,9 @@ def fit_pose_model(positions_mm: np.ndarray, fps: float, joints: tuple[str, ...]
                 cands.append(CvScore(ridge=float(lam), lags_s=tuple(lags), mpjpe_mm=score, ridge_heading=float(lam_h)))
                 if best is None or score < best[0]:
                     best = (score, lam, lam_h, feat, head, rot0, phi0, delta, rows, err, pick)
+    if best is None:
+        raise InputError("pose model", "suit take", "too few complete frames to learn the pose model from ("
+                         + "; ".join(short) + ")")
     _, lam, lam_h, feat, head, rot0, phi0, delta, rows, err, pick = best
     ocols = [pair_o[k] for k in pick]
     gap = min(int(round(st.gap_s * fps)), len(rows) // (4 * st.folds))
