@@ -211,6 +211,19 @@ error (RMS 126 / 203 / 0 / 76 / 81 mm against 143 / 205 / 84 / 85 / 85), but the
 92.8 / 97.3 / 87.7 / 100 / 97.0 % (the dribble above the band), and on the pairs reversed
 (``bench_accuracy.py --reverse``) 96.6 / 81.9 / 87.9 / 99.3 / 98.3 % against the shipped κ's 92.2 /
 73.8 / 84.5 / 93.6 / 87.7 %; the same with medians instead of sums is unstable (κ 0.05 on the walk).
+
+Measured in session 15 and not adopted: the matched pose's *absolute* misfit in the weight, the take's
+τ ``C / (\sqrt{r}\, \overline{σ^{mp}})`` with one constant ``C`` in mm in place of ``τ_0 / \sqrt r``, so
+that ``1/s_h(n)^2 = r\, σ^{mp}(n)^2 / (C^2 σ^{pm}_h(n)^2)``: the product-of-Gaussians ratio of the two
+priors' σ, the matched pose's σ its visible misfit in mm rather than relative to the take's median (a
+take whose matched poses all misfit by 300 mm then trusts the pose model more than one at 90 mm).
+Occluded MPJPE, walk / sword / dance / dribble / slow walk, shipped → ``C`` = 675 mm (the
+leave-one-pair-out choice on four of the five; 560 on the walk): 41.57 / 37.36 / 40.78 / 20.12 / 11.76
+→ 41.74 / 36.46 / 40.97 / 20.11 / 11.51 (mean ratio to copy 0.3605 → 0.3594); the pairs reversed 0.4231
+→ 0.4230; 20 clips of the second takes (30-70 %, 0-50 %, 50-100 % and 20-100 % of each) 0.3458 →
+0.3397, 12 better and 7 worse, the gain mostly one unstable clip (the dance's first half 66.2 → 51.2 mm,
+but 67.7 at ``C`` 450 and 79.0 at 790; its pose model alone is 43.9). Too small and too uneven for a
+change of the weight's form.
 """
 
 from __future__ import annotations
