@@ -327,6 +327,8 @@ def pairs_table() -> None:
         table = copy_table(s_m.positions, k_m.positions, hid_idx, pl)
         orcs = {kind: oracle(s_m.positions, k_m.positions, pl.up, rate, replace(pl, kind=kind)) for kind in PLACEMENTS}
         orc = orcs[PLACEMENTS[0]]
+        if orc.note:
+            print(f"  ({name}: match oracle: {orc.note})")
         a = agreement(tau, orc, flagged, rate, table)
         far = np.abs(tau - orc.tau) > 0.5 * rate
         near = ~far & ~orc.unmatched

@@ -49,3 +49,28 @@ def test_a_usual_pair_has_no_note(tmp_path):
     assert corr.notes == ()
     corr.save(tmp_path / "c.npz")
     assert Correspondence.load(tmp_path / "c.npz").notes == ()
+
+
+def test_the_oracle_of_evaluate_says_when_it_is_weaker(shared_data):
+    """A second take more than twice as long as the suit take has no slope-bounded oracle either: the
+    whole-body DTW without a slope bound stands in, and ``evaluate`` says so in its warnings and in
+    ``match_oracle`` (before, only a Python warning on stderr said it)."""
+    from wasou_ik import steps
+    from wasou_ik.evaluation.evaluate import evaluate_pair
+    from wasou_ik.rig import load_rig
+
+    rig = load_rig()
+    suit = steps.load_side(shared_data / "cmu_slowwalk" / "007_04.bvh", rig)
+    suit = suit.crop(suit.first_frame, suit.first_frame + 120)  # 2 s against the second take's 258 frames
+    second = steps.load_side(shared_data / "cmu_slowwalk" / "007_05.bvh", rig)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # carried, not only warned
+        ev = evaluate_pair(suit, second, rig)[0]
+    note = ev.match_oracle.note
+    assert note.startswith("no path of slope >= 0.5: 257 rows need at least 129 columns, got 119")  # at 59.94 fps
+    assert f"match oracle: {note}" in ev.warnings
+    assert ev.to_dict()["match_oracle"]["note"] == note
+    # the matching's own posture map falls back too, and says so (test above)
+    assert any(w.startswith("matching: posture map: no path of slope") for w in ev.warnings)
+    full = evaluate_pair(steps.load_side(shared_data / "cmu_slowwalk" / "007_04.bvh", rig), second, rig)[0]
+    assert full.match_oracle.note == "" and not any(w.startswith("match oracle") for w in full.warnings)

@@ -249,7 +249,8 @@ def evaluate_pair(suit: Take, second: Take, rig: Rig, *, d_mm: float = 5.0, mode
     flags = ctx.correspondence.flag_summary()
     ev = Evaluation(ik=ik_fig, baselines=baselines, seconds=secs, mode=mode, d_mm=d, ratio_to_copy=float(ratio),
                     ik_ms_per_frame_median=1000.0 * ik_fig.seconds_per_frame_median, status_counts=counts, cobyla=cob,
-                    warnings=steps.run_warnings(rig, suit, second, ctx.correspondence),
+                    warnings=steps.run_warnings(rig, suit, second, ctx.correspondence)
+                    + ((f"match oracle: {oracle.note}",) if oracle.note else ()),
                     gaps=ctx.gaps.summary() if ctx.gaps is not None else {},
                     match_flags=flags, match_oracle=oracle,
                     prior=pose_model_figures(ctx.ik, ctx.truth_mm, d))

@@ -76,7 +76,6 @@ It knows the truth, so it is evaluation code, never part of the method. Its figu
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -147,13 +146,16 @@ class Placement:
 class OracleMap:
     """``tau`` ``(K,)`` fractional suit row of every second-take row; ``fit_mm`` ``(K,)`` the whole-body shape
     distance there; ``unmatched`` ``(K,)`` bool, frames without a counterpart; ``cost`` the ``(K, N)`` table;
-    ``held`` ``(K,)`` bool, frames where the oracle holds one suit moment for more than 0.5 s (:func:`held_runs`)."""
+    ``held`` ``(K,)`` bool, frames where the oracle holds one suit moment for more than 0.5 s (:func:`held_runs`);
+    ``note`` why the oracle is weaker than the module says (``""``: it is not): no map at a pace in
+    [1/2, 2] exists, and the unconstrained DTW stands in."""
 
     tau: np.ndarray
     fit_mm: np.ndarray
     unmatched: np.ndarray
     cost: np.ndarray
     held: np.ndarray | None = None
+    note: str = ""
 
     def fit_at(self, tau: np.ndarray) -> np.ndarray:
         """Whole-body shape distance of every second-take frame to the suit frame nearest ``tau`` (rows)."""
@@ -167,11 +169,12 @@ def oracle(suit: np.ndarray, second: np.ndarray, up: int = 2, rate: float = PAPE
     ``placement`` default: ``"head"`` with joint 0 as the reference, no turn, about ``up``."""
     pl = Placement(up=up) if placement is None else placement
     cost = pl.table(suit, second)
+    note = ""
     try:
         path = dtw_slope(cost)
     except ValueError as exc:  # the second take is more than twice as long as the suit take
-        warnings.warn(f"match oracle: {exc}; no map at a pace in [1/2, 2] exists, the oracle is the unconstrained "
-                      "DTW (it may hold one suit moment)", stacklevel=2)
+        note = (f"{exc}; no map at a pace in [1/2, 2] exists, the oracle is the unconstrained DTW (it may hold "
+                "one suit moment, so its far figures say less)")
         path = dtw_rows(cost)
     tau = smooth_monotone(path, SMOOTH_FRAMES)
     i = np.clip(np.rint(tau).astype(np.int64), 0, cost.shape[1] - 1)
@@ -181,7 +184,7 @@ def oracle(suit: np.ndarray, second: np.ndarray, up: int = 2, rate: float = PAPE
     change = pl.own_change(second, max(1, int(round(FAR_S * rate))))
     held = slow_frames(tau)  # the path holds a suit moment: less than half a frame per frame
     unmatched = (fit > med + OUTLIER_MADS * MAD_SIGMA * mad) & ((fit > change) | held)
-    return OracleMap(tau, fit, unmatched, cost, held_runs(tau, rate))
+    return OracleMap(tau, fit, unmatched, cost, held_runs(tau, rate), note)
 
 
 def held_runs(tau: np.ndarray, rate: float, far_s: float = FAR_S) -> np.ndarray:
@@ -260,6 +263,8 @@ class OracleAgreement:
     oracle_slowest_fraction:
         Share of the frames on which the oracle runs at its slowest admissible pace for 0.5 s
         (:func:`slowest_pace`): where the whole-body fit would rather hold one suit moment.
+    note:
+        :attr:`OracleMap.note` of the oracle these figures compare with (``""``: none).
     """
 
     median_frames: float
@@ -278,9 +283,10 @@ class OracleAgreement:
     oracle_held_fraction: float = float("nan")
     oracle_span_fraction: float = float("nan")
     oracle_slowest_fraction: float = float("nan")
+    note: str = ""
 
-    def as_dict(self) -> dict[str, float]:
-        """Plain numbers for JSON."""
+    def as_dict(self) -> dict[str, float | str]:
+        """Plain numbers for JSON (and the note, ``""`` when there is none)."""
         return {"median_frames": self.median_frames, "p95_frames": self.p95_frames,
                 "far_fraction": self.far_fraction, "far_flagged": self.far_flagged,
                 "near_flagged": self.near_flagged, "unmatched_fraction": self.unmatched_fraction,
@@ -289,7 +295,7 @@ class OracleAgreement:
                 "worse_fraction": self.worse_fraction, "worse_flagged": self.worse_flagged,
                 "not_worse_flagged": self.not_worse_flagged, "oracle_held_fraction": self.oracle_held_fraction,
                 "oracle_span_fraction": self.oracle_span_fraction,
-                "oracle_slowest_fraction": self.oracle_slowest_fraction}
+                "oracle_slowest_fraction": self.oracle_slowest_fraction, "note": self.note}
 
 
 def _share(mask: np.ndarray, of: np.ndarray) -> float:
@@ -337,7 +343,7 @@ def agreement(tau: np.ndarray, orc: OracleMap, flagged: np.ndarray, rate: float,
     a = oracle_agreement(tau, orc.tau, flagged, rate, unmatched=orc.unmatched, excess_mm=excess)
     held = held_runs(orc.tau, rate) if orc.held is None else orc.held
     n = orc.cost.shape[1]
-    a = replace(a, oracle_held_fraction=float(held.mean()) if held.size else float("nan"),
+    a = replace(a, note=orc.note, oracle_held_fraction=float(held.mean()) if held.size else float("nan"),
                 oracle_slowest_fraction=float(slowest_pace(orc.tau, rate).mean()) if orc.tau.size else float("nan"),
                 oracle_span_fraction=float((orc.tau.max() - orc.tau.min()) / (n - 1)) if n > 1 and orc.tau.size else float("nan"))
     if copy is None:

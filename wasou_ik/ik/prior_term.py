@@ -205,7 +205,7 @@ half weight: 91.0 % coarse but 87.2 % fine. A larger
 ``τ σ^{pm}`` the 2σ coverage fell below 85 % on the sword pair whenever its held-out ``τ`` was 4).
 Measured in session 15 and not adopted (README, *Held-out direction*): ``κ`` per take by the method
 of moments from the two priors' disagreement ``D_h(n) = ‖μ_h(n) − X^{ref}_h(n)‖``, ``E D² = σ^{pm 2} +
-σ^{mp 2}`` for independent errors, ``κ² = Σ (D² − σ^{pm 2}) / Σ (σ^{mp}(n)^2 + \overline{σ^{mp}}^2)``
+σ^{mp 2}`` for independent errors, ``κ² = Σ (D² − σ^{pm 2}) / Σ (σ^{mp}(n)^2 + \\overline{σ^{mp}}^2)``
 over the take's samples (no number set on the pairs): its matched-pose σ is near that pose's real
 error (RMS 126 / 203 / 0 / 76 / 81 mm against 143 / 205 / 84 / 85 / 85), but the output σ then covers
 92.8 / 97.3 / 87.7 / 100 / 97.0 % (the dribble above the band), and on the pairs reversed
@@ -213,8 +213,8 @@ error (RMS 126 / 203 / 0 / 76 / 81 mm against 143 / 205 / 84 / 85 / 85), but the
 73.8 / 84.5 / 93.6 / 87.7 %; the same with medians instead of sums is unstable (κ 0.05 on the walk).
 
 Measured in session 15 and not adopted: the matched pose's *absolute* misfit in the weight, the take's
-τ ``C / (\sqrt{r}\, \overline{σ^{mp}})`` with one constant ``C`` in mm in place of ``τ_0 / \sqrt r``, so
-that ``1/s_h(n)^2 = r\, σ^{mp}(n)^2 / (C^2 σ^{pm}_h(n)^2)``: the product-of-Gaussians ratio of the two
+τ ``C / (\\sqrt{r}\\, \\overline{σ^{mp}})`` with one constant ``C`` in mm in place of ``τ_0 / \\sqrt r``, so
+that ``1/s_h(n)^2 = r\\, σ^{mp}(n)^2 / (C^2 σ^{pm}_h(n)^2)``: the product-of-Gaussians ratio of the two
 priors' σ, the matched pose's σ its visible misfit in mm rather than relative to the take's median (a
 take whose matched poses all misfit by 300 mm then trusts the pose model more than one at 90 mm).
 Occluded MPJPE, walk / sword / dance / dribble / slow walk, shipped → ``C`` = 675 mm (the
