@@ -217,7 +217,13 @@ of 517 at ν ≥ 12 with a relative error² of about 4 give β 0.0074), so at ν
 where those held-out frames show 1.2 and the reversed sword's kimono frames 11.5: a different
 performance is worse at the same ν than a held-out stretch of the same one (walk, ν 2-3: 0.36 in
 the cross-validation, 1.04 on ``131_02``), and the reversed sword's pose-model σ covers 59 % of its
-errors at 2σ. Not changed: the forward pairs' output σ is in the 85-99 % band with it.
+errors at 2σ. Not changed: the forward pairs' output σ is in the 85-99 % band with it. Measured and
+not adopted, ``α + β ν`` in place of ``α + β ν²``: fused 41.4 / 38.1 / 40.3 / 20.2 / 11.8 mm held
+out (mean ratio 0.361 → 0.360), 2σ coverage 87.4 / 94.6 / 93.3 / 97.7 / 88.4 % at the shipped τ and
+κ; reversed 0.423 → 0.419, coverage 85.5 / 82.2 / 84.8 / 93.1 / 88.1 % (the sword 73.8 → 82.2, the
+walk 92.2 → 85.5). The suit takes' own held-out frames do not prefer it (least-squares residual of
+the fit lower at ν² on four of the ten takes, at ν on five), and a linear map extrapolating from
+its training poses errs in proportion to the distance, whose square is what ``β ν²`` scales.
 """
 
 from __future__ import annotations
