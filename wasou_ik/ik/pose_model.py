@@ -223,7 +223,8 @@ out (mean ratio 0.361 → 0.360), 2σ coverage 87.4 / 94.6 / 93.3 / 97.7 / 88.4 
 κ; reversed 0.423 → 0.419, coverage 85.5 / 82.2 / 84.8 / 93.1 / 88.1 % (the sword 73.8 → 82.2, the
 walk 92.2 → 85.5). The suit takes' own held-out frames do not prefer it: the fit's least-squares
 residual is lower at ν² on four of the ten takes (by 6-62 %) and at ν on six (by 3-28 %); and a
-linear map extrapolating from its training poses errs in proportion to the distance, whose square is what ``β ν²`` scales.
+linear map extrapolating from its training poses errs in proportion to the distance, whose square
+is what ``β ν²`` scales.
 """
 
 from __future__ import annotations
