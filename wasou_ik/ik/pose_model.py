@@ -224,7 +224,10 @@ out (mean ratio 0.361 → 0.360), 2σ coverage 87.4 / 94.6 / 93.3 / 97.7 / 88.4 
 walk 92.2 → 85.5). The suit takes' own held-out frames do not prefer it: the fit's least-squares
 residual is lower at ν² on four of the ten takes (by 6-62 %) and at ν on six (by 3-28 %); and a
 linear map extrapolating from its training poses errs in proportion to the distance, whose square
-is what ``β ν²`` scales.
+is what ``β ν²`` scales. An isotonic (non-decreasing, least-squares) fit of the relative error² on ν
+in place of the line (no form assumed) narrows σ at low ν and covers less: 83.5 / 95.1 / 91.8 / 97.8 /
+86.9 % forward (the walk below the band), 82.6 / 74.5 / 80.7 / 92.1 / 86.9 % reversed, mean ratios
+0.361 and 0.421.
 """
 
 from __future__ import annotations
