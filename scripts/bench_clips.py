@@ -35,6 +35,7 @@ sys.path.insert(0, str(ROOT))
 
 from wasou_ik import steps  # noqa: E402
 from wasou_ik.evaluation.evaluate import evaluate_pair  # noqa: E402
+from wasou_ik.evaluation.metrics import occluded_mpjpe  # noqa: E402
 from wasou_ik.rig import load_rig  # noqa: E402
 from wasou_ik.take import Take  # noqa: E402
 
@@ -47,11 +48,6 @@ def clip_of(take: Take, lo: float, hi: float) -> Take:
     return take.crop(take.first_frame + int(lo * n), take.first_frame + int(hi * n))
 
 
-def hidden_error(positions: np.ndarray, truth: np.ndarray, hidden: list[int]) -> np.ndarray:
-    """``(F,)`` mean distance (mm) of the hidden joints from the truth, per frame."""
-    return np.linalg.norm(np.asarray(positions)[:, hidden] - truth[:, hidden], axis=2).mean(axis=1)
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--pairs", nargs="+", choices=sorted(PAIRS), default=list(PAIRS))
@@ -61,12 +57,14 @@ def main() -> int:
     args = ap.parse_args()
     clips = []
     for c in args.clips:
-        lo, hi = (float(x) for x in c.split(":"))
+        try:
+            lo, hi = (float(x) for x in c.split(":"))
+        except ValueError:
+            lo = hi = float("nan")
         if not 0.0 <= lo < hi <= 1.0:
             ap.error(f"--clips: {c!r} is not LO:HI with 0 <= LO < HI <= 1")
         clips.append((lo, hi))
     rig = load_rig()
-    hidden = [rig.index(j) for j in rig.hidden]
     t0 = time.perf_counter()
     print(f"{'pair':9s} {'clip':>9s} {'frames':>6s} {'whole take':>10s} {'clip':>6s} {'ratio':>6s} {'pose model':>10s} "
           f"{'copy':>6s} {'doubtful %':>10s} {'yaw whole / clip':>17s}")
@@ -78,15 +76,15 @@ def main() -> int:
         with warnings.catch_warnings():  # the oracle's notes on short clips; evaluate reports them itself
             warnings.simplefilter("ignore")
             _, rec, ctx = evaluate_pair(suit, second, rig)
-        whole = hidden_error(rec.positions, ctx.truth_mm, hidden)
         for lo, hi in clips:
             part = clip_of(second, lo, hi)
             i0 = part.first_frame - second.first_frame
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                ev, rec_c, ctx_c = evaluate_pair(suit, part, rig)
-            e_clip = float(hidden_error(rec_c.positions, ctx_c.truth_mm, hidden).mean())
-            e_whole = float(whole[i0:i0 + part.n_frames].mean())
+                ev, _, ctx_c = evaluate_pair(suit, part, rig)
+            e_clip = ev.ik.occluded_mpjpe_mm
+            rows = slice(i0, i0 + part.n_frames)  # the whole take's run on the clip's frames
+            e_whole = occluded_mpjpe(np.asarray(rec.positions)[rows], ctx.truth_mm[rows], rig.joints, rig.hidden)
             ratios.append(e_clip / e_whole)
             doubt = float(ctx_c.correspondence.flagged(part.frames).mean())
             print(f"{name:9s} {f'{lo:g}-{hi:g}':>9s} {part.n_frames:6d} {e_whole:10.1f} {e_clip:6.1f} {e_clip / e_whole:6.3f} "
